@@ -1,0 +1,122 @@
+"""Compiled dynamic-time-warping kernels (numba, cached on disk).
+
+Plain arrays in, plain numbers out; no checking here: :mod:`cgda_gym.dtw`
+validates and converts before it calls these. Every kernel computes, for one
+pair of 1-D series ``x`` (length N) and ``y`` (length M), the accumulated cost
+
+    A(i, j) = |x[i] - y[j]| + min(A(i-1, j), A(i, j-1), A(i-1, j-1)),  A(0, 0) = |x[0] - y[0]|
+
+and returns A(N-1, M-1), in O(M) memory. ``radius < 0`` means no band; else
+cell (i, j) is allowed when ``i - radius <= j <= i + (M - N) + radius`` (for
+N <= M, and the mirror image for N > M): the Sakoe-Chiba band as tslearn
+defines it, widened by the difference in length so the last cell stays
+reachable.
+"""
+
+import numpy as np
+from numba import njit
+
+_INF = np.inf
+
+
+@njit(cache=True, nogil=True)
+def _accumulated(x, y, radius, row):
+    """A(N-1, M-1) for 1-D ``x`` (N,), ``y`` (M,), with N <= M; ``row`` is
+    scratch of length M."""
+    n = x.shape[0]
+    m = y.shape[0]
+    if radius < 0:
+        width_lo = m
+        width_hi = m
+    else:
+        width_lo = radius
+        width_hi = (m - n) + radius
+    # Row 0: only moves to the right. Cells never reached stay infinite: the
+    # band's ends only move right, so a cell right of every band so far is
+    # still the infinity written here when a later row first reads it.
+    hi = min(m, width_hi + 1)
+    xi = x[0]
+    acc = 0.0
+    for j in range(hi):
+        acc += abs(xi - y[j])
+        row[j] = acc
+    for j in range(hi, m):
+        row[j] = _INF
+    for i in range(1, n):
+        lo = max(0, i - width_lo)
+        hi = min(m, i + width_hi + 1)
+        xi = x[i]
+        # diag holds A(i-1, j-1) while row[j] still holds A(i-1, j).
+        if lo == 0:
+            diag = row[0]
+            left = abs(xi - y[0]) + diag
+            row[0] = left
+            start = 1
+        else:
+            diag = row[lo - 1]
+            row[lo - 1] = _INF
+            left = _INF
+            start = lo
+        for j in range(start, hi):
+            up = row[j]
+            best = diag
+            if up < best:
+                best = up
+            if left < best:
+                best = left
+            diag = up
+            left = abs(xi - y[j]) + best
+            row[j] = left
+    return row[m - 1]
+
+
+@njit(cache=True, nogil=True)
+def dtw_1d(x, y, radius):
+    """Accumulated DTW cost of two 1-D float64 series."""
+    if x.shape[0] > y.shape[0]:
+        x, y = y, x
+    row = np.empty(y.shape[0])
+    return _accumulated(x, y, radius, row)
+
+
+@njit(cache=True, nogil=True)
+def dtw_per_dim(xt, yt, radius, out):
+    """The discrepancy D of ``xt`` (n, N) and ``yt`` (n, M), C-contiguous;
+    writes each dimension's normalized cost to ``out`` (n,) and returns their sum."""
+    swap = xt.shape[1] > yt.shape[1]
+    row = np.empty(max(xt.shape[1], yt.shape[1]))
+    scale = 1.0 / (xt.shape[1] + yt.shape[1])
+    total = 0.0
+    for d in range(xt.shape[0]):
+        if swap:
+            out[d] = _accumulated(yt[d], xt[d], radius, row) * scale
+        else:
+            out[d] = _accumulated(xt[d], yt[d], radius, row) * scale
+        total += out[d]
+    return total
+
+
+@njit(cache=True, nogil=True)
+def dtw_batch(flat, offsets, yt, radius, out):
+    """Per-dimension cost of many queries against one reference.
+
+    ``flat`` (n, total) holds the queries side by side, query b in columns
+    ``offsets[b]:offsets[b+1]``; ``yt`` (n, M) is the reference; writes
+    ``out`` (B, n) with the costs normalized by (N_b + M).
+    """
+    n_dims = yt.shape[0]
+    m = yt.shape[1]
+    longest = m
+    for b in range(offsets.shape[0] - 1):
+        longest = max(longest, offsets[b + 1] - offsets[b])
+    row = np.empty(longest)
+    for b in range(offsets.shape[0] - 1):
+        a = offsets[b]
+        z = offsets[b + 1]
+        scale = 1.0 / ((z - a) + m)
+        for d in range(n_dims):
+            q = flat[d, a:z]
+            if z - a > m:
+                out[b, d] = _accumulated(yt[d], q, radius, row) * scale
+            else:
+                out[b, d] = _accumulated(q, yt[d], radius, row) * scale

@@ -1,0 +1,172 @@
+"""The ``cgda`` command line.
+
+    cgda generalize FILES... -o OUT.npz [--plot FIG.png]
+    cgda recognize --reference NAME=FILE[,FILE...] ... QUERY...
+    cgda loo [--dataset DIR]          leave-one-out on the real xgnitive demos
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["main"]
+
+
+def _columns(text: str | None):
+    """'2,3,4' -> [2, 3, 4]; 'x,y' -> ['x', 'y']; None -> None."""
+    if text is None:
+        return None
+    items = [s.strip() for s in text.split(",") if s.strip()]
+    return [int(s) if s.lstrip("-").isdigit() else s for s in items]
+
+
+def _add_load_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("reading trajectory files")
+    g.add_argument("--time-column", help="index or header name of the time column "
+                   "(default: the column named time, else 0)")
+    g.add_argument("--columns", help="comma-separated indices or names of the feature "
+                   "columns (default: all but time)")
+    g.add_argument("--names", help="comma-separated names for the feature columns")
+
+
+def _add_generalize_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("generalization")
+    g.add_argument("--interval", type=float, default=1.0,
+                   help="seconds per interval; K = mean duration / interval (default 1)")
+    g.add_argument("--n-intervals", type=int, help="the number of intervals K itself")
+    g.add_argument("--kernel", default="linear", help="radial basis function (default linear)")
+
+
+def _load(paths, args):
+    from .trajectory import FeatureTrajectory
+
+    time_column = _columns(args.time_column)
+    return [FeatureTrajectory.load(p, time_column=time_column[0] if time_column else None,
+                                   columns=_columns(args.columns),
+                                   names=args.names.split(",") if args.names else None)
+            for p in paths]
+
+
+def _generalize(demos, args):
+    from .generalization import generalize
+    return generalize(demos, interval=args.interval, n_intervals=args.n_intervals,
+                      kernel=args.kernel)
+
+
+def cmd_generalize(args) -> int:
+    demos = _load(args.files, args)
+    gen = _generalize(demos, args)
+    gen.save(args.output)
+    print(f"{gen} from {len(demos)} demonstrations -> {args.output}")
+    if args.plot:
+        from .plotting import plot_generalization
+        plot_generalization(gen, demos, args.plot, title=Path(args.output).stem)
+        print(f"plot -> {args.plot}")
+    return 0
+
+
+def _reference(spec: str, args):
+    """NAME=FILE[,FILE...]: a saved generalization (.npz holding points) or
+    demonstrations to generalize."""
+    import numpy as np
+
+    from .generalization import Generalization
+
+    name, sep, files = spec.partition("=")
+    if not sep or not name or not files:
+        raise ValueError(f"--reference {spec!r}: expected NAME=FILE[,FILE...]")
+    paths = [f for f in files.split(",") if f]
+    if len(paths) == 1 and paths[0].endswith(".npz") and Path(paths[0]).is_file():
+        with np.load(paths[0]) as archive:
+            if "points" in archive.files:
+                return name, Generalization.load(paths[0])
+    return name, _generalize(_load(paths, args), args)
+
+
+def cmd_recognize(args) -> int:
+    from .recognition import confusion_table
+
+    refs = dict(_reference(spec, args) for spec in args.reference)
+    queries = _load(args.queries, args)
+    features = args.features.split(",") if args.features else None
+    table = confusion_table([(None, q) for q in queries], refs,
+                            features=features, window=args.window)
+    for row, label in zip(table.rows, table.predicted):
+        print(f"{row}: {label}")
+    print()
+    print(table.format())
+    return 0
+
+
+def cmd_loo(args) -> int:
+    from .datasets import XGNITIVE_ACTIONS, XGNITIVE_INTERVALS, load_xgnitive
+    from .recognition import leave_one_out
+
+    setups = [("teo/rightArm", ["x", "y", "z"]), ("teo/rightArm", None), ("jr3", None)]
+    if args.sensor:
+        setups = [(args.sensor, args.features.split(",") if args.features else None)]
+    summary = []
+    for sensor, features in setups:
+        demos = {a: load_xgnitive(a, sensor, args.dataset) for a in XGNITIVE_ACTIONS}
+        what = f"{sensor} [{','.join(features) if features else 'all columns'}]"
+        for scale in (False, True):
+            title = f"Leave-one-out recognition, {what}, {'standardized' if scale else 'raw'} features"
+            table = leave_one_out(demos, features=features, scale=scale,
+                                  interval=XGNITIVE_INTERVALS, title=title)
+            print(table.format(), end="\n\n")
+            summary.append((what, "standardized" if scale else "raw",
+                            f"{int(table.correct.sum())}/{len(table.rows)}"))
+    print("summary (correct / held-out demonstrations):")
+    for what, scaling, acc in summary:
+        print(f"  {what:<32} {scaling:<13} {acc}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="cgda", description="Continuous Goal-Directed Actions")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("generalize", help="generalize demonstrations into one trajectory")
+    p.add_argument("files", nargs="+", metavar="FILE", help="demonstration trajectories")
+    p.add_argument("-o", "--output", required=True, help="where to save the generalization (.npz)")
+    p.add_argument("--plot", help="also save a figure of demos and generalization (.png)")
+    _add_load_options(p)
+    _add_generalize_options(p)
+    p.set_defaults(run=cmd_generalize)
+
+    p = sub.add_parser("recognize", help="classify trajectories against generalized actions")
+    p.add_argument("--reference", action="append", required=True, metavar="NAME=FILE[,FILE...]",
+                   help="an action: a saved generalization, or demonstrations to generalize "
+                        "(repeat for each action)")
+    p.add_argument("queries", nargs="+", metavar="QUERY", help="trajectories to recognize")
+    p.add_argument("--features", help="compare only these comma-separated feature names")
+    p.add_argument("--window", type=int, help="Sakoe-Chiba radius in samples (default: none)")
+    _add_load_options(p)
+    _add_generalize_options(p)
+    p.set_defaults(run=cmd_recognize)
+
+    p = sub.add_parser("loo", help="leave-one-out recognition on the real xgnitive demonstrations")
+    p.add_argument("--dataset", help="the xgnitive-icra2018 folder (default: $CGDA_XGNITIVE, "
+                   "else ../shared/datasets/xgnitive-icra2018)")
+    p.add_argument("--sensor", help="one sensor folder, e.g. teo/rightArm or jr3 (default: the "
+                   "README's three set-ups)")
+    p.add_argument("--features", help="with --sensor: comma-separated feature names")
+    p.set_defaults(run=cmd_loo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (ValueError, KeyError, FileNotFoundError, TypeError) as err:
+        message = err.args[0] if isinstance(err, KeyError) and err.args else err
+        print(f"cgda {args.command}: error: {message}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

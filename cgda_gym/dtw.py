@@ -1,0 +1,196 @@
+"""The CGDA discrepancy: per-dimension dynamic time warping (paper, Sec. III-B).
+
+For a query of shape (N, n) and a reference of shape (M, n), each dimension d is
+warped on its own with the local cost ``|x_i - y_j|`` and unit step weights
+(eq. 4-6); its accumulated cost is normalized by ``N + M`` (eq. 7), and the
+discrepancy D is the sum of the normalized costs over the dimensions.
+
+The compiled kernels live in :mod:`cgda_gym._dtw_kernels` and are imported on
+the first call, so ``import cgda_gym`` does not pay for numba.
+
+Inputs are checked for non-finite values after the kernel ran, not before: a
+NaN or an infinity anywhere in either series always reaches the last cell
+(every warping path visits every row and every column), so a finite result
+proves finite inputs, and only a non-finite one pays for finding the culprit.
+That keeps the check off the hot path of short series, where it would cost
+more than the warping itself.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .generalization import Generalization
+from .trajectory import FeatureTrajectory
+
+__all__ = ["discrepancy", "discrepancy_batch", "dtw_cost"]
+
+
+_KERNELS = None
+
+
+def _kernels():
+    """The compiled kernels, imported on first use (numba compiles them once per
+    machine and caches them on disk)."""
+    global _KERNELS
+    if _KERNELS is None:
+        from . import _dtw_kernels
+        _KERNELS = _dtw_kernels
+    return _KERNELS
+
+
+def _radius(window) -> int:
+    if window is None:
+        return -1
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 0:
+        raise ValueError(f"window (the Sakoe-Chiba radius, in samples) must be a "
+                         f"non-negative integer or None, got {window!r}")
+    return int(window)
+
+
+def _finite(array: np.ndarray, what: str) -> np.ndarray:
+    if not np.isfinite(array).all():
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        raise ValueError(f"{what} holds a non-finite value {array[bad]} at index {bad}")
+    return array
+
+
+def _as_series(data, what: str) -> np.ndarray:
+    """A float64 array of shape (N, n) with N >= 1 (finiteness is checked on
+    the result, see the module docstring)."""
+    array = np.asarray(data, dtype=np.float64)
+    if array.ndim == 1:
+        array = array[:, None]
+    if array.ndim != 2 or array.shape[0] < 1 or array.shape[1] < 1:
+        raise ValueError(f"{what} must have shape (samples, features) or (samples,), "
+                         f"got shape {array.shape}")
+    return array
+
+
+def _non_finite(result, *named_arrays) -> None:
+    """Raise for a non-finite DTW result, naming the input value behind it."""
+    for array, what in named_arrays:
+        _finite(array, what)
+    raise OverflowError(f"the discrepancy overflowed to {result} on finite inputs")
+
+
+def _resolve(query, reference):
+    """Arrays (N, n) and (M, n) for a query and a reference, which may be arrays,
+    FeatureTrajectory objects, or (the reference) a Generalization sampled at
+    the query's rescaled times."""
+    if isinstance(query, Generalization):
+        raise TypeError("the query must be a trajectory or an array; "
+                        "a Generalization can only be the reference")
+    if isinstance(query, FeatureTrajectory):
+        x, tau, q_names = query.values, query.tau, query.names
+    else:
+        x = _as_series(query, "query")
+        tau, q_names = None, None
+    if isinstance(reference, Generalization):
+        if tau is None:
+            tau = np.linspace(0.0, 1.0, len(x))
+        y, r_names = reference.g(tau), reference.names
+    elif isinstance(reference, FeatureTrajectory):
+        y, r_names = reference.values, reference.names
+    else:
+        y, r_names = _as_series(reference, "reference"), None
+    if x.shape[1] != y.shape[1]:
+        raise ValueError(f"the query has {x.shape[1]} features but the reference has {y.shape[1]}")
+    if q_names is not None and r_names is not None and q_names != r_names:
+        raise ValueError(f"feature names differ: query {q_names}, reference {r_names}; "
+                         "select the same features in the same order on both")
+    return x, y
+
+
+def dtw_cost(x, y, window: int | None = None) -> float:
+    """Raw accumulated DTW cost A(N-1, M-1) of two 1-D series, local cost |x - y|.
+
+    Args:
+        x, y: 1-D sequences of finite numbers.
+        window: Sakoe-Chiba radius in samples (``None``: no band). For series of
+            different lengths the band is widened by the difference, as in
+            tslearn, so that the last pair stays reachable.
+    """
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    y = np.ascontiguousarray(y, dtype=np.float64)
+    if x.ndim != 1 or y.ndim != 1 or len(x) < 1 or len(y) < 1:
+        raise ValueError(f"dtw_cost takes two non-empty 1-D series, got shapes {x.shape} and {y.shape}")
+    cost = float(_kernels().dtw_1d(x, y, _radius(window)))
+    if not math.isfinite(cost):
+        _non_finite(cost, (x, "x"), (y, "y"))
+    return cost
+
+
+def discrepancy(query, reference, *, window: int | None = None, per_feature: bool = False):
+    """The paper's discrepancy D between a query and a reference trajectory.
+
+    Args:
+        query: array (N, n) or (N,), or a :class:`FeatureTrajectory`.
+        reference: array (M, n) or (M,), a :class:`FeatureTrajectory`, or a
+            :class:`~cgda_gym.Generalization`, which is then sampled at the
+            query's rescaled times (evenly spaced in [0, 1] for an array).
+        window: optional Sakoe-Chiba radius in samples.
+        per_feature: also return the normalized cost of each dimension.
+
+    Returns:
+        D, a float (the sum over dimensions of cost / (N + M)); with
+        ``per_feature``, the pair ``(D, costs)`` with ``costs`` of shape (n,).
+    """
+    x, y = _resolve(query, reference)
+    costs = np.empty(x.shape[1])
+    total = _kernels().dtw_per_dim(np.ascontiguousarray(x.T), np.ascontiguousarray(y.T),
+                                   _radius(window), costs)
+    if not math.isfinite(total):
+        _non_finite(total, (x, "query"), (y, "reference"))
+    return (total, costs) if per_feature else total
+
+
+def discrepancy_batch(queries, reference, *, window: int | None = None,
+                      per_feature: bool = False):
+    """D of many queries against one reference, in one compiled call.
+
+    Args:
+        queries: an array (B, N, n), or a sequence of B arrays (N_b, n) or
+            :class:`FeatureTrajectory` objects, which may differ in length.
+        reference: array (M, n), a :class:`FeatureTrajectory`, or a
+            :class:`~cgda_gym.Generalization`. A generalization is sampled once,
+            at M evenly spaced rescaled times, where M is the first query's
+            length; pass an array to choose the sampling yourself.
+        window: optional Sakoe-Chiba radius in samples.
+        per_feature: return costs of shape (B, n) instead of D of shape (B,).
+    """
+    if isinstance(queries, np.ndarray) and queries.ndim == 3:
+        stacked = np.asarray(queries, dtype=np.float64)
+        series = [stacked[b] for b in range(len(stacked))]
+    elif isinstance(queries, Sequence) or isinstance(queries, np.ndarray):
+        series = [q.values if isinstance(q, FeatureTrajectory) else _as_series(q, f"queries[{b}]")
+                  for b, q in enumerate(queries)]
+    else:
+        raise TypeError(f"queries must be an array (B, N, n) or a sequence of arrays, "
+                        f"got {type(queries).__name__}")
+    if not series:
+        raise ValueError("queries is empty")
+    if isinstance(reference, Generalization):
+        y = reference.g(np.linspace(0.0, 1.0, len(series[0])))
+    elif isinstance(reference, FeatureTrajectory):
+        y = reference.values
+    else:
+        y = _as_series(reference, "reference")
+    n = y.shape[1]
+    for b, q in enumerate(series):
+        if q.ndim != 2 or q.shape[1] != n or len(q) < 1:
+            raise ValueError(f"queries[{b}] has shape {q.shape}; the reference has {n} features")
+    lengths = np.array([len(q) for q in series], dtype=np.int64)
+    offsets = np.zeros(len(series) + 1, dtype=np.int64)
+    np.cumsum(lengths, out=offsets[1:])
+    flat = np.ascontiguousarray(np.concatenate(series, axis=0).T)
+    out = np.empty((len(series), n))
+    _kernels().dtw_batch(flat, offsets, np.ascontiguousarray(y.T), _radius(window), out)
+    total = out.sum(axis=1)
+    if not np.isfinite(total).all():
+        b = int(np.argmax(~np.isfinite(total)))
+        _non_finite(total[b], (series[b], f"queries[{b}]"), (y, "reference"))
+    return out if per_feature else total

@@ -1,0 +1,203 @@
+"""Generalization of demonstrations into one trajectory (paper, Sec. III-A).
+
+Each demonstration's time is rescaled to [0, 1] and split into K equal
+intervals. The point of an interval is the average, in every feature and in
+rescaled time, of all the samples of all the demonstrations that fall in it
+(a sample at exactly k/K belongs to interval k; the last sample, at 1, to the
+last). The K points are then joined by radial basis functions: with the
+paper's linear kernel phi(r) = r, the K weights w solve the K linear equations
+
+    sum_j w_j |t_i - t_j| = p_i,    i = 1..K      (eq. 1-3, no polynomial term)
+
+and f(tau) = sum_j w_j |tau - t_j|. Between the first and the last point this is
+exactly the piecewise-linear interpolation of the points; before the first and
+after the last it extrapolates linearly.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .trajectory import FeatureTrajectory, feature_indices
+
+__all__ = ["Generalization", "generalize", "KERNELS"]
+
+#: Kernels offered: the paper's ``linear`` (solved here, no polynomial term) and
+#: scipy's polyharmonic kernels (``scipy.interpolate.RBFInterpolator``, with the
+#: low-degree polynomial those kernels need).
+KERNELS = ("linear", "cubic", "quintic", "thin_plate_spline")
+
+
+class Generalization:
+    """A generalized trajectory f(tau), tau in [0, 1], fitted to K points.
+
+    Usually made by :func:`generalize`; constructing one directly fits the
+    interpolant to the given points.
+
+    Args:
+        points: (K, n) the interval averages.
+        times: (K,) their mean rescaled times, strictly increasing in [0, 1].
+        duration: the demonstrations' mean duration, seconds.
+        names: the n feature names.
+        kernel: one of :data:`KERNELS`.
+        n_demos: how many demonstrations were averaged (information only).
+    """
+
+    def __init__(self, points, times, duration: float, names: Sequence[str],
+                 kernel: str = "linear", n_demos: int = 0):
+        points = np.array(points, dtype=np.float64)
+        times = np.array(times, dtype=np.float64)
+        if points.ndim != 2 or times.shape != (len(points),) or len(points) < 2:
+            raise ValueError(f"a generalization needs points (K, n) and times (K,) with K >= 2, "
+                             f"got shapes {points.shape} and {times.shape}")
+        if not (np.isfinite(points).all() and np.isfinite(times).all()):
+            raise ValueError("a generalization's points and times must be finite")
+        if (np.diff(times) <= 0).any() or times[0] < 0 or times[-1] > 1:
+            raise ValueError(f"a generalization's times must increase strictly within [0, 1], got {times}")
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
+        if kernel not in KERNELS:
+            raise ValueError(f"unknown kernel {kernel!r}; choose one of {KERNELS}")
+        names = tuple(str(n) for n in names)
+        if len(names) != points.shape[1]:
+            raise ValueError(f"{len(names)} names {names} for {points.shape[1]} features")
+        points.flags.writeable = False
+        times.flags.writeable = False
+        self.points = points
+        self.times = times
+        self.duration = float(duration)
+        self.names = names
+        self.kernel = kernel
+        self.n_demos = int(n_demos)
+        if kernel == "linear":
+            phi = np.abs(times[:, None] - times[None, :])
+            self._weights = np.linalg.solve(phi, points)
+            self._rbf = None
+        else:
+            from scipy.interpolate import RBFInterpolator
+            self._weights = None
+            self._rbf = RBFInterpolator(times[:, None], points, kernel=kernel)
+
+    def __repr__(self) -> str:
+        return (f"Generalization(K={len(self.points)}, duration={self.duration:.3g} s, "
+                f"names={self.names}, kernel={self.kernel!r})")
+
+    @property
+    def n_features(self) -> int:
+        return self.points.shape[1]
+
+    def g(self, tau) -> np.ndarray:
+        """f(tau): the generalized features at rescaled times ``tau`` in [0, 1];
+        shape (len(tau), n) (a scalar gives (1, n))."""
+        tau = np.atleast_1d(np.asarray(tau, dtype=np.float64))
+        if tau.ndim != 1:
+            raise ValueError(f"tau must be a scalar or 1-D, got shape {tau.shape}")
+        if not np.isfinite(tau).all() or (tau < 0).any() or (tau > 1).any():
+            bad = tau[~(np.isfinite(tau) & (tau >= 0) & (tau <= 1))][0]
+            raise ValueError(f"tau must lie in [0, 1] (rescaled time), got {bad}")
+        if self._rbf is not None:
+            return self._rbf(tau[:, None])
+        return np.abs(tau[:, None] - self.times[None, :]) @ self._weights
+
+    def sample(self, n: int) -> FeatureTrajectory:
+        """f at ``n`` evenly spaced rescaled times, as a trajectory over
+        ``duration`` seconds."""
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+            raise ValueError(f"sample needs an integer n >= 2, got {n!r}")
+        tau = np.linspace(0.0, 1.0, int(n))
+        return FeatureTrajectory(tau * self.duration, self.g(tau), self.names,
+                                 source="generalization")
+
+    def select(self, features: Sequence[str | int]) -> Generalization:
+        """The generalization of a subset of features, by name or index."""
+        idx = feature_indices(self.names, features, "generalization")
+        return Generalization(self.points[:, idx], self.times, self.duration,
+                              [self.names[i] for i in idx], self.kernel, self.n_demos)
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the points and metadata to ``.npz``; :meth:`load` refits."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            raise ValueError(f"{path}: a generalization is saved as .npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, points=self.points, times=self.times, duration=self.duration,
+                 names=np.array(self.names), kernel=self.kernel, n_demos=self.n_demos)
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> Generalization:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no such generalization file")
+        with np.load(path, allow_pickle=False) as f:
+            missing = {"points", "times", "duration", "names", "kernel"} - set(f.files)
+            if missing:
+                raise ValueError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
+            return cls(f["points"], f["times"], float(f["duration"]),
+                       [str(n) for n in f["names"]], str(f["kernel"]),
+                       int(f["n_demos"]) if "n_demos" in f.files else 0)
+
+
+def n_intervals_for(durations: Sequence[float], interval: float) -> int:
+    """The paper's K: the mean duration over ``interval`` seconds, rounded half
+    up, and at least 2."""
+    if not (math.isfinite(interval) and interval > 0):
+        raise ValueError(f"interval must be a positive number of seconds, got {interval!r}")
+    return max(2, math.floor(float(np.mean(durations)) / interval + 0.5))
+
+
+def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
+    """The K interval points: (points (K, n), times (K,)). Raises when an
+    interval holds no sample."""
+    tau = np.concatenate([d.tau for d in demos])
+    values = np.concatenate([d.values for d in demos])
+    bins = np.minimum((tau * k).astype(np.int64), k - 1)
+    counts = np.bincount(bins, minlength=k)
+    if (counts == 0).any():
+        empty = int(np.argmax(counts == 0))
+        raise ValueError(f"interval {empty} of {k} holds no sample of any demonstration; "
+                         f"the demonstrations have {min(len(d) for d in demos)} samples at "
+                         f"the fewest: ask for fewer intervals")
+    times = np.bincount(bins, weights=tau, minlength=k) / counts
+    points = np.stack([np.bincount(bins, weights=values[:, c], minlength=k)
+                       for c in range(values.shape[1])], axis=1) / counts[:, None]
+    return points, times
+
+
+def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
+               n_intervals: int | None = None, kernel: str = "linear") -> Generalization:
+    """Generalize demonstrations of one action into a :class:`Generalization`.
+
+    Args:
+        demos: one or more :class:`FeatureTrajectory` with the same features.
+        interval: seconds per interval: K is the mean demonstration duration
+            divided by this, rounded, at least 2 (the paper: one per second).
+        n_intervals: K itself, overriding ``interval``.
+        kernel: the radial basis function; ``"linear"`` is the paper's.
+    """
+    if isinstance(demos, FeatureTrajectory):
+        demos = [demos]
+    demos = list(demos)
+    if not demos:
+        raise ValueError("generalize needs at least one demonstration")
+    for i, demo in enumerate(demos):
+        if not isinstance(demo, FeatureTrajectory):
+            raise TypeError(f"demos[{i}] is a {type(demo).__name__}, not a FeatureTrajectory")
+        if demo.names != demos[0].names:
+            raise ValueError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
+                             f"but demos[0] has {demos[0].names}")
+    durations = [d.duration for d in demos]
+    if n_intervals is None:
+        k = n_intervals_for(durations, interval)
+    elif isinstance(n_intervals, bool) or not isinstance(n_intervals, (int, np.integer)) or n_intervals < 2:
+        raise ValueError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
+    else:
+        k = int(n_intervals)
+    points, times = interval_averages(demos, k)
+    return Generalization(points, times, float(np.mean(durations)), demos[0].names,
+                          kernel, n_demos=len(demos))

@@ -1,0 +1,76 @@
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cgda_gym import FeatureTrajectory, Generalization, generalize
+from cgda_gym.cli import main
+
+
+def write_demos(folder, shape, count, rng, prefix):
+    paths = []
+    for k in range(count):
+        n = int(rng.integers(30, 50))
+        tau = np.linspace(0, 1, n)
+        traj = FeatureTrajectory(tau * 5, np.column_stack([shape(tau), 0.5 * shape(tau)])
+                                 + rng.normal(0, 0.02, (n, 2)), ["x", "y"])
+        paths.append(str(traj.save(folder / f"{prefix}{k}.csv")))
+    return paths
+
+
+@pytest.fixture
+def files(tmp_path):
+    rng = np.random.default_rng(0)
+    return {"up": write_demos(tmp_path, lambda t: t, 4, rng, "up"),
+            "down": write_demos(tmp_path, lambda t: 1 - t, 4, rng, "down")}
+
+
+def test_generalize_writes_a_generalization_and_plot(tmp_path, files, capsys):
+    out, fig = tmp_path / "up.npz", tmp_path / "up.png"
+    assert main(["generalize", *files["up"], "-o", str(out), "--n-intervals", "4",
+                 "--plot", str(fig)]) == 0
+    gen = Generalization.load(out)
+    expected = generalize([FeatureTrajectory.load(f) for f in files["up"]], n_intervals=4)
+    np.testing.assert_allclose(gen.points, expected.points)
+    assert fig.stat().st_size > 10_000
+    assert "K=4" in capsys.readouterr().out
+
+
+def test_recognize_prints_labels_and_table(tmp_path, files, capsys):
+    main(["generalize", *files["down"][:3], "-o", str(tmp_path / "down.npz")])
+    capsys.readouterr()
+    code = main(["recognize", "--reference", "up=" + ",".join(files["up"][:3]),
+                 "--reference", f"down={tmp_path / 'down.npz'}",
+                 files["up"][3], files["down"][3]])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "up3.csv: up\n" in out and "down3.csv: down\n" in out
+    assert "down3.csv " in out and "accuracy" not in out  # no true labels on the command line
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["recognize", "--reference", "nonsense", "q.csv"], "expected NAME=FILE"),
+    (["generalize", "missing.csv", "-o", "x.npz"], "no such trajectory file"),
+])
+def test_usage_errors_are_clear(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"cgda {argv[0]}: error:") and message in err
+
+
+def test_bad_column_error_names_file(tmp_path, files, capsys):
+    code = main(["generalize", files["up"][0], "-o", str(tmp_path / "g.npz"), "--columns", "9"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "up0.csv" in err and "column index 9 out of range" in err
+
+
+def test_console_script_loo_on_real_data(xgnitive_root):
+    result = subprocess.run([sys.executable, "-m", "cgda_gym", "loo", "--dataset", str(xgnitive_root),
+                             "--sensor", "teo/rightArm", "--features", "x,y,z"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.count("accuracy: 8/8 = 100%") == 2
+    assert "summary" in result.stdout

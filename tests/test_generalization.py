@@ -1,0 +1,129 @@
+import numpy as np
+import pytest
+
+from cgda_gym import FeatureTrajectory, Generalization, generalize
+from cgda_gym.generalization import KERNELS
+
+
+def demos_of(rng, count=4, n_features=2):
+    out = []
+    for k in range(count):
+        n = int(rng.integers(30, 80))
+        times = np.cumsum(rng.uniform(0.05, 0.15, n)) + rng.uniform(0, 100)
+        values = rng.normal(size=(n, n_features)) + np.linspace(0, 3, n)[:, None]
+        out.append(FeatureTrajectory(times, values, [f"v{i}" for i in range(n_features)],
+                                     source=f"demo{k}"))
+    return out
+
+
+def plain_interval_points(demos, k):
+    """The rule written with loops: bins of rescaled time, sample at exactly
+    i/K in bin i, the last sample (tau = 1) in the last bin."""
+    sums = np.zeros((k, demos[0].n_features))
+    tsum = np.zeros(k)
+    count = np.zeros(k)
+    for demo in demos:
+        t0, t1 = demo.times[0], demo.times[-1]
+        for t, v in zip(demo.times, demo.values):
+            tau = (t - t0) / (t1 - t0)
+            i = min(int(tau * k), k - 1)
+            sums[i] += v
+            tsum[i] += tau
+            count[i] += 1
+    return sums / count[:, None], tsum / count
+
+
+def test_points_are_interval_averages_of_all_demos():
+    rng = np.random.default_rng(0)
+    demos = demos_of(rng)
+    gen = generalize(demos, n_intervals=7)
+    points, times = plain_interval_points(demos, 7)
+    np.testing.assert_allclose(gen.points, points, rtol=1e-12)
+    np.testing.assert_allclose(gen.times, times, rtol=1e-12)
+    assert gen.duration == pytest.approx(np.mean([d.duration for d in demos]))
+    assert gen.names == ("v0", "v1") and gen.n_demos == 4
+
+
+@pytest.mark.parametrize("durations, interval, expected", [
+    ([10.0, 12.0], 1.0, 11), ([10.0, 11.0], 1.0, 11), ([2.4, 2.4], 1.0, 2),
+    ([0.5, 0.5], 1.0, 2), ([27.0, 27.0], 3.0, 9), ([8.9, 8.9], 3.0, 3)])
+def test_number_of_intervals_follows_mean_duration(durations, interval, expected):
+    demos = [FeatureTrajectory(np.linspace(0, d, 200), np.linspace(0, 1, 200)) for d in durations]
+    assert len(generalize(demos, interval=interval).points) == expected
+
+
+def test_linear_rbf_interpolates_and_is_piecewise_linear_between_points():
+    rng = np.random.default_rng(1)
+    gen = generalize(demos_of(rng), n_intervals=9)
+    np.testing.assert_allclose(gen.g(gen.times), gen.points, atol=1e-10)
+    tau = np.linspace(gen.times[0], gen.times[-1], 301)
+    for d in range(gen.n_features):
+        np.testing.assert_allclose(gen.g(tau)[:, d], np.interp(tau, gen.times, gen.points[:, d]),
+                                   atol=1e-10)
+
+
+def test_linear_rbf_matches_scipy_rbf_without_polynomial():
+    from scipy.interpolate import Rbf  # scipy's legacy Rbf: phi(r) = r, no polynomial term
+    rng = np.random.default_rng(2)
+    gen = generalize(demos_of(rng, n_features=3), n_intervals=6)
+    tau = np.linspace(0, 1, 97)
+    for d in range(3):
+        rbf = Rbf(gen.times, gen.points[:, d], function="linear")
+        np.testing.assert_allclose(gen.g(tau)[:, d], rbf(tau), atol=1e-9)
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_every_kernel_interpolates_the_points(kernel):
+    gen = generalize(demos_of(np.random.default_rng(3)), n_intervals=8, kernel=kernel)
+    np.testing.assert_allclose(gen.g(gen.times), gen.points, atol=1e-8)
+
+
+def test_g_shapes_and_domain():
+    gen = generalize(demos_of(np.random.default_rng(4)), n_intervals=5)
+    assert gen.g(0.5).shape == (1, 2)
+    assert gen.g([0, 0.5, 1]).shape == (3, 2)
+    with pytest.raises(ValueError, match=r"tau must lie in \[0, 1\].*1.5"):
+        gen.g([0.2, 1.5])
+    with pytest.raises(ValueError, match="tau must lie"):
+        gen.g([np.nan])
+
+
+def test_sample_and_select():
+    gen = generalize(demos_of(np.random.default_rng(5)), n_intervals=5)
+    traj = gen.sample(11)
+    assert len(traj) == 11 and traj.duration == pytest.approx(gen.duration)
+    np.testing.assert_allclose(traj.values, gen.g(np.linspace(0, 1, 11)))
+    sub = gen.select(["v1"])
+    np.testing.assert_allclose(sub.g(np.linspace(0, 1, 13)), gen.g(np.linspace(0, 1, 13))[:, [1]])
+    with pytest.raises(ValueError, match="n >= 2"):
+        gen.sample(1)
+
+
+@pytest.mark.parametrize("kernel", ["linear", "cubic"])
+def test_save_load_round_trip(tmp_path, kernel):
+    gen = generalize(demos_of(np.random.default_rng(6)), n_intervals=6, kernel=kernel)
+    back = Generalization.load(gen.save(tmp_path / "g.npz"))
+    assert back.names == gen.names and back.kernel == kernel and back.n_demos == 4
+    assert back.duration == gen.duration
+    tau = np.linspace(0, 1, 50)
+    np.testing.assert_array_equal(back.g(tau), gen.g(tau))
+    with pytest.raises(ValueError, match="saved as .npz"):
+        gen.save(tmp_path / "g.csv")
+
+
+def test_errors():
+    rng = np.random.default_rng(7)
+    demos = demos_of(rng)
+    with pytest.raises(ValueError, match="at least one demonstration"):
+        generalize([])
+    with pytest.raises(ValueError, match="n_intervals must be an integer >= 2"):
+        generalize(demos, n_intervals=1)
+    with pytest.raises(ValueError, match="interval must be a positive"):
+        generalize(demos, interval=0)
+    with pytest.raises(ValueError, match=r"interval \d+ of 500 holds no sample"):
+        generalize(demos, n_intervals=500)
+    other = FeatureTrajectory([0, 1, 2], np.zeros((3, 2)), ["a", "b"], source="odd.csv")
+    with pytest.raises(ValueError, match=r"demos\[1\] \(odd.csv\) has features \('a', 'b'\)"):
+        generalize([demos[0], other])
+    with pytest.raises(ValueError, match="unknown kernel"):
+        generalize(demos, kernel="gaussian")

@@ -1,0 +1,122 @@
+import numpy as np
+import pytest
+
+from cgda_gym import FeatureTrajectory, TrajectoryError
+
+
+def make(n=5, dims=3, names=None):
+    rng = np.random.default_rng(0)
+    return FeatureTrajectory(np.arange(n) * 0.1 + 2.0, rng.normal(size=(n, dims)), names)
+
+
+def test_basic_properties():
+    traj = make(names=["x", "y", "z"])
+    assert len(traj) == 5 and traj.n_features == 3
+    assert traj.duration == pytest.approx(0.4)
+    np.testing.assert_allclose(traj.tau, [0, 0.25, 0.5, 0.75, 1.0])
+    assert traj.tau[-1] == 1.0 and traj.tau[0] == 0.0
+    assert traj.names == ("x", "y", "z")
+    assert make().names == ("f0", "f1", "f2")
+
+
+def test_values_are_read_only():
+    traj = make()
+    with pytest.raises(ValueError):
+        traj.values[0, 0] = 1.0
+
+
+def test_one_dimensional_values_become_one_feature():
+    traj = FeatureTrajectory([0, 1, 2], [1.0, 2.0, 3.0])
+    assert traj.values.shape == (3, 1)
+
+
+def test_select_by_name_and_index():
+    traj = make(names=["x", "y", "z"])
+    sub = traj.select(["z", 0])
+    assert sub.names == ("z", "x")
+    np.testing.assert_array_equal(sub.values, traj.values[:, [2, 0]])
+    with pytest.raises(KeyError, match="no feature named 'w'"):
+        traj.select(["w"])
+    with pytest.raises(KeyError, match="index 3 out of range"):
+        traj.select([3])
+
+
+@pytest.mark.parametrize("times, values, message", [
+    ([0.0], [[1.0]], "at least 2 samples"),
+    ([0, 1, 2], [[1.0], [2.0]], "3 times but 2 rows"),
+    ([0, 1, 1], [[1.0], [2.0], [3.0]], "sample 2: time 1.0 does not increase"),
+    ([0, 2, 1], [[1.0], [2.0], [3.0]], "sample 2: time 1.0 does not increase"),
+    ([0, 1, 2], [[1.0], [np.nan], [3.0]], "sample 1: value of feature 0 is nan"),
+    ([0, 1, 2], [[1.0, 0], [2.0, np.inf], [3.0, 0]], "sample 1: value of feature 1 is inf"),
+    ([0, np.nan, 2], [[1.0], [2.0], [3.0]], "sample 1: time is nan"),
+])
+def test_validation(times, values, message):
+    with pytest.raises(TrajectoryError, match=message):
+        FeatureTrajectory(times, values, source="demo")
+
+
+def test_wrong_number_of_names():
+    with pytest.raises(TrajectoryError, match="2 names"):
+        FeatureTrajectory([0, 1], [[1, 2, 3], [4, 5, 6]], ["a", "b"])
+    with pytest.raises(TrajectoryError, match="repeat"):
+        FeatureTrajectory([0, 1], [[1, 2], [4, 5]], ["a", "a"])
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".txt", ".npz"])
+def test_round_trip(tmp_path, suffix):
+    traj = make(n=7, names=["x", "y", "area"])
+    path = traj.save(tmp_path / f"traj{suffix}")
+    back = FeatureTrajectory.load(path)
+    np.testing.assert_array_equal(back.times, traj.times)
+    np.testing.assert_array_equal(back.values, traj.values)
+    assert back.names == traj.names
+    assert back.source == str(path)
+
+
+def test_load_whitespace_log_with_columns(tmp_path):
+    path = tmp_path / "log.csv"  # YARP-style: spaces, even though it says .csv
+    path.write_text("-1 100.0 0.5 1.5 9\n-1 100.2 0.6 1.4 9\n\n-1 100.4 0.7 1.3 9\n")
+    traj = FeatureTrajectory.load(path, time_column=1, columns=[2, 3], names=["x", "y"])
+    np.testing.assert_allclose(traj.times, [100.0, 100.2, 100.4])
+    np.testing.assert_allclose(traj.values, [[0.5, 1.5], [0.6, 1.4], [0.7, 1.3]])
+    assert traj.names == ("x", "y")
+
+
+def test_load_header_picks_time_column_and_names(tmp_path):
+    path = tmp_path / "h.csv"
+    path.write_text("x, time, y\n1, 0.0, 2\n3, 0.5, 4\n")
+    traj = FeatureTrajectory.load(path)
+    assert traj.names == ("x", "y")
+    np.testing.assert_allclose(traj.times, [0.0, 0.5])
+    assert FeatureTrajectory.load(path, columns=["y"]).names == ("y",)
+
+
+def test_load_npz_columns(tmp_path):
+    path = make(names=["x", "y", "z"]).save(tmp_path / "t.npz")
+    assert FeatureTrajectory.load(path, columns=["y"]).names == ("y",)
+    with pytest.raises(TrajectoryError, match="time_column applies to text files"):
+        FeatureTrajectory.load(path, time_column=0)
+
+
+@pytest.mark.parametrize("text, kwargs, message", [
+    ("0 1\n1 2\n2 3 4\n", {}, r"line 3: 3 fields, expected 2"),
+    ("0 1\n1 2\n2 oops\n", {}, r"line 3, column 1: 'oops' is not a number"),
+    ("0 1\n1 nan\n", {}, r"line 2: value of feature 0 is nan"),
+    ("# comment\n0 1\n\n0 2\n", {}, r"line 4: time 0.0 does not increase"),
+    ("0 1\n", {}, r"line 1|at least 2 samples"),
+    ("0 1\n1 2\n", {"columns": [5]}, r"column index 5 out of range; the file has 2 columns"),
+    ("0 1\n1 2\n", {"time_column": 7}, r"time column index 7 out of range"),
+    ("0 1\n1 2\n", {"columns": ["x"]}, r"given by name, but the file has no header"),
+    ("", {}, r"holds no data"),
+])
+def test_load_errors_name_file_and_line(tmp_path, text, kwargs, message):
+    path = tmp_path / "bad.txt"
+    path.write_text(text)
+    with pytest.raises(TrajectoryError, match=message) as info:
+        FeatureTrajectory.load(path, **kwargs)
+    assert str(path) in str(info.value)
+
+
+def test_load_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no such trajectory file"):
+        FeatureTrajectory.load(tmp_path / "nope.csv")
