@@ -10,8 +10,14 @@ paper's linear kernel phi(r) = r, the K weights w solve the K linear equations
     sum_j w_j |t_i - t_j| = p_i,    i = 1..K      (eq. 1-3, no polynomial term)
 
 and f(tau) = sum_j w_j |tau - t_j|. Between the first and the last point this is
-exactly the piecewise-linear interpolation of the points; before the first and
-after the last it extrapolates linearly.
+exactly the piecewise-linear interpolation of the points.
+
+Outside that range (tau below the first interval's mean time, about 1 / 2K,
+or above the last's) the paper's formula extrapolates with slopes -sum(w) and
++sum(w), which have nothing to do with the data: on a constant feature it
+leaves the constant by as much as the data's own range at tau = 0 and 1. By
+default (``extrapolation="clamp"``) f holds the first and last points there
+instead; ``extrapolation="rbf"`` evaluates the paper's formula everywhere.
 """
 
 from __future__ import annotations
@@ -31,6 +37,9 @@ __all__ = ["Generalization", "generalize", "KERNELS"]
 #: scipy's polyharmonic kernels (``scipy.interpolate.RBFInterpolator``, with the
 #: low-degree polynomial those kernels need).
 KERNELS = ("linear", "cubic", "quintic", "thin_plate_spline")
+#: What f does before the first point and after the last: hold them, or
+#: evaluate the radial basis functions there too.
+EXTRAPOLATIONS = ("clamp", "rbf")
 
 
 class Generalization:
@@ -46,10 +55,11 @@ class Generalization:
         names: the n feature names.
         kernel: one of :data:`KERNELS`.
         n_demos: how many demonstrations were averaged (information only).
+        extrapolation: one of :data:`EXTRAPOLATIONS` (see the module docstring).
     """
 
     def __init__(self, points, times, duration: float, names: Sequence[str],
-                 kernel: str = "linear", n_demos: int = 0):
+                 kernel: str = "linear", n_demos: int = 0, extrapolation: str = "clamp"):
         points = np.array(points, dtype=np.float64)
         times = np.array(times, dtype=np.float64)
         if points.ndim != 2 or times.shape != (len(points),) or len(points) < 2:
@@ -63,6 +73,8 @@ class Generalization:
             raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
         if kernel not in KERNELS:
             raise ValueError(f"unknown kernel {kernel!r}; choose one of {KERNELS}")
+        if extrapolation not in EXTRAPOLATIONS:
+            raise ValueError(f"unknown extrapolation {extrapolation!r}; choose one of {EXTRAPOLATIONS}")
         names = tuple(str(n) for n in names)
         if len(names) != points.shape[1]:
             raise ValueError(f"{len(names)} names {names} for {points.shape[1]} features")
@@ -74,6 +86,7 @@ class Generalization:
         self.names = names
         self.kernel = kernel
         self.n_demos = int(n_demos)
+        self.extrapolation = extrapolation
         if kernel == "linear":
             phi = np.abs(times[:, None] - times[None, :])
             self._weights = np.linalg.solve(phi, points)
@@ -85,7 +98,7 @@ class Generalization:
 
     def __repr__(self) -> str:
         return (f"Generalization(K={len(self.points)}, duration={self.duration:.3g} s, "
-                f"names={self.names}, kernel={self.kernel!r})")
+                f"names={self.names}, kernel={self.kernel!r}, extrapolation={self.extrapolation!r})")
 
     @property
     def n_features(self) -> int:
@@ -100,6 +113,8 @@ class Generalization:
         if not np.isfinite(tau).all() or (tau < 0).any() or (tau > 1).any():
             bad = tau[~(np.isfinite(tau) & (tau >= 0) & (tau <= 1))][0]
             raise ValueError(f"tau must lie in [0, 1] (rescaled time), got {bad}")
+        if self.extrapolation == "clamp":
+            tau = np.clip(tau, self.times[0], self.times[-1])
         if self._rbf is not None:
             return self._rbf(tau[:, None])
         return np.abs(tau[:, None] - self.times[None, :]) @ self._weights
@@ -117,7 +132,8 @@ class Generalization:
         """The generalization of a subset of features, by name or index."""
         idx = feature_indices(self.names, features, "generalization")
         return Generalization(self.points[:, idx], self.times, self.duration,
-                              [self.names[i] for i in idx], self.kernel, self.n_demos)
+                              [self.names[i] for i in idx], self.kernel, self.n_demos,
+                              self.extrapolation)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the points and metadata to ``.npz``; :meth:`load` refits."""
@@ -126,7 +142,8 @@ class Generalization:
             raise ValueError(f"{path}: a generalization is saved as .npz")
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savez(path, points=self.points, times=self.times, duration=self.duration,
-                 names=np.array(self.names), kernel=self.kernel, n_demos=self.n_demos)
+                 names=np.array(self.names), kernel=self.kernel, n_demos=self.n_demos,
+                 extrapolation=self.extrapolation)
         return path
 
     @classmethod
@@ -140,7 +157,8 @@ class Generalization:
                 raise ValueError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
             return cls(f["points"], f["times"], float(f["duration"]),
                        [str(n) for n in f["names"]], str(f["kernel"]),
-                       int(f["n_demos"]) if "n_demos" in f.files else 0)
+                       int(f["n_demos"]) if "n_demos" in f.files else 0,
+                       str(f["extrapolation"]) if "extrapolation" in f.files else "clamp")
 
 
 def n_intervals_for(durations: Sequence[float], interval: float) -> int:
@@ -170,7 +188,8 @@ def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
 
 
 def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
-               n_intervals: int | None = None, kernel: str = "linear") -> Generalization:
+               n_intervals: int | None = None, kernel: str = "linear",
+               extrapolation: str = "clamp") -> Generalization:
     """Generalize demonstrations of one action into a :class:`Generalization`.
 
     Args:
@@ -179,6 +198,8 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
             divided by this, rounded, at least 2 (the paper: one per second).
         n_intervals: K itself, overriding ``interval``.
         kernel: the radial basis function; ``"linear"`` is the paper's.
+        extrapolation: ``"clamp"`` holds the first and last points before and
+            after them; ``"rbf"`` is the paper's formula everywhere.
     """
     if isinstance(demos, FeatureTrajectory):
         demos = [demos]
@@ -200,4 +221,4 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
         k = int(n_intervals)
     points, times = interval_averages(demos, k)
     return Generalization(points, times, float(np.mean(durations)), demos[0].names,
-                          kernel, n_demos=len(demos))
+                          kernel, n_demos=len(demos), extrapolation=extrapolation)

@@ -65,11 +65,26 @@ def test_linear_rbf_interpolates_and_is_piecewise_linear_between_points():
 def test_linear_rbf_matches_scipy_rbf_without_polynomial():
     from scipy.interpolate import Rbf  # scipy's legacy Rbf: phi(r) = r, no polynomial term
     rng = np.random.default_rng(2)
-    gen = generalize(demos_of(rng, n_features=3), n_intervals=6)
+    gen = generalize(demos_of(rng, n_features=3), n_intervals=6, extrapolation="rbf")
     tau = np.linspace(0, 1, 97)
     for d in range(3):
         rbf = Rbf(gen.times, gen.points[:, d], function="linear")
         np.testing.assert_allclose(gen.g(tau)[:, d], rbf(tau), atol=1e-9)
+
+
+def test_clamp_holds_the_end_points_where_the_rbf_runs_away():
+    """A constant feature: the paper's formula leaves the constant before the
+    first and after the last point; the default holds the end points."""
+    demos = [FeatureTrajectory(np.linspace(0, 5, 60), np.full(60, 0.475)) for _ in range(3)]
+    clamped = generalize(demos, n_intervals=6)
+    literal = generalize(demos, n_intervals=6, extrapolation="rbf")
+    tau = np.linspace(0, 1, 101)
+    np.testing.assert_allclose(clamped.g(tau), 0.475, atol=1e-12)
+    assert np.abs(literal.g([0.0, 1.0]) - 0.475).min() > 0.01
+    inside = tau[(tau >= clamped.times[0]) & (tau <= clamped.times[-1])]
+    np.testing.assert_allclose(literal.g(inside), clamped.g(inside), atol=1e-12)
+    with pytest.raises(ValueError, match="unknown extrapolation"):
+        generalize(demos, extrapolation="mirror")
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
@@ -101,9 +116,11 @@ def test_sample_and_select():
 
 @pytest.mark.parametrize("kernel", ["linear", "cubic"])
 def test_save_load_round_trip(tmp_path, kernel):
-    gen = generalize(demos_of(np.random.default_rng(6)), n_intervals=6, kernel=kernel)
+    gen = generalize(demos_of(np.random.default_rng(6)), n_intervals=6, kernel=kernel,
+                     extrapolation="rbf")
     back = Generalization.load(gen.save(tmp_path / "g.npz"))
     assert back.names == gen.names and back.kernel == kernel and back.n_demos == 4
+    assert back.extrapolation == "rbf"
     assert back.duration == gen.duration
     tau = np.linspace(0, 1, 50)
     np.testing.assert_array_equal(back.g(tau), gen.g(tau))

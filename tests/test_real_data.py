@@ -68,5 +68,5 @@ def test_standardizing_all_arm_columns_helps(arm):
     the raw score; standardizing with training statistics fixes it."""
     raw = leave_one_out(arm, interval=XGNITIVE_INTERVALS)
     scaled = leave_one_out(arm, scale=True, interval=XGNITIVE_INTERVALS)
-    assert raw.accuracy == 6 / 8
+    assert raw.accuracy == 7 / 8
     assert scaled.accuracy == 1.0
