@@ -3,6 +3,8 @@
     cgda generalize FILES... -o OUT.npz [--plot FIG.png]
     cgda recognize --reference NAME=FILE[,FILE...] ... QUERY...
     cgda loo [--dataset DIR]          leave-one-out on the real xgnitive demos
+    cgda demos --action wax -n 7 --seed 0 -o DIR
+    cgda demo-recognition --seeds 0 1 2   the paper's Tables II and III
 """
 
 from __future__ import annotations
@@ -124,6 +126,64 @@ def cmd_loo(args) -> int:
     return 0
 
 
+def _resolution(text: str) -> tuple[int, int]:
+    width, sep, height = text.lower().partition("x")
+    if not sep or not width.isdigit() or not height.isdigit():
+        raise argparse.ArgumentTypeError(f"resolution {text!r}: expected WIDTHxHEIGHT, e.g. 160x120")
+    return int(width), int(height)
+
+
+def _camera_kwargs(args) -> dict:
+    from .camera import KinectNoise
+    width, height = args.resolution
+    return {"width": width, "height": height, "backend": args.backend,
+            "noise": KinectNoise() if args.noise else None}
+
+
+def _add_camera_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("camera")
+    g.add_argument("--backend", default="raycast", choices=("raycast", "opengl"))
+    g.add_argument("--resolution", type=_resolution, default=(160, 120), help="WIDTHxHEIGHT (default 160x120)")
+    g.add_argument("--noise", action="store_true", help="Kinect-like depth noise")
+
+
+def cmd_demos(args) -> int:
+    from .demos import record_demos
+    from .generalization import generalize
+    from .plotting import plot_generalization
+
+    out = Path(args.output)
+    demos = record_demos(args.action, args.n, args.seed, **_camera_kwargs(args))
+    for demo in demos:
+        path = demo.save(out / f"{demo.source}.csv")
+        print(f"{path}: {len(demo)} frames over {demo.duration:.2f} s")
+    figure = out / f"{args.action}.png"
+    plot_generalization(generalize(demos), demos, figure,
+                        title=f"{args.action}: {args.n} demonstrations (seed {args.seed})")
+    print(f"plot -> {figure}")
+    return 0
+
+
+def cmd_demo_recognition(args) -> int:
+    import numpy as np
+
+    from .demos import paper_recognition
+
+    summary = []
+    for seed in args.seeds:
+        for scale in (False, True):
+            tables = paper_recognition(seed, n=args.n, scale=scale, **_camera_kwargs(args))
+            for table in tables:
+                print(table.format(), end="\n\n")
+                summary.append((table.title.split(",")[0], "standardized" if scale else "raw",
+                                seed, int(table.correct.sum()), len(table.rows),
+                                float(np.min(table.margins))))
+    print("summary (recognized / actions, smallest margin = second-best D / best D):")
+    for name, scaling, seed, right, total, margin in summary:
+        print(f"  {name:<24} {scaling:<13} seed {seed}: {right}/{total}, margin {margin:.2f}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="cgda", description="Continuous Goal-Directed Actions")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -154,6 +214,21 @@ def build_parser() -> argparse.ArgumentParser:
                    "README's three set-ups)")
     p.add_argument("--features", help="with --sensor: comma-separated feature names")
     p.set_defaults(run=cmd_loo)
+
+    p = sub.add_parser("demos", help="record scripted demonstrations of an action in simulation")
+    p.add_argument("--action", required=True, help="move, rotate, wax or paint")
+    p.add_argument("-n", type=int, default=7, help="repetitions (default 7)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("-o", "--output", required=True, help="folder for the CSV files and the plot")
+    _add_camera_options(p)
+    p.set_defaults(run=cmd_demos)
+
+    p = sub.add_parser("demo-recognition", help="the paper's recognition experiment (Tables II, III) "
+                       "on scripted demonstrations")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("-n", type=int, default=7, help="repetitions per action; the last is the query")
+    _add_camera_options(p)
+    p.set_defaults(run=cmd_demo_recognition)
     return parser
 
 

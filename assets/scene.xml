@@ -1,0 +1,129 @@
+<!--
+  cgda-gym scene: the TEO-like upper body (teo_arm.xml) behind a table, holding the tracked
+  object, watched by a Kinect-like camera from the far side of the table.
+
+  Names code relies on:
+    cameras   kinect (the observing sensor, fovy 43 deg = Kinect v1 vertical field of view; use a
+              4:3 image, e.g. 640x480, for its 57 deg horizontal field), overview (for videos)
+    bodies    object (free joint object_free, box geom object_geom), table (geom table_top)
+    equality  grasp: weld of object to hand, active by default (deactivate to release)
+    keyframe  home: arm bent, object in the hand over the middle of the table, in view of kinect
+
+  The weld's relpose is the grasp: object centre 0.036 m from the hand frame along the palm normal
+  (resting on the palm, 0.021 m out from the `grip` site) and 0.06 m along the hand; its 0.12 m
+  edge lies across the palm, its 0.08 m edge along the fingers and its 0.04 m thickness along the
+  palm normal. The object's body pose below is that same grasp at qpos0 (arm hanging), so a reset
+  to qpos0 also satisfies the weld; use the `home` keyframe to start a task.
+
+  Contacts: the robot collides with the table and with its own trunk; the grasped object does not
+  collide with the hand, wrist or forearm that hold it. All angles are in radians.
+-->
+<mujoco model="cgda_scene">
+  <include file="teo_arm.xml"/>
+
+  <compiler angle="radian"/>
+
+  <statistic center="0.4 0 0.9" extent="1.6"/>
+
+  <visual>
+    <headlight diffuse="0.5 0.5 0.5" ambient="0.25 0.25 0.25" specular="0 0 0"/>
+    <rgba haze="0.15 0.25 0.35 1"/>
+    <global azimuth="150" elevation="-20" offwidth="1280" offheight="960"/>
+    <quality shadowsize="4096"/>
+  </visual>
+
+  <default>
+    <default class="furniture">
+      <geom group="0" material="wood"/>
+    </default>
+    <default class="prop">
+      <geom group="2" contype="0" conaffinity="0" material="kinect_black"/>
+    </default>
+  </default>
+
+  <asset>
+    <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072"/>
+    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3"
+             markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.2"/>
+    <material name="wood" rgba="0.62 0.45 0.3 1" specular="0.1" shininess="0.2"/>
+    <material name="table_top" rgba="0.82 0.78 0.7 1" specular="0.1" shininess="0.2"/>
+    <material name="kinect_black" rgba="0.08 0.08 0.08 1" specular="0.4"/>
+    <material name="object_green" rgba="0.05 0.8 0.1 1" specular="0.2" shininess="0.3"/>
+  </asset>
+
+  <worldbody>
+    <light name="key" directional="true" pos="1 -1 3" dir="-0.3 0.3 -1" diffuse="0.6 0.6 0.6"
+           specular="0.2 0.2 0.2" castshadow="true"/>
+    <light name="fill" directional="true" pos="2 1 2" dir="-0.7 -0.3 -0.6" diffuse="0.3 0.3 0.3"
+           specular="0 0 0" castshadow="false"/>
+    <geom name="floor" size="0 0 0.05" type="plane" material="groundplane"/>
+
+    <!-- Table in front of the robot, top surface at 0.75 m. -->
+    <body name="table" pos="0.6 0 0" childclass="furniture">
+      <geom name="table_top" type="box" size="0.35 0.55 0.02" pos="0 0 0.73" material="table_top"/>
+      <geom name="table_leg_fl" type="box" size="0.025 0.025 0.355" pos="0.3 0.5 0.355"/>
+      <geom name="table_leg_fr" type="box" size="0.025 0.025 0.355" pos="0.3 -0.5 0.355"/>
+      <geom name="table_leg_bl" type="box" size="0.025 0.025 0.355" pos="-0.3 0.5 0.355"/>
+      <geom name="table_leg_br" type="box" size="0.025 0.025 0.355" pos="-0.3 -0.5 0.355"/>
+    </body>
+
+    <!-- Kinect on a tripod on the far side of the table, facing the robot. -->
+    <body name="kinect_mount" pos="1.8 -0.2 1.4" childclass="prop">
+      <geom name="tripod_pole" type="cylinder" size="0.015 0.69" pos="0.05 0 -0.7"/>
+      <geom name="tripod_foot" type="cylinder" size="0.15 0.01" pos="0.05 0 -1.39"/>
+      <geom name="kinect_body" type="box" size="0.03 0.14 0.025" pos="0.04 0 0"/>
+      <geom name="kinect_stand" type="box" size="0.02 0.03 0.02" pos="0.05 0 -0.04"/>
+      <!-- Looks at (0.3, -0.2, 1.1): 1.5 m in front of the robot's chest, tilted down by 11 deg. -->
+      <camera name="kinect" xyaxes="0 1 0 -0.1961 0 0.9806" fovy="43"/>
+    </body>
+
+    <!-- Front-right view of robot, table and Kinect, looking at (0.85, -0.1, 1.0). -->
+    <camera name="overview" pos="1.45 -2.3 1.85" xyaxes="0.9648 0.2631 0 -0.0919 0.337 0.937" fovy="45"/>
+
+    <!-- The tracked object: a 0.12 x 0.08 x 0.04 m box of 0.2 kg. -->
+    <body name="object" pos="0.036 -0.24 0.585" quat="0.5 0.5 0.5 0.5">
+      <joint name="object_free" type="free"/>
+      <geom name="object_geom" type="box" size="0.06 0.04 0.02" mass="0.2" material="object_green"
+            condim="4" friction="1 0.01 0.001"/>
+    </body>
+
+    <!-- The canvas PAINT acts on: a 0.16 x 0.12 x 0.008 m board lying on the table, its top
+         covered by 8 x 6 paint tiles of 2 x 2 cm (geoms tile0 ... tile47, no material: painting
+         sets their rgba from object green to paint blue). Static: it does not move. -->
+    <body name="canvas" pos="0.46 -0.32 0.754">
+      <geom name="canvas_board" type="box" size="0.08 0.06 0.004" rgba="0.05 0.8 0.1 1"/>
+      <replicate count="8" offset="0.02 0 0">
+        <replicate count="6" offset="0 0.02 0">
+          <geom name="tile" type="box" size="0.01 0.01 0.0005" pos="-0.07 -0.05 0.0045"
+                rgba="0.05 0.8 0.1 1" contype="0" conaffinity="0"/>
+        </replicate>
+      </replicate>
+    </body>
+  </worldbody>
+
+  <contact>
+    <!-- The grasped object rests in the hand: no contacts between it and the hand or wrist. -->
+    <exclude body1="hand" body2="object"/>
+    <exclude body1="wrist" body2="object"/>
+    <exclude body1="forearm" body2="object"/>
+  </contact>
+
+  <equality>
+    <weld name="grasp" body1="hand" body2="object" relpose="0.036 0 -0.06 0.5 0.5 0.5 0.5"
+          solref="0.005 1"/>
+  </equality>
+
+  <keyframe>
+    <!-- Arm bent, palm up and tilted towards the Kinect, object 0.32 m above the table at
+         (0.419, -0.249, 1.071). qpos: the six arm joints, then object_free (position, quaternion)
+         at the grasp pose of the `grasp` weld for this arm pose. From here the object can follow
+         a 0.30 m circle centred on this point in the y-z, x-y or x-z plane, or move 0.30 m to the
+         robot's right (-y) or up, with the wrist held still and no collision; forward (+x) the
+         arm reaches only about 0.23 m. wrist_yaw turns the object by +-90 deg about the forearm. -->
+    <key name="home"
+         qpos="0.22 0.19 0.11 1.7 0 -0.7
+               0.419234 -0.249492 1.071365 0.681513 0.049569 0.202989 0.701341"
+         ctrl="0.22 0.19 0.11 1.7 0 -0.7"/>
+  </keyframe>
+</mujoco>

@@ -1,0 +1,221 @@
+"""Object features from the camera's images, and the same features from the
+simulator's state (for measuring the sensor's error).
+
+The features, by name (:data:`FEATURES`; units in :data:`UNITS`):
+
+* ``x``, ``y``, ``z``: the 3-D centroid of the object's visible surface, world
+  frame, metres (from its pixels back-projected with their depths);
+* ``area``: the visible area in pixels of a 640 x 480 Kinect image (the
+  paper's vision library counted pixels), whatever the simulated resolution;
+* ``hue`` (degrees, 0 to 360), ``saturation``, ``value`` (0 to 1): the HSV of
+  the mean surface colour of the object's pixels (albedo, not lit shading:
+  an ideally white-balanced colour camera);
+* ``angle``: the main axis of the object's image region (second moments),
+  degrees counter-clockwise from the image's x axis. A :class:`ObjectSensor`
+  unwraps it from frame to frame, so a continuous rotation never jumps at
+  +-90 degrees; the first frame is in (-90, 90].
+
+:func:`region_features` is the one kernel for both paths: the sensor gives it
+pixels (weight 1 each); :meth:`ObjectSensor.true_features` gives it a dense
+sampling of the object's visible surface from its geometry, each sample
+weighted by the image area it would cover, so sensor error is measured
+against the same definitions.
+"""
+
+from __future__ import annotations
+
+import colorsys
+import math
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from .camera import DepthCamera, Frame, Intrinsics
+
+__all__ = ["FEATURES", "UNITS", "ObjectSensor", "region_features", "body_geoms"]
+
+FEATURES = ("x", "y", "z", "area", "hue", "saturation", "value", "angle")
+UNITS = {"x": "m", "y": "m", "z": "m", "area": "px (640x480)", "hue": "deg",
+         "saturation": "1", "value": "1", "angle": "deg"}
+KINECT_PIXELS = 640 * 480
+#: Fewer object pixels than this and the object counts as not visible.
+MIN_PIXELS = 3
+#: Spacing of the surface samples of the ground truth, metres.
+SURFACE_SPACING = 0.002
+
+
+def region_features(points: np.ndarray, u: np.ndarray, v: np.ndarray, rgb: np.ndarray,
+                    weights: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    """All of :data:`FEATURES` for one image region.
+
+    Args:
+        points: (k, 3) world points of the region's surface.
+        u, v: (k,) their image coordinates (column, row; continuous).
+        rgb: (k, 3) surface colours in [0, 1].
+        weights: (k,) image area each stands for, in pixels.
+        intrinsics: of the image the area is counted in.
+    """
+    total = weights.sum()
+    p = weights / total
+    centroid = p @ points
+    area = total * KINECT_PIXELS / (intrinsics.width * intrinsics.height)
+    hue, sat, val = colorsys.rgb_to_hsv(*np.clip(p @ rgb, 0.0, 1.0))
+    # main axis: image y pointing up, so angles are counter-clockwise
+    du = u - p @ u
+    dv = -(v - p @ v)
+    mu20, mu02, mu11 = p @ (du * du), p @ (dv * dv), p @ (du * dv)
+    angle = 0.5 * math.degrees(math.atan2(2 * mu11, mu20 - mu02))
+    if angle <= -90.0:
+        angle += 180.0
+    return np.array([centroid[0], centroid[1], centroid[2], area, hue * 360.0, sat, val, angle])
+
+
+def body_geoms(model: mujoco.MjModel, body: str) -> np.ndarray:
+    """Ids of the geoms of ``body`` and of the bodies below it."""
+    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+    if root < 0:
+        raise ValueError(f"no body named {body!r} in the model")
+    bodies = {root}
+    for b in range(root + 1, model.nbody):  # children come after their parent
+        if model.body_parentid[b] in bodies:
+            bodies.add(b)
+    return np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies], dtype=np.int32)
+
+
+def geom_colours(model: mujoco.MjModel) -> np.ndarray:
+    """(ngeom, 3) the colour each geom shows: its material's, else its own rgba."""
+    colours = model.geom_rgba[:, :3].copy()
+    has_mat = model.geom_matid >= 0
+    colours[has_mat] = model.mat_rgba[model.geom_matid[has_mat], :3]
+    return colours
+
+
+class ObjectSensor:
+    """Tracks one object's features through a :class:`DepthCamera`.
+
+    Args:
+        camera: the camera.
+        body: the object's body name; its geoms (and those of bodies below it)
+            are the object.
+        features: names from :data:`FEATURES`, in the order wanted.
+
+    :meth:`observe` returns ``(values, visible)``. While the object is out of
+    view or hidden (fewer than :data:`MIN_PIXELS` pixels), ``values`` repeats
+    the last values seen (zeros before the first sighting) and ``visible`` is
+    False: never NaN, never an exception.
+    """
+
+    def __init__(self, camera: DepthCamera, body: str = "object",
+                 features: Sequence[str] = FEATURES):
+        unknown = [f for f in features if f not in FEATURES]
+        if unknown or not features:
+            raise ValueError(f"unknown features {unknown}; choose from {FEATURES}")
+        self.camera = camera
+        self.model = camera.model
+        self.features = tuple(features)
+        self._index = np.array([FEATURES.index(f) for f in features])
+        self.geoms = body_geoms(self.model, body)
+        self._is_object = np.zeros(self.model.ngeom + 1, dtype=bool)  # index -1: nothing
+        self._is_object[self.geoms] = True
+        self._surface = [_box_surface(self.model, g) for g in self.geoms]
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the last sighting (call at the start of every episode)."""
+        self._last = np.zeros(len(FEATURES))
+        self._last_angle = None
+
+    # --------------------------------------------------------------- sensor
+    def observe(self, data: mujoco.MjData) -> tuple[np.ndarray, bool]:
+        """Capture a frame and extract the features from its pixels."""
+        return self.extract(self.camera.capture(data, self.geoms))
+
+    def extract(self, frame: Frame) -> tuple[np.ndarray, bool]:
+        mask = self._is_object[frame.segmentation] & (frame.depth > 0)
+        rows, cols = np.nonzero(mask)
+        if len(rows) < MIN_PIXELS:
+            return self._last[self._index].copy(), False
+        rows = rows + frame.origin[0]
+        cols = cols + frame.origin[1]
+        points = frame.to_world(rows, cols, frame.depth[mask])
+        rgb = geom_colours(self.model)[frame.segmentation[mask]]
+        values = region_features(points, cols + 0.5, rows + 0.5, rgb,
+                                 np.ones(len(rows)), frame.intrinsics)
+        return self._remember(values), True
+
+    # --------------------------------------------------------- ground truth
+    def true_features(self, data: mujoco.MjData) -> tuple[np.ndarray, bool]:
+        """The same features computed from the simulator's state: the object's
+        surface sampled every :data:`SURFACE_SPACING` metres, kept where it faces
+        the camera, lies in the image and is not hidden (one ray per sample),
+        each sample weighted by the image area it covers. Does not touch the
+        sensor's memory."""
+        intr = self.camera.intrinsics
+        pos, mat = self.camera.pose(data)
+        colours = geom_colours(self.model)
+        pts, nrm, area, rgb = [], [], [], []
+        for g, (local, normals, dA) in zip(self.geoms, self._surface):
+            rot = data.geom_xmat[g].reshape(3, 3)
+            pts.append(data.geom_xpos[g] + local @ rot.T)
+            nrm.append(normals @ rot.T)
+            area.append(dA)
+            rgb.append(np.broadcast_to(colours[g], (len(dA), 3)))
+        pts, nrm, area, rgb = (np.concatenate(a) for a in (pts, nrm, area, rgb))
+        owner = np.repeat(self.geoms, [len(s[2]) for s in self._surface])
+        to_cam = pos - pts
+        r = np.linalg.norm(to_cam, axis=1)
+        cos_surface = np.einsum("ij,ij->i", nrm, to_cam) / r
+        cam = (pts - pos) @ mat
+        depth = -cam[:, 2]
+        keep = (cos_surface > 1e-9) & (depth > 1e-6)
+        u, v, _ = intr.project(np.where(keep[:, None], cam, [0.0, 0.0, -1.0]))
+        keep &= (u >= 0) & (u < intr.width) & (v >= 0) & (v < intr.height)
+        idx = np.nonzero(keep)[0]
+        if len(idx):
+            vec = (pts[idx] - pos).ravel()
+            hit = np.empty(len(idx), dtype=np.int32)
+            dist = np.empty(len(idx))
+            mujoco.mj_multiRay(self.model, data, pos, vec, np.array(self.camera._groups), 1, -1,
+                               hit, dist, None, len(idx), mujoco.mjMAXVAL)
+            seen = (hit == owner[idx]) & (np.abs(dist - 1.0) < 1e-4)
+            idx = idx[seen]
+        weights = area[idx] * cos_surface[idx] * intr.fx * intr.fy * r[idx] / depth[idx] ** 3
+        if weights.sum() < MIN_PIXELS:
+            return np.zeros(len(self.features)), False
+        values = region_features(pts[idx], u[idx], v[idx], rgb[idx], weights, intr)
+        return values[self._index], True
+
+    def _remember(self, values: np.ndarray) -> np.ndarray:
+        if self._last_angle is not None:
+            values[7] += 180.0 * round((self._last_angle - values[7]) / 180.0)
+        self._last_angle = values[7]
+        self._last = values
+        return values[self._index].copy()
+
+
+def _box_surface(model: mujoco.MjModel, geom: int):
+    """Surface samples of a box geom in its own frame: points (s, 3), outward
+    normals (s, 3) and the area each stands for (s,)."""
+    if model.geom_type[geom] != mujoco.mjtGeom.mjGEOM_BOX:
+        raise NotImplementedError(f"ground-truth features support box geoms; geom {geom} "
+                                  f"({model.geom(geom).name!r}) is of type {model.geom_type[geom]}")
+    half = model.geom_size[geom]
+    points, normals, areas = [], [], []
+    for axis in range(3):
+        a, b = [i for i in range(3) if i != axis]
+        na = max(1, math.ceil(2 * half[a] / SURFACE_SPACING))
+        nb = max(1, math.ceil(2 * half[b] / SURFACE_SPACING))
+        sa = (np.arange(na) + 0.5) / na * 2 * half[a] - half[a]
+        sb = (np.arange(nb) + 0.5) / nb * 2 * half[b] - half[b]
+        ga, gb = (g.ravel() for g in np.meshgrid(sa, sb, indexing="ij"))
+        dA = (2 * half[a] / na) * (2 * half[b] / nb)
+        for sign in (-1.0, 1.0):
+            p = np.empty((len(ga), 3))
+            p[:, a], p[:, b], p[:, axis] = ga, gb, sign * half[axis]
+            n = np.zeros((len(ga), 3))
+            n[:, axis] = sign
+            points.append(p)
+            normals.append(n)
+            areas.append(np.full(len(ga), dA))
+    return np.concatenate(points), np.concatenate(normals), np.concatenate(areas)

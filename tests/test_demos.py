@@ -1,0 +1,104 @@
+import numpy as np
+import pytest
+
+from cgda_gym import FeatureTrajectory
+from cgda_gym.cli import main
+from cgda_gym.demos import ACTIONS, Demonstrator, HumanVariability, paper_recognition, record_demos
+from cgda_gym.features import FEATURES
+
+IDX = {name: i for i, name in enumerate(FEATURES)}
+
+
+@pytest.fixture(scope="module")
+def demos():
+    return {a: record_demos(a, 3, seed=0) for a in ACTIONS}
+
+
+def test_recorded_at_30_hz_with_all_features(demos):
+    for action, trajs in demos.items():
+        for t in trajs:
+            assert t.names == FEATURES
+            assert 4.0 <= t.duration <= 8.0
+            np.testing.assert_allclose(np.diff(t.times)[:-1], 1 / 30)
+            assert np.isfinite(t.values).all()
+
+
+def test_same_seed_same_demos_other_seed_other_demos(demos):
+    again = record_demos("wax", 3, seed=0)
+    for a, b in zip(again, demos["wax"]):
+        np.testing.assert_array_equal(a.values, b.values)
+        np.testing.assert_array_equal(a.times, b.times)
+    other = record_demos("wax", 1, seed=1)[0]
+    assert other.duration != demos["wax"][0].duration
+    # repetitions differ from one another (duration, speed, amplitude, start)
+    assert len({round(t.duration, 6) for t in demos["wax"]}) == 3
+
+
+def displacement(traj):
+    xyz = traj.values[:, :3]
+    return xyz[-1] - xyz[0], xyz
+
+
+def test_move_goes_30_cm_in_a_straight_line(demos):
+    for t in demos["move"]:
+        d, xyz = displacement(t)
+        assert 0.26 < np.linalg.norm(d) < 0.34
+        direction = d / np.linalg.norm(d)
+        off_line = np.linalg.norm(np.cross(xyz - xyz[0], direction), axis=1)
+        assert off_line.max() < 0.015
+        assert abs(t.values[-1, IDX["angle"]] - t.values[0, IDX["angle"]]) < 15
+
+
+def test_rotate_turns_the_image_region_by_90_degrees_in_place(demos):
+    for t in demos["rotate"]:
+        turn = abs(t.values[-1, IDX["angle"]] - t.values[0, IDX["angle"]])
+        assert 70 < turn < 110
+        d, xyz = displacement(t)
+        assert np.linalg.norm(xyz - xyz[0], axis=1).max() < 0.03
+        assert np.abs(np.diff(t.values[:, IDX["angle"]])).max() < 10  # no wrap-around jumps
+
+
+def test_wax_circles_30_cm_back_to_the_start(demos):
+    for t in demos["wax"]:
+        d, xyz = displacement(t)
+        assert np.linalg.norm(d) < 0.03
+        extent = xyz.max(axis=0) - xyz.min(axis=0)
+        assert 0.25 < extent[1] < 0.35 and 0.25 < extent[2] < 0.35  # the y-z plane
+        assert extent[0] < 0.03
+
+
+def test_paint_changes_colour_not_position(demos):
+    for t in demos["paint"]:
+        _, xyz = displacement(t)
+        assert np.ptp(xyz, axis=0).max() < 0.005
+        hue = t.values[:, IDX["hue"]]
+        assert hue[0] < 130 and hue[-1] > 200  # green towards the blue paint
+        assert (np.diff(hue) > -1e-9).all()  # paint only accumulates
+
+
+def test_variability_can_be_switched_off():
+    still = HumanVariability(duration=(5.0, 5.0), amplitude=0.0, start_offset=0.0, warp=(1, 1), tremor=0.0)
+    a, b = record_demos("move", 2, seed=3, variability=still)
+    np.testing.assert_allclose(a.values, b.values)
+
+
+def test_unknown_action():
+    with pytest.raises(ValueError, match="unknown action 'dance'"):
+        Demonstrator("dance")
+
+
+def test_paper_recognition_tables():
+    table2, table3 = paper_recognition(seed=0, n=4, scale=True)
+    assert table2.columns == list(ACTIONS) and table3.scores.shape == (4, 4)
+    assert table3.accuracy == 1.0 and table2.accuracy == 1.0
+    assert (table3.margins > 1.2).all()
+
+
+def test_cli_writes_demos_that_load_back(tmp_path, capsys):
+    assert main(["demos", "--action", "rotate", "-n", "2", "--seed", "0", "-o", str(tmp_path)]) == 0
+    files = sorted(tmp_path.glob("rotate-*.csv"))
+    assert [f.name for f in files] == ["rotate-1.csv", "rotate-2.csv"]
+    back = FeatureTrajectory.load(files[0])
+    assert back.names == FEATURES
+    np.testing.assert_allclose(back.values, record_demos("rotate", 1, seed=0)[0].values)
+    assert (tmp_path / "rotate.png").stat().st_size > 10_000
