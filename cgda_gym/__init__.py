@@ -5,9 +5,14 @@ actions by their dynamic-time-warping discrepancy D, and (in later releases)
 execute them on a simulated robot through the ``CGDA-v0`` Gymnasium
 environment.
 
-Importing the package is cheap: the compiled DTW kernels (numba) load on the
-first discrepancy, plotting (matplotlib) on the first plot.
+Importing the package registers the environments (``CGDA-v0`` and the
+aliases ``CGDA-Move-v0``, ``CGDA-Rotate-v0``, ``CGDA-Wax-v0``, ``CGDA-Paint-v0``)
+and stays cheap: MuJoCo loads with the first environment, the compiled DTW
+kernels (numba) with the first discrepancy, matplotlib with the first plot.
 """
+
+from gymnasium.envs.registration import register as _register
+from gymnasium.envs.registration import registry as _registry
 
 from .dtw import discrepancy, discrepancy_batch, dtw_cost
 from .generalization import Generalization, generalize
@@ -15,6 +20,13 @@ from .recognition import ConfusionTable, FeatureScaler, confusion_table, leave_o
 from .trajectory import FeatureTrajectory, TrajectoryError
 
 __version__ = "0.1.0"
+
+# CGDA-v0 takes the action as a keyword argument; the aliases fix it.
+for _id, _kwargs in [("CGDA-v0", {}), ("CGDA-Move-v0", {"action": "move"}),
+                     ("CGDA-Rotate-v0", {"action": "rotate"}), ("CGDA-Wax-v0", {"action": "wax"}),
+                     ("CGDA-Paint-v0", {"action": "paint"})]:
+    if _id not in _registry:
+        _register(id=_id, entry_point="cgda_gym.env:CGDAEnv", kwargs=_kwargs)
 
 __all__ = [
     "FeatureTrajectory", "TrajectoryError",

@@ -32,6 +32,9 @@ BACKENDS = ("raycast", "opengl")
 #: Geom groups the camera sees: 0 to 2, like MuJoCo's renderer by default.
 VISIBLE_GROUPS = (1, 1, 1, 0, 0, 0)
 MAX_RESOLUTION = (640, 480)
+_NO_EFFECTS = (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
+               mujoco.mjtRndFlag.mjRND_SKYBOX)
+_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
 
 
 @dataclass(frozen=True)
@@ -201,13 +204,12 @@ class DepthCamera:
         of margin around it. The full image if any corner is behind the camera."""
         intr = self.intrinsics
         pos, mat = self.pose(data)
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-        corners = []
-        for g in geoms:
-            aabb = self.model.geom_aabb[g]
-            local = aabb[:3] + signs * aabb[3:]
-            corners.append(data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T)
-        cam = (np.concatenate(corners) - pos) @ mat
+        geoms = np.asarray(geoms)
+        aabb = self.model.geom_aabb[geoms]                       # (G, 6): centre, half sizes
+        local = aabb[:, None, :3] + _CORNERS[None] * aabb[:, None, 3:]   # (G, 8, 3)
+        rot = data.geom_xmat[geoms].reshape(-1, 3, 3)
+        world = data.geom_xpos[geoms][:, None, :] + np.einsum("gij,gkj->gki", rot, local)
+        cam = (world.reshape(-1, 3) - pos) @ mat
         if (cam[:, 2] > -1e-6).any():
             return 0, intr.height, 0, intr.width
         u, v, _ = intr.project(cam)
@@ -249,12 +251,15 @@ class DepthCamera:
     def _render(self, data):
         r = self._renderer
         r.update_scene(data, camera=self.cam_id, scene_option=self._scene_option)
+        for flag in _NO_EFFECTS:  # depth and ids need no shadows, reflections or sky
+            r.scene.flags[flag] = False
         r.enable_depth_rendering()
         depth = r.render().astype(np.float64)
         r.disable_depth_rendering()
         r.enable_segmentation_rendering()
         ids = r.render()
         r.disable_segmentation_rendering()
-        seg = np.where(ids[..., 1] == mujoco.mjtObj.mjOBJ_GEOM, ids[..., 0], -1).astype(np.int32)
+        # int(): comparing with the pybind enum itself would loop in Python per pixel
+        seg = np.where(ids[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), ids[..., 0], -1).astype(np.int32)
         depth = np.where(seg >= 0, depth, 0.0)
         return depth, seg

@@ -204,7 +204,8 @@ class Demonstrator:
 def record_demos(action: str, n: int, seed: int, **kwargs) -> list[FeatureTrajectory]:
     """``n`` repetitions of ``action``; repetition k depends only on (seed, k)."""
     demonstrator = Demonstrator(action, **kwargs)
-    streams = np.random.SeedSequence(seed).spawn(n)
+    # the actions draw from streams of their own: (seed, action) -> n repetitions
+    streams = np.random.SeedSequence([seed, ACTIONS.index(action)]).spawn(n)
     out = []
     for k, stream in enumerate(streams):
         traj = demonstrator.perform(np.random.default_rng(stream))

@@ -83,14 +83,6 @@ def body_geoms(model: mujoco.MjModel, body: str) -> np.ndarray:
     return np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies], dtype=np.int32)
 
 
-def geom_colours(model: mujoco.MjModel) -> np.ndarray:
-    """(ngeom, 3) the colour each geom shows: its material's, else its own rgba."""
-    colours = model.geom_rgba[:, :3].copy()
-    has_mat = model.geom_matid >= 0
-    colours[has_mat] = model.mat_rgba[model.geom_matid[has_mat], :3]
-    return colours
-
-
 class ObjectSensor:
     """Tracks one object's features through a :class:`DepthCamera`.
 
@@ -118,6 +110,8 @@ class ObjectSensor:
         self.geoms = body_geoms(self.model, body)
         self._is_object = np.zeros(self.model.ngeom + 1, dtype=bool)  # index -1: nothing
         self._is_object[self.geoms] = True
+        self._slot = np.zeros(self.model.ngeom + 1, dtype=np.int64)  # geom id -> row of _colours()
+        self._slot[self.geoms] = np.arange(len(self.geoms))
         self._surface = [_box_surface(self.model, g) for g in self.geoms]
         self.reset()
 
@@ -139,7 +133,7 @@ class ObjectSensor:
         rows = rows + frame.origin[0]
         cols = cols + frame.origin[1]
         points = frame.to_world(rows, cols, frame.depth[mask])
-        rgb = geom_colours(self.model)[frame.segmentation[mask]]
+        rgb = self._colours()[self._slot[frame.segmentation[mask]]]
         values = region_features(points, cols + 0.5, rows + 0.5, rgb,
                                  np.ones(len(rows)), frame.intrinsics)
         return self._remember(values), True
@@ -153,14 +147,14 @@ class ObjectSensor:
         sensor's memory."""
         intr = self.camera.intrinsics
         pos, mat = self.camera.pose(data)
-        colours = geom_colours(self.model)
+        colours = self._colours()
         pts, nrm, area, rgb = [], [], [], []
-        for g, (local, normals, dA) in zip(self.geoms, self._surface):
+        for i, (g, (local, normals, dA)) in enumerate(zip(self.geoms, self._surface)):
             rot = data.geom_xmat[g].reshape(3, 3)
             pts.append(data.geom_xpos[g] + local @ rot.T)
             nrm.append(normals @ rot.T)
             area.append(dA)
-            rgb.append(np.broadcast_to(colours[g], (len(dA), 3)))
+            rgb.append(np.broadcast_to(colours[i], (len(dA), 3)))
         pts, nrm, area, rgb = (np.concatenate(a) for a in (pts, nrm, area, rgb))
         owner = np.repeat(self.geoms, [len(s[2]) for s in self._surface])
         to_cam = pos - pts
@@ -185,6 +179,12 @@ class ObjectSensor:
             return np.zeros(len(self.features)), False
         values = region_features(pts[idx], u[idx], v[idx], rgb[idx], weights, intr)
         return values[self._index], True
+
+    def _colours(self) -> np.ndarray:
+        """(len(geoms), 3) the object's geoms' colours now (painting changes them)."""
+        g = self.geoms
+        mat = self.model.geom_matid[g]
+        return np.where((mat >= 0)[:, None], self.model.mat_rgba[mat, :3], self.model.geom_rgba[g, :3])
 
     def _remember(self, values: np.ndarray) -> np.ndarray:
         if self._last_angle is not None:

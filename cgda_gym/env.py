@@ -1,0 +1,360 @@
+"""``CGDA-v0``: reproduce an action's effect on an object, watched by a depth camera."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from .camera import DepthCamera, KinectNoise
+from .demos import ACTIONS, PARKED_OBJECT, TRACKED_BODY, load_scene
+from .dtw import discrepancy
+from .features import FEATURES, ObjectSensor
+from .generalization import Generalization
+from .paint import Painter
+from .references import load_reference
+from .trajectory import FeatureTrajectory
+
+__all__ = ["CGDAEnv", "ACTION_DEFAULTS", "FEATURE_BOUNDS", "UNSTABLE_DISCREPANCY"]
+
+#: Per built-in action: the features compared and the joints driven by default.
+ACTION_DEFAULTS = {
+    "move": (("x", "y", "z"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch")),
+    "rotate": (("x", "y", "z", "angle"), ("shoulder_roll", "elbow_pitch", "wrist_yaw")),
+    "wax": (("x", "y", "z"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch")),
+    "paint": (("hue", "saturation", "value"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch")),
+}
+#: Finite observation bounds per feature; observed values are clipped into them.
+FEATURE_BOUNDS = {"x": (-3.0, 3.0), "y": (-3.0, 3.0), "z": (-1.0, 4.0), "area": (0.0, 640.0 * 480.0),
+                  "hue": (0.0, 360.0), "saturation": (0.0, 1.0), "value": (0.0, 1.0),
+                  "angle": (-720.0, 720.0)}
+ARM_JOINTS = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow_pitch", "wrist_yaw",
+              "wrist_pitch")
+#: The episode's discrepancy when the simulation goes unstable.
+UNSTABLE_DISCREPANCY = 100.0
+_BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+              mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+class CGDAEnv(gym.Env, EzPickle):
+    """
+    ## Description
+    Continuous Goal-Directed Actions (Morante et al., ICRA 2014): a humanoid's right
+    arm must reproduce the *effect* a demonstrated action had on an object, as a
+    Kinect-like depth camera sees it. The camera samples the tracked object's
+    features (3-D centroid, area, HSV colour, main-axis angle; see
+    `cgda_gym.features`) while the arm moves, and the episode's score is the
+    paper's discrepancy D: per-feature dynamic time warping of the observed
+    feature trajectory against the action's generalized trajectory, each
+    normalized by N + M, summed. Built-in actions: `move` (the object 30 cm to
+    the robot's right), `rotate` (90 degrees), `wax` (a 30 cm circle), and
+    `paint` (paint the canvas on the table blue); their references are
+    generalized from scripted demonstrations (`cgda_gym.references`).
+
+    ## Action Space
+    `Box(-1, 1, (len(joints),), float32)`: the next waypoint, a target position
+    for each driven joint, scaled linearly from [-1, 1] to the joint's range. The
+    position actuators' targets move linearly from the previous waypoint to this
+    one over the waypoint's duration (updated at the camera's rate); joints not
+    driven hold their `home` position.
+
+    ## Observation Space
+    `Box(float32)` of size 2 F + J + 1, for F = `len(features)` and J = `len(joints)`:
+
+    | Index | Observation | Min | Max | Unit |
+    |-------|-------------|-----|-----|------|
+    | 0 to F-1 | the object's features seen in this step's last frame | see `FEATURE_BOUNDS` | | feature units |
+    | F to 2F-1 | the reference's features at the end of the next waypoint | see `FEATURE_BOUNDS` | | feature units |
+    | 2F to 2F+J-1 | the driven joints' positions | joint range min | joint range max | rad |
+    | 2F+J | phase: the fraction of the episode's waypoints done | 0 | 1 | 1 |
+
+    Feature units: x, y, z in metres (world frame); area in pixels of a 640 x 480
+    image; hue in degrees; saturation and value in [0, 1]; angle in degrees,
+    unwrapped over the episode. Values are clipped into `FEATURE_BOUNDS`.
+
+    ## Rewards
+    With `reward_mode="dense"`, each step's reward is `-(D_t - D_{t-1})`, where
+    D_t is the discrepancy of the trajectory observed so far against the
+    reference sampled at the same normalized times (D_0 = 0): the return of an
+    episode is exactly -D. With `reward_mode="sparse"` every reward is 0 but
+    the last, which is -D. `info["reward_terms"]` holds the reward's parts.
+
+    ## Starting State
+    The `home` keyframe: arm bent, the object welded in the hand (for `paint`
+    the weld is off, the object waits on the table and the marker on the back
+    of the hand paints), every tile of the canvas clean. With
+    `reset_noise_scale` > 0 the driven joints start uniformly within that many
+    radians of home.
+
+    ## Episode End
+    ### Termination
+    After `n_waypoints` steps.
+    ### Truncation
+    When the simulation goes unstable (a MuJoCo bad-state warning or a
+    non-finite state): `info["unstable"]` is True and the episode's discrepancy
+    is set to `UNSTABLE_DISCREPANCY` (the rewards still sum to -D). No time
+    limit is added by the registration: the episode length is fixed.
+
+    ## Arguments
+    `gymnasium.make("CGDA-v0", action="rotate", reward_mode="sparse")`
+
+    | Parameter | Type | Default | Description |
+    |-----------|------|---------|-------------|
+    | `action` | **str** | `"wax"` | a built-in action (`move`, `rotate`, `wax`, `paint`) or the path of a saved `Generalization` (.npz) |
+    | `features` | **tuple[str] or None** | `None` | features observed and compared; None: the action's default (`ACTION_DEFAULTS`; wax: x, y, z) |
+    | `joints` | **tuple[str] or None** | `None` | arm joints driven; None: the action's default (wax: shoulder_pitch, shoulder_roll, elbow_pitch) |
+    | `n_waypoints` | **int** | `10` | waypoints (steps) per episode |
+    | `camera_backend` | **str** | `"raycast"` | `"raycast"` or `"opengl"` |
+    | `camera_resolution` | **tuple[int, int]** | `(160, 120)` | camera width and height, pixels |
+    | `camera_noise` | **bool** | `False` | Kinect-like depth noise (`cgda_gym.camera.KinectNoise`), drawn from `np_random` |
+    | `sample_rate` | **float** | `10.0` | camera frames per second during the motion |
+    | `timestep` | **float** | `0.01` | physics time step, seconds |
+    | `reward_mode` | **str** | `"dense"` | `"dense"` or `"sparse"` |
+    | `reset_noise_scale` | **float** | `0.0` | uniform noise on the driven joints' start, radians |
+    | `ground_truth` | **bool** | `True` | compute `info["features_true"]` from the simulator's state (costs time) |
+    | `tracked_body` | **str or None** | `None` | the body whose features count; None: `object` (`canvas` for paint) |
+    | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres) from the `overview` camera |
+    | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 10}
+
+    def __init__(self, action: str = "wax", features: Sequence[str] | None = None,
+                 joints: Sequence[str] | None = None, n_waypoints: int = 10,
+                 camera_backend: str = "raycast", camera_resolution: tuple[int, int] = (160, 120),
+                 camera_noise: bool = False, sample_rate: float = 10.0, timestep: float = 0.01,
+                 reward_mode: str = "dense", reset_noise_scale: float = 0.0,
+                 ground_truth: bool = True, tracked_body: str | None = None,
+                 render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360)):
+        EzPickle.__init__(self, action, features, joints, n_waypoints, camera_backend,
+                          camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
+                          reset_noise_scale, ground_truth, tracked_body, render_mode,
+                          render_resolution)
+        self.reference, builtin = _reference(action)
+        default_features, default_joints = ACTION_DEFAULTS.get(builtin, ACTION_DEFAULTS["wax"])
+        if features is None:
+            features = default_features if builtin else self.reference.names
+        self.features = tuple(features)
+        unknown = [f for f in self.features if f not in FEATURES or f not in self.reference.names]
+        if unknown or not self.features:
+            raise ValueError(f"features {unknown or self.features} not available: the camera "
+                             f"gives {FEATURES}, the reference has {self.reference.names}")
+        self.joints = tuple(joints) if joints is not None else default_joints
+        bad = [j for j in self.joints if j not in ARM_JOINTS]
+        if bad or not self.joints or len(set(self.joints)) != len(self.joints):
+            raise ValueError(f"joints must be distinct arm joints from {ARM_JOINTS}, got {self.joints}")
+        if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) or n_waypoints < 1:
+            raise ValueError(f"n_waypoints must be a positive integer, got {n_waypoints!r}")
+        if reward_mode not in ("dense", "sparse"):
+            raise ValueError(f"reward_mode must be 'dense' or 'sparse', got {reward_mode!r}")
+        if not (timestep > 0 and sample_rate > 0 and 1.0 / sample_rate >= timestep):
+            raise ValueError(f"need timestep > 0 and sample_rate > 0 with one frame per at least "
+                             f"one time step; got timestep={timestep}, sample_rate={sample_rate}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}")
+        self.action_name = builtin or os.fspath(action)
+        self.n_waypoints = int(n_waypoints)
+        self.reward_mode = reward_mode
+        self.reset_noise_scale = float(reset_noise_scale)
+        self.ground_truth = bool(ground_truth)
+        self.render_mode = render_mode
+        self.render_resolution = tuple(render_resolution)
+
+        self.model = load_scene()
+        self.model.opt.timestep = float(timestep)
+        self.data = mujoco.MjData(self.model)
+        self._home = self.model.key("home").id
+        self._actuators = np.array([self.model.actuator(j).id for j in self.joints])
+        self._qpos_idx = np.array([self.model.jnt_qposadr[self.model.joint(j).id] for j in self.joints])
+        self._low = self.model.actuator_ctrlrange[self._actuators, 0].copy()
+        self._high = self.model.actuator_ctrlrange[self._actuators, 1].copy()
+        self._grasp = self.model.equality("grasp").id
+        obj = self.model.jnt_qposadr[self.model.joint("object_free").id]
+        self._object_qpos = slice(obj, obj + 7)
+        self.paint = builtin == "paint"
+        self.painter = Painter(self.model)
+        self._tip = self.model.site("marker_tip").id
+
+        width, height = camera_resolution
+        self.camera = DepthCamera(self.model, "kinect", int(width), int(height), camera_backend,
+                                  KinectNoise() if camera_noise else None,
+                                  np.random.default_rng(0) if camera_noise else None)
+        body = tracked_body or TRACKED_BODY.get(builtin, "object")
+        self.sensor = ObjectSensor(self.camera, body, self.features)
+
+        # timing: whole camera frames per waypoint, whole physics steps per frame
+        self.steps_per_frame = max(1, round(1.0 / sample_rate / timestep))
+        self.frames_per_waypoint = max(1, round(self.reference.duration / self.n_waypoints * sample_rate))
+        self.frame_dt = self.steps_per_frame * self.model.opt.timestep
+        n_frames = self.n_waypoints * self.frames_per_waypoint + 1
+        self.sample_times = np.arange(n_frames) * self.frame_dt
+        self._ref = self.reference.select(list(self.features)).g(self.sample_times / self.sample_times[-1])
+
+        f_low = np.array([FEATURE_BOUNDS[f][0] for f in self.features])
+        f_high = np.array([FEATURE_BOUNDS[f][1] for f in self.features])
+        self._f_bounds = (f_low, f_high)
+        j_low = self.model.jnt_range[[self.model.joint(j).id for j in self.joints], 0]
+        j_high = self.model.jnt_range[[self.model.joint(j).id for j in self.joints], 1]
+        self._j_bounds = (j_low, j_high)
+        self.observation_space = spaces.Box(
+            np.concatenate([f_low, f_low, j_low, [0.0]]).astype(np.float32),
+            np.concatenate([f_high, f_high, j_high, [1.0]]).astype(np.float32), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (len(self.joints),), dtype=np.float32)
+        self._renderer = None
+        self._observed = np.zeros((n_frames, len(self.features)))
+        self._frames = 0
+        self._waypoint = 0
+
+    # ------------------------------------------------------------ gymnasium
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
+        if self.paint:
+            self.data.eq_active[self._grasp] = 0
+            self.data.qpos[self._object_qpos] = [*PARKED_OBJECT, 1.0, 0.0, 0.0, 0.0]
+        if self.reset_noise_scale > 0:
+            noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, len(self.joints))
+            self.data.qpos[self._qpos_idx] = np.clip(self.data.qpos[self._qpos_idx] + noise,
+                                                     self._j_bounds[0], self._j_bounds[1])
+            self.data.ctrl[self._actuators] = self.data.qpos[self._qpos_idx]
+        mujoco.mj_forward(self.model, self.data)
+        self.painter.reset()
+        self.sensor.reset()
+        if self.camera.noise is not None:
+            self.camera.rng = self.np_random
+        self._target = self.data.ctrl[self._actuators].copy()
+        self._frames = 0
+        self._waypoint = 0
+        self._d = 0.0
+        self._unstable = False
+        self._warnings = self._bad_state_count()
+        visible = self._sample()
+        return self._obs(), self._info(visible, 0, np.zeros(len(self.features)))
+
+    def step(self, action):
+        if self._waypoint >= self.n_waypoints:
+            raise RuntimeError("step() after the episode ended: call reset()")
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
+        if not np.isfinite(action).all():
+            raise ValueError(f"action holds a non-finite value: {action}")
+        target = self._low + (np.clip(action, -1.0, 1.0) + 1.0) / 2.0 * (self._high - self._low)
+        start = self._target
+        physics_steps = 0
+        visible = False
+        for k in range(1, self.frames_per_waypoint + 1):
+            self.data.ctrl[self._actuators] = start + (target - start) * (k / self.frames_per_waypoint)
+            mujoco.mj_step(self.model, self.data, nstep=self.steps_per_frame)
+            physics_steps += self.steps_per_frame
+            if self._went_unstable():
+                break
+            visible = self._sample()
+        self._target = target
+        self._waypoint += 1
+        previous = self._d
+        if self._unstable:
+            self._d = UNSTABLE_DISCREPANCY
+            per_feature = np.full(len(self.features), UNSTABLE_DISCREPANCY / len(self.features))
+        else:
+            self._d, per_feature = discrepancy(self._observed[:self._frames], self._ref[:self._frames],
+                                               per_feature=True)
+        terminated = self._waypoint >= self.n_waypoints and not self._unstable
+        truncated = self._unstable
+        done = terminated or truncated
+        if self.reward_mode == "dense":
+            reward = previous - self._d
+        else:
+            reward = -self._d if done else 0.0
+        info = self._info(visible, physics_steps, per_feature)
+        info["reward_terms"] = {"discrepancy_change": previous - self._d} if self.reward_mode == "dense" \
+            else {"final_discrepancy": -self._d if done else 0.0}
+        if done:
+            info["trajectory"] = FeatureTrajectory(self.sample_times[:self._frames],
+                                                   self._observed[:self._frames].copy(),
+                                                   self.features, source=f"CGDA-v0 {self.action_name}")
+        return self._obs(), float(reward), terminated, truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() without a render_mode: pass render_mode='rgb_array' to make()")
+            return None
+        if self._renderer is None:
+            width, height = self.render_resolution
+            self._renderer = mujoco.Renderer(self.model, height=height, width=width)
+        r = self._renderer
+        r.update_scene(self.data, camera="overview")
+        if self.render_mode == "depth_array":
+            r.enable_depth_rendering()
+            frame = r.render().copy()
+            r.disable_depth_rendering()
+            return frame
+        return r.render().copy()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        self.camera.close()
+
+    # ------------------------------------------------------------ internals
+    @property
+    def genome_size(self) -> int:
+        """Values in a whole-episode candidate: n_waypoints x len(joints)."""
+        return self.n_waypoints * len(self.joints)
+
+    def _sample(self) -> bool:
+        if self.paint:
+            self.painter.touch(self.data, self.data.site_xpos[self._tip])
+        values, visible = self.sensor.observe(self.data)
+        self._observed[self._frames] = values
+        self._frames += 1
+        return visible
+
+    def _bad_state_count(self) -> int:
+        return sum(int(self.data.warning[w].number) for w in _BAD_STATE)
+
+    def _went_unstable(self) -> bool:
+        if self._bad_state_count() > self._warnings or not (
+                np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+            self._unstable = True
+        return self._unstable
+
+    def _obs(self) -> np.ndarray:
+        nxt = min(self._waypoint + 1, self.n_waypoints) * self.frames_per_waypoint
+        current = self._observed[max(self._frames - 1, 0)]
+        qpos = self.data.qpos[self._qpos_idx]
+        if not np.isfinite(qpos).all():
+            qpos = np.zeros(len(self.joints))
+        obs = np.concatenate([np.clip(current, *self._f_bounds), np.clip(self._ref[nxt], *self._f_bounds),
+                              np.clip(qpos, *self._j_bounds), [self._waypoint / self.n_waypoints]])
+        return obs.astype(np.float32)
+
+    def _info(self, visible: bool, physics_steps: int, per_feature: np.ndarray) -> dict:
+        info = {"discrepancy": float(self._d), "discrepancy_per_feature": per_feature,
+                "features": self._observed[max(self._frames - 1, 0)].copy(),
+                "object_visible": bool(visible), "physics_steps": physics_steps,
+                "unstable": self._unstable}
+        if self.ground_truth:
+            info["features_true"] = self.sensor.true_features(self.data)[0] if not self._unstable \
+                else info["features"].copy()
+        return info
+
+
+def _reference(action) -> tuple[Generalization, str | None]:
+    """(generalization, built-in action name or None) for an action argument."""
+    if isinstance(action, str) and action in ACTIONS:
+        return load_reference(action), action
+    path = os.fspath(action)
+    if not path.endswith(".npz"):
+        raise ValueError(f"action must be one of {ACTIONS} or the path of a saved "
+                         f"Generalization (.npz), got {action!r}")
+    return Generalization.load(path), None

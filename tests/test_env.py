@@ -1,0 +1,252 @@
+"""CGDA-v0: registration, documentation, conformance, rewards, determinism, failure."""
+
+import ast
+import inspect
+import os
+import pickle
+import re
+import subprocess
+import sys
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cgda_gym
+from cgda_gym.demos import ACTIONS
+from cgda_gym.env import ACTION_DEFAULTS, UNSTABLE_DISCREPANCY, CGDAEnv
+from cgda_gym.evaluation import TrajectoryEvaluator, rollout
+
+
+def play(env, actions, seed=0):
+    obs, info = env.reset(seed=seed)
+    out = [(obs, 0.0, info)]
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        out.append((obs, r, info))
+        if term or trunc:
+            break
+    return out
+
+
+def random_actions(env, seed=0, scale=0.3):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-scale, scale, (env.unwrapped.n_waypoints,) + env.action_space.shape)
+
+
+def test_registered_ids_and_aliases():
+    env = gym.make("CGDA-v0")
+    assert env.unwrapped.action_name == "wax"
+    assert env.unwrapped.features == ("x", "y", "z")
+    assert env.action_space.shape == (3,)
+    for action in ACTIONS:
+        alias = gym.make(f"CGDA-{action.capitalize()}-v0")
+        assert alias.unwrapped.action_name == action
+        assert alias.unwrapped.joints == ACTION_DEFAULTS[action][1]
+
+
+def test_make_with_module_prefix_needs_no_import(tmp_path):
+    code = ("import gymnasium, sys; assert 'cgda_gym' not in sys.modules; "
+            "env = gymnasium.make('cgda_gym:CGDA-v0'); env.reset(seed=0); print(env.unwrapped.action_name)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "wax"
+
+
+def test_docstring_arguments_table_matches_the_signature():
+    doc = inspect.getdoc(CGDAEnv)
+    for section in ("## Description", "## Action Space", "## Observation Space", "## Rewards",
+                    "## Starting State", "## Episode End", "## Arguments", "## Version History"):
+        assert section in doc
+    rows = re.findall(r"^\| `(\w+)` \| \*\*[^|]*\*\* \| `([^`]*)` \|", doc, flags=re.M)
+    documented = {name: ast.literal_eval(default) for name, default in rows}
+    params = inspect.signature(CGDAEnv.__init__).parameters
+    actual = {n: p.default for n, p in params.items() if n != "self"}
+    assert documented == actual
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+@pytest.mark.parametrize("reward_mode", ["dense", "sparse"])
+def test_gymnasium_and_sb3_check_env(action, reward_mode):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+    env = CGDAEnv(action=action, reward_mode=reward_mode, ground_truth=False)
+    check_env(env, skip_render_check=True)
+    sb3_check_env(CGDAEnv(action=action, reward_mode=reward_mode, ground_truth=False), warn=True)
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+def test_return_equals_minus_final_discrepancy_in_both_modes(action):
+    dense = CGDAEnv(action=action, reward_mode="dense")
+    sparse = CGDAEnv(action=action, reward_mode="sparse")
+    actions = random_actions(dense, seed=1)
+    a, b = play(dense, actions), play(sparse, actions)
+    d = a[-1][2]["discrepancy"]
+    assert d > 0
+    assert sum(r for _, r, _ in a) == pytest.approx(-d, abs=1e-12)
+    assert sum(r for _, r, _ in b) == pytest.approx(-d, abs=1e-12)
+    assert all(r == 0.0 for _, r, _ in b[:-1])
+    for _, r, info in a[1:]:
+        assert r == pytest.approx(sum(info["reward_terms"].values()))
+    # D is the paper's score of the whole observed trajectory against the reference
+    traj = a[-1][2]["trajectory"]
+    env = dense
+    assert d == pytest.approx(cgda_gym.discrepancy(traj.values, env._ref))
+    assert d == pytest.approx(sum(a[-1][2]["discrepancy_per_feature"]))
+
+
+def test_info_and_observation_layout():
+    env = CGDAEnv()
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    assert obs.shape == (2 * 3 + 3 + 1,)
+    np.testing.assert_allclose(obs[:3], info["features"], rtol=1e-6)
+    np.testing.assert_allclose(obs[3:6], env._ref[env.frames_per_waypoint], rtol=1e-6)
+    assert obs[-1] == 0.0
+    obs, r, term, trunc, info = env.step(np.zeros(3))
+    for key in ("discrepancy", "discrepancy_per_feature", "features", "features_true",
+                "object_visible", "physics_steps", "unstable"):
+        assert key in info
+    assert info["physics_steps"] == env.frames_per_waypoint * env.steps_per_frame
+    assert info["object_visible"] and not info["unstable"]
+    assert np.linalg.norm(info["features"] - info["features_true"]) < 0.01  # the sensor's error
+    np.testing.assert_allclose(obs[6:9], env.data.qpos[env._qpos_idx], rtol=1e-6)
+    assert obs[-1] == pytest.approx(0.1)
+    for _ in range(9):
+        obs, r, term, trunc, info = env.step(np.zeros(3))
+    assert term and not trunc
+    assert len(info["trajectory"]) == len(env.sample_times)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(3))
+
+
+def test_bad_arguments_and_actions():
+    with pytest.raises(ValueError, match="action must be one of"):
+        CGDAEnv(action="dance")
+    with pytest.raises(ValueError, match="joints must be distinct arm joints"):
+        CGDAEnv(joints=("knee",))
+    with pytest.raises(ValueError, match="features"):
+        CGDAEnv(features=("colour",))
+    with pytest.raises(ValueError, match="reward_mode"):
+        CGDAEnv(reward_mode="shaped")
+    env = CGDAEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(4))
+    with pytest.raises(ValueError, match="non-finite"):
+        env.step(np.array([0.0, np.nan, 0.0]))
+
+
+def test_deterministic_within_and_across_processes(tmp_path):
+    env = CGDAEnv(camera_noise=True, reset_noise_scale=0.05)
+    actions = random_actions(env, seed=3)
+    a, b = play(env, actions, seed=7), play(CGDAEnv(camera_noise=True, reset_noise_scale=0.05), actions, seed=7)
+    for (oa, ra, ia), (ob, rb, ib) in zip(a, b):
+        np.testing.assert_array_equal(oa, ob)
+        assert ra == rb and ia["discrepancy"] == ib["discrepancy"]
+        np.testing.assert_array_equal(ia["features"], ib["features"])
+    c = play(env, actions, seed=8)
+    assert c[-1][2]["discrepancy"] != a[-1][2]["discrepancy"]  # the noise follows the seed
+    code = ("import numpy as np; from cgda_gym.env import CGDAEnv; "
+            "env = CGDAEnv(camera_noise=True, reset_noise_scale=0.05); env.reset(seed=7); "
+            f"acts = np.array({actions.tolist()!r}); "
+            "print(repr([env.step(x)[1] for x in acts]))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert ast.literal_eval(out.stdout.strip()) == [r for _, r, _ in a[1:]]
+
+
+def test_unstable_simulation_truncates_with_a_finite_penalty():
+    env = CGDAEnv(reward_mode="dense")
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+    env.data.qvel[:] = 1e12  # blows up the next physics step
+    obs, r, term, trunc, info = env.step(np.zeros(3))
+    assert trunc and not term and info["unstable"]
+    assert np.isfinite(r) and np.isfinite(obs).all() and env.observation_space.contains(obs)
+    assert info["discrepancy"] == UNSTABLE_DISCREPANCY
+    total = sum(step[1] for step in play(env, [np.zeros(3)] * 1)[1:])  # a fresh episode works
+    assert np.isfinite(total)
+
+
+def test_pickle_and_async_vector_env():
+    env = gym.make("CGDA-v0", action="rotate")
+    clone = pickle.loads(pickle.dumps(env.unwrapped))
+    actions = random_actions(env, seed=2)
+    assert play(clone, actions)[-1][2]["discrepancy"] == play(env.unwrapped, actions)[-1][2]["discrepancy"]
+    vec = gym.make_vec("CGDA-v0", num_envs=4, vectorization_mode="async")
+    try:
+        obs, _ = vec.reset(seed=0)
+        assert obs.shape == (4, 10)
+        obs, rewards, term, trunc, infos = vec.step(np.zeros((4, 3)))
+        assert rewards.shape == (4,) and np.isfinite(rewards).all()
+        np.testing.assert_allclose(rewards, rewards[0])  # same seed offsets? no: same start, same action
+    finally:
+        vec.close()
+
+
+@pytest.mark.parametrize("mode, shape, dtype", [("rgb_array", (360, 480, 3), np.uint8),
+                                                 ("depth_array", (360, 480), np.float32)])
+def test_render_modes(mode, shape, dtype):
+    env = CGDAEnv(render_mode=mode)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == shape and frame.dtype == dtype
+    if mode == "depth_array":
+        assert 0.5 < np.median(frame) < 10.0  # metres
+    else:
+        assert frame.std() > 10  # a picture, not a blank
+    env.close()
+
+
+def test_record_video(tmp_path):
+    from gymnasium.wrappers import RecordVideo
+    env = RecordVideo(gym.make("CGDA-v0", render_mode="rgb_array", render_resolution=(160, 120)),
+                      str(tmp_path), episode_trigger=lambda e: True, disable_logger=True)
+    play(env, random_actions(env))
+    env.close()
+    videos = list(tmp_path.glob("*.mp4"))
+    assert videos and videos[0].stat().st_size > 1000
+
+
+def test_a_users_own_generalization(tmp_path):
+    from cgda_gym.references import load_reference
+    path = load_reference("move").select(["x", "y", "z", "angle"]).save(tmp_path / "mine.npz")
+    env = CGDAEnv(action=str(path))
+    assert env.features == ("x", "y", "z", "angle")
+    out = play(env, random_actions(env))
+    assert np.isfinite(out[-1][2]["discrepancy"])
+
+
+def test_evaluator_matches_rollouts_serial_and_parallel():
+    rng = np.random.default_rng(0)
+    genomes = rng.uniform(-0.5, 0.5, (5, 30))
+    with TrajectoryEvaluator() as serial, TrajectoryEvaluator(workers=2) as parallel:
+        d1 = serial(genomes)
+        d2 = parallel(genomes)
+        d3 = parallel(genomes)  # workers keep their environments
+        assert serial.evaluations == 5 and parallel.evaluations == 10
+        np.testing.assert_array_equal(d1, d2)
+        np.testing.assert_array_equal(d2, d3)
+        env = CGDAEnv(ground_truth=False)
+        assert d1[0] == rollout(env, genomes[0])[0]
+        with pytest.raises(ValueError, match=r"shape \(batch, 30\)"):
+            serial(np.zeros((2, 29)))
+
+
+def test_installed_wheel_works_outside_the_repository(tmp_path):
+    """pip install (not editable) into a folder, then make the env from elsewhere."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",
+                    "--target", str(target), root], check=True, capture_output=True)
+    run_dir = tmp_path / "elsewhere"
+    run_dir.mkdir()
+    code = ("import gymnasium, cgda_gym; print(cgda_gym.__file__); "
+            "env = gymnasium.make('CGDA-v0'); env.reset(seed=0); print(env.step([0, 0, 0])[1])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=run_dir,
+                         env={**os.environ, "PYTHONPATH": str(target)})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines()[0].startswith(str(target))
