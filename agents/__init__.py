@@ -1,4 +1,24 @@
-"""Optimizer plugins for cgda-gym: the agents that execute an action by
-searching the robot's joint trajectory (the paper's tournament GA, CMA-ES,
-random search, RL baselines). They arrive with the agents issue, on top of the
-``CGDA-v0`` environment; this package is their home."""
+"""Optimizer plugins for cgda-gym: the agents that execute an action by searching
+the robot's joint trajectory.
+
+Built-ins, by name: ``ga`` (the paper's steady-state tournament GA), ``cmaes``
+(pycma), ``random`` (random search), ``ppo`` and ``sac`` (stable-baselines3).
+Third-party packages add theirs through the entry-point group
+``cgda_gym.agents``. One protocol (:mod:`agents.base`), one loop
+(:func:`agents.loop.optimize`)::
+
+    import agents
+    from cgda_gym.evaluation import TrajectoryEvaluator
+
+    with TrajectoryEvaluator({"action": "wax"}, workers=2) as evaluate:
+        agent = agents.make("ga", dimension=evaluate.genome_size, seed=0)
+        run = agents.optimize(agent, evaluate, max_evals=2000)
+    run.agent.result.value, run.agent.result.genome
+"""
+
+from .base import BOUNDS, Optimizer, Result
+from .loop import Run, load_checkpoint, optimize
+from .registry import make, names, register
+
+__all__ = ["BOUNDS", "Optimizer", "Result", "Run", "optimize", "load_checkpoint", "make", "names",
+           "register"]

@@ -1,9 +1,9 @@
 """cgda-gym: Continuous Goal-Directed Actions.
 
 Generalize demonstrations of an action into one feature trajectory, recognize
-actions by their dynamic-time-warping discrepancy D, and (in later releases)
-execute them on a simulated robot through the ``CGDA-v0`` Gymnasium
-environment.
+actions by their dynamic-time-warping discrepancy D, and execute them on a
+simulated robot through the ``CGDA-v0`` Gymnasium environment (optimizers in
+the sibling package ``agents``; the whole job: ``cgda execute``).
 
 Importing the package registers the environments (``CGDA-v0`` and the
 aliases ``CGDA-Move-v0``, ``CGDA-Rotate-v0``, ``CGDA-Wax-v0``, ``CGDA-Paint-v0``)
@@ -11,7 +11,14 @@ and stays cheap: MuJoCo loads with the first environment, the compiled DTW
 kernels (numba) with the first discrepancy, matplotlib with the first plot.
 """
 
-from gymnasium.envs.registration import register as _register
+import os as _os
+
+# Headless machines: render through EGL unless the user chose a backend
+# (MuJoCo reads this when it is first imported, which comes after this line).
+if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
+    _os.environ["MUJOCO_GL"] = "egl"
+
+from gymnasium.envs.registration import register as _register  # noqa: E402
 from gymnasium.envs.registration import registry as _registry
 
 from .dtw import discrepancy, discrepancy_batch, dtw_cost

@@ -5,6 +5,8 @@
     cgda loo [--dataset DIR]          leave-one-out on the real xgnitive demos
     cgda demos --action wax -n 7 --seed 0 -o DIR
     cgda demo-recognition --seeds 0 1 2   the paper's Tables II and III
+    cgda execute --action wax --agent ga --seed 0 [--max-evals N] [--workers K] [--out DIR]
+    cgda execute --resume DIR
 """
 
 from __future__ import annotations
@@ -184,6 +186,30 @@ def cmd_demo_recognition(args) -> int:
     return 0
 
 
+def cmd_execute(args) -> int:
+    from .execute import execute, resume
+
+    try:
+        if args.resume:
+            result = resume(args.resume)
+            out = args.resume
+        else:
+            out = args.out or f"runs/{args.action}-{args.agent}-{args.seed}"
+            result = execute(args.action, args.agent, args.seed, args.max_evals, args.workers, out,
+                             video=args.video)
+    except KeyboardInterrupt:
+        where = args.resume or args.out or f"runs/{args.action}-{args.agent}-{args.seed}"
+        print(f"\ninterrupted; continue with: cgda execute --resume {where}", file=sys.stderr)
+        return 130
+    ratio = result["ratio_to_reference"]
+    print(f"{result['action']} by {result['agent']} (seed {result['seed']}): best D = "
+          f"{result['best_discrepancy']:.5g} after {result['evaluations']} evaluations, "
+          f"{result['wall_time_s']:.1f} s; held-out human repetition D = "
+          f"{result['reference_discrepancy']:.5g}" + (f" (ratio {ratio:.3g})" if ratio else ""))
+    print(f"results, plots -> {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="cgda", description="Continuous Goal-Directed Actions")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -229,6 +255,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-n", type=int, default=7, help="repetitions per action; the last is the query")
     _add_camera_options(p)
     p.set_defaults(run=cmd_demo_recognition)
+
+    p = sub.add_parser("execute", help="execute an action: optimize the robot's joint trajectory")
+    p.add_argument("--action", default="wax", help="move, rotate, wax (default) or paint, "
+                   "or a saved generalization (.npz)")
+    p.add_argument("--agent", default="ga", help="ga (default), cmaes, random, ppo, sac, or a plugin")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-evals", type=int, help="evaluation budget (default: the agent's own stop)")
+    p.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
+    p.add_argument("--out", help="output folder (default runs/ACTION-AGENT-SEED)")
+    p.add_argument("--video", action="store_true", help="also record a video of the best execution")
+    p.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its folder")
+    p.set_defaults(run=cmd_execute)
     return parser
 
 

@@ -158,7 +158,8 @@ def test_deterministic_within_and_across_processes(tmp_path):
     assert ast.literal_eval(out.stdout.strip()) == [r for _, r, _ in a[1:]]
 
 
-def test_unstable_simulation_truncates_with_a_finite_penalty():
+def test_unstable_simulation_truncates_with_a_finite_penalty(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to MUJOCO_LOG.TXT here
     env = CGDAEnv(reward_mode="dense")
     env.reset(seed=0)
     env.step(np.zeros(3))

@@ -1,0 +1,99 @@
+"""The loop that drives every agent, written once: budget, callbacks,
+progress and checkpoints.
+
+Checkpoints pickle the whole agent (its Generator included) after every tell,
+atomically (write, then rename), so a run killed at any moment loses at most
+the evaluations in flight, and a resumed run continues exactly where the
+checkpoint left it: with deterministic evaluations it reaches the same result
+as a run never interrupted.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["optimize", "Run", "load_checkpoint"]
+
+
+@dataclass
+class Run:
+    """What :func:`optimize` returns: the agent (its ``result`` holds the best
+    genome, its D and the history), why it stopped, and the wall time."""
+
+    agent: object
+    stop: dict
+    wall_time_s: float
+
+
+def load_checkpoint(path: str | os.PathLike) -> tuple[object, float]:
+    """(agent, wall time so far) from a checkpoint file."""
+    with open(path, "rb") as f:
+        state = pickle.load(f)
+    return state["agent"], state["wall_time_s"]
+
+
+def _save(path: Path, agent, wall: float) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        pickle.dump({"agent": agent, "wall_time_s": wall}, f, protocol=pickle.HIGHEST_PROTOCOL)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: int | None = None,
+             callback: Callable[[object], bool | None] | None = None, progress: bool = False,
+             checkpoint: str | os.PathLike | None = None, elapsed: float = 0.0) -> Run:
+    """Ask, evaluate, tell until the agent stops or the budget is spent.
+
+    Args:
+        agent: an optimizer (``agents.base.Optimizer``).
+        evaluate: candidates (k, dimension) -> their D (k,).
+        max_evals: the evaluation budget; an ask that would exceed it is not
+            evaluated (an agent counts its own evaluations in ``result.evaluations``).
+        callback: called with the agent after every tell; returning True stops.
+        progress: show a progress bar (evaluations, best D, time left).
+        checkpoint: a file to pickle the agent to after every tell.
+        elapsed: wall time already spent (when resuming).
+    """
+    start = time.perf_counter() - elapsed
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=max_evals, initial=agent.result.evaluations, unit="eval", dynamic_ncols=True)
+    checkpointable = checkpoint is not None and getattr(agent, "checkpointable", True)
+    path = Path(checkpoint) if checkpointable else None
+    reasons: dict = {}
+    try:
+        while True:
+            reasons = dict(agent.stop())
+            if max_evals is not None and agent.result.evaluations >= max_evals:
+                reasons["max_evaluations"] = max_evals
+            if reasons:
+                break
+            candidates = agent.ask()
+            cost = getattr(agent, "cost_of", len)(candidates)
+            if max_evals is not None and agent.result.evaluations + cost > max_evals:
+                reasons["max_evaluations"] = max_evals
+                break
+            before = agent.result.evaluations
+            agent.tell(candidates, evaluate(candidates))
+            if path is not None:
+                _save(path, agent, time.perf_counter() - start)
+            if bar is not None:
+                bar.update(agent.result.evaluations - before)
+                bar.set_postfix(best_D=f"{agent.result.value:.4g}", refresh=False)
+            if callback is not None and callback(agent):
+                reasons["callback"] = True
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    return Run(agent, reasons, time.perf_counter() - start)
