@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 # resolve to a multi-gigabyte CUDA build. Override with `make TORCH=torch`.
 TORCH  ?= torch==2.13.0
 
-.PHONY: run test bench clean
+.PHONY: run test loo bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +19,9 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
+	$(BIN)/cgda execute --action wax --agent ga --seed 0 --max-evals 2000
+
+loo: $(STAMP)
 	$(BIN)/cgda loo
 
 test: $(STAMP)
@@ -26,6 +29,8 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_dtw.py
+	$(BIN)/python benchmarks/bench_camera.py
+	$(BIN)/python benchmarks/bench_env.py
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info

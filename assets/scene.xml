@@ -4,7 +4,7 @@
 
   Names code relies on:
     cameras   kinect (the observing sensor, fovy 43 deg = Kinect v1 vertical field of view; use a
-              4:3 image, e.g. 640x480, for its 57 deg horizontal field), overview (for videos)
+              4:3 image, e.g. 640x480: 55.4 deg across with square pixels, the Kinect's nominal 57), overview (for videos)
     bodies    object (free joint object_free, box geom object_geom), table (geom table_top)
     equality  grasp: weld of object to hand, active by default (deactivate to release)
     keyframe  home: arm bent, object in the hand over the middle of the table, in view of kinect

@@ -112,27 +112,33 @@ class Frame:
 class KinectNoise:
     """A Kinect-like depth error model (off unless passed to the camera).
 
-    Depth gets Gaussian noise of standard deviation ``sigma0 + sigma2 * (z - 0.4)^2``
-    (metres; the axial noise measured for the Kinect by Nguyen, Izadi and Lovell,
-    2012), is quantized to disparity-like steps of ``quantum * z^2``, and a
-    fraction ``dropout`` of the pixels return nothing (depth 0, no segment).
+    A return outside ``[min_range, max_range]`` metres is lost (the Kinect v1
+    sees from about 0.4 to 4.5 m). Within range, depth gets Gaussian noise of
+    standard deviation ``sigma0 + sigma2 * (z - 0.4)^2`` (metres; the axial
+    noise measured for the Kinect by Nguyen, Izadi and Lovell, 2012) and is
+    quantized to disparity-like steps of ``quantum * z^2`` (0: no quantization);
+    a fraction ``dropout`` of the pixels return nothing. A lost pixel has depth
+    0 and no segment, like a missing Kinect return.
     """
 
     sigma0: float = 0.0012
     sigma2: float = 0.0019
     quantum: float = 0.00285
     dropout: float = 0.02
+    min_range: float = 0.4
+    max_range: float = 4.5
 
     def apply(self, depth: np.ndarray, seg: np.ndarray, rng: np.random.Generator):
-        hit = depth > 0
-        z = depth[hit]
-        z = z + rng.normal(size=z.shape) * (self.sigma0 + self.sigma2 * (z - 0.4) ** 2)
-        step = self.quantum * z ** 2
-        z = np.round(z / step) * step
         depth = depth.copy()
         seg = seg.copy()
-        depth[hit] = z
-        lost = rng.random(depth.shape) < self.dropout
+        hit = (depth > 0) & (depth >= self.min_range) & (depth <= self.max_range)
+        z = depth[hit]
+        z = z + rng.normal(size=z.shape) * (self.sigma0 + self.sigma2 * (z - 0.4) ** 2)
+        if self.quantum > 0:
+            step = self.quantum * z ** 2
+            z = np.round(z / step) * step
+        depth[hit] = np.maximum(z, 1e-3)
+        lost = ~hit | (rng.random(depth.shape) < self.dropout)
         depth[lost] = 0.0
         seg[lost] = -1
         return depth, seg

@@ -41,6 +41,7 @@ UNITS = {"x": "m", "y": "m", "z": "m", "area": "px (640x480)", "hue": "deg",
 KINECT_PIXELS = 640 * 480
 #: Fewer object pixels than this and the object counts as not visible.
 MIN_PIXELS = 3
+_DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
 #: Spacing of the surface samples of the ground truth, metres.
 SURFACE_SPACING = 0.002
 
@@ -181,10 +182,14 @@ class ObjectSensor:
         return values[self._index], True
 
     def _colours(self) -> np.ndarray:
-        """(len(geoms), 3) the object's geoms' colours now (painting changes them)."""
+        """(len(geoms), 3) the object's geoms' colours now (painting changes them),
+        by MuJoCo's renderer's rule: a geom's own rgba, unless it is the default
+        and the geom has a material."""
         g = self.geoms
-        mat = self.model.geom_matid[g]
-        return np.where((mat >= 0)[:, None], self.model.mat_rgba[mat, :3], self.model.geom_rgba[g, :3])
+        rgba = self.model.geom_rgba[g]
+        use_material = (self.model.geom_matid[g] >= 0) & np.all(rgba == _DEFAULT_RGBA, axis=1)
+        return np.where(use_material[:, None], self.model.mat_rgba[self.model.geom_matid[g], :3],
+                        rgba[:, :3])
 
     def _remember(self, values: np.ndarray) -> np.ndarray:
         if self._last_angle is not None:
