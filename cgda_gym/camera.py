@@ -34,7 +34,6 @@ VISIBLE_GROUPS = (1, 1, 1, 0, 0, 0)
 MAX_RESOLUTION = (640, 480)
 _NO_EFFECTS = (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
                mujoco.mjtRndFlag.mjRND_SKYBOX)
-_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
 
 
 @dataclass(frozen=True)
@@ -179,6 +178,7 @@ class DepthCamera:
         self.intrinsics = Intrinsics.from_fovy(width, height, float(model.cam_fovy[cam_id]))
         self._groups = np.array(VISIBLE_GROUPS, dtype=np.uint8)
         self._renderer = None
+        self._window = np.zeros(4, dtype=np.int64)
         if backend == "opengl":
             self._renderer = mujoco.Renderer(model, height=height, width=width)
             # see what the rays see: geoms of the visible groups, no sites
@@ -208,22 +208,14 @@ class DepthCamera:
         """(row0, row1, col0, col1), the pixels whose rays can meet ``geoms``:
         the bounding box of their bounding boxes' projected corners, a pixel
         of margin around it. The full image if any corner is behind the camera."""
+        from ._image_kernels import projected_window
+
         intr = self.intrinsics
-        pos, mat = self.pose(data)
         geoms = np.asarray(geoms)
-        aabb = self.model.geom_aabb[geoms]                       # (G, 6): centre, half sizes
-        local = aabb[:, None, :3] + _CORNERS[None] * aabb[:, None, 3:]   # (G, 8, 3)
-        rot = data.geom_xmat[geoms].reshape(-1, 3, 3)
-        world = data.geom_xpos[geoms][:, None, :] + np.einsum("gij,gkj->gki", rot, local)
-        cam = (world.reshape(-1, 3) - pos) @ mat
-        if (cam[:, 2] > -1e-6).any():
-            return 0, intr.height, 0, intr.width
-        u, v, _ = intr.project(cam)
-        col0 = max(0, math.ceil(u.min() - 0.5) - 1)
-        col1 = min(intr.width, math.floor(u.max() - 0.5) + 2)
-        row0 = max(0, math.ceil(v.min() - 0.5) - 1)
-        row1 = min(intr.height, math.floor(v.max() - 0.5) + 2)
-        return row0, max(row0, row1), col0, max(col0, col1)
+        projected_window(data.geom_xpos[geoms], data.geom_xmat[geoms], self.model.geom_aabb[geoms],
+                         data.cam_xpos[self.cam_id], data.cam_xmat[self.cam_id].reshape(3, 3),
+                         intr.fx, intr.fy, intr.cx, intr.cy, intr.width, intr.height, self._window)
+        return tuple(int(i) for i in self._window)
 
     def capture(self, data: mujoco.MjData, geoms=None) -> Frame:
         """Depth and segmentation now. With ``geoms`` (ids of the tracked

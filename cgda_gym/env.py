@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 
@@ -242,7 +243,8 @@ class CGDAEnv(gym.Env, EzPickle):
     def step(self, action):
         if self._waypoint >= self.n_waypoints:
             raise RuntimeError("step() after the episode ended: call reset()")
-        action = np.asarray(action, dtype=np.float64)
+        # float32 like the action space, so every path (genome, policy, vector env) gives the same D
+        action = np.asarray(action, dtype=np.float32).astype(np.float64)
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
         if not np.isfinite(action).all():
@@ -255,9 +257,9 @@ class CGDAEnv(gym.Env, EzPickle):
             self.data.ctrl[self._actuators] = start + (target - start) * (k / self.frames_per_waypoint)
             mujoco.mj_step(self.model, self.data, nstep=self.steps_per_frame)
             physics_steps += self.steps_per_frame
-            if self._went_unstable():
-                break
             visible = self._sample()
+        # checked once per step: frames sampled after a blow-up are discarded with the episode
+        self._went_unstable()
         self._target = target
         self._waypoint += 1
         previous = self._d
@@ -312,6 +314,9 @@ class CGDAEnv(gym.Env, EzPickle):
         return self.n_waypoints * len(self.joints)
 
     def _sample(self) -> bool:
+        if not math.isfinite(self.data.qpos.sum()):
+            self._frames += 1  # this frame's features stay as they were; the episode is void
+            return False
         if self.paint:
             self.painter.touch(self.data, self.data.site_xpos[self._tip])
         values, visible = self.sensor.observe(self.data)

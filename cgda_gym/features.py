@@ -15,11 +15,12 @@ The features, by name (:data:`FEATURES`; units in :data:`UNITS`):
   unwraps it from frame to frame, so a continuous rotation never jumps at
   +-90 degrees; the first frame is in (-90, 90].
 
-:func:`region_features` is the one kernel for both paths: the sensor gives it
-pixels (weight 1 each); :meth:`ObjectSensor.true_features` gives it a dense
-sampling of the object's visible surface from its geometry, each sample
-weighted by the image area it would cover, so sensor error is measured
-against the same definitions.
+:func:`features_from_sums` turns a region's weighted sums into the features,
+for both paths: the sensor sums its object pixels (weight 1 each, in a
+compiled kernel); :meth:`ObjectSensor.true_features` sums, through
+:func:`region_features`, a dense sampling of the object's visible surface from
+its geometry, each sample weighted by the image area it would cover, so sensor
+error is measured against the same definitions.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import numpy as np
 
 from .camera import DepthCamera, Frame, Intrinsics
 
-__all__ = ["FEATURES", "UNITS", "ObjectSensor", "region_features", "body_geoms"]
+__all__ = ["FEATURES", "UNITS", "ObjectSensor", "region_features", "features_from_sums", "body_geoms"]
 
 FEATURES = ("x", "y", "z", "area", "hue", "saturation", "value", "angle")
 UNITS = {"x": "m", "y": "m", "z": "m", "area": "px (640x480)", "hue": "deg",
@@ -57,19 +58,27 @@ def region_features(points: np.ndarray, u: np.ndarray, v: np.ndarray, rgb: np.nd
         weights: (k,) image area each stands for, in pixels.
         intrinsics: of the image the area is counted in.
     """
-    total = weights.sum()
-    p = weights / total
-    centroid = p @ points
+    up = -v  # image y pointing up, so angles are counter-clockwise
+    sums = np.concatenate([[weights.sum()], weights @ points, weights @ rgb,
+                           [weights @ u, weights @ up, weights @ (u * u), weights @ (up * up),
+                            weights @ (u * up)]])
+    return features_from_sums(sums, intrinsics)
+
+
+def features_from_sums(sums: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    """:data:`FEATURES` from a region's weighted sums: total weight; sums of
+    x, y, z; of r, g, b; of u, v (v pointing up); of u^2, v^2, uv."""
+    total = sums[0]
+    mean = sums[1:12] / total
     area = total * KINECT_PIXELS / (intrinsics.width * intrinsics.height)
-    hue, sat, val = colorsys.rgb_to_hsv(*np.clip(p @ rgb, 0.0, 1.0))
-    # main axis: image y pointing up, so angles are counter-clockwise
-    du = u - p @ u
-    dv = -(v - p @ v)
-    mu20, mu02, mu11 = p @ (du * du), p @ (dv * dv), p @ (du * dv)
+    hue, sat, val = colorsys.rgb_to_hsv(*np.clip(mean[3:6], 0.0, 1.0))
+    mu20 = mean[8] - mean[6] * mean[6]
+    mu02 = mean[9] - mean[7] * mean[7]
+    mu11 = mean[10] - mean[6] * mean[7]
     angle = 0.5 * math.degrees(math.atan2(2 * mu11, mu20 - mu02))
     if angle <= -90.0:
         angle += 180.0
-    return np.array([centroid[0], centroid[1], centroid[2], area, hue * 360.0, sat, val, angle])
+    return np.array([mean[0], mean[1], mean[2], area, hue * 360.0, sat, val, angle])
 
 
 def body_geoms(model: mujoco.MjModel, body: str) -> np.ndarray:
@@ -114,6 +123,11 @@ class ObjectSensor:
         self._slot = np.zeros(self.model.ngeom + 1, dtype=np.int64)  # geom id -> row of _colours()
         self._slot[self.geoms] = np.arange(len(self.geoms))
         self._surface = [_box_surface(self.model, g) for g in self.geoms]
+        self._sums = np.zeros(12)
+        mat = self.model.geom_matid[self.geoms]
+        default = np.all(self.model.geom_rgba[self.geoms] == _DEFAULT_RGBA, axis=1)
+        self._material_rows = np.nonzero((mat >= 0) & default)[0]
+        self._material_rgb = self.model.mat_rgba[mat[self._material_rows], :3]
         self.reset()
 
     def reset(self) -> None:
@@ -127,17 +141,16 @@ class ObjectSensor:
         return self.extract(self.camera.capture(data, self.geoms))
 
     def extract(self, frame: Frame) -> tuple[np.ndarray, bool]:
-        mask = self._is_object[frame.segmentation] & (frame.depth > 0)
-        rows, cols = np.nonzero(mask)
-        if len(rows) < MIN_PIXELS:
+        """The features of a captured frame's object pixels (weight 1 each)."""
+        from ._image_kernels import object_pixel_sums
+
+        intr = frame.intrinsics
+        object_pixel_sums(frame.segmentation, frame.depth, self._is_object, self._slot,
+                          self._colours(), frame.origin[0], frame.origin[1], intr.fx, intr.fy,
+                          intr.cx, intr.cy, frame.cam_mat, frame.cam_pos, self._sums)
+        if self._sums[0] < MIN_PIXELS:
             return self._last[self._index].copy(), False
-        rows = rows + frame.origin[0]
-        cols = cols + frame.origin[1]
-        points = frame.to_world(rows, cols, frame.depth[mask])
-        rgb = self._colours()[self._slot[frame.segmentation[mask]]]
-        values = region_features(points, cols + 0.5, rows + 0.5, rgb,
-                                 np.ones(len(rows)), frame.intrinsics)
-        return self._remember(values), True
+        return self._remember(features_from_sums(self._sums, intr)), True
 
     # --------------------------------------------------------- ground truth
     def true_features(self, data: mujoco.MjData) -> tuple[np.ndarray, bool]:
@@ -182,14 +195,14 @@ class ObjectSensor:
         return values[self._index], True
 
     def _colours(self) -> np.ndarray:
-        """(len(geoms), 3) the object's geoms' colours now (painting changes them),
-        by MuJoCo's renderer's rule: a geom's own rgba, unless it is the default
-        and the geom has a material."""
-        g = self.geoms
-        rgba = self.model.geom_rgba[g]
-        use_material = (self.model.geom_matid[g] >= 0) & np.all(rgba == _DEFAULT_RGBA, axis=1)
-        return np.where(use_material[:, None], self.model.mat_rgba[self.model.geom_matid[g], :3],
-                        rgba[:, :3])
+        """(len(geoms), 3) the object's geoms' colours now (painting changes
+        geom rgba), by MuJoCo's renderer's rule: a geom's own rgba, unless it
+        has a material and its rgba is the default (decided when the sensor is
+        made; later changes of such a geom's rgba are not seen)."""
+        rgb = self.model.geom_rgba[self.geoms, :3]
+        if self._material_rows.size:
+            rgb[self._material_rows] = self._material_rgb
+        return rgb
 
     def _remember(self, values: np.ndarray) -> np.ndarray:
         if self._last_angle is not None:

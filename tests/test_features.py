@@ -413,3 +413,20 @@ def test_painting_shifts_hue_towards_blue():
     assert hues[0] == pytest.approx(hue_green, abs=0.5)
     assert np.all(np.diff(hues) > 2.0), np.round(hues, 1)
     assert hue_blue - 10 < hues[-1] <= hue_blue
+
+
+def test_colour_follows_the_renderers_rgba_over_material_rule():
+    """A geom with a material shows its own rgba once that is not the default."""
+    import mujoco
+    from cgda_gym.camera import DepthCamera
+    from cgda_gym.demos import load_scene
+    from cgda_gym.features import ObjectSensor
+    model = load_scene()
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    hue = ObjectSensor(DepthCamera(model), features=["hue"]).observe(data)[0][0]
+    assert abs(hue - 124) < 1  # the object's green material
+    model.geom_rgba[model.geom("object_geom").id] = [0.9, 0.1, 0.1, 1.0]
+    red = ObjectSensor(DepthCamera(model), features=["hue"]).observe(data)[0][0]
+    assert red < 1 or red > 359
