@@ -56,8 +56,7 @@ class CMAES:
         self.result = Result()
 
     def ask(self) -> np.ndarray:
-        low, high = BOUNDS
-        return np.clip(np.array(self.es.ask()), low, high)
+        return np.array(self.es.ask())  # pycma's bounds handling keeps them in the box
 
     def tell(self, candidates, values) -> None:
         candidates, values = check_told(self, candidates, values)

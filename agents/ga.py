@@ -80,7 +80,7 @@ class TournamentGA:
         self.values: np.ndarray | None = None
         self._pending: list[int] = []            # the individual each asked offspring replaces
         self.steps = 0
-        self._best_at_generation = (0, np.inf)   # (generation, best D) of the last improvement
+        self._improved_at = 0                    # the step of the last improvement of the best D
 
     @property
     def generation(self) -> int:
@@ -119,12 +119,12 @@ class TournamentGA:
             self.steps += len(candidates)
             self._pending = []
         if self.result.update(candidates, values):
-            self._best_at_generation = (self.generation, self.result.value)
+            self._improved_at = self.steps
 
     def stop(self) -> dict:
-        idle = self.generation - self._best_at_generation[0]
+        idle = (self.steps - self._improved_at) / self.population
         if self.genomes is not None and idle >= self.stagnation:
-            return {"stagnation": f"{idle} generations without improvement"}
+            return {"stagnation": f"{idle:g} generations without improvement"}
         return {}
 
     # ------------------------------------------------------------ operators

@@ -63,6 +63,8 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
         checkpoint: a file to pickle the agent to after every tell.
         elapsed: wall time already spent (when resuming).
     """
+    if max_evals is None and getattr(agent, "needs_budget", False):
+        raise ValueError(f"{type(agent).__name__} never stops by itself: give it max_evals")
     start = time.perf_counter() - elapsed
     bar = None
     if progress:

@@ -19,6 +19,8 @@ class RandomSearch:
         population: candidates per ask.
     """
 
+    needs_budget = True
+
     def __init__(self, dimension: int, seed: int = 0, population: int = 20):
         self.dimension = int(dimension)
         self.population = int(population)

@@ -7,7 +7,10 @@ loop evaluates that genome like any other, so every agent is compared on
 D per episode spent (``result.evaluations`` counts training episodes too).
 Observations (and, for PPO, rewards) are normalized by ``VecNormalize``.
 These agents are not checkpointed (``checkpointable = False``); save the
-model with :meth:`save`.
+model with :meth:`save`. They never stop by themselves (``needs_budget``).
+stable-baselines3 seeds Python's, NumPy's and torch's global generators from
+``seed`` (SAC's replay buffer draws from NumPy's), and the agent sets torch to
+one thread, so a seed reproduces a run in a fresh process.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ class _StableBaselinesAgent:
     algorithm = ""
     defaults: dict = {}
     checkpointable = False
+    needs_budget = True
 
     def __init__(self, dimension: int, seed: int = 0, env_kwargs: dict | None = None,
                  n_envs: int = 2, chunk_episodes: int = 100, normalize: bool = True,
@@ -49,15 +53,22 @@ class _StableBaselinesAgent:
         self.model = cls("MlpPolicy", self.venv, seed=seed, device="cpu", verbose=0,
                          tensorboard_log=tensorboard_log, **{**self.defaults, **algorithm_kwargs})
         self.result = Result()
-        self._trained = 0  # episodes of training not yet counted in result.evaluations
+        self._trained = 0   # training episodes not yet counted in result.evaluations
+        self._steps = 0     # training steps not yet counted as whole episodes
 
     def cost_of(self, candidates) -> int:
         return self._trained + len(candidates)
 
-    def ask(self) -> np.ndarray:
-        steps = self.chunk_episodes * self.eval_env.n_waypoints
-        self.model.learn(steps, reset_num_timesteps=False)
-        self._trained += self.chunk_episodes
+    def train(self, steps: int) -> None:
+        """Train for ``steps`` more environment steps (a budget in steps, as RL counts)."""
+        before = self.model.num_timesteps
+        self.model.learn(int(steps), reset_num_timesteps=False)
+        self._steps += self.model.num_timesteps - before  # it may run a little past steps
+        episodes, self._steps = divmod(self._steps, self.eval_env.n_waypoints)
+        self._trained += episodes
+
+    def best_trajectory(self) -> np.ndarray:
+        """The deterministic policy's episode as a genome (1, dimension)."""
         obs, _ = self.eval_env.reset(seed=0)
         genome = []
         for _ in range(self.eval_env.n_waypoints):
@@ -69,11 +80,15 @@ class _StableBaselinesAgent:
         genome += [genome[-1]] * (self.eval_env.n_waypoints - len(genome))
         return np.concatenate(genome)[None]
 
+    def ask(self) -> np.ndarray:
+        self.train(self.chunk_episodes * self.eval_env.n_waypoints)
+        return self.best_trajectory()
+
     def tell(self, candidates, values) -> None:
         candidates, values = check_told(self, candidates, values)
-        self.result.update(candidates, values)
-        self.result.evaluations += self._trained  # training episodes count too
+        self.result.evaluations += self._trained  # training episodes count, before the history
         self._trained = 0
+        self.result.update(candidates, values)
 
     def stop(self) -> dict:
         return {}

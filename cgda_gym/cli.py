@@ -198,14 +198,17 @@ def cmd_execute(args) -> int:
             result = execute(args.action, args.agent, args.seed, args.max_evals, args.workers, out,
                              video=args.video)
     except KeyboardInterrupt:
+        from .execute import NOT_CHECKPOINTED
         where = args.resume or args.out or f"runs/{args.action}-{args.agent}-{args.seed}"
-        print(f"\ninterrupted; continue with: cgda execute --resume {where}", file=sys.stderr)
+        hint = ("" if args.agent in NOT_CHECKPOINTED and not args.resume
+                else f"; continue with: cgda execute --resume {where}")
+        print(f"\ninterrupted{hint}", file=sys.stderr)
         return 130
-    ratio = result["ratio_to_reference"]
+    human = result["reference_discrepancy"]
     print(f"{result['action']} by {result['agent']} (seed {result['seed']}): best D = "
           f"{result['best_discrepancy']:.5g} after {result['evaluations']} evaluations, "
           f"{result['wall_time_s']:.1f} s; held-out human repetition D = "
-          f"{result['reference_discrepancy']:.5g}" + (f" (ratio {ratio:.3g})" if ratio else ""))
+          + (f"{human:.5g} (ratio {result['ratio_to_reference']:.3g})" if human else "n/a (not a built-in action)"))
     print(f"results, plots -> {out}")
     return 0
 
@@ -261,7 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "or a saved generalization (.npz)")
     p.add_argument("--agent", default="ga", help="ga (default), cmaes, random, ppo, sac, or a plugin")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--max-evals", type=int, help="evaluation budget (default: the agent's own stop)")
+    p.add_argument("--max-evals", type=int, help="evaluation budget (default: the agent's own stop; "
+                   "random, ppo and sac need one)")
     p.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
     p.add_argument("--out", help="output folder (default runs/ACTION-AGENT-SEED)")
     p.add_argument("--video", action="store_true", help="also record a video of the best execution")
@@ -275,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.run(args)
-    except (ValueError, KeyError, FileNotFoundError, TypeError) as err:
+    except (ValueError, KeyError, FileNotFoundError) as err:
         message = err.args[0] if isinstance(err, KeyError) and err.args else err
         print(f"cgda {args.command}: error: {message}", file=sys.stderr)
         return 2

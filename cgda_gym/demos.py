@@ -33,10 +33,13 @@ from .paint import Painter
 from .resources import asset_path
 from .trajectory import FeatureTrajectory
 
-__all__ = ["ACTIONS", "TRACKED_BODY", "HumanVariability", "Demonstrator", "record_demos",
+__all__ = ["ACTIONS", "ARM_JOINTS", "TRACKED_BODY", "HumanVariability", "Demonstrator", "record_demos",
            "load_scene"]
 
 ACTIONS = ("move", "rotate", "wax", "paint")
+#: The robot's right-arm joints (assets/teo_arm.xml), shoulder to wrist.
+ARM_JOINTS = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow_pitch", "wrist_yaw",
+              "wrist_pitch")
 #: The body whose features each action is about.
 TRACKED_BODY = {"move": "object", "rotate": "object", "wax": "object", "paint": "canvas"}
 #: Frames per second of the demonstrations' recordings (the Kinect's rate).
@@ -102,9 +105,9 @@ class Demonstrator:
         self.variability = variability
         self.model = load_scene()
         self.data = mujoco.MjData(self.model)
-        self._noise_rng = np.random.default_rng()  # replaced per performance
+        # a noisy camera draws from a Generator seeded per performance (see perform)
         self.camera = DepthCamera(self.model, "kinect", width, height, backend, noise,
-                                  self._noise_rng if noise is not None else None)
+                                  np.random.default_rng(0) if noise is not None else None)
         self.sensor = ObjectSensor(self.camera, TRACKED_BODY[action], features)
         self.painter = Painter(self.model)
         home = self.model.key("home").id
@@ -156,9 +159,7 @@ class Demonstrator:
     # ------------------------------------------------------------ internals
     def _start(self) -> None:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
-        arm = self.model.jnt_qposadr[[self.model.joint(n).id for n in
-                                      ("shoulder_pitch", "shoulder_roll", "shoulder_yaw",
-                                       "elbow_pitch", "wrist_yaw", "wrist_pitch")]]
+        arm = self.model.jnt_qposadr[[self.model.joint(n).id for n in ARM_JOINTS]]
         self.data.qpos[arm] = 0.0  # the robot's arm hangs out of the way
         self.sensor.reset()
         self.painter.reset()

@@ -23,6 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ._checks import check_int
 from .generalization import Generalization
 from .trajectory import FeatureTrajectory
 
@@ -43,12 +44,7 @@ def _kernels():
 
 
 def _radius(window) -> int:
-    if window is None:
-        return -1
-    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 0:
-        raise ValueError(f"window (the Sakoe-Chiba radius, in samples) must be a "
-                         f"non-negative integer or None, got {window!r}")
-    return int(window)
+    return -1 if window is None else check_int(window, "window (the Sakoe-Chiba radius, in samples)", 0)
 
 
 def _finite(array: np.ndarray, what: str) -> np.ndarray:
@@ -179,6 +175,10 @@ def discrepancy_batch(queries, reference, *, window: int | None = None,
         y = reference.values
     else:
         y = _as_series(reference, "reference")
+    r_names = getattr(reference, "names", None)
+    for b, q in enumerate(queries if r_names is not None else ()):
+        if isinstance(q, FeatureTrajectory) and q.names != r_names:
+            raise ValueError(f"feature names differ: queries[{b}] {q.names}, reference {r_names}")
     n = y.shape[1]
     for b, q in enumerate(series):
         if q.ndim != 2 or q.shape[1] != n or len(q) < 1:

@@ -13,7 +13,8 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from .camera import DepthCamera, KinectNoise
-from .demos import ACTIONS, PARKED_OBJECT, TRACKED_BODY, load_scene
+from ._checks import check_int
+from .demos import ACTIONS, ARM_JOINTS, PARKED_OBJECT, TRACKED_BODY, load_scene
 from .dtw import discrepancy
 from .features import FEATURES, ObjectSensor
 from .generalization import Generalization
@@ -34,8 +35,6 @@ ACTION_DEFAULTS = {
 FEATURE_BOUNDS = {"x": (-3.0, 3.0), "y": (-3.0, 3.0), "z": (-1.0, 4.0), "area": (0.0, 640.0 * 480.0),
                   "hue": (0.0, 360.0), "saturation": (0.0, 1.0), "value": (0.0, 1.0),
                   "angle": (-720.0, 720.0)}
-ARM_JOINTS = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow_pitch", "wrist_yaw",
-              "wrist_pitch")
 #: The episode's discrepancy when the simulation goes unstable.
 UNSTABLE_DISCREPANCY = 100.0
 _BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -141,6 +140,10 @@ class CGDAEnv(gym.Env, EzPickle):
                           render_resolution)
         self.reference, builtin = _reference(action)
         default_features, default_joints = ACTION_DEFAULTS.get(builtin, ACTION_DEFAULTS["wax"])
+        for name, value in (("features", features), ("joints", joints)):
+            if isinstance(value, str):
+                raise TypeError(f"{name} must be a sequence of names, e.g. {default_features if name == 'features' else default_joints}, "
+                                f"not the string {value!r}")
         if features is None:
             features = default_features if builtin else self.reference.names
         self.features = tuple(features)
@@ -152,8 +155,9 @@ class CGDAEnv(gym.Env, EzPickle):
         bad = [j for j in self.joints if j not in ARM_JOINTS]
         if bad or not self.joints or len(set(self.joints)) != len(self.joints):
             raise ValueError(f"joints must be distinct arm joints from {ARM_JOINTS}, got {self.joints}")
-        if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) or n_waypoints < 1:
-            raise ValueError(f"n_waypoints must be a positive integer, got {n_waypoints!r}")
+        check_int(n_waypoints, "n_waypoints", 1)
+        if not (math.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
+            raise ValueError(f"reset_noise_scale must be a non-negative number, got {reset_noise_scale!r}")
         if reward_mode not in ("dense", "sparse"):
             raise ValueError(f"reward_mode must be 'dense' or 'sparse', got {reward_mode!r}")
         if not (timestep > 0 and sample_rate > 0 and 1.0 / sample_rate >= timestep):
@@ -193,8 +197,8 @@ class CGDAEnv(gym.Env, EzPickle):
 
         # timing: whole camera frames per waypoint, whole physics steps per frame
         self.steps_per_frame = max(1, round(1.0 / sample_rate / timestep))
-        self.frames_per_waypoint = max(1, round(self.reference.duration / self.n_waypoints * sample_rate))
         self.frame_dt = self.steps_per_frame * self.model.opt.timestep
+        self.frames_per_waypoint = max(1, round(self.reference.duration / self.n_waypoints / self.frame_dt))
         n_frames = self.n_waypoints * self.frames_per_waypoint + 1
         self.sample_times = np.arange(n_frames) * self.frame_dt
         self._ref = self.reference.select(list(self.features)).g(self.sample_times / self.sample_times[-1])
@@ -210,6 +214,9 @@ class CGDAEnv(gym.Env, EzPickle):
             np.concatenate([f_high, f_high, j_high, [1.0]]).astype(np.float32), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (len(self.joints),), dtype=np.float32)
         self._renderer = None
+        # a frame per step of the video: RecordVideo plays at the waypoints' pace
+        self.metadata = {**self.metadata,
+                         "render_fps": 1.0 / (self.frames_per_waypoint * self.frame_dt)}
         self._observed = np.zeros((n_frames, len(self.features)))
         self._frames = 0
         self._waypoint = 0
@@ -232,6 +239,7 @@ class CGDAEnv(gym.Env, EzPickle):
         if self.camera.noise is not None:
             self.camera.rng = self.np_random
         self._target = self.data.ctrl[self._actuators].copy()
+        self._observed[:] = 0.0
         self._frames = 0
         self._waypoint = 0
         self._d = 0.0

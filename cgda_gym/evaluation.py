@@ -14,6 +14,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from ._checks import check_int
+
 __all__ = ["TrajectoryEvaluator", "rollout"]
 
 
@@ -64,9 +66,7 @@ class TrajectoryEvaluator:
         from .env import CGDAEnv
 
         self.env_kwargs = {"ground_truth": False, **(env_kwargs or {})}
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ValueError(f"workers must be a positive integer, got {workers!r}")
-        self.workers = workers
+        self.workers = check_int(workers, "workers", 1)
         self.seed = seed
         self.env = CGDAEnv(**self.env_kwargs)
         self.genome_size = self.env.genome_size

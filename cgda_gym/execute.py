@@ -22,6 +22,8 @@ import numpy as np
 __all__ = ["execute", "resume", "reference_discrepancy"]
 
 CHECKPOINT = "checkpoint.pkl"
+#: Agents whose state is not pickled (stable-baselines3 models).
+NOT_CHECKPOINTED = ("ppo", "sac")
 
 
 def reference_discrepancy(env) -> float:
@@ -62,6 +64,9 @@ def resume(out: str | os.PathLike, progress: bool = True) -> dict:
     if not (out / "run.json").is_file():
         raise FileNotFoundError(f"{out}: no run.json here; is this a cgda execute output folder?")
     settings = json.loads((out / "run.json").read_text())
+    if settings["agent"] in NOT_CHECKPOINTED:
+        raise ValueError(f"{out}: {settings['agent']} runs are not checkpointed and cannot be "
+                         "resumed; start the run again")
     state = load_checkpoint(out / CHECKPOINT) if (out / CHECKPOINT).is_file() else None
     return _run(settings, out, progress, state)
 
@@ -82,17 +87,21 @@ def _run(settings: dict, out: Path, progress: bool, state) -> dict:
             agent, elapsed = state
         run = agents.optimize(agent, evaluate, max_evals=settings["max_evals"], progress=progress,
                               checkpoint=out / CHECKPOINT, elapsed=elapsed)
+    if run.agent.result.genome is None:
+        raise ValueError(f"the budget of {settings['max_evals']} evaluations is smaller than "
+                         f"{settings['agent']}'s first batch of candidates: give more --max-evals")
     return _report(settings, run, env_kwargs, out)
 
 
 def _report(settings: dict, run, env_kwargs: dict, out: Path) -> dict:
+    from .demos import ACTIONS
     from .env import CGDAEnv
     from .evaluation import rollout
 
     result = run.agent.result
     env = CGDAEnv(**env_kwargs)
     best_d, info = rollout(env, result.genome)
-    reference = reference_discrepancy(env) if env.action_name in ("move", "rotate", "wax", "paint") else None
+    reference = reference_discrepancy(env) if env.action_name in ACTIONS else None
     summary = {
         "action": settings["action"], "agent": settings["agent"], "seed": settings["seed"],
         "best_discrepancy": result.value, "evaluations": result.evaluations,

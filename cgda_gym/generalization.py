@@ -3,8 +3,8 @@
 Each demonstration's time is rescaled to [0, 1] and split into K equal
 intervals. The point of an interval is the average, in every feature and in
 rescaled time, of all the samples of all the demonstrations that fall in it
-(a sample at exactly k/K belongs to interval k; the last sample, at 1, to the
-last). The K points are then joined by radial basis functions: with the
+(sample tau belongs to interval floor(tau K), computed in floating point; the
+last sample, at tau = 1, to the last interval). The K points are then joined by radial basis functions: with the
 paper's linear kernel phi(r) = r, the K weights w solve the K linear equations
 
     sum_j w_j |t_i - t_j| = p_i,    i = 1..K      (eq. 1-3, no polynomial term)
@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._checks import check_int
 from .trajectory import FeatureTrajectory, feature_indices
 
 __all__ = ["Generalization", "generalize", "KERNELS"]
@@ -122,9 +123,7 @@ class Generalization:
     def sample(self, n: int) -> FeatureTrajectory:
         """f at ``n`` evenly spaced rescaled times, as a trajectory over
         ``duration`` seconds."""
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-            raise ValueError(f"sample needs an integer n >= 2, got {n!r}")
-        tau = np.linspace(0.0, 1.0, int(n))
+        tau = np.linspace(0.0, 1.0, check_int(n, "sample's n", 2))
         return FeatureTrajectory(tau * self.duration, self.g(tau), self.names,
                                  source="generalization")
 
@@ -215,10 +214,8 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
     durations = [d.duration for d in demos]
     if n_intervals is None:
         k = n_intervals_for(durations, interval)
-    elif isinstance(n_intervals, bool) or not isinstance(n_intervals, (int, np.integer)) or n_intervals < 2:
-        raise ValueError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
     else:
-        k = int(n_intervals)
+        k = check_int(n_intervals, "n_intervals", 2)
     points, times = interval_averages(demos, k)
     return Generalization(points, times, float(np.mean(durations)), demos[0].names,
                           kernel, n_demos=len(demos), extrapolation=extrapolation)

@@ -2,8 +2,8 @@
 
 The canvas (``assets/scene.xml``) is a board whose top is covered by square
 tiles. A tile is painted once the tip has passed within ``radius`` of its
-centre, in the canvas plane, while touching (no higher than ``contact`` above
-the tile's top). A painted tile takes the paint colour, so the camera sees
+centre, in the canvas plane, while touching (within ``contact`` of the tile's
+top, above or pressed below it). A painted tile takes the paint colour, so the camera sees
 the canvas's mean colour move from green towards blue as its painted fraction
 grows. The painted state lives in the model's ``geom_rgba`` (it changes no
 physics), so each environment must own its model.
@@ -16,7 +16,7 @@ import numpy as np
 
 __all__ = ["Painter", "PAINT_RGBA"]
 
-#: The paint: blue (hue 229 degrees), against the canvas's green (hue 124).
+#: The paint: blue (hue 232.5 degrees), against the canvas's green (hue 124).
 PAINT_RGBA = (0.1, 0.2, 0.9, 1.0)
 
 

@@ -123,7 +123,7 @@ class ConfusionTable:
         """Per row: the second-smallest D over the smallest (> 1 means a
         clear decision; needs two or more columns)."""
         ordered = np.sort(self.scores, axis=1)
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):
             return ordered[:, 1] / ordered[:, 0]
 
     def format(self, precision: int = 4) -> str:

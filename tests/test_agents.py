@@ -195,3 +195,35 @@ def test_cgda_execute_killed_and_resumed(tmp_path):
     for key in ("action", "agent", "seed", "wall_time_s"):
         assert key in resumed
     assert (out / "convergence.png").is_file() and (out / "features.png").is_file()
+
+
+def test_ga_waits_ten_whole_generations_after_the_last_improvement():
+    """An improvement in the middle of a generation still leaves 10 full generations."""
+    calls = {"n": 0}
+
+    def improving_until_39(x):
+        calls["n"] += len(x)
+        return np.full(len(x), 1000.0 - calls["n"] if calls["n"] <= 39 else 1000.0)
+
+    ga = TournamentGA(dimension=3, seed=0, population=10)
+    optimize(ga, improving_until_39)
+    improved_at = ga.result.history[-1][0]
+    assert ga.result.evaluations - improved_at == 10 * 10
+
+
+def test_agents_that_never_stop_need_a_budget():
+    with pytest.raises(ValueError, match="never stops by itself: give it max_evals"):
+        optimize(agents.make("random", dimension=3), sphere)
+
+
+def test_rl_history_counts_training_episodes():
+    agent = agents.make("ppo", dimension=30, seed=0, chunk_episodes=10)
+    agent.tell(agent.ask(), [1.0])
+    assert agent.result.evaluations >= 11
+    assert agent.result.history == [(agent.result.evaluations, 1.0)]
+
+
+def test_execute_with_a_budget_below_the_first_batch_says_so(tmp_path):
+    from cgda_gym.execute import execute
+    with pytest.raises(ValueError, match="smaller than ga's first batch"):
+        execute(agent="ga", max_evals=5, out=tmp_path, progress=False)

@@ -129,3 +129,10 @@ def test_errors_are_clear():
     b = FeatureTrajectory([0, 1, 2], np.zeros((3, 2)), ["y", "x"])
     with pytest.raises(ValueError, match="feature names differ"):
         discrepancy(a, b)
+
+
+def test_batch_checks_feature_names_too():
+    a = FeatureTrajectory([0, 1, 2], np.zeros((3, 2)), ["x", "y"])
+    b = FeatureTrajectory([0, 1, 2], np.ones((3, 2)), ["y", "x"])
+    with pytest.raises(ValueError, match=r"feature names differ: queries\[0\]"):
+        discrepancy_batch([a], b)

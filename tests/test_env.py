@@ -251,3 +251,19 @@ def test_installed_wheel_works_outside_the_repository(tmp_path):
                          env={**os.environ, "PYTHONPATH": str(target)})
     assert out.returncode == 0, out.stderr
     assert out.stdout.splitlines()[0].startswith(str(target))
+
+
+def test_argument_types_are_checked():
+    with pytest.raises(TypeError, match="sequence of names"):
+        CGDAEnv(features="xyz")
+    with pytest.raises(ValueError, match="reset_noise_scale"):
+        CGDAEnv(reset_noise_scale=-0.1)
+    with pytest.raises(ValueError, match="n_waypoints must be an integer >= 1"):
+        CGDAEnv(n_waypoints=0)
+
+
+def test_frames_follow_the_rounded_frame_rate():
+    env = CGDAEnv(sample_rate=30.0, timestep=0.01)  # 3 steps a frame: 33.3 Hz
+    assert env.frame_dt == pytest.approx(0.03)
+    episode = env.sample_times[-1]
+    assert abs(episode - env.reference.duration) <= env.n_waypoints * env.frame_dt / 2

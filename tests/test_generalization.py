@@ -110,7 +110,7 @@ def test_sample_and_select():
     np.testing.assert_allclose(traj.values, gen.g(np.linspace(0, 1, 11)))
     sub = gen.select(["v1"])
     np.testing.assert_allclose(sub.g(np.linspace(0, 1, 13)), gen.g(np.linspace(0, 1, 13))[:, [1]])
-    with pytest.raises(ValueError, match="n >= 2"):
+    with pytest.raises(ValueError, match="n must be an integer >= 2"):
         gen.sample(1)
 
 
