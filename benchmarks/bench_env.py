@@ -91,7 +91,9 @@ def rss_mib(field: str = "VmRSS") -> float:
 
 def targets_of(env, genome: np.ndarray) -> np.ndarray:
     """(n_waypoints, J) actuator targets of a genome, as CGDAEnv.step maps actions."""
-    a = np.clip(np.asarray(genome, dtype=np.float64).reshape(env.n_waypoints, len(env.joints)), -1, 1)
+    # float32 first, as CGDAEnv.step takes its actions
+    a = np.asarray(genome, dtype=np.float32).astype(np.float64)
+    a = np.clip(a.reshape(env.n_waypoints, len(env.joints)), -1, 1)
     return env._low + (a + 1.0) / 2.0 * (env._high - env._low)
 
 

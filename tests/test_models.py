@@ -10,6 +10,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from poses import SAFE_ARM_BOX
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
 SCENE_XML = ASSETS / "scene.xml"
@@ -43,14 +44,7 @@ STEP_SETTLE_SECONDS = 0.3  # a joint should be within JOINT_TOLERANCE of a step 
 # into the table or the forearm into the trunk, where a position-controlled joint cannot reach
 # its target and the weld is strained; contacts with the table are real, so they are not excluded
 # from the model.
-SAFE_TARGET_RANGE = {
-    "shoulder_pitch": (0.05, 0.6),
-    "shoulder_roll": (0.0, 0.45),
-    "shoulder_yaw": (-0.3, 0.4),
-    "elbow_pitch": (1.45, 2.1),
-    "wrist_yaw": (-1.6, 1.6),
-    "wrist_pitch": (-1.0, 0.0),
-}
+SAFE_TARGET_RANGE = SAFE_ARM_BOX
 
 
 @pytest.fixture(scope="module")
