@@ -35,7 +35,8 @@ class CMAES:
         seed: seeds the sampler.
         population: pycma's ``popsize`` (default: its own 4 + 3 ln n).
         sigma0: initial step size, in genome units (the box is 2 wide).
-        x0: the initial mean (default: the centre of the box).
+        x0: the initial mean (default: the centre of the box; ``cgda execute``
+            passes the genome that holds the robot's home pose).
         options: further pycma options.
     """
 

@@ -8,6 +8,7 @@ group ``cgda_gym.agents`` (each entry point names a factory taking
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from importlib import import_module
 from importlib.metadata import entry_points
@@ -52,6 +53,11 @@ def factory(name: str) -> Callable:
     return getattr(import_module(module), attribute)
 
 
-def make(name: str, dimension: int, seed: int = 0, **options):
-    """A new agent ``name`` for genomes of ``dimension`` values."""
-    return factory(name)(dimension=dimension, seed=seed, **options)
+def make(name: str, dimension: int, seed: int = 0, *, x0=None, **options):
+    """A new agent ``name`` for genomes of ``dimension`` values. ``x0``, a first
+    guess (for CGDA-v0: ``TrajectoryEvaluator.home_genome``), goes to agents
+    whose factory takes one and is ignored by the others."""
+    make_agent = factory(name)
+    if x0 is not None and "x0" in inspect.signature(make_agent).parameters:
+        options["x0"] = x0
+    return make_agent(dimension=dimension, seed=seed, **options)

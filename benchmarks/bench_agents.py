@@ -39,7 +39,8 @@ def one_run(job: dict) -> dict:
     if job["agent"] in ("ppo", "sac"):
         options["env_kwargs"] = env_kwargs
     with TrajectoryEvaluator(env_kwargs) as evaluate:
-        agent = agents.make(job["agent"], evaluate.genome_size, job["seed"], **options)
+        agent = agents.make(job["agent"], evaluate.genome_size, job["seed"],
+                            x0=evaluate.home_genome, **options)
         start = time.perf_counter()
         run = agents.optimize(agent, evaluate, max_evals=job["budget"])
         wall = time.perf_counter() - start

@@ -249,7 +249,7 @@ class CGDAEnv(gym.Env, EzPickle):
         return self._obs(), self._info(visible, 0, np.zeros(len(self.features)))
 
     def step(self, action):
-        if self._waypoint >= self.n_waypoints:
+        if self._waypoint >= self.n_waypoints or self._unstable:
             raise RuntimeError("step() after the episode ended: call reset()")
         # float32 like the action space, so every path (genome, policy, vector env) gives the same D
         action = np.asarray(action, dtype=np.float32).astype(np.float64)
@@ -320,6 +320,14 @@ class CGDAEnv(gym.Env, EzPickle):
     def genome_size(self) -> int:
         """Values in a whole-episode candidate: n_waypoints x len(joints)."""
         return self.n_waypoints * len(self.joints)
+
+    @property
+    def home_genome(self) -> np.ndarray:
+        """The genome that holds the `home` pose at every waypoint: a natural
+        first guess, since every reference starts where the robot starts."""
+        home = self.model.key("home").ctrl[self._actuators]
+        action = 2.0 * (home - self._low) / (self._high - self._low) - 1.0
+        return np.tile(action, self.n_waypoints)
 
     def _sample(self) -> bool:
         if not math.isfinite(self.data.qpos.sum()):

@@ -70,6 +70,7 @@ class TrajectoryEvaluator:
         self.seed = seed
         self.env = CGDAEnv(**self.env_kwargs)
         self.genome_size = self.env.genome_size
+        self.home_genome = self.env.home_genome
         self.evaluations = 0
         self._pool = None
         if workers > 1:

@@ -82,7 +82,7 @@ def _run(settings: dict, out: Path, progress: bool, state) -> dict:
     with TrajectoryEvaluator(env_kwargs, workers=settings["workers"]) as evaluate:
         if state is None:
             agent, elapsed = agents.make(settings["agent"], evaluate.genome_size, settings["seed"],
-                                         **options), 0.0
+                                         x0=evaluate.home_genome, **options), 0.0
         else:
             agent, elapsed = state
         run = agents.optimize(agent, evaluate, max_evals=settings["max_evals"], progress=progress,

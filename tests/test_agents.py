@@ -227,3 +227,10 @@ def test_execute_with_a_budget_below_the_first_batch_says_so(tmp_path):
     from cgda_gym.execute import execute
     with pytest.raises(ValueError, match="smaller than ga's first batch"):
         execute(agent="ga", max_evals=5, out=tmp_path, progress=False)
+
+
+def test_a_first_guess_goes_to_agents_that_take_one():
+    x0 = np.full(4, 0.3)
+    cma = agents.make("cmaes", dimension=4, seed=0, x0=x0)
+    np.testing.assert_allclose(cma.es.mean, x0)
+    assert isinstance(agents.make("ga", dimension=4, seed=0, x0=x0), TournamentGA)  # ignored

@@ -267,3 +267,10 @@ def test_frames_follow_the_rounded_frame_rate():
     assert env.frame_dt == pytest.approx(0.03)
     episode = env.sample_times[-1]
     assert abs(episode - env.reference.duration) <= env.n_waypoints * env.frame_dt / 2
+
+
+def test_home_genome_holds_the_home_pose():
+    env = CGDAEnv(ground_truth=False)
+    rollout(env, env.home_genome)
+    home = env.model.key("home").qpos[env._qpos_idx]
+    np.testing.assert_allclose(env.data.qpos[env._qpos_idx], home, atol=0.02)
