@@ -20,9 +20,11 @@ __all__ = ["TrajectoryEvaluator", "rollout"]
 
 
 def rollout(env, genome: np.ndarray, seed: int | None = 0) -> tuple[float, dict]:
-    """Play one genome through ``env`` (an unwrapped :class:`~cgda_gym.env.CGDAEnv`);
-    returns (D, the last step's info). D is minus the episode's return."""
-    waypoints = np.asarray(genome, dtype=np.float64).reshape(env.n_waypoints, len(env.joints))
+    """Play one genome through ``env`` (a :class:`~cgda_gym.env.CGDAEnv`, or a
+    wrapper of one, such as RecordVideo); returns (D, the last step's info).
+    D is minus the episode's return."""
+    base = env.unwrapped
+    waypoints = np.asarray(genome, dtype=np.float64).reshape(base.n_waypoints, len(base.joints))
     env.reset(seed=seed)
     total = 0.0
     info = {}

@@ -158,11 +158,9 @@ def _video(env_kwargs: dict, genome, folder: Path) -> None:
     import gymnasium as gym
     from gymnasium.wrappers import RecordVideo
 
+    from .evaluation import rollout
+
     env = RecordVideo(gym.make("CGDA-v0", render_mode="rgb_array", **env_kwargs), str(folder),
                       episode_trigger=lambda e: True, disable_logger=True)
-    env.reset(seed=0)
-    for action in np.asarray(genome).reshape(env.unwrapped.n_waypoints, -1):
-        _, _, terminated, truncated, _ = env.step(action)  # through the wrapper, which records
-        if terminated or truncated:
-            break
+    rollout(env, genome)  # steps through the wrapper, which records
     env.close()
