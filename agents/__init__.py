@@ -11,7 +11,8 @@ Third-party packages add theirs through the entry-point group
     from cgda_gym.evaluation import TrajectoryEvaluator
 
     with TrajectoryEvaluator({"action": "wax"}, workers=2) as evaluate:
-        agent = agents.make("ga", dimension=evaluate.genome_size, seed=0)
+        agent = agents.make("ga", dimension=evaluate.genome_size, seed=0,
+                            x0=evaluate.home_genome)  # used by agents that take a first guess
         run = agents.optimize(agent, evaluate, max_evals=2000)
     run.agent.result.value, run.agent.result.genome
 """

@@ -53,11 +53,17 @@ def factory(name: str) -> Callable:
     return getattr(import_module(module), attribute)
 
 
-def make(name: str, dimension: int, seed: int = 0, *, x0=None, **options):
-    """A new agent ``name`` for genomes of ``dimension`` values. ``x0``, a first
-    guess (for CGDA-v0: ``TrajectoryEvaluator.home_genome``), goes to agents
-    whose factory takes one and is ignored by the others."""
+def make(name: str, dimension: int, seed: int = 0, *, x0=None, env_kwargs: dict | None = None,
+         **options):
+    """A new agent ``name`` for genomes of ``dimension`` values.
+
+    ``x0`` (a first guess; for CGDA-v0, ``TrajectoryEvaluator.home_genome``)
+    and ``env_kwargs`` (the environment's arguments, for agents that train on
+    it) go to the agents whose factory takes them, and are ignored by the others.
+    """
     make_agent = factory(name)
-    if x0 is not None and "x0" in inspect.signature(make_agent).parameters:
-        options["x0"] = x0
+    takes = inspect.signature(make_agent).parameters
+    for key, value in (("x0", x0), ("env_kwargs", env_kwargs)):
+        if value is not None and key in takes:
+            options.setdefault(key, value)
     return make_agent(dimension=dimension, seed=seed, **options)

@@ -35,12 +35,9 @@ def one_run(job: dict) -> dict:
     from cgda_gym.execute import reference_discrepancy
 
     env_kwargs = {"action": job["action"]}
-    options = dict(job.get("options", {}))
-    if job["agent"] in ("ppo", "sac"):
-        options["env_kwargs"] = env_kwargs
     with TrajectoryEvaluator(env_kwargs) as evaluate:
         agent = agents.make(job["agent"], evaluate.genome_size, job["seed"],
-                            x0=evaluate.home_genome, **options)
+                            x0=evaluate.home_genome, env_kwargs=env_kwargs, **job.get("options", {}))
         start = time.perf_counter()
         run = agents.optimize(agent, evaluate, max_evals=job["budget"])
         wall = time.perf_counter() - start

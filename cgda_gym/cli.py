@@ -198,9 +198,9 @@ def cmd_execute(args) -> int:
             result = execute(args.action, args.agent, args.seed, args.max_evals, args.workers, out,
                              video=args.video)
     except KeyboardInterrupt:
-        from .execute import NOT_CHECKPOINTED
+        from .execute import checkpointable
         where = args.resume or args.out or f"runs/{args.action}-{args.agent}-{args.seed}"
-        hint = ("" if args.agent in NOT_CHECKPOINTED and not args.resume
+        hint = ("" if not args.resume and not checkpointable(args.agent)
                 else f"; continue with: cgda execute --resume {where}")
         print(f"\ninterrupted{hint}", file=sys.stderr)
         return 130

@@ -22,8 +22,12 @@ import numpy as np
 __all__ = ["execute", "resume", "reference_discrepancy"]
 
 CHECKPOINT = "checkpoint.pkl"
-#: Agents whose state is not pickled (stable-baselines3 models).
-NOT_CHECKPOINTED = ("ppo", "sac")
+
+
+def checkpointable(agent: str) -> bool:
+    """Whether the loop pickles agent ``agent`` (stable-baselines3 models are not)."""
+    from agents.registry import factory
+    return getattr(factory(agent), "checkpointable", True)
 
 
 def reference_discrepancy(env) -> float:
@@ -64,7 +68,7 @@ def resume(out: str | os.PathLike, progress: bool = True) -> dict:
     if not (out / "run.json").is_file():
         raise FileNotFoundError(f"{out}: no run.json here; is this a cgda execute output folder?")
     settings = json.loads((out / "run.json").read_text())
-    if settings["agent"] in NOT_CHECKPOINTED:
+    if not checkpointable(settings["agent"]):
         raise ValueError(f"{out}: {settings['agent']} runs are not checkpointed and cannot be "
                          "resumed; start the run again")
     state = load_checkpoint(out / CHECKPOINT) if (out / CHECKPOINT).is_file() else None
@@ -76,13 +80,11 @@ def _run(settings: dict, out: Path, progress: bool, state) -> dict:
     from .evaluation import TrajectoryEvaluator
 
     env_kwargs = {"action": settings["action"], **settings["env_kwargs"]}
-    options = dict(settings["agent_options"])
-    if settings["agent"] in ("ppo", "sac"):
-        options.setdefault("env_kwargs", env_kwargs)
     with TrajectoryEvaluator(env_kwargs, workers=settings["workers"]) as evaluate:
         if state is None:
             agent, elapsed = agents.make(settings["agent"], evaluate.genome_size, settings["seed"],
-                                         x0=evaluate.home_genome, **options), 0.0
+                                         x0=evaluate.home_genome, env_kwargs=env_kwargs,
+                                         **settings["agent_options"]), 0.0
         else:
             agent, elapsed = state
         run = agents.optimize(agent, evaluate, max_evals=settings["max_evals"], progress=progress,

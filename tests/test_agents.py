@@ -234,3 +234,11 @@ def test_a_first_guess_goes_to_agents_that_take_one():
     cma = agents.make("cmaes", dimension=4, seed=0, x0=x0)
     np.testing.assert_allclose(cma.es.mean, x0)
     assert isinstance(agents.make("ga", dimension=4, seed=0, x0=x0), TournamentGA)  # ignored
+
+
+def test_resuming_an_rl_run_says_it_cannot(tmp_path):
+    from cgda_gym.execute import checkpointable, resume
+    assert not checkpointable("ppo") and checkpointable("ga")
+    (tmp_path / "run.json").write_text(json.dumps({"agent": "sac"}))
+    with pytest.raises(ValueError, match="sac runs are not checkpointed"):
+        resume(tmp_path)
