@@ -44,7 +44,7 @@ KINECT_PIXELS = 640 * 480
 MIN_PIXELS = 3
 _DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
 #: Spacing of the surface samples of the ground truth, metres.
-SURFACE_SPACING = 0.002
+SURFACE_SPACING = 0.004
 
 
 def region_features(points: np.ndarray, u: np.ndarray, v: np.ndarray, rgb: np.ndarray,
