@@ -140,9 +140,10 @@ class CGDAEnv(gym.Env, EzPickle):
                           render_resolution)
         self.reference, builtin = _reference(action)
         default_features, default_joints = ACTION_DEFAULTS.get(builtin, ACTION_DEFAULTS["wax"])
-        for name, value in (("features", features), ("joints", joints)):
+        for name, value, example in (("features", features, default_features),
+                                     ("joints", joints, default_joints)):
             if isinstance(value, str):
-                raise TypeError(f"{name} must be a sequence of names, e.g. {default_features if name == 'features' else default_joints}, "
+                raise TypeError(f"{name} must be a sequence of names, e.g. {example}, "
                                 f"not the string {value!r}")
         if features is None:
             features = default_features if builtin else self.reference.names
@@ -349,9 +350,14 @@ class CGDAEnv(gym.Env, EzPickle):
             self._unstable = True
         return self._unstable
 
+    @property
+    def _current(self) -> np.ndarray:
+        """The features of the latest frame."""
+        return self._observed[max(self._frames - 1, 0)]
+
     def _obs(self) -> np.ndarray:
         nxt = min(self._waypoint + 1, self.n_waypoints) * self.frames_per_waypoint
-        current = self._observed[max(self._frames - 1, 0)]
+        current = self._current
         qpos = self.data.qpos[self._qpos_idx]
         if not np.isfinite(qpos).all():
             qpos = np.zeros(len(self.joints))
@@ -361,7 +367,7 @@ class CGDAEnv(gym.Env, EzPickle):
 
     def _info(self, visible: bool, physics_steps: int, per_feature: np.ndarray) -> dict:
         info = {"discrepancy": float(self._d), "discrepancy_per_feature": per_feature,
-                "features": self._observed[max(self._frames - 1, 0)].copy(),
+                "features": self._current.copy(),
                 "object_visible": bool(visible), "physics_steps": physics_steps,
                 "unstable": self._unstable}
         if self.ground_truth:
