@@ -8,7 +8,7 @@ Third-party packages add theirs through the entry-point group
 (:func:`agents.loop.optimize`)::
 
     import agents
-    from cgda_gym.evaluation import TrajectoryEvaluator
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
 
     with TrajectoryEvaluator({"action": "wax"}, workers=2) as evaluate:
         agent = agents.make("ga", dimension=evaluate.genome_size, seed=0,

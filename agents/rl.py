@@ -36,7 +36,7 @@ class _StableBaselinesAgent:
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import VecNormalize
 
-        from cgda_gym.env import CGDAEnv
+        from cgda_gym.task.env import CGDAEnv
 
         torch.set_num_threads(1)  # the same seed gives the same policy
         self.env_kwargs = {"ground_truth": False, **(env_kwargs or {}), "reward_mode": "dense"}

@@ -31,8 +31,8 @@ import numpy as np
 
 def one_run(job: dict) -> dict:
     import agents
-    from cgda_gym.evaluation import TrajectoryEvaluator
-    from cgda_gym.execute import reference_discrepancy
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
+    from cgda_gym.app.execute import reference_discrepancy
 
     env_kwargs = {"action": job["action"]}
     with TrajectoryEvaluator(env_kwargs) as evaluate:

@@ -49,8 +49,8 @@ import timeit  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cgda_gym.camera import DepthCamera  # noqa: E402
-from cgda_gym.features import FEATURES, ObjectSensor  # noqa: E402
+from cgda_gym.world.camera import DepthCamera  # noqa: E402
+from cgda_gym.world.features import FEATURES, ObjectSensor  # noqa: E402
 from cgda_gym.resources import asset_path  # noqa: E402
 
 EPISODE_S = 6.0

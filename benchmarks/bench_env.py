@@ -77,7 +77,7 @@ import mujoco
 import numpy as np
 
 import cgda_gym  # noqa: F401  (registers CGDA-v0)
-from cgda_gym.evaluation import TrajectoryEvaluator, rollout
+from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
 
 
 def rss_mib(field: str = "VmRSS") -> float:

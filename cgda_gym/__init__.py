@@ -21,10 +21,10 @@ if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
 from gymnasium.envs.registration import register as _register  # noqa: E402
 from gymnasium.envs.registration import registry as _registry
 
-from .dtw import discrepancy, discrepancy_batch, dtw_cost
-from .generalization import Generalization, generalize
-from .recognition import ConfusionTable, FeatureScaler, confusion_table, leave_one_out, recognize
-from .trajectory import FeatureTrajectory, TrajectoryError
+from .core.dtw import discrepancy, discrepancy_batch, dtw_cost
+from .core.generalization import Generalization, generalize
+from .core.recognition import ConfusionTable, FeatureScaler, confusion_table, leave_one_out, recognize
+from .core.trajectory import FeatureTrajectory, TrajectoryError
 
 __version__ = "0.1.0"
 
@@ -33,7 +33,7 @@ for _id, _kwargs in [("CGDA-v0", {}), ("CGDA-Move-v0", {"action": "move"}),
                      ("CGDA-Rotate-v0", {"action": "rotate"}), ("CGDA-Wax-v0", {"action": "wax"}),
                      ("CGDA-Paint-v0", {"action": "paint"})]:
     if _id not in _registry:
-        _register(id=_id, entry_point="cgda_gym.env:CGDAEnv", kwargs=_kwargs)
+        _register(id=_id, entry_point="cgda_gym.task.env:CGDAEnv", kwargs=_kwargs)
 
 __all__ = [
     "FeatureTrajectory", "TrajectoryError",

@@ -4,7 +4,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # the OpenGL backend and rendering, h
 
 import pytest  # noqa: E402
 
-from cgda_gym.datasets import find_xgnitive  # noqa: E402
+from cgda_gym.core.datasets import find_xgnitive  # noqa: E402
 
 
 @pytest.fixture(scope="session")

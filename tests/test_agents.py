@@ -59,7 +59,7 @@ def test_conformance_genome_agents(name):
 @pytest.mark.parametrize("name", RL_AGENTS)
 def test_conformance_rl_agents(name):
     """RL agents train on CGDA-v0 itself (no arbitrary function to minimize)."""
-    from cgda_gym.evaluation import TrajectoryEvaluator
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
     with TrajectoryEvaluator() as evaluate:
         asked = []
         make = lambda: agents.make(name, dimension=evaluate.genome_size, seed=0, chunk_episodes=10)
@@ -224,7 +224,7 @@ def test_rl_history_counts_training_episodes():
 
 
 def test_execute_with_a_budget_below_the_first_batch_says_so(tmp_path):
-    from cgda_gym.execute import execute
+    from cgda_gym.app.execute import execute
     with pytest.raises(ValueError, match="smaller than ga's first batch"):
         execute(agent="ga", max_evals=5, out=tmp_path, progress=False)
 
@@ -237,7 +237,7 @@ def test_a_first_guess_goes_to_agents_that_take_one():
 
 
 def test_resuming_an_rl_run_says_it_cannot(tmp_path):
-    from cgda_gym.execute import checkpointable, resume
+    from cgda_gym.app.execute import checkpointable, resume
     assert not checkpointable("ppo") and checkpointable("ga")
     (tmp_path / "run.json").write_text(json.dumps({"agent": "sac"}))
     with pytest.raises(ValueError, match="sac runs are not checkpointed"):

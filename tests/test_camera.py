@@ -1,4 +1,4 @@
-"""Tests of the simulated depth camera (cgda_gym/camera.py) on the scene's `kinect` camera.
+"""Tests of the simulated depth camera (cgda_gym/world/camera.py) on the scene's `kinect` camera.
 
 Poses are set kinematically (no physics): the arm at random joint values in a safe box around
 the `home` keyframe with the object at the pose its `grasp` weld implies, the object alone at a
@@ -16,8 +16,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from cgda_gym.camera import DepthCamera, Intrinsics, KinectNoise  # noqa: E402
-from cgda_gym.features import ObjectSensor, body_geoms  # noqa: E402
+from cgda_gym.world.camera import DepthCamera, Intrinsics, KinectNoise  # noqa: E402
+from cgda_gym.world.features import ObjectSensor, body_geoms  # noqa: E402
 from cgda_gym.resources import asset_path  # noqa: E402
 
 from poses import ROBOT_GROUP, load_model, object_qpos_adr, random_poses, to_home  # noqa: E402

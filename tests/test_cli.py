@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from cgda_gym import FeatureTrajectory, Generalization, generalize
-from cgda_gym.cli import main
+from cgda_gym.app.cli import main
 
 
 def write_demos(folder, shape, count, rng, prefix):

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from cgda_gym import FeatureTrajectory
-from cgda_gym.cli import main
-from cgda_gym.demos import ACTIONS, Demonstrator, HumanVariability, paper_recognition, record_demos
-from cgda_gym.features import FEATURES
+from cgda_gym.app.cli import main
+from cgda_gym.task.demos import ACTIONS, Demonstrator, HumanVariability, paper_recognition, record_demos
+from cgda_gym.world.features import FEATURES
 
 IDX = {name: i for i, name in enumerate(FEATURES)}
 

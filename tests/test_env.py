@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 import cgda_gym
-from cgda_gym.demos import ACTIONS
-from cgda_gym.env import ACTION_DEFAULTS, UNSTABLE_DISCREPANCY, CGDAEnv
-from cgda_gym.evaluation import TrajectoryEvaluator, rollout
+from cgda_gym.task.demos import ACTIONS
+from cgda_gym.task.env import ACTION_DEFAULTS, UNSTABLE_DISCREPANCY, CGDAEnv
+from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
 
 
 def play(env, actions, seed=0):
@@ -149,7 +149,7 @@ def test_deterministic_within_and_across_processes(tmp_path):
         np.testing.assert_array_equal(ia["features"], ib["features"])
     c = play(env, actions, seed=8)
     assert c[-1][2]["discrepancy"] != a[-1][2]["discrepancy"]  # the noise follows the seed
-    code = ("import numpy as np; from cgda_gym.env import CGDAEnv; "
+    code = ("import numpy as np; from cgda_gym.task.env import CGDAEnv; "
             "env = CGDAEnv(camera_noise=True, reset_noise_scale=0.05); env.reset(seed=7); "
             f"acts = np.array({actions.tolist()!r}); "
             "print(repr([env.step(x)[1] for x in acts]))")
@@ -213,7 +213,7 @@ def test_record_video(tmp_path):
 
 
 def test_a_users_own_generalization(tmp_path):
-    from cgda_gym.references import load_reference
+    from cgda_gym.task.references import load_reference
     path = load_reference("move").select(["x", "y", "z", "angle"]).save(tmp_path / "mine.npz")
     env = CGDAEnv(action=str(path))
     assert env.features == ("x", "y", "z", "angle")

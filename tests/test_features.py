@@ -1,4 +1,4 @@
-"""Tests of the object features (cgda_gym/features.py): the region_features kernel on synthetic
+"""Tests of the object features (cgda_gym/world/features.py): the region_features kernel on synthetic
 regions, ObjectSensor (pixels of the simulated Kinect) against its ground truth
 (ObjectSensor.true_features, from the simulator's state), visibility, angle unwrapping, feature
 selection and the colour of the painted canvas.
@@ -19,9 +19,9 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from cgda_gym.camera import DepthCamera, Intrinsics  # noqa: E402
-from cgda_gym.features import FEATURES, ObjectSensor, body_geoms, region_features  # noqa: E402
-from cgda_gym.paint import PAINT_RGBA, Painter  # noqa: E402
+from cgda_gym.world.camera import DepthCamera, Intrinsics  # noqa: E402
+from cgda_gym.world.features import FEATURES, ObjectSensor, body_geoms, region_features  # noqa: E402
+from cgda_gym.world.paint import PAINT_RGBA, Painter  # noqa: E402
 from cgda_gym.resources import asset_path  # noqa: E402
 
 from poses import load_model, object_qpos_adr, random_poses, to_home  # noqa: E402
@@ -331,9 +331,9 @@ def test_painting_shifts_hue_towards_blue():
 def test_colour_follows_the_renderers_rgba_over_material_rule():
     """A geom with a material shows its own rgba once that is not the default."""
     import mujoco
-    from cgda_gym.camera import DepthCamera
-    from cgda_gym.demos import load_scene
-    from cgda_gym.features import ObjectSensor
+    from cgda_gym.world.camera import DepthCamera
+    from cgda_gym.task.demos import load_scene
+    from cgda_gym.world.features import ObjectSensor
     model = load_scene()
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)

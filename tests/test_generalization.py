@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from cgda_gym import FeatureTrajectory, Generalization, generalize
-from cgda_gym.generalization import KERNELS
+from cgda_gym.core.generalization import KERNELS
 
 
 def demos_of(rng, count=4, n_features=2):

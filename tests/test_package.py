@@ -46,7 +46,7 @@ def test_wheel_ships_the_assets(tmp_path):
     assert assets
     for name in assets:
         assert f"cgda_gym/assets/{name}" in names
-    assert "agents/__init__.py" in names and "cgda_gym/_dtw_kernels.py" in names
+    assert "agents/__init__.py" in names and "cgda_gym/core/_dtw_kernels.py" in names
     entry_points = zipfile.ZipFile(wheel).read(
         next(n for n in names if n.endswith("entry_points.txt"))).decode()
-    assert "cgda = cgda_gym.cli:main" in entry_points
+    assert "cgda = cgda_gym.app.cli:main" in entry_points

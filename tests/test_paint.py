@@ -2,8 +2,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from cgda_gym.demos import load_scene
-from cgda_gym.paint import PAINT_RGBA, Painter
+from cgda_gym.task.demos import load_scene
+from cgda_gym.world.paint import PAINT_RGBA, Painter
 
 
 @pytest.fixture

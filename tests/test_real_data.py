@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cgda_gym import FeatureTrajectory, generalize, leave_one_out
-from cgda_gym.datasets import XGNITIVE_INTERVALS, load_xgnitive
+from cgda_gym.core.datasets import XGNITIVE_INTERVALS, load_xgnitive
 
 
 @pytest.fixture(scope="module")

@@ -1,14 +1,14 @@
 import numpy as np
 import pytest
 
-from cgda_gym.demos import ACTIONS
-from cgda_gym.references import build_reference, load_held_out, load_reference
+from cgda_gym.task.demos import ACTIONS
+from cgda_gym.task.references import build_reference, load_held_out, load_reference
 
 
 @pytest.mark.parametrize("action", ACTIONS)
 def test_shipped_references_are_what_the_code_builds(action):
     """If the demonstrator, camera or features change, rebuild the data files:
-    python -m cgda_gym.references"""
+    python -m cgda_gym.task.references"""
     gen, held_out = build_reference(action)
     shipped, shipped_held_out = load_reference(action), load_held_out(action)
     np.testing.assert_allclose(shipped.points, gen.points, rtol=1e-12, atol=1e-12)
@@ -18,5 +18,5 @@ def test_shipped_references_are_what_the_code_builds(action):
 
 
 def test_missing_reference_says_how_to_rebuild():
-    with pytest.raises(FileNotFoundError, match="python -m cgda_gym.references"):
+    with pytest.raises(FileNotFoundError, match="python -m cgda_gym.task.references"):
         load_reference("juggle")

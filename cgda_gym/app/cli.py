@@ -44,7 +44,7 @@ def _add_generalize_options(p: argparse.ArgumentParser) -> None:
 
 
 def _load(paths, args):
-    from .trajectory import FeatureTrajectory
+    from ..core.trajectory import FeatureTrajectory
 
     time_column = _columns(args.time_column)
     return [FeatureTrajectory.load(p, time_column=time_column[0] if time_column else None,
@@ -54,7 +54,7 @@ def _load(paths, args):
 
 
 def _generalize(demos, args):
-    from .generalization import generalize
+    from ..core.generalization import generalize
     return generalize(demos, interval=args.interval, n_intervals=args.n_intervals,
                       kernel=args.kernel)
 
@@ -76,7 +76,7 @@ def _reference(spec: str, args):
     demonstrations to generalize."""
     import numpy as np
 
-    from .generalization import Generalization
+    from ..core.generalization import Generalization
 
     name, sep, files = spec.partition("=")
     if not sep or not name or not files:
@@ -90,7 +90,7 @@ def _reference(spec: str, args):
 
 
 def cmd_recognize(args) -> int:
-    from .recognition import confusion_table
+    from ..core.recognition import confusion_table
 
     refs = dict(_reference(spec, args) for spec in args.reference)
     queries = _load(args.queries, args)
@@ -105,8 +105,8 @@ def cmd_recognize(args) -> int:
 
 
 def cmd_loo(args) -> int:
-    from .datasets import XGNITIVE_ACTIONS, XGNITIVE_INTERVALS, load_xgnitive
-    from .recognition import leave_one_out
+    from ..core.datasets import XGNITIVE_ACTIONS, XGNITIVE_INTERVALS, load_xgnitive
+    from ..core.recognition import leave_one_out
 
     setups = [("teo/rightArm", ["x", "y", "z"]), ("teo/rightArm", None), ("jr3", None)]
     if args.sensor:
@@ -136,7 +136,7 @@ def _resolution(text: str) -> tuple[int, int]:
 
 
 def _camera_kwargs(args) -> dict:
-    from .camera import KinectNoise
+    from ..world.camera import KinectNoise
     width, height = args.resolution
     return {"width": width, "height": height, "backend": args.backend,
             "noise": KinectNoise() if args.noise else None}
@@ -150,8 +150,8 @@ def _add_camera_options(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_demos(args) -> int:
-    from .demos import record_demos
-    from .generalization import generalize
+    from ..task.demos import record_demos
+    from ..core.generalization import generalize
     from .plotting import plot_generalization
 
     out = Path(args.output)
@@ -169,7 +169,7 @@ def cmd_demos(args) -> int:
 def cmd_demo_recognition(args) -> int:
     import numpy as np
 
-    from .demos import paper_recognition
+    from ..task.demos import paper_recognition
 
     summary = []
     for seed in args.seeds:

@@ -1,6 +1,6 @@
 """Compiled image kernels for the object sensor (numba, cached on disk).
 
-Plain arrays in, plain numbers out; :mod:`cgda_gym.features` checks and
+Plain arrays in, plain numbers out; :mod:`cgda_gym.world.features` checks and
 interprets.
 """
 

@@ -1,12 +1,12 @@
 """The built-in actions' reference generalizations, shipped as data files.
 
 Each built-in action's reference is generalized from :data:`N_DEMOS` - 1
-scripted demonstrations (``cgda_gym.demos``, seed :data:`REFERENCE_SEED`,
+scripted demonstrations (``cgda_gym.task.demos``, seed :data:`REFERENCE_SEED`,
 all eight features, the default camera); the last demonstration is kept aside
 as the *held-out human repetition*, the yardstick of how close a repetition
 of the action comes to its generalization. Both are stored in
 ``assets/references/`` so that making an environment costs no recording;
-``python -m cgda_gym.references`` rebuilds them (the tests check that the
+``python -m cgda_gym.task.references`` rebuilds them (the tests check that the
 shipped files are what this code builds).
 """
 
@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .generalization import Generalization
-from .resources import ASSETS
-from .trajectory import FeatureTrajectory
+from ..core.generalization import Generalization
+from ..resources import ASSETS
+from ..core.trajectory import FeatureTrajectory
 
 __all__ = ["REFERENCE_SEED", "N_DEMOS", "build_reference", "load_reference", "load_held_out"]
 
@@ -30,7 +30,7 @@ def build_reference(action: str) -> tuple[Generalization, FeatureTrajectory]:
     """Record the demonstrations of ``action`` and generalize all but the last;
     returns (generalization, held-out demonstration)."""
     from .demos import record_demos
-    from .generalization import generalize
+    from ..core.generalization import generalize
 
     demos = record_demos(action, N_DEMOS, REFERENCE_SEED)
     return generalize(demos[:-1]), demos[-1]
@@ -41,7 +41,7 @@ def _path(action: str, kind: str) -> Path:
     if not path.is_file():
         available = sorted(p.name for p in FOLDER.glob("*.npz")) if FOLDER.is_dir() else []
         raise FileNotFoundError(f"no {kind} for action {action!r} at {path} (found {available}); "
-                                "rebuild with: python -m cgda_gym.references")
+                                "rebuild with: python -m cgda_gym.task.references")
     return path
 
 

@@ -5,7 +5,7 @@ warped on its own with the local cost ``|x_i - y_j|`` and unit step weights
 (eq. 4-6); its accumulated cost is normalized by ``N + M`` (eq. 7), and the
 discrepancy D is the sum of the normalized costs over the dimensions.
 
-The compiled kernels live in :mod:`cgda_gym._dtw_kernels` and are imported on
+The compiled kernels live in :mod:`cgda_gym.core._dtw_kernels` and are imported on
 the first call, so ``import cgda_gym`` does not pay for numba.
 
 Inputs are checked for non-finite values after the kernel ran, not before: a
@@ -23,7 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._checks import check_int
+from .._checks import check_int
 from .generalization import Generalization
 from .trajectory import FeatureTrajectory
 

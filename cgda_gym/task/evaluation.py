@@ -14,13 +14,13 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from ._checks import check_int
+from .._checks import check_int
 
 __all__ = ["TrajectoryEvaluator", "rollout"]
 
 
 def rollout(env, genome: np.ndarray, seed: int | None = 0) -> tuple[float, dict]:
-    """Play one genome through ``env`` (a :class:`~cgda_gym.env.CGDAEnv`, or a
+    """Play one genome through ``env`` (a :class:`~cgda_gym.task.env.CGDAEnv`, or a
     wrapper of one, such as RecordVideo); returns (D, the last step's info).
     D is minus the episode's return."""
     base = env.unwrapped

@@ -12,15 +12,15 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from .camera import DepthCamera, KinectNoise
-from ._checks import check_int
+from ..world.camera import DepthCamera, KinectNoise
+from .._checks import check_int
 from .demos import ACTIONS, ARM_JOINTS, PARKED_OBJECT, TRACKED_BODY, load_scene
-from .dtw import discrepancy
-from .features import FEATURES, ObjectSensor
-from .generalization import Generalization
-from .paint import Painter
+from ..core.dtw import discrepancy
+from ..world.features import FEATURES, ObjectSensor
+from ..core.generalization import Generalization
+from ..world.paint import Painter
 from .references import load_reference
-from .trajectory import FeatureTrajectory
+from ..core.trajectory import FeatureTrajectory
 
 __all__ = ["CGDAEnv", "ACTION_DEFAULTS", "FEATURE_BOUNDS", "UNSTABLE_DISCREPANCY"]
 
@@ -48,13 +48,13 @@ class CGDAEnv(gym.Env, EzPickle):
     arm must reproduce the *effect* a demonstrated action had on an object, as a
     Kinect-like depth camera sees it. The camera samples the tracked object's
     features (3-D centroid, area, HSV colour, main-axis angle; see
-    `cgda_gym.features`) while the arm moves, and the episode's score is the
+    `cgda_gym.world.features`) while the arm moves, and the episode's score is the
     paper's discrepancy D: per-feature dynamic time warping of the observed
     feature trajectory against the action's generalized trajectory, each
     normalized by N + M, summed. Built-in actions: `move` (the object 30 cm to
     the robot's right), `rotate` (90 degrees), `wax` (a 30 cm circle), and
     `paint` (paint the canvas on the table blue); their references are
-    generalized from scripted demonstrations (`cgda_gym.references`).
+    generalized from scripted demonstrations (`cgda_gym.task.references`).
 
     ## Action Space
     `Box(-1, 1, (len(joints),), float32)`: the next waypoint, a target position
@@ -111,7 +111,7 @@ class CGDAEnv(gym.Env, EzPickle):
     | `n_waypoints` | **int** | `10` | waypoints (steps) per episode |
     | `camera_backend` | **str** | `"raycast"` | `"raycast"` or `"opengl"` |
     | `camera_resolution` | **tuple[int, int]** | `(160, 120)` | camera width and height, pixels |
-    | `camera_noise` | **bool** | `False` | Kinect-like depth noise (`cgda_gym.camera.KinectNoise`), drawn from `np_random` |
+    | `camera_noise` | **bool** | `False` | Kinect-like depth noise (`cgda_gym.world.camera.KinectNoise`), drawn from `np_random` |
     | `sample_rate` | **float** | `10.0` | camera frames per second during the motion |
     | `timestep` | **float** | `0.01` | physics time step, seconds |
     | `reward_mode` | **str** | `"dense"` | `"dense"` or `"sparse"` |

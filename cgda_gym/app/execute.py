@@ -35,8 +35,8 @@ def reference_discrepancy(env) -> float:
     environment's reference, sampled like an episode (the held-out recording
     resampled at the episode's normalized frame times): how close a human
     repetition comes."""
-    from .dtw import discrepancy
-    from .references import load_held_out
+    from ..core.dtw import discrepancy
+    from ..task.references import load_held_out
 
     demo = load_held_out(env.action_name).select(list(env.features))
     tau = env.sample_times / env.sample_times[-1]
@@ -77,7 +77,7 @@ def resume(out: str | os.PathLike, progress: bool = True) -> dict:
 
 def _run(settings: dict, out: Path, progress: bool, state) -> dict:
     import agents
-    from .evaluation import TrajectoryEvaluator
+    from ..task.evaluation import TrajectoryEvaluator
 
     env_kwargs = {"action": settings["action"], **settings["env_kwargs"]}
     with TrajectoryEvaluator(env_kwargs, workers=settings["workers"]) as evaluate:
@@ -96,9 +96,9 @@ def _run(settings: dict, out: Path, progress: bool, state) -> dict:
 
 
 def _report(settings: dict, run, env_kwargs: dict, out: Path) -> dict:
-    from .demos import ACTIONS
-    from .env import CGDAEnv
-    from .evaluation import rollout
+    from ..task.demos import ACTIONS
+    from ..task.env import CGDAEnv
+    from ..task.evaluation import rollout
 
     result = run.agent.result
     env = CGDAEnv(**env_kwargs)
@@ -160,7 +160,7 @@ def _video(env_kwargs: dict, genome, folder: Path) -> None:
     import gymnasium as gym
     from gymnasium.wrappers import RecordVideo
 
-    from .evaluation import rollout
+    from ..task.evaluation import rollout
 
     env = RecordVideo(gym.make("CGDA-v0", render_mode="rgb_array", **env_kwargs), str(folder),
                       episode_trigger=lambda e: True, disable_logger=True)

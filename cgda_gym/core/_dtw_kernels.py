@@ -1,6 +1,6 @@
 """Compiled dynamic-time-warping kernels (numba, cached on disk).
 
-Plain arrays in, plain numbers out; no checking here: :mod:`cgda_gym.dtw`
+Plain arrays in, plain numbers out; no checking here: :mod:`cgda_gym.core.dtw`
 validates and converts before it calls these. Every kernel computes, for one
 pair of 1-D series ``x`` (length N) and ``y`` (length M), the accumulated cost
 

@@ -27,11 +27,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .camera import DepthCamera, KinectNoise
-from .features import FEATURES, ObjectSensor
-from .paint import Painter
-from .resources import asset_path
-from .trajectory import FeatureTrajectory
+from ..world.camera import DepthCamera, KinectNoise
+from ..world.features import FEATURES, ObjectSensor
+from ..world.paint import Painter
+from ..resources import asset_path
+from ..core.trajectory import FeatureTrajectory
 
 __all__ = ["ACTIONS", "ARM_JOINTS", "TRACKED_BODY", "HumanVariability", "Demonstrator", "record_demos",
            "load_scene"]
@@ -221,8 +221,8 @@ def paper_recognition(seed: int, n: int = 7, scale: bool = False, **kwargs):
     test query. With ``scale``, every feature is standardized with statistics
     of the training repetitions (beyond the paper). Returns the Table II (all
     features) and Table III (x, y, z) :class:`~cgda_gym.ConfusionTable`."""
-    from .generalization import generalize
-    from .recognition import FeatureScaler, confusion_table
+    from ..core.generalization import generalize
+    from ..core.recognition import FeatureScaler, confusion_table
 
     demos = {a: record_demos(a, n, seed, **kwargs) for a in ACTIONS}
     tables = []

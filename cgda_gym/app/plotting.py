@@ -11,8 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .generalization import Generalization
-from .trajectory import FeatureTrajectory
+from ..core.generalization import Generalization
+from ..core.trajectory import FeatureTrajectory
 
 __all__ = ["plot_generalization"]
 
