@@ -4,22 +4,29 @@ the robot's joint trajectory.
 Built-ins, by name: ``ga`` (the paper's steady-state tournament GA), ``cmaes``
 (pycma), ``random`` (random search), ``ppo`` and ``sac`` (stable-baselines3).
 Third-party packages add theirs through the entry-point group
-``cgda_gym.agents``. One protocol (:mod:`agents.base`), one loop
+``cgda_gym.agents``. One contract (:mod:`agents.base`): a factory takes a typed
+:class:`Problem` and keyword options; the agent declares what the loop needs
+to know (``needs_budget``, ``checkpointable``, ``cost``). One loop
 (:func:`agents.loop.optimize`)::
 
+    import functools
     import agents
+    from cgda_gym.task.env import CGDAEnv
     from cgda_gym.task.evaluation import TrajectoryEvaluator
 
     with TrajectoryEvaluator({"action": "wax"}, workers=2) as evaluate:
-        agent = agents.make("ga", dimension=evaluate.genome_size, seed=0,
-                            x0=evaluate.home_genome)  # used by agents that take a first guess
+        problem = agents.Problem(
+            dimension=evaluate.genome_size, seed=0,
+            x0=evaluate.home_genome,  # for agents that take a first guess
+            make_env=functools.partial(CGDAEnv, action="wax", ground_truth=False))  # for RL
+        agent = agents.make("ga", problem)
         run = agents.optimize(agent, evaluate, max_evals=2000)
     run.agent.result.value, run.agent.result.genome
 """
 
-from .base import BOUNDS, Optimizer, Result
+from .base import BOUNDS, Agent, Optimizer, Problem, Result
 from .loop import Run, load_checkpoint, optimize
-from .registry import make, names, register
+from .registry import factory, make, names, register
 
-__all__ = ["BOUNDS", "Optimizer", "Result", "Run", "optimize", "load_checkpoint", "make", "names",
-           "register"]
+__all__ = ["BOUNDS", "Problem", "Optimizer", "Agent", "Result", "Run", "optimize",
+           "load_checkpoint", "make", "names", "factory", "register"]

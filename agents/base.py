@@ -1,25 +1,98 @@
-"""The one protocol every optimizer plugin follows, in the style of pycma.
+"""The contract every optimizer plugin follows, in the style of pycma.
 
-    agent = agents.make("ga", dimension=30, seed=0)
+A factory receives one typed :class:`Problem` and keyword options; the agent
+it makes declares its capabilities as attributes (:class:`Optimizer`)::
+
+    agent = agents.make("ga", agents.Problem(dimension=30, seed=0))
     while not agent.stop():
         candidates = agent.ask()                # (k, dimension), within the bounds
         agent.tell(candidates, evaluate(candidates))   # their discrepancies D
     agent.result.genome, agent.result.value, agent.result.history
 
-Genomes live in the box [-1, 1]^dimension (``BOUNDS``): ``CGDA-v0``'s
-actions, waypoint after waypoint. Lower D is better.
+Genomes live in the box ``problem.bounds`` (default ``BOUNDS`` = [-1, 1]) in
+every coordinate: ``CGDA-v0``'s actions, waypoint after waypoint. Lower D is
+better. Built-in agents subclass :class:`Agent`, which gives the capabilities
+their defaults and draws every random number from
+``np.random.default_rng(problem.seed)``.
 """
 
 from __future__ import annotations
 
+import math
+import numbers
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Optimizer", "Result", "BOUNDS"]
+if TYPE_CHECKING:
+    import gymnasium
+
+__all__ = ["Problem", "Optimizer", "Agent", "Result", "BOUNDS", "check_told", "first_given"]
 
 BOUNDS = (-1.0, 1.0)
+
+
+def _integer(value, name: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        raise ValueError(f"Problem.{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """What an agent factory is told about the search, validated on creation.
+
+    Attributes:
+        dimension: genome length (an integer >= 1).
+        seed: seeds every random draw of the agent (an integer >= 0).
+        bounds: (low, high), finite, low < high: the box of every coordinate.
+        x0: a first guess of shape (dimension,) within the bounds, for the
+            agents that start from one (None: the agent's own start); stored
+            as a read-only float64 array.
+        make_env: makes a new environment (``gymnasium.Env``) whose episodes
+            the genomes encode, for the agents that train on it (None: there
+            is none).
+        batch: candidates per ask the run asks for (None: the agent's
+            default); a setting of the run, never the number of workers. An
+            agent's own option of the same meaning overrides it.
+    """
+
+    dimension: int
+    seed: int = 0
+    bounds: tuple[float, float] = BOUNDS
+    x0: np.ndarray | None = field(default=None, repr=False)
+    make_env: Callable[[], gymnasium.Env] | None = None
+    batch: int | None = None
+
+    def __post_init__(self):
+        put = object.__setattr__  # the dataclass is frozen
+        put(self, "dimension", _integer(self.dimension, "dimension", 1))
+        put(self, "seed", _integer(self.seed, "seed", 0))
+        try:
+            low, high = (float(b) for b in self.bounds)
+        except (TypeError, ValueError):
+            raise ValueError(f"Problem.bounds must be two numbers (low, high), got {self.bounds!r}") from None
+        if not (math.isfinite(low) and math.isfinite(high) and low < high):
+            raise ValueError(f"Problem.bounds must be finite with low < high, got {self.bounds!r}")
+        put(self, "bounds", (low, high))
+        if self.x0 is not None:
+            x0 = np.array(self.x0, dtype=np.float64)
+            if x0.shape != (self.dimension,):
+                raise ValueError(f"Problem.x0 must have shape ({self.dimension},), got {x0.shape}")
+            if not np.isfinite(x0).all():
+                raise ValueError("Problem.x0 must be finite")
+            if x0.min() < low or x0.max() > high:
+                raise ValueError(f"Problem.x0 must lie within the bounds {self.bounds}, got values "
+                                 f"from {x0.min():g} to {x0.max():g}")
+            x0.flags.writeable = False
+            put(self, "x0", x0)
+        if self.make_env is not None and not callable(self.make_env):
+            raise ValueError(f"Problem.make_env must be None or a callable making an environment, "
+                             f"got {self.make_env!r}")
+        if self.batch is not None:
+            put(self, "batch", _integer(self.batch, "batch", 1))
 
 
 @dataclass
@@ -52,19 +125,60 @@ class Result:
 
 @runtime_checkable
 class Optimizer(Protocol):
-    """What an optimizer plugin provides."""
+    """What an optimizer plugin provides: state, capabilities, ask/tell/stop."""
 
     dimension: int
     result: Result
+    #: True if it never stops by itself: the loop then requires a budget.
+    needs_budget: bool
+    #: True if the loop may pickle it as a checkpoint.
+    checkpointable: bool
 
     def ask(self) -> np.ndarray:
-        """Candidates to evaluate next, shape (k, dimension), within BOUNDS."""
+        """Candidates to evaluate next, shape (k, dimension), within the bounds."""
 
     def tell(self, candidates: np.ndarray, values: np.ndarray) -> None:
         """Their discrepancies, in the order asked."""
 
     def stop(self) -> dict:
         """Reasons to stop (name -> detail); empty means go on."""
+
+    def cost(self, candidates: np.ndarray) -> int:
+        """Evaluations that telling ``candidates`` (just asked) will count."""
+
+
+class Agent:
+    """Defaults of the capabilities, and the state every built-in agent keeps.
+
+    Attributes:
+        dimension: genome length.
+        bounds: (low, high) of every coordinate.
+        rng: the Generator every random draw comes from, seeded by ``problem.seed``.
+        result: the best genome so far.
+    """
+
+    needs_budget: bool = False
+    checkpointable: bool = True
+
+    def __init__(self, problem: Problem):
+        self.dimension = problem.dimension
+        self.bounds = problem.bounds
+        self.rng = np.random.default_rng(problem.seed)
+        self.result = Result()
+
+    def cost(self, candidates: np.ndarray) -> int:
+        """One evaluation per candidate."""
+        return len(candidates)
+
+    def stop(self) -> dict:
+        """Never of its own accord (agents that stop override this)."""
+        return {}
+
+
+def first_given(*values):
+    """The first value that is not None (an explicit option before ``problem.batch``
+    before the agent's default)."""
+    return next(v for v in values if v is not None)
 
 
 def check_told(agent, candidates, values) -> tuple[np.ndarray, np.ndarray]:

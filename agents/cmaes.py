@@ -1,9 +1,12 @@
 """``cmaes``: CMA-ES through pycma, with bounds, seed and budget.
 
-pycma draws its samples from ``numpy.random`` unless told otherwise; here it is
-given a sampler bound to this agent's own Generator and ``seed=nan`` (pycma's
-"leave numpy's global state alone"), so runs are reproducible and never touch
-the global random state.
+The mean starts at ``problem.x0`` (else the centre of the box); the
+population (pycma's ``popsize``) is the ``population`` option, else
+``problem.batch``, else pycma's own 4 + 3 ln n. pycma draws its samples from
+``numpy.random`` unless told otherwise; here it is given a sampler bound to
+this agent's own Generator and ``seed=nan`` (pycma's "leave numpy's global
+state alone"), so runs are reproducible and never touch the global random
+state.
 """
 
 from __future__ import annotations
@@ -12,9 +15,13 @@ import math
 
 import numpy as np
 
-from .base import BOUNDS, Result, check_told
+from .base import Agent, Problem, check_told
 
 __all__ = ["CMAES"]
+
+SIGMA0 = 0.3
+#: pycma's tolflatfitness: iterations of flat fitness before it stops.
+FLAT_FITNESS_ITERATIONS = 10
 
 
 class _Normal:
@@ -27,34 +34,33 @@ class _Normal:
         return self.rng.standard_normal(shape)
 
 
-class CMAES:
+class CMAES(Agent):
     """CMA-ES (pycma) on the genome box.
 
     Args:
-        dimension: genome length.
-        seed: seeds the sampler.
-        population: pycma's ``popsize`` (default: its own 4 + 3 ln n).
-        sigma0: initial step size, in genome units (the box is 2 wide).
-        x0: the initial mean (default: the centre of the box; ``cgda execute``
-            passes the genome that holds the robot's home pose).
+        problem: dimension, bounds, seed (it seeds the sampler) and x0 (the
+            initial mean; ``cgda execute`` passes the genome that holds the
+            robot's home pose).
+        population: pycma's ``popsize`` (default: ``problem.batch``, else pycma's).
+        sigma0: initial step size, in genome units (the default box is 2 wide).
         options: further pycma options.
     """
 
-    def __init__(self, dimension: int, seed: int = 0, population: int | None = None,
-                 sigma0: float = 0.3, x0=None, options: dict | None = None):
+    def __init__(self, problem: Problem, *, population: int | None = None, sigma0: float = SIGMA0,
+                 options: dict | None = None):
         import cma
 
-        self.dimension = int(dimension)
-        self.rng = np.random.default_rng(seed)
-        opts = {"bounds": list(BOUNDS), "seed": math.nan, "randn": _Normal(self.rng),
+        super().__init__(problem)
+        opts = {"bounds": list(self.bounds), "seed": math.nan, "randn": _Normal(self.rng),
                 "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": "",
-                "tolflatfitness": 10, **(options or {})}
-        if population is not None:
-            opts["popsize"] = int(population)
-        x0 = np.zeros(self.dimension) if x0 is None else np.asarray(x0, dtype=np.float64)
+                "tolflatfitness": FLAT_FITNESS_ITERATIONS, **(options or {})}
+        popsize = population if population is not None else problem.batch
+        if popsize is not None:
+            opts["popsize"] = int(popsize)
+        centre = np.full(self.dimension, sum(self.bounds) / 2)
+        x0 = centre if problem.x0 is None else np.array(problem.x0)
         self.es = cma.CMAEvolutionStrategy(x0, sigma0, opts)
         self.population = self.es.popsize
-        self.result = Result()
 
     def ask(self) -> np.ndarray:
         return np.array(self.es.ask())  # pycma's bounds handling keeps them in the box

@@ -9,7 +9,9 @@ The original lab code used the ECF library's SteadyStateTournament. One step:
 
 A generation is as many steps as the population has individuals; the run stops
 after 10 generations without improvement of the best D (the loop adds any
-evaluation budget). Operators, chosen for real-valued genomes in a box:
+evaluation budget). The first population is uniform in ``problem.bounds``
+(``problem.x0`` is not used). Operators (:mod:`agents.operators`), chosen for
+real-valued genomes in a box:
 
 * crossover ``blx`` (default): BLX-alpha, each gene uniform in the parents'
   interval widened by alpha (0.5) of its length on both sides, clipped to the
@@ -20,52 +22,63 @@ evaluation budget). Operators, chosen for real-valued genomes in a box:
 
 The algorithm is sequential; ``batch`` > 1 runs that many independent
 tournaments (disjoint triples) per ask, so that a parallel evaluator has work
-for several workers at once.
+for several workers at once. ``batch`` defaults to ``problem.batch`` (else 1);
+the option, when given, wins.
 """
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
-from .base import BOUNDS, Result, check_told
+from .base import Agent, Problem, check_told, first_given
+from .operators import CROSSOVERS, MUTATIONS
 
 __all__ = ["TournamentGA"]
 
 TOURNAMENT = 3
+POPULATION = 20
+ALPHA = 0.5
+SIGMA = 0.1
 MUTATION_PROBABILITY = 0.7
 STAGNATION_GENERATIONS = 10
+BATCH = 1
 
 
-class TournamentGA:
-    """Steady-state tournament GA.
+class TournamentGA(Agent):
+    """Steady-state tournament GA: its settings and state; the operators are
+    :mod:`agents.operators`.
 
     Args:
-        dimension: genome length.
-        seed: seeds the Generator every random choice draws from.
+        problem: dimension, bounds and seed (x0 is not used).
         population: individuals (default 20; see the README for the measurement).
-        crossover: ``"blx"`` or ``"arithmetic"``.
+        crossover: a name of ``CROSSOVERS``: ``"blx"`` or ``"arithmetic"``.
         alpha: BLX-alpha's widening.
-        mutation: ``"gauss"`` or ``"uniform"``.
+        mutation: a name of ``MUTATIONS``: ``"gauss"`` or ``"uniform"``.
         sigma: the Gaussian mutation's standard deviation, in units of the range.
         mutation_probability: 0.7 in the paper.
         stagnation: generations without improvement before stopping (10).
-        batch: independent tournaments per ask.
+        batch: independent tournaments per ask (default: ``problem.batch``, else 1).
     """
 
-    def __init__(self, dimension: int, seed: int = 0, population: int = 20, crossover: str = "blx",
-                 alpha: float = 0.5, mutation: str = "gauss", sigma: float = 0.1,
+    def __init__(self, problem: Problem, *, population: int = POPULATION, crossover: str = "blx",
+                 alpha: float = ALPHA, mutation: str = "gauss", sigma: float = SIGMA,
                  mutation_probability: float = MUTATION_PROBABILITY,
-                 stagnation: int = STAGNATION_GENERATIONS, batch: int = 1):
-        if crossover not in ("blx", "arithmetic"):
-            raise ValueError(f"crossover must be 'blx' or 'arithmetic', got {crossover!r}")
-        if mutation not in ("gauss", "uniform"):
-            raise ValueError(f"mutation must be 'gauss' or 'uniform', got {mutation!r}")
+                 stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None):
+        super().__init__(problem)
+        if crossover not in CROSSOVERS:
+            raise ValueError(f"crossover must be one of {', '.join(map(repr, CROSSOVERS))}, "
+                             f"got {crossover!r}")
+        if mutation not in MUTATIONS:
+            raise ValueError(f"mutation must be one of {', '.join(map(repr, MUTATIONS))}, "
+                             f"got {mutation!r}")
         if population < TOURNAMENT:
             raise ValueError(f"population must be at least {TOURNAMENT}, got {population}")
+        batch = first_given(batch, problem.batch, BATCH)
         if not 1 <= batch <= population // TOURNAMENT:
-            raise ValueError(f"batch must be between 1 and population // 3 = "
+            raise ValueError(f"batch must be between 1 and population // {TOURNAMENT} = "
                              f"{population // TOURNAMENT}, got {batch}")
-        self.dimension = int(dimension)
         self.population = int(population)
         self.crossover = crossover
         self.alpha = float(alpha)
@@ -74,8 +87,10 @@ class TournamentGA:
         self.mutation_probability = float(mutation_probability)
         self.stagnation = int(stagnation)
         self.batch = int(batch)
-        self.rng = np.random.default_rng(seed)
-        self.result = Result()
+        # the operators with their parameter bound, as DEAP's toolbox registers them
+        parameters = {"blx": {"alpha": self.alpha}, "gauss": {"sigma": self.sigma}}
+        self._mate = partial(CROSSOVERS[crossover], **parameters.get(crossover, {}))
+        self._mutant = partial(MUTATIONS[mutation], **parameters.get(mutation, {}))
         self.genomes: np.ndarray | None = None   # (population, dimension), once evaluated
         self.values: np.ndarray | None = None
         self._pending: list[int] = []            # the individual each asked offspring replaces
@@ -87,18 +102,17 @@ class TournamentGA:
         return self.steps // self.population
 
     def ask(self) -> np.ndarray:
-        low, high = BOUNDS
         if self.genomes is None:
             self._pending = []
-            return self.rng.uniform(low, high, (self.population, self.dimension))
+            return self.rng.uniform(*self.bounds, (self.population, self.dimension))
         picks = self.rng.permutation(self.population)[:TOURNAMENT * self.batch]
         offspring, self._pending = [], []
         for triple in picks.reshape(self.batch, TOURNAMENT):
             order = triple[np.argsort(self.values[triple], kind="stable")]
             a, b, worst = self.genomes[order[0]], self.genomes[order[1]], order[2]
-            child = self._cross(a, b)
+            child = self._mate(a, b, rng=self.rng, bounds=self.bounds)
             if self.rng.random() < self.mutation_probability:
-                child = self._mutate(child)
+                child = self._mutant(child, rng=self.rng, bounds=self.bounds)
             offspring.append(child)
             self._pending.append(int(worst))
         return np.array(offspring)
@@ -126,23 +140,3 @@ class TournamentGA:
         if self.genomes is not None and idle >= self.stagnation:
             return {"stagnation": f"{idle:g} generations without improvement"}
         return {}
-
-    # ------------------------------------------------------------ operators
-    def _cross(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        low, high = BOUNDS
-        if self.crossover == "arithmetic":
-            w = self.rng.random(self.dimension)
-            return w * a + (1 - w) * b
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        span = hi - lo
-        return np.clip(self.rng.uniform(lo - self.alpha * span, hi + self.alpha * span), low, high)
-
-    def _mutate(self, x: np.ndarray) -> np.ndarray:
-        low, high = BOUNDS
-        x = x.copy()
-        gene = self.rng.integers(self.dimension)
-        if self.mutation == "uniform":
-            x[gene] = self.rng.uniform(low, high)
-        else:
-            x[gene] = np.clip(x[gene] + self.rng.normal(0.0, self.sigma * (high - low)), low, high)
-        return x

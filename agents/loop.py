@@ -1,5 +1,9 @@
 """The loop that drives every agent, written once: budget, callbacks,
-progress and checkpoints.
+progress and checkpoints. It reads the agent's declared capabilities
+(:class:`agents.base.Optimizer`): ``needs_budget`` (then ``max_evals`` is
+required), ``checkpointable`` (else no checkpoint is written) and ``cost``
+(the evaluations an ask will count, checked against the budget before it is
+evaluated).
 
 Checkpoints pickle the whole agent (its Generator included) after every tell,
 atomically (write, then rename), so a run killed at any moment loses at most
@@ -18,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .base import Optimizer
 
 __all__ = ["optimize", "Run", "load_checkpoint"]
 
@@ -54,24 +60,28 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
     """Ask, evaluate, tell until the agent stops or the budget is spent.
 
     Args:
-        agent: an optimizer (``agents.base.Optimizer``).
+        agent: an optimizer (``agents.base.Optimizer``; TypeError if it is not).
         evaluate: candidates (k, dimension) -> their D (k,).
         max_evals: the evaluation budget; an ask that would exceed it is not
-            evaluated (an agent counts its own evaluations in ``result.evaluations``).
+            evaluated (``agent.cost``); an agent counts its own evaluations in
+            ``result.evaluations``.
         callback: called with the agent after every tell; returning True stops.
         progress: show a progress bar (evaluations, best D, time left).
-        checkpoint: a file to pickle the agent to after every tell.
+        checkpoint: a file to pickle the agent to after every tell (ignored for
+            agents that are not ``checkpointable``).
         elapsed: wall time already spent (when resuming).
     """
-    if max_evals is None and getattr(agent, "needs_budget", False):
+    if not isinstance(agent, Optimizer):
+        raise TypeError(f"{type(agent).__name__} is not an agents.base.Optimizer: it needs "
+                        "dimension, result, needs_budget, checkpointable, ask, tell, stop and cost")
+    if max_evals is None and agent.needs_budget:
         raise ValueError(f"{type(agent).__name__} never stops by itself: give it max_evals")
     start = time.perf_counter() - elapsed
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=max_evals, initial=agent.result.evaluations, unit="eval", dynamic_ncols=True)
-    checkpointable = checkpoint is not None and getattr(agent, "checkpointable", True)
-    path = Path(checkpoint) if checkpointable else None
+    path = Path(checkpoint) if checkpoint is not None and agent.checkpointable else None
     reasons: dict = {}
     try:
         while True:
@@ -81,8 +91,7 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
             if reasons:
                 break
             candidates = agent.ask()
-            cost = getattr(agent, "cost_of", len)(candidates)
-            if max_evals is not None and agent.result.evaluations + cost > max_evals:
+            if max_evals is not None and agent.result.evaluations + agent.cost(candidates) > max_evals:
                 reasons["max_evaluations"] = max_evals
                 break
             before = agent.result.evaluations

@@ -4,34 +4,34 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import BOUNDS, Result, check_told
+from .base import Agent, Problem, check_told, first_given
 
 __all__ = ["RandomSearch"]
 
+POPULATION = 20
 
-class RandomSearch:
-    """Candidates uniform in the genome box, ``population`` at a time; it never
-    stops by itself (the loop's budget does).
+
+class RandomSearch(Agent):
+    """Candidates uniform in ``problem.bounds``, ``population`` at a time
+    (``problem.x0`` is not used); it never stops by itself (the loop's budget
+    does).
 
     Args:
-        dimension: genome length.
-        seed: seeds the Generator.
-        population: candidates per ask.
+        problem: dimension, bounds and seed.
+        population: candidates per ask (default: ``problem.batch``, else 20).
     """
 
     needs_budget = True
 
-    def __init__(self, dimension: int, seed: int = 0, population: int = 20):
-        self.dimension = int(dimension)
+    def __init__(self, problem: Problem, *, population: int | None = None):
+        super().__init__(problem)
+        population = first_given(population, problem.batch, POPULATION)
+        if population < 1:
+            raise ValueError(f"population must be at least 1, got {population}")
         self.population = int(population)
-        self.rng = np.random.default_rng(seed)
-        self.result = Result()
 
     def ask(self) -> np.ndarray:
-        return self.rng.uniform(*BOUNDS, (self.population, self.dimension))
+        return self.rng.uniform(*self.bounds, (self.population, self.dimension))
 
     def tell(self, candidates, values) -> None:
         self.result.update(*check_told(self, candidates, values))
-
-    def stop(self) -> dict:
-        return {}

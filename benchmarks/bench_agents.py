@@ -1,9 +1,9 @@
 """Execution quality: every agent on every built-in action, equal budgets, several seeds.
 
-For each (action, agent, seed) one run of ``agents.optimize`` on ``CGDA-v0``
-(default settings) with the same evaluation budget; reported per action and
+For each (action, agent, seed) one ``cgda execute`` run (``cgda_gym.app.run.run``,
+default settings) with the same evaluation budget; reported per action and
 agent over the seeds: the median best D, the median ratio best D / D of the
-held-out human repetition (``reference_discrepancy``; <= 1 means the robot
+held-out human repetition (``ActionSpec.human_discrepancy``; <= 1 means the robot
 reproduces the effect as well as a person repeating it), the number of seeds
 where the agent beat random search's D at the same seed, and the median wall
 time of a run. Runs go to a process pool (``--jobs``), each evaluating in its
@@ -30,22 +30,20 @@ import numpy as np
 
 
 def one_run(job: dict) -> dict:
-    import agents
-    from cgda_gym.task.evaluation import TrajectoryEvaluator
-    from cgda_gym.app.execute import reference_discrepancy
+    """One ``cgda execute`` run (the run pipeline, into a scratch folder)."""
+    import tempfile
 
-    env_kwargs = {"action": job["action"]}
-    with TrajectoryEvaluator(env_kwargs) as evaluate:
-        agent = agents.make(job["agent"], evaluate.genome_size, job["seed"],
-                            x0=evaluate.home_genome, env_kwargs=env_kwargs, **job.get("options", {}))
-        start = time.perf_counter()
-        run = agents.optimize(agent, evaluate, max_evals=job["budget"])
-        wall = time.perf_counter() - start
-        ref = reference_discrepancy(evaluate.env)
-    r = agent.result
-    return {**job, "best": r.value, "evaluations": r.evaluations, "reference": ref,
-            "ratio": r.value / ref, "wall_s": wall, "stop": sorted(run.stop),
-            "history": r.history}
+    from cgda_gym.app.config import RunConfig
+    from cgda_gym.app.run import run
+
+    with tempfile.TemporaryDirectory() as out:
+        config = RunConfig(action=job["action"], agent=job["agent"], seed=job["seed"],
+                           max_evals=job["budget"], agent_options=job.get("options", {}), out=out)
+        result = run(config, progress=False)
+    return {**job, "best": result["best_discrepancy"], "evaluations": result["evaluations"],
+            "reference": result["reference_discrepancy"], "ratio": result["ratio_to_reference"],
+            "wall_s": result["wall_time_s"], "stop": sorted(result["stop"]),
+            "history": result["history"]}
 
 
 def run_all(jobs, n_jobs):

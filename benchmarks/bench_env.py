@@ -77,7 +77,7 @@ import mujoco
 import numpy as np
 
 import cgda_gym  # noqa: F401  (registers CGDA-v0)
-from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
+from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
 
 
 def rss_mib(field: str = "VmRSS") -> float:
@@ -272,7 +272,7 @@ def main(argv=None) -> int:
     env_f = gym.make("CGDA-v0", ground_truth=False)
     rss.append(("after gymnasium.make('CGDA-v0', ground_truth=False)", rss_mib()))
     uf = env_f.unwrapped
-    genome = rng.uniform(-1.0, 1.0, uf.genome_size)
+    genome = rng.uniform(-1.0, 1.0, GenomeSpace(uf).size)
     rollout(uf, genome)
     rss.append(("after its first episode (DTW kernels loaded)", rss_mib()))
     env_t = gym.make("CGDA-v0")  # ground_truth=True, the default
@@ -363,7 +363,7 @@ def main(argv=None) -> int:
                ("TrajectoryEvaluator workers=1", ev1.evaluate),
                ("TrajectoryEvaluator workers=2", ev2.evaluate),
                ("make_vec async, 2 envs", lambda g: run_vec(vec, g, vec_state))]
-    warm = rng.uniform(-1.0, 1.0, (batch, uf.genome_size))
+    warm = rng.uniform(-1.0, 1.0, (batch, GenomeSpace(uf).size))
     t0 = time.perf_counter()
     for _, fn in configs:
         fn(warm)  # starts workers, loads kernels; leaves the vec envs needing a reset step
@@ -371,7 +371,7 @@ def main(argv=None) -> int:
     rates = {label: [] for label, _ in configs}
     rel = {label: [] for label, _ in configs}
     for _ in range(rounds):
-        genomes = rng.uniform(-1.0, 1.0, (batch, uf.genome_size))
+        genomes = rng.uniform(-1.0, 1.0, (batch, GenomeSpace(uf).size))
         ds = []
         for label, fn in configs:
             t0 = time.perf_counter()
@@ -405,7 +405,7 @@ def main(argv=None) -> int:
     done = 0
     while done < n_memory:
         chunk = min(every, n_memory - done)
-        for g in rng.uniform(-1.0, 1.0, (chunk, uf.genome_size)):
+        for g in rng.uniform(-1.0, 1.0, (chunk, GenomeSpace(uf).size)):
             rollout(uf, g)
         t1 = time.perf_counter()
         done += chunk

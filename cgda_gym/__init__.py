@@ -5,10 +5,17 @@ actions by their dynamic-time-warping discrepancy D, and execute them on a
 simulated robot through the ``CGDA-v0`` Gymnasium environment (optimizers in
 the sibling package ``agents``; the whole job: ``cgda execute``).
 
-Importing the package registers the environments (``CGDA-v0`` and the
-aliases ``CGDA-Move-v0``, ``CGDA-Rotate-v0``, ``CGDA-Wax-v0``, ``CGDA-Paint-v0``)
-and stays cheap: MuJoCo loads with the first environment, the compiled DTW
-kernels (numba) with the first discrepancy, matplotlib with the first plot.
+An action is one :class:`ActionSpec`. Importing the package registers the
+built-in four (``move``, ``rotate``, ``wax``, ``paint``) and the environments
+``CGDA-v0`` (the action as a keyword argument) and ``CGDA-<Name>-v0`` for every
+registered action; :func:`register_action` adds yours. Importing stays cheap:
+MuJoCo loads with the first environment, the compiled DTW kernels (numba) with
+the first discrepancy, matplotlib with the first plot.
+
+Layers, each importing only those before it: ``core`` (numerics and their
+files; no simulator), ``world`` (the scene, camera, features, painting),
+``task`` (action specs, demonstrator, environment, evaluation), ``app`` (runs,
+command line, figures).
 """
 
 import os as _os
@@ -25,19 +32,20 @@ from .core.dtw import discrepancy, discrepancy_batch, dtw_cost
 from .core.generalization import Generalization, generalize
 from .core.recognition import ConfusionTable, FeatureScaler, confusion_table, leave_one_out, recognize
 from .core.trajectory import FeatureTrajectory, TrajectoryError
+from .task import actions as _builtin_actions  # noqa: F401  (registers the built-in four)
+from .task.spec import (ActionSpec, Demonstration, StartState, action_names, action_references,
+                        get_action, register_action)
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
-# CGDA-v0 takes the action as a keyword argument; the aliases fix it.
-for _id, _kwargs in [("CGDA-v0", {}), ("CGDA-Move-v0", {"action": "move"}),
-                     ("CGDA-Rotate-v0", {"action": "rotate"}), ("CGDA-Wax-v0", {"action": "wax"}),
-                     ("CGDA-Paint-v0", {"action": "paint"})]:
-    if _id not in _registry:
-        _register(id=_id, entry_point="cgda_gym.task.env:CGDAEnv", kwargs=_kwargs)
+if "CGDA-v0" not in _registry:
+    _register(id="CGDA-v0", entry_point="cgda_gym.task.env:CGDAEnv")
 
 __all__ = [
     "FeatureTrajectory", "TrajectoryError",
     "Generalization", "generalize",
     "discrepancy", "discrepancy_batch", "dtw_cost",
     "recognize", "confusion_table", "leave_one_out", "ConfusionTable", "FeatureScaler",
+    "ActionSpec", "StartState", "Demonstration", "register_action", "get_action", "action_names",
+    "action_references",
 ]

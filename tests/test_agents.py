@@ -1,8 +1,12 @@
-"""Every registered agent against one conformance suite, then each agent's own
-behaviour, the loop's checkpoints, and `cgda execute` killed and resumed."""
+"""Every registered agent against one conformance suite on a typed Problem,
+then the Problem itself, each agent's own behaviour, results pinned from the
+previous implementation, the loop's checkpoints, and `cgda execute` killed
+and resumed."""
 
+import functools
 import json
 import os
+import pickle
 import signal
 import subprocess
 import sys
@@ -12,17 +16,29 @@ import numpy as np
 import pytest
 
 import agents
-from agents.base import BOUNDS
+from agents.base import BOUNDS, Optimizer, Problem
 from agents.ga import TournamentGA
 from agents.loop import load_checkpoint, optimize
+from agents.operators import (CROSSOVERS, MUTATIONS, arithmetic_crossover, blx_crossover,
+                              gaussian_mutation, uniform_mutation)
 
 GENOME_AGENTS = ["ga", "cmaes", "random"]
 RL_AGENTS = ["ppo", "sac"]
+#: a short CGDA-v0 (4 waypoints of 3 joints), so that every agent's defaults run quickly
+CONFORMANCE_ENV = {"action": "wax", "n_waypoints": 4}
+#: enough for every agent's first ask at its defaults (RL: 100 training episodes + the played one)
+CONFORMANCE_EVALS = 120
 
 
 def sphere(x):
     """A simple known function, minimum 0 at 0.3 in every coordinate."""
     return ((np.asarray(x) - 0.3) ** 2).sum(axis=1)
+
+
+def rosenbrock(x):
+    """Rosenbrock's function on the box [-2, 2] (genomes scaled by 2), minimum 0 at 0.5."""
+    x = 2.0 * np.asarray(x)
+    return (100 * (x[:, 1:] - x[:, :-1] ** 2) ** 2 + (1 - x[:, :-1]) ** 2).sum(axis=1)
 
 
 def test_every_registered_agent_is_covered_here():
@@ -36,49 +52,167 @@ def recording(fn, asked):
     return evaluate
 
 
-@pytest.mark.parametrize("name", GENOME_AGENTS)
-def test_conformance_genome_agents(name):
-    asked = []
-    run = optimize(agents.make(name, dimension=4, seed=3), recording(sphere, asked), max_evals=600)
+@pytest.fixture(scope="module")
+def episode():
+    """An evaluator of CONFORMANCE_ENV's episodes, and the Problem of one seed built on it."""
+    from cgda_gym.task.env import CGDAEnv
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
+
+    with TrajectoryEvaluator(CONFORMANCE_ENV) as evaluate:
+        def problem(seed):
+            return Problem(dimension=evaluate.genome_size, seed=seed, x0=evaluate.home_genome,
+                           make_env=functools.partial(CGDAEnv, ground_truth=False, **CONFORMANCE_ENV))
+        yield evaluate, problem
+
+
+@pytest.mark.parametrize("name", agents.names())
+def test_conformance(name, episode, tmp_path):
+    """The same Problem, budget and checks for every registered agent."""
+    evaluate, problem = episode
+    agent = agents.make(name, problem(3))
+    assert isinstance(agent, Optimizer) and agent.dimension == problem(3).dimension
+    assert type(agent.needs_budget) is bool and type(agent.checkpointable) is bool
+    assert callable(agent.cost) and agents.factory(name).checkpointable == agent.checkpointable
+    if agent.needs_budget:
+        with pytest.raises(ValueError, match="never stops by itself"):
+            optimize(agent, evaluate)
+    asked, path = [], tmp_path / "ckpt.pkl"
+    run = optimize(agent, recording(evaluate, asked), max_evals=CONFORMANCE_EVALS, checkpoint=path)
     result = run.agent.result
     everything = np.concatenate(asked)
-    assert everything.min() >= BOUNDS[0] and everything.max() <= BOUNDS[1]  # bounds
-    assert result.evaluations == len(everything) <= 600                        # budget
-    again = optimize(agents.make(name, dimension=4, seed=3), sphere, max_evals=600).agent.result
+    low, high = problem(3).bounds
+    assert everything.min() >= low and everything.max() <= high                  # bounds
+    assert len(everything) <= result.evaluations <= CONFORMANCE_EVALS            # budget
+    assert result.genome is not None and result.genome.shape == (problem(3).dimension,)
+    assert result.value == pytest.approx(evaluate(result.genome[None])[0], rel=1e-12)
+    evals, values = zip(*result.history)
+    assert list(values) == sorted(values, reverse=True) and list(evals) == sorted(evals)
+    assert path.is_file() == agent.checkpointable                                # capability honoured
+    if agent.checkpointable:
+        assert load_checkpoint(path)[0].result.history == result.history
+    again = optimize(agents.make(name, problem(3)), evaluate, max_evals=CONFORMANCE_EVALS).agent.result
     np.testing.assert_array_equal(again.genome, result.genome)                  # same seed, same result
     assert again.history == result.history
-    other = optimize(agents.make(name, dimension=4, seed=4), sphere, max_evals=600).agent.result
+
+
+@pytest.mark.parametrize("name", GENOME_AGENTS)
+def test_genome_agents_improve_on_a_sphere(name):
+    asked = []
+    run = optimize(agents.make(name, Problem(dimension=4, seed=3)), recording(sphere, asked),
+                   max_evals=600)
+    result = run.agent.result
+    assert result.evaluations == len(np.concatenate(asked)) <= 600
+    other = optimize(agents.make(name, Problem(dimension=4, seed=4)), sphere, max_evals=600).agent.result
     assert other.value != result.value
-    first = sphere(asked[0]).min()
-    assert result.value < 0.5 * first                                           # improves
+    assert result.value < 0.5 * sphere(asked[0]).min()
     assert result.value == pytest.approx(sphere(result.genome[None])[0])
-    values = [v for _, v in result.history]
-    assert values == sorted(values, reverse=True)
 
 
-@pytest.mark.parametrize("name", RL_AGENTS)
-def test_conformance_rl_agents(name):
-    """RL agents train on CGDA-v0 itself (no arbitrary function to minimize)."""
-    from cgda_gym.task.evaluation import TrajectoryEvaluator
-    with TrajectoryEvaluator() as evaluate:
-        asked = []
-        make = lambda: agents.make(name, dimension=evaluate.genome_size, seed=0, chunk_episodes=10)
-        run = optimize(make(), recording(evaluate, asked), max_evals=25)
-        result = run.agent.result
-        everything = np.concatenate(asked)
-        assert everything.min() >= BOUNDS[0] and everything.max() <= BOUNDS[1]
-        assert result.evaluations <= 25 and len(asked) == 2  # 2 x (10 training + 1 played)
-        again = optimize(make(), evaluate, max_evals=25).agent.result
-        np.testing.assert_array_equal(again.genome, result.genome)
-        assert np.isfinite(result.value)
+@pytest.mark.parametrize("name", GENOME_AGENTS)
+def test_genome_agents_respect_other_bounds_and_leave_global_randomness_alone(name):
+    state = np.random.get_state()[1].copy()
+    asked = []
+    optimize(agents.make(name, Problem(dimension=5, seed=0, bounds=(0.0, 0.5))), recording(sphere, asked),
+             max_evals=300)
+    everything = np.concatenate(asked)
+    assert everything.min() >= 0.0 and everything.max() <= 0.5
+    np.testing.assert_array_equal(np.random.get_state()[1], state)
+
+
+#: (agent, options, function, best D, evaluations, improvements): the implementation before
+#: the operators became functions of agents.operators, Problem(dimension, seed=3), 600
+#: evaluations. CMA-ES's figures also depend on pycma (4.x).
+PINNED = [
+    ("ga", {}, sphere, 4, 0.0001235266415685219, 600, 27),
+    ("ga", {}, rosenbrock, 6, 4.58613735564956, 600, 33),
+    ("ga", {"crossover": "arithmetic", "mutation": "uniform", "population": 12, "batch": 2}, sphere, 4,
+     0.00114741206949954, 594, 24),
+    ("ga", {"crossover": "arithmetic", "mutation": "uniform", "population": 12, "batch": 2}, rosenbrock, 6,
+     4.316748936243414, 600, 38),
+    ("cmaes", {}, sphere, 4, 8.883952520790502e-10, 600, 33),
+    ("cmaes", {}, rosenbrock, 6, 2.450145400179109, 594, 38),
+    ("random", {}, sphere, 4, 0.08199930035806915, 600, 2),
+    ("random", {}, rosenbrock, 6, 59.499291054586905, 600, 5),
+]
+
+
+@pytest.mark.parametrize("name, options, fn, dimension, value, evaluations, improvements", PINNED)
+def test_results_are_those_of_the_previous_implementation(name, options, fn, dimension, value,
+                                                          evaluations, improvements):
+    result = optimize(agents.make(name, Problem(dimension=dimension, seed=3), **options), fn,
+                      max_evals=600).agent.result
+    assert (result.value, result.evaluations, len(result.history)) == (value, evaluations, improvements)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"dimension": 0}, "Problem.dimension must be an integer >= 1"),
+    ({"dimension": True}, "Problem.dimension must be an integer"),
+    ({"dimension": 2.0}, "Problem.dimension must be an integer"),
+    ({"dimension": 2, "seed": -1}, "Problem.seed must be an integer >= 0"),
+    ({"dimension": 2, "seed": 1.5}, "Problem.seed must be an integer"),
+    ({"dimension": 2, "bounds": (1.0, 1.0)}, "Problem.bounds must be finite with low < high"),
+    ({"dimension": 2, "bounds": (0.0, np.inf)}, "Problem.bounds must be finite"),
+    ({"dimension": 2, "bounds": (0.0,)}, "Problem.bounds must be two numbers"),
+    ({"dimension": 2, "x0": [0.0, 0.0, 0.0]}, r"Problem.x0 must have shape \(2,\)"),
+    ({"dimension": 2, "x0": [0.0, np.nan]}, "Problem.x0 must be finite"),
+    ({"dimension": 2, "x0": [0.0, 1.5]}, "Problem.x0 must lie within the bounds"),
+    ({"dimension": 2, "make_env": "CGDA-v0"}, "Problem.make_env must be None or a callable"),
+    ({"dimension": 2, "batch": 0}, "Problem.batch must be an integer >= 1"),
+])
+def test_problem_says_which_field_is_wrong(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Problem(**kwargs)
+
+
+def test_problem_is_frozen_and_keeps_a_float_copy_of_x0():
+    guess = [0, 1]
+    problem = Problem(dimension=np.int64(2), x0=guess, bounds=(-1, 1))
+    assert problem.x0.dtype == np.float64 and not problem.x0.flags.writeable
+    assert type(problem.dimension) is int and problem.bounds == BOUNDS
+    with pytest.raises(AttributeError):
+        problem.seed = 1
+    with pytest.raises(TypeError, match="problem must be an agents.Problem"):
+        agents.make("ga", 4)
+
+
+def test_problem_batch_is_the_default_and_an_option_wins():
+    batched = Problem(dimension=4, batch=5)
+    assert agents.make("ga", batched).batch == 5
+    assert agents.make("ga", batched, batch=2).batch == 2
+    assert agents.make("ga", Problem(dimension=4)).batch == 1
+    assert agents.make("random", batched).ask().shape == (5, 4)
+    assert agents.make("random", batched, population=3).ask().shape == (3, 4)
+    assert agents.make("cmaes", batched).population == 5
+    assert agents.make("cmaes", batched, population=7).population == 7
+    with pytest.raises(ValueError, match="batch must be between 1 and population // 3 = 6"):
+        agents.make("ga", Problem(dimension=4, batch=7))
+
+
+def test_operators_are_pure_and_stay_in_the_bounds():
+    bounds = (-1.0, 1.0)
+    a, b = np.array([-0.9, 0.0, 0.95]), np.array([0.9, 0.1, 1.0])
+    a0, b0 = a.copy(), b.copy()
+    for child in (blx_crossover(a, b, 0.5, np.random.default_rng(0), bounds),
+                  arithmetic_crossover(a, b, np.random.default_rng(0), bounds)):
+        assert child.shape == a.shape and child.min() >= -1.0 and child.max() <= 1.0
+    for mutant in (gaussian_mutation(a, 0.1, np.random.default_rng(0), bounds),
+                   uniform_mutation(a, np.random.default_rng(0), bounds)):
+        assert (mutant != a).sum() == 1 and mutant.min() >= -1.0 and mutant.max() <= 1.0
+    np.testing.assert_array_equal(a, a0)
+    np.testing.assert_array_equal(b, b0)
+    # the same Generator state gives the same offspring: the only randomness is rng
+    np.testing.assert_array_equal(blx_crossover(a, b, 0.5, np.random.default_rng(1), bounds),
+                                  blx_crossover(a, b, 0.5, np.random.default_rng(1), bounds))
+    assert set(CROSSOVERS) == {"blx", "arithmetic"} and set(MUTATIONS) == {"gauss", "uniform"}
+    with pytest.raises(ValueError, match="crossover must be one of 'blx', 'arithmetic'"):
+        agents.make("ga", Problem(dimension=3), crossover="sbx")
 
 
 def test_ga_is_a_steady_state_tournament():
-    ga = TournamentGA(dimension=4, seed=0, population=9)
+    ga = TournamentGA(Problem(dimension=4, seed=0), population=9)
     pop = ga.ask()
     assert pop.shape == (9, 4)
     ga.tell(pop, sphere(pop))
-    mutated = 0
     for _ in range(300):
         before_g, before_v = ga.genomes.copy(), ga.values.copy()
         child = ga.ask()
@@ -89,12 +223,12 @@ def test_ga_is_a_steady_state_tournament():
         assert list(changed) in ([slot], [])  # only the replaced individual
         # the replaced one was the worst of a tournament of 3: at least 2 others are no worse
         assert (before_v <= before_v[slot]).sum() >= 3 or before_v[slot] == before_v.max()
-        mutated += 1
     assert ga.steps == 300 and ga.generation == 300 // 9
 
 
 def test_ga_mutation_rate_and_operators():
-    rng_probe = TournamentGA(dimension=50, seed=1, population=6, mutation="uniform", crossover="arithmetic")
+    rng_probe = TournamentGA(Problem(dimension=50, seed=1), population=6, mutation="uniform",
+                             crossover="arithmetic")
     pop = rng_probe.ask()
     rng_probe.tell(pop, np.arange(6.0))
     mutated = 0
@@ -108,30 +242,30 @@ def test_ga_mutation_rate_and_operators():
 
 
 def test_ga_stops_after_ten_generations_without_improvement():
-    ga = TournamentGA(dimension=3, seed=0, population=10)
+    ga = TournamentGA(Problem(dimension=3, seed=0), population=10)
     run = optimize(ga, lambda x: np.ones(len(x)))
     assert "stagnation" in run.stop
     assert ga.result.evaluations == 10 + 10 * 10
 
 
 def test_ga_batches_independent_tournaments():
-    ga = TournamentGA(dimension=5, seed=0, population=12, batch=4)
+    ga = TournamentGA(Problem(dimension=5, seed=0), population=12, batch=4)
     ga.tell(p := ga.ask(), sphere(p))
     children = ga.ask()
     assert children.shape == (4, 5) and len(set(ga._pending)) == 4
     with pytest.raises(ValueError, match="batch must be between 1 and"):
-        TournamentGA(dimension=5, population=12, batch=5)
+        TournamentGA(Problem(dimension=5), population=12, batch=5)
 
 
 def test_cmaes_leaves_the_global_random_state_alone():
     state = np.random.get_state()[1].copy()
-    optimize(agents.make("cmaes", dimension=6, seed=0), sphere, max_evals=200)
+    optimize(agents.make("cmaes", Problem(dimension=6, seed=0)), sphere, max_evals=200)
     np.testing.assert_array_equal(np.random.get_state()[1], state)
-    assert agents.make("cmaes", dimension=6, seed=0, population=7).population == 7
+    assert agents.make("cmaes", Problem(dimension=6, seed=0), population=7).population == 7
 
 
 def test_tell_rejects_bad_values():
-    agent = agents.make("random", dimension=3)
+    agent = agents.make("random", Problem(dimension=3))
     x = agent.ask()
     with pytest.raises(ValueError, match="non-finite"):
         agent.tell(x, np.full(len(x), np.nan))
@@ -141,19 +275,29 @@ def test_tell_rejects_bad_values():
 
 def test_registry_names_plugins_and_errors(tmp_path, monkeypatch):
     with pytest.raises(KeyError, match="no agent named 'nope'; available: ga, cmaes"):
-        agents.make("nope", dimension=3)
+        agents.make("nope", Problem(dimension=3))
+    with pytest.raises(ValueError, match="an agent named 'ga' is registered already"):
+        agents.register("ga", TournamentGA)
     # a third-party package's entry point, found through the installed metadata
     dist = tmp_path / "my_es-0.1.dist-info"
     dist.mkdir()
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my-es\nVersion: 0.1\n")
-    (dist / "entry_points.txt").write_text("[cgda_gym.agents]\nmy-random = agents.random_search:RandomSearch\n")
+    (dist / "entry_points.txt").write_text("[cgda_gym.agents]\nmy-random = agents.random_search:RandomSearch\n"
+                                           "bare = agents.operators:blx_crossover\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     assert "my-random" in agents.names()
-    assert agents.make("my-random", dimension=4, seed=0).ask().shape == (20, 4)
+    assert agents.make("my-random", Problem(dimension=4, seed=0)).ask().shape == (20, 4)
+    with pytest.raises(TypeError, match="does not declare needs_budget, checkpointable"):
+        agents.factory("bare")
+
+
+def test_optimize_takes_only_optimizers():
+    with pytest.raises(TypeError, match="is not an agents.base.Optimizer"):
+        optimize(object(), sphere, max_evals=10)
 
 
 def test_checkpoint_resume_reaches_the_uninterrupted_result(tmp_path):
-    full = optimize(TournamentGA(dimension=6, seed=5, population=8), sphere, max_evals=400).agent.result
+    full = optimize(TournamentGA(Problem(dimension=6, seed=5), population=8), sphere, max_evals=400).agent.result
     path = tmp_path / "ckpt.pkl"
 
     def interrupt(agent):
@@ -161,7 +305,7 @@ def test_checkpoint_resume_reaches_the_uninterrupted_result(tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        optimize(TournamentGA(dimension=6, seed=5, population=8), sphere, max_evals=400,
+        optimize(TournamentGA(Problem(dimension=6, seed=5), population=8), sphere, max_evals=400,
                  callback=interrupt, checkpoint=path)
     agent, _ = load_checkpoint(path)
     assert agent.result.evaluations == 150
@@ -205,7 +349,7 @@ def test_ga_waits_ten_whole_generations_after_the_last_improvement():
         calls["n"] += len(x)
         return np.full(len(x), 1000.0 - calls["n"] if calls["n"] <= 39 else 1000.0)
 
-    ga = TournamentGA(dimension=3, seed=0, population=10)
+    ga = TournamentGA(Problem(dimension=3, seed=0), population=10)
     optimize(ga, improving_until_39)
     improved_at = ga.result.history[-1][0]
     assert ga.result.evaluations - improved_at == 10 * 10
@@ -213,32 +357,47 @@ def test_ga_waits_ten_whole_generations_after_the_last_improvement():
 
 def test_agents_that_never_stop_need_a_budget():
     with pytest.raises(ValueError, match="never stops by itself: give it max_evals"):
-        optimize(agents.make("random", dimension=3), sphere)
+        optimize(agents.make("random", Problem(dimension=3)), sphere)
 
 
-def test_rl_history_counts_training_episodes():
-    agent = agents.make("ppo", dimension=30, seed=0, chunk_episodes=10)
-    agent.tell(agent.ask(), [1.0])
+def test_rl_history_counts_training_episodes(episode):
+    agent = agents.make("ppo", episode[1](0), chunk_episodes=10)
+    candidates = agent.ask()
+    assert agent.cost(candidates) >= 11
+    agent.tell(candidates, [1.0])
     assert agent.result.evaluations >= 11
     assert agent.result.history == [(agent.result.evaluations, 1.0)]
 
 
+@pytest.mark.parametrize("name", RL_AGENTS)
+def test_rl_agents_need_an_environment_that_fits(name, episode):
+    with pytest.raises(ValueError, match=f"{name} needs a problem with make_env"):
+        agents.make(name, Problem(dimension=12))
+    problem = episode[1](0)
+    with pytest.raises(ValueError, match="4 steps of 3 actions = 12 values, but problem.dimension is 13"):
+        agents.make(name, Problem(dimension=13, make_env=problem.make_env))
+
+
 def test_execute_with_a_budget_below_the_first_batch_says_so(tmp_path):
-    from cgda_gym.app.execute import execute
+    from cgda_gym.app.run import execute
     with pytest.raises(ValueError, match="smaller than ga's first batch"):
         execute(agent="ga", max_evals=5, out=tmp_path, progress=False)
 
 
 def test_a_first_guess_goes_to_agents_that_take_one():
     x0 = np.full(4, 0.3)
-    cma = agents.make("cmaes", dimension=4, seed=0, x0=x0)
+    cma = agents.make("cmaes", Problem(dimension=4, seed=0, x0=x0))
     np.testing.assert_allclose(cma.es.mean, x0)
-    assert isinstance(agents.make("ga", dimension=4, seed=0, x0=x0), TournamentGA)  # ignored
+    np.testing.assert_allclose(agents.make("cmaes", Problem(dimension=4, bounds=(0, 2))).es.mean, 1.0)
+    for name in ("ga", "random"):  # they start uniform in the box, ignoring x0
+        with_guess = agents.make(name, Problem(dimension=4, seed=0, x0=x0)).ask()
+        np.testing.assert_array_equal(with_guess, agents.make(name, Problem(dimension=4, seed=0)).ask())
 
 
 def test_resuming_an_rl_run_says_it_cannot(tmp_path):
-    from cgda_gym.app.execute import checkpointable, resume
-    assert not checkpointable("ppo") and checkpointable("ga")
-    (tmp_path / "run.json").write_text(json.dumps({"agent": "sac"}))
+    from cgda_gym.app.config import RunConfig
+    from cgda_gym.app.run import resume
+    assert not agents.factory("ppo").checkpointable and agents.factory("ga").checkpointable
+    (tmp_path / "run.json").write_text(RunConfig(agent="sac", max_evals=10, out=str(tmp_path)).to_json())
     with pytest.raises(ValueError, match="sac runs are not checkpointed"):
         resume(tmp_path)

@@ -50,7 +50,8 @@ def test_recognize_prints_labels_and_table(tmp_path, files, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["recognize", "--reference", "nonsense", "q.csv"], "expected NAME=FILE"),
+    (["recognize", "--reference", "nonsense", "q.csv"], "action must be one of"),
+    (["recognize", "--reference", "=x.csv", "q.csv"], "expected ACTION or NAME=FILE"),
     (["generalize", "missing.csv", "-o", "x.npz"], "no such trajectory file"),
 ])
 def test_usage_errors_are_clear(argv, message, capsys, tmp_path, monkeypatch):

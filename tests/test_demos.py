@@ -3,7 +3,11 @@ import pytest
 
 from cgda_gym import FeatureTrajectory
 from cgda_gym.app.cli import main
-from cgda_gym.task.demos import ACTIONS, Demonstrator, HumanVariability, paper_recognition, record_demos
+from cgda_gym.app.experiments import paper_recognition
+from cgda_gym.task.actions import BUILTIN
+from cgda_gym.task.demos import Demonstrator, HumanVariability, record_demos
+
+ACTIONS = tuple(spec.name for spec in BUILTIN)
 from cgda_gym.world.features import FEATURES
 
 IDX = {name: i for i, name in enumerate(FEATURES)}
@@ -83,7 +87,7 @@ def test_variability_can_be_switched_off():
 
 
 def test_unknown_action():
-    with pytest.raises(ValueError, match="unknown action 'dance'"):
+    with pytest.raises(ValueError, match="action must be one of .* got 'dance'"):
         Demonstrator("dance")
 
 

@@ -15,9 +15,11 @@ import numpy as np
 import pytest
 
 import cgda_gym
-from cgda_gym.task.demos import ACTIONS
-from cgda_gym.task.env import ACTION_DEFAULTS, UNSTABLE_DISCREPANCY, CGDAEnv
-from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
+from cgda_gym.task.actions import BUILTIN
+from cgda_gym.task.env import UNSTABLE_DISCREPANCY, CGDAEnv
+from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
+
+ACTIONS = tuple(spec.name for spec in BUILTIN)
 
 
 def play(env, actions, seed=0):
@@ -44,7 +46,7 @@ def test_registered_ids_and_aliases():
     for action in ACTIONS:
         alias = gym.make(f"CGDA-{action.capitalize()}-v0")
         assert alias.unwrapped.action_name == action
-        assert alias.unwrapped.joints == ACTION_DEFAULTS[action][1]
+        assert alias.unwrapped.joints == cgda_gym.get_action(action).joints
 
 
 def test_make_with_module_prefix_needs_no_import(tmp_path):
@@ -93,7 +95,7 @@ def test_return_equals_minus_final_discrepancy_in_both_modes(action):
     # D is the paper's score of the whole observed trajectory against the reference
     traj = a[-1][2]["trajectory"]
     env = dense
-    assert d == pytest.approx(cgda_gym.discrepancy(traj.values, env._ref))
+    assert d == pytest.approx(cgda_gym.discrepancy(traj.values, env.reference_samples))
     assert d == pytest.approx(sum(a[-1][2]["discrepancy_per_feature"]))
 
 
@@ -103,7 +105,7 @@ def test_info_and_observation_layout():
     assert env.observation_space.contains(obs)
     assert obs.shape == (2 * 3 + 3 + 1,)
     np.testing.assert_allclose(obs[:3], info["features"], rtol=1e-6)
-    np.testing.assert_allclose(obs[3:6], env._ref[env.frames_per_waypoint], rtol=1e-6)
+    np.testing.assert_allclose(obs[3:6], env.reference_samples[env.frames_per_waypoint], rtol=1e-6)
     assert obs[-1] == 0.0
     obs, r, term, trunc, info = env.step(np.zeros(3))
     for key in ("discrepancy", "discrepancy_per_feature", "features", "features_true",
@@ -213,8 +215,7 @@ def test_record_video(tmp_path):
 
 
 def test_a_users_own_generalization(tmp_path):
-    from cgda_gym.task.references import load_reference
-    path = load_reference("move").select(["x", "y", "z", "angle"]).save(tmp_path / "mine.npz")
+    path = cgda_gym.get_action("move").generalization.select(["x", "y", "z", "angle"]).save(tmp_path / "mine.npz")
     env = CGDAEnv(action=str(path))
     assert env.features == ("x", "y", "z", "angle")
     out = play(env, random_actions(env))
@@ -271,6 +272,6 @@ def test_frames_follow_the_rounded_frame_rate():
 
 def test_home_genome_holds_the_home_pose():
     env = CGDAEnv(ground_truth=False)
-    rollout(env, env.home_genome)
+    rollout(env, GenomeSpace(env).home)
     home = env.model.key("home").qpos[env._qpos_idx]
     np.testing.assert_allclose(env.data.qpos[env._qpos_idx], home, atol=0.02)

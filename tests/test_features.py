@@ -332,7 +332,7 @@ def test_colour_follows_the_renderers_rgba_over_material_rule():
     """A geom with a material shows its own rgba once that is not the default."""
     import mujoco
     from cgda_gym.world.camera import DepthCamera
-    from cgda_gym.task.demos import load_scene
+    from cgda_gym.world.scene import load_model as load_scene
     from cgda_gym.world.features import ObjectSensor
     model = load_scene()
     data = mujoco.MjData(model)

@@ -2,7 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from cgda_gym.task.demos import load_scene
+from cgda_gym.world.scene import load_model as load_scene
 from cgda_gym.world.paint import PAINT_RGBA, Painter
 
 

@@ -72,18 +72,22 @@ def cmd_generalize(args) -> int:
 
 
 def _reference(spec: str, args):
-    """NAME=FILE[,FILE...]: a saved generalization (.npz holding points) or
-    demonstrations to generalize."""
+    """ACTION (a registered action's name or a spec file) or NAME=FILE[,FILE...]:
+    a saved generalization (.npz holding points) or demonstrations to generalize."""
     import numpy as np
 
     from ..core.generalization import Generalization
 
     name, sep, files = spec.partition("=")
-    if not sep or not name or not files:
-        raise ValueError(f"--reference {spec!r}: expected NAME=FILE[,FILE...]")
+    if not sep:
+        from ..task.spec import get_action
+        action = get_action(spec)  # an action by name, or its spec file
+        return action.name, action.generalization
+    if not name or not files:
+        raise ValueError(f"--reference {spec!r}: expected ACTION or NAME=FILE[,FILE...]")
     paths = [f for f in files.split(",") if f]
     if len(paths) == 1 and paths[0].endswith(".npz") and Path(paths[0]).is_file():
-        with np.load(paths[0]) as archive:
+        with np.load(paths[0], allow_pickle=False) as archive:
             if "points" in archive.files:
                 return name, Generalization.load(paths[0])
     return name, _generalize(_load(paths, args), args)
@@ -186,31 +190,69 @@ def cmd_demo_recognition(args) -> int:
     return 0
 
 
-def cmd_execute(args) -> int:
-    from .execute import execute, resume
+def _key_values(items, option: str) -> dict:
+    """['n_waypoints=12', 'sigma=0.2'] -> {'n_waypoints': 12, 'sigma': 0.2}: each value
+    read as JSON (numbers, true/false, lists, quoted strings), else kept as text."""
+    import json
 
+    out = {}
+    for item in items or []:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{option} {item!r}: expected KEY=VALUE")
+        try:
+            out[key] = json.loads(text)
+        except ValueError:
+            out[key] = text
+    return out
+
+
+def cmd_execute(args) -> int:
+    from .config import RunConfig
+    from .run import CHECKPOINT, resume, run
+
+    if args.resume is not None:
+        where = Path(args.resume)
+    else:
+        settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}
+        config = RunConfig(**settings, agent_options=_key_values(args.agent_option, "--agent-option"),
+                           env=_key_values(args.env, "--env"))
+        where = config.out_dir
     try:
-        if args.resume:
-            result = resume(args.resume)
-            out = args.resume
-        else:
-            out = args.out or f"runs/{args.action}-{args.agent}-{args.seed}"
-            result = execute(args.action, args.agent, args.seed, args.max_evals, args.workers, out,
-                             video=args.video)
+        result = resume(where) if args.resume is not None else run(config)
     except KeyboardInterrupt:
-        from .execute import checkpointable
-        where = args.resume or args.out or f"runs/{args.action}-{args.agent}-{args.seed}"
-        hint = ("" if not args.resume and not checkpointable(args.agent)
-                else f"; continue with: cgda execute --resume {where}")
+        hint = f"; continue with: cgda execute --resume {where}" if (where / CHECKPOINT).is_file() else ""
         print(f"\ninterrupted{hint}", file=sys.stderr)
         return 130
     human = result["reference_discrepancy"]
     print(f"{result['action']} by {result['agent']} (seed {result['seed']}): best D = "
           f"{result['best_discrepancy']:.5g} after {result['evaluations']} evaluations, "
           f"{result['wall_time_s']:.1f} s; held-out human repetition D = "
-          + (f"{human:.5g} (ratio {result['ratio_to_reference']:.3g})" if human else "n/a (not a built-in action)"))
-    print(f"results, plots -> {out}")
+          + (f"{human:.5g} (ratio {result['ratio_to_reference']:.3g})" if human else
+             "n/a (the action has no held-out repetition)"))
+    print(f"results, plots -> {where}")
     return 0
+
+
+#: RunConfig fields that are plain command-line options of cgda execute.
+_EXECUTE_FIELDS = ("action", "agent", "seed", "max_evals", "batch", "workers", "backend", "out", "video")
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    from .config import RunConfig
+
+    helps, defaults = RunConfig.help(), RunConfig.defaults()
+    types = {"seed": int, "max_evals": int, "batch": int, "workers": int}
+    for name in _EXECUTE_FIELDS:
+        flag = "--" + name.replace("_", "-")
+        if name == "video":
+            p.add_argument(flag, action="store_true", help=helps[name])
+        else:
+            default = defaults[name]
+            p.add_argument(flag, type=types.get(name, str), default=default,
+                           help=helps[name] + (f" (default {default})" if default is not None else ""))
+    p.add_argument("--agent-option", action="append", metavar="KEY=VALUE", help=helps["agent_options"])
+    p.add_argument("--env", action="append", metavar="KEY=VALUE", help=helps["env"])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -226,9 +268,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_generalize)
 
     p = sub.add_parser("recognize", help="classify trajectories against generalized actions")
-    p.add_argument("--reference", action="append", required=True, metavar="NAME=FILE[,FILE...]",
-                   help="an action: a saved generalization, or demonstrations to generalize "
-                        "(repeat for each action)")
+    p.add_argument("--reference", action="append", required=True, metavar="ACTION|NAME=FILE[,FILE...]",
+                   help="an action: a registered action's name or spec file, a saved "
+                        "generalization, or demonstrations to generalize (repeat for each action)")
     p.add_argument("queries", nargs="+", metavar="QUERY", help="trajectories to recognize")
     p.add_argument("--features", help="compare only these comma-separated feature names")
     p.add_argument("--window", type=int, help="Sakoe-Chiba radius in samples (default: none)")
@@ -245,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_loo)
 
     p = sub.add_parser("demos", help="record scripted demonstrations of an action in simulation")
-    p.add_argument("--action", required=True, help="move, rotate, wax or paint")
+    p.add_argument("--action", required=True, help="an action with a scripted demonstrator: move, rotate, wax or paint")
     p.add_argument("-n", type=int, default=7, help="repetitions (default 7)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("-o", "--output", required=True, help="folder for the CSV files and the plot")
@@ -260,15 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_demo_recognition)
 
     p = sub.add_parser("execute", help="execute an action: optimize the robot's joint trajectory")
-    p.add_argument("--action", default="wax", help="move, rotate, wax (default) or paint, "
-                   "or a saved generalization (.npz)")
-    p.add_argument("--agent", default="ga", help="ga (default), cmaes, random, ppo, sac, or a plugin")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--max-evals", type=int, help="evaluation budget (default: the agent's own stop; "
-                   "random, ppo and sac need one)")
-    p.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
-    p.add_argument("--out", help="output folder (default runs/ACTION-AGENT-SEED)")
-    p.add_argument("--video", action="store_true", help="also record a video of the best execution")
+    _add_run_options(p)
     p.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its folder")
     p.set_defaults(run=cmd_execute)
     return parser

@@ -103,6 +103,7 @@ class Generalization:
 
     @property
     def n_features(self) -> int:
+        """How many features f has."""
         return self.points.shape[1]
 
     def g(self, tau) -> np.ndarray:
@@ -135,29 +136,17 @@ class Generalization:
                               self.extrapolation)
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write the points and metadata to ``.npz``; :meth:`load` refits."""
-        path = Path(path)
-        if path.suffix != ".npz":
-            raise ValueError(f"{path}: a generalization is saved as .npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(path, points=self.points, times=self.times, duration=self.duration,
-                 names=np.array(self.names), kernel=self.kernel, n_demos=self.n_demos,
-                 extrapolation=self.extrapolation)
-        return path
+        """Write the points and metadata to ``.npz``; :meth:`load` refits
+        (see :func:`cgda_gym.core.io.save_generalization`)."""
+        from .io import save_generalization
+        return save_generalization(self, path)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Generalization:
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no such generalization file")
-        with np.load(path, allow_pickle=False) as f:
-            missing = {"points", "times", "duration", "names", "kernel"} - set(f.files)
-            if missing:
-                raise ValueError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
-            return cls(f["points"], f["times"], float(f["duration"]),
-                       [str(n) for n in f["names"]], str(f["kernel"]),
-                       int(f["n_demos"]) if "n_demos" in f.files else 0,
-                       str(f["extrapolation"]) if "extrapolation" in f.files else "clamp")
+        """Read a generalization saved by :meth:`save` (see
+        :func:`cgda_gym.core.io.load_generalization`)."""
+        from .io import load_generalization
+        return load_generalization(path)
 
 
 def n_intervals_for(durations: Sequence[float], interval: float) -> int:

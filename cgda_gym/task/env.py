@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
 
 import gymnasium as gym
@@ -12,29 +11,18 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from ..world.camera import DepthCamera, KinectNoise
 from .._checks import check_int
-from .demos import ACTIONS, ARM_JOINTS, PARKED_OBJECT, TRACKED_BODY, load_scene
-from ..core.dtw import discrepancy
-from ..world.features import FEATURES, ObjectSensor
-from ..core.generalization import Generalization
-from ..world.paint import Painter
-from .references import load_reference
+from ..core.feature_space import FEATURE_BOUNDS, check_features
 from ..core.trajectory import FeatureTrajectory
+from ..world.camera import DepthCamera, KinectNoise
+from ..world.features import ObjectSensor
+from ..world.paint import Painter
+from ..world.scene import Scene
+from .reward import REWARD_MODES, discrepancy_so_far, reward
+from .spec import ActionSpec, get_action
 
-__all__ = ["CGDAEnv", "ACTION_DEFAULTS", "FEATURE_BOUNDS", "UNSTABLE_DISCREPANCY"]
+__all__ = ["CGDAEnv", "FEATURE_BOUNDS", "UNSTABLE_DISCREPANCY"]
 
-#: Per built-in action: the features compared and the joints driven by default.
-ACTION_DEFAULTS = {
-    "move": (("x", "y", "z"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch")),
-    "rotate": (("x", "y", "z", "angle"), ("shoulder_roll", "elbow_pitch", "wrist_yaw")),
-    "wax": (("x", "y", "z"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch")),
-    "paint": (("hue", "saturation", "value"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch")),
-}
-#: Finite observation bounds per feature; observed values are clipped into them.
-FEATURE_BOUNDS = {"x": (-3.0, 3.0), "y": (-3.0, 3.0), "z": (-1.0, 4.0), "area": (0.0, 640.0 * 480.0),
-                  "hue": (0.0, 360.0), "saturation": (0.0, 1.0), "value": (0.0, 1.0),
-                  "angle": (-720.0, 720.0)}
 #: The episode's discrepancy when the simulation goes unstable.
 UNSTABLE_DISCREPANCY = 100.0
 _BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -51,10 +39,13 @@ class CGDAEnv(gym.Env, EzPickle):
     `cgda_gym.world.features`) while the arm moves, and the episode's score is the
     paper's discrepancy D: per-feature dynamic time warping of the observed
     feature trajectory against the action's generalized trajectory, each
-    normalized by N + M, summed. Built-in actions: `move` (the object 30 cm to
-    the robot's right), `rotate` (90 degrees), `wax` (a 30 cm circle), and
-    `paint` (paint the canvas on the table blue); their references are
-    generalized from scripted demonstrations (`cgda_gym.task.references`).
+    normalized by N + M, summed. The action is an `ActionSpec`
+    (`cgda_gym.task.spec`): its reference, default features and joints, tracked
+    body and start state. Built-in actions (`cgda_gym.task.actions`): `move`
+    (the object 30 cm to the robot's right), `rotate` (90 degrees), `wax` (a
+    30 cm circle), and `paint` (paint the canvas on the table blue); their
+    references are generalized from scripted demonstrations
+    (`cgda_gym.task.references`). `cgda_gym.register_action` adds yours.
 
     ## Action Space
     `Box(-1, 1, (len(joints),), float32)`: the next waypoint, a target position
@@ -85,9 +76,10 @@ class CGDAEnv(gym.Env, EzPickle):
     the last, which is -D. `info["reward_terms"]` holds the reward's parts.
 
     ## Starting State
-    The `home` keyframe: arm bent, the object welded in the hand (for `paint`
-    the weld is off, the object waits on the table and the marker on the back
-    of the hand paints), every tile of the canvas clean. With
+    The `home` keyframe: arm bent, the object welded in the hand, every tile of
+    the canvas clean; an action's `StartState` may release the object and place
+    it (`paint`: it waits on the table while the marker on the back of the hand
+    paints, which only actions with `paints=True` do). With
     `reset_noise_scale` > 0 the driven joints start uniformly within that many
     radians of home.
 
@@ -105,9 +97,9 @@ class CGDAEnv(gym.Env, EzPickle):
 
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
-    | `action` | **str** | `"wax"` | a built-in action (`move`, `rotate`, `wax`, `paint`) or the path of a saved `Generalization` (.npz) |
-    | `features` | **tuple[str] or None** | `None` | features observed and compared; None: the action's default (`ACTION_DEFAULTS`; wax: x, y, z) |
-    | `joints` | **tuple[str] or None** | `None` | arm joints driven; None: the action's default (wax: shoulder_pitch, shoulder_roll, elbow_pitch) |
+    | `action` | **ActionSpec or str** | `"wax"` | an `ActionSpec`, a registered action's name (`move`, `rotate`, `wax`, `paint`, yours), a spec file (.toml, .json) or a saved `Generalization` (.npz) |
+    | `features` | **tuple[str] or None** | `None` | features observed and compared; None: the spec's (wax: x, y, z) |
+    | `joints` | **tuple[str] or None** | `None` | arm joints driven; None: the spec's (wax: shoulder_pitch, shoulder_roll, elbow_pitch) |
     | `n_waypoints` | **int** | `10` | waypoints (steps) per episode |
     | `camera_backend` | **str** | `"raycast"` | `"raycast"` or `"opengl"` |
     | `camera_resolution` | **tuple[int, int]** | `(160, 120)` | camera width and height, pixels |
@@ -117,7 +109,7 @@ class CGDAEnv(gym.Env, EzPickle):
     | `reward_mode` | **str** | `"dense"` | `"dense"` or `"sparse"` |
     | `reset_noise_scale` | **float** | `0.0` | uniform noise on the driven joints' start, radians |
     | `ground_truth` | **bool** | `True` | compute `info["features_true"]` from the simulator's state (costs time) |
-    | `tracked_body` | **str or None** | `None` | the body whose features count; None: `object` (`canvas` for paint) |
+    | `tracked_body` | **str or None** | `None` | the body whose features count; None: the spec's (`object`; `canvas` for paint) |
     | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres) from the `overview` camera |
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
 
@@ -127,7 +119,7 @@ class CGDAEnv(gym.Env, EzPickle):
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 10}
 
-    def __init__(self, action: str = "wax", features: Sequence[str] | None = None,
+    def __init__(self, action: ActionSpec | str = "wax", features: Sequence[str] | None = None,
                  joints: Sequence[str] | None = None, n_waypoints: int = 10,
                  camera_backend: str = "raycast", camera_resolution: tuple[int, int] = (160, 120),
                  camera_noise: bool = False, sample_rate: float = 10.0, timestep: float = 0.01,
@@ -138,35 +130,26 @@ class CGDAEnv(gym.Env, EzPickle):
                           camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
                           reset_noise_scale, ground_truth, tracked_body, render_mode,
                           render_resolution)
-        self.reference, builtin = _reference(action)
-        default_features, default_joints = ACTION_DEFAULTS.get(builtin, ACTION_DEFAULTS["wax"])
-        for name, value, example in (("features", features, default_features),
-                                     ("joints", joints, default_joints)):
-            if isinstance(value, str):
-                raise TypeError(f"{name} must be a sequence of names, e.g. {example}, "
-                                f"not the string {value!r}")
-        if features is None:
-            features = default_features if builtin else self.reference.names
-        self.features = tuple(features)
-        unknown = [f for f in self.features if f not in FEATURES or f not in self.reference.names]
-        if unknown or not self.features:
-            raise ValueError(f"features {unknown or self.features} not available: the camera "
-                             f"gives {FEATURES}, the reference has {self.reference.names}")
-        self.joints = tuple(joints) if joints is not None else default_joints
-        bad = [j for j in self.joints if j not in ARM_JOINTS]
-        if bad or not self.joints or len(set(self.joints)) != len(self.joints):
-            raise ValueError(f"joints must be distinct arm joints from {ARM_JOINTS}, got {self.joints}")
+        self.action_spec = spec = get_action(action)
+        self.features = check_features(spec.features if features is None else features, "CGDAEnv")
+        self.reference = spec.generalization
+        missing = [f for f in self.features if f not in self.reference.names]
+        if missing:
+            raise ValueError(f"features {missing} not available: the reference of "
+                             f"{spec.name!r} has {self.reference.names}")
+        if isinstance(joints, str):
+            raise TypeError(f"joints must be a sequence of names, e.g. {spec.joints}, "
+                            f"not the string {joints!r}")
         check_int(n_waypoints, "n_waypoints", 1)
         if not (math.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
             raise ValueError(f"reset_noise_scale must be a non-negative number, got {reset_noise_scale!r}")
-        if reward_mode not in ("dense", "sparse"):
-            raise ValueError(f"reward_mode must be 'dense' or 'sparse', got {reward_mode!r}")
+        if reward_mode not in REWARD_MODES:
+            raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
         if not (timestep > 0 and sample_rate > 0 and 1.0 / sample_rate >= timestep):
             raise ValueError(f"need timestep > 0 and sample_rate > 0 with one frame per at least "
                              f"one time step; got timestep={timestep}, sample_rate={sample_rate}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}")
-        self.action_name = builtin or os.fspath(action)
         self.n_waypoints = int(n_waypoints)
         self.reward_mode = reward_mode
         self.reset_noise_scale = float(reset_noise_scale)
@@ -174,42 +157,33 @@ class CGDAEnv(gym.Env, EzPickle):
         self.render_mode = render_mode
         self.render_resolution = tuple(render_resolution)
 
-        self.model = load_scene()
-        self.model.opt.timestep = float(timestep)
-        self.data = mujoco.MjData(self.model)
-        self._home = self.model.key("home").id
-        self._actuators = np.array([self.model.actuator(j).id for j in self.joints])
-        self._qpos_idx = np.array([self.model.jnt_qposadr[self.model.joint(j).id] for j in self.joints])
-        self._low = self.model.actuator_ctrlrange[self._actuators, 0].copy()
-        self._high = self.model.actuator_ctrlrange[self._actuators, 1].copy()
-        self._grasp = self.model.equality("grasp").id
-        obj = self.model.jnt_qposadr[self.model.joint("object_free").id]
-        self._object_qpos = slice(obj, obj + 7)
-        self.paint = builtin == "paint"
-        self.painter = Painter(self.model)
-        self._tip = self.model.site("marker_tip").id
-
+        self.scene = scene = Scene(timestep)
+        self.joints = scene.check_joints(spec.joints if joints is None else joints)
+        self._actuators = scene.actuators(self.joints)
+        self._qpos_idx = scene.qpos_indices(self.joints)
+        self._low, self._high = scene.ctrl_ranges(self.joints)
+        self._j_bounds = scene.joint_ranges(self.joints)
+        self.painter = Painter(scene.model) if spec.paints else None
         width, height = camera_resolution
-        self.camera = DepthCamera(self.model, "kinect", int(width), int(height), camera_backend,
+        self.camera = DepthCamera(scene.model, "kinect", int(width), int(height), camera_backend,
                                   KinectNoise() if camera_noise else None,
                                   np.random.default_rng(0) if camera_noise else None)
-        body = tracked_body or TRACKED_BODY.get(builtin, "object")
-        self.sensor = ObjectSensor(self.camera, body, self.features)
+        self.sensor = ObjectSensor(self.camera, tracked_body or spec.tracked_body, self.features)
 
         # timing: whole camera frames per waypoint, whole physics steps per frame
         self.steps_per_frame = max(1, round(1.0 / sample_rate / timestep))
-        self.frame_dt = self.steps_per_frame * self.model.opt.timestep
+        self.frame_dt = self.steps_per_frame * scene.model.opt.timestep
         self.frames_per_waypoint = max(1, round(self.reference.duration / self.n_waypoints / self.frame_dt))
         n_frames = self.n_waypoints * self.frames_per_waypoint + 1
         self.sample_times = np.arange(n_frames) * self.frame_dt
-        self._ref = self.reference.select(list(self.features)).g(self.sample_times / self.sample_times[-1])
+        #: The reference sampled at the frames' normalized times: what D compares against.
+        self.reference_samples = self.reference.select(list(self.features)).g(
+            self.sample_times / self.sample_times[-1])
 
         f_low = np.array([FEATURE_BOUNDS[f][0] for f in self.features])
         f_high = np.array([FEATURE_BOUNDS[f][1] for f in self.features])
         self._f_bounds = (f_low, f_high)
-        j_low = self.model.jnt_range[[self.model.joint(j).id for j in self.joints], 0]
-        j_high = self.model.jnt_range[[self.model.joint(j).id for j in self.joints], 1]
-        self._j_bounds = (j_low, j_high)
+        j_low, j_high = self._j_bounds
         self.observation_space = spaces.Box(
             np.concatenate([f_low, f_low, j_low, [0.0]]).astype(np.float32),
             np.concatenate([f_high, f_high, j_high, [1.0]]).astype(np.float32), dtype=np.float32)
@@ -220,22 +194,33 @@ class CGDAEnv(gym.Env, EzPickle):
                          "render_fps": 1.0 / (self.frames_per_waypoint * self.frame_dt)}
         self._observed = np.zeros((n_frames, len(self.features)))
         self._frames = 0
-        self._waypoint = 0
+        self._waypoint = self.n_waypoints  # step() before reset() is refused
+        self._unstable = False
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.scene.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self.scene.data
+
+    @property
+    def action_name(self) -> str:
+        return self.action_spec.name
 
     # ------------------------------------------------------------ gymnasium
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
-        if self.paint:
-            self.data.eq_active[self._grasp] = 0
-            self.data.qpos[self._object_qpos] = [*PARKED_OBJECT, 1.0, 0.0, 0.0, 0.0]
+        self.scene.start(self.action_spec.start)
         if self.reset_noise_scale > 0:
             noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, len(self.joints))
             self.data.qpos[self._qpos_idx] = np.clip(self.data.qpos[self._qpos_idx] + noise,
                                                      self._j_bounds[0], self._j_bounds[1])
             self.data.ctrl[self._actuators] = self.data.qpos[self._qpos_idx]
         mujoco.mj_forward(self.model, self.data)
-        self.painter.reset()
+        if self.painter is not None:
+            self.painter.reset()
         self.sensor.reset()
         if self.camera.noise is not None:
             self.camera.rng = self.np_random
@@ -251,7 +236,7 @@ class CGDAEnv(gym.Env, EzPickle):
 
     def step(self, action):
         if self._waypoint >= self.n_waypoints or self._unstable:
-            raise RuntimeError("step() after the episode ended: call reset()")
+            raise RuntimeError("step() before reset() or after the episode ended: call reset()")
         # float32 like the action space, so every path (genome, policy, vector env) gives the same D
         action = np.asarray(action, dtype=np.float32).astype(np.float64)
         if action.shape != self.action_space.shape:
@@ -260,12 +245,10 @@ class CGDAEnv(gym.Env, EzPickle):
             raise ValueError(f"action holds a non-finite value: {action}")
         target = self._low + (np.clip(action, -1.0, 1.0) + 1.0) / 2.0 * (self._high - self._low)
         start = self._target
-        physics_steps = 0
         visible = False
         for k in range(1, self.frames_per_waypoint + 1):
             self.data.ctrl[self._actuators] = start + (target - start) * (k / self.frames_per_waypoint)
             mujoco.mj_step(self.model, self.data, nstep=self.steps_per_frame)
-            physics_steps += self.steps_per_frame
             visible = self._sample()
         # checked once per step: frames sampled after a blow-up are discarded with the episode
         self._went_unstable()
@@ -276,23 +259,18 @@ class CGDAEnv(gym.Env, EzPickle):
             self._d = UNSTABLE_DISCREPANCY
             per_feature = np.full(len(self.features), UNSTABLE_DISCREPANCY / len(self.features))
         else:
-            self._d, per_feature = discrepancy(self._observed[:self._frames], self._ref[:self._frames],
-                                               per_feature=True)
+            self._d, per_feature = discrepancy_so_far(self._observed, self.reference_samples, self._frames)
         terminated = self._waypoint >= self.n_waypoints and not self._unstable
         truncated = self._unstable
         done = terminated or truncated
-        if self.reward_mode == "dense":
-            reward = previous - self._d
-        else:
-            reward = -self._d if done else 0.0
-        info = self._info(visible, physics_steps, per_feature)
-        info["reward_terms"] = {"discrepancy_change": previous - self._d} if self.reward_mode == "dense" \
-            else {"final_discrepancy": -self._d if done else 0.0}
+        r, terms = reward(self._d, previous, self.reward_mode, done)
+        info = self._info(visible, self.frames_per_waypoint * self.steps_per_frame, per_feature)
+        info["reward_terms"] = terms
         if done:
             info["trajectory"] = FeatureTrajectory(self.sample_times[:self._frames],
                                                    self._observed[:self._frames].copy(),
                                                    self.features, source=f"CGDA-v0 {self.action_name}")
-        return self._obs(), float(reward), terminated, truncated, info
+        return self._obs(), float(r), terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:
@@ -317,25 +295,12 @@ class CGDAEnv(gym.Env, EzPickle):
         self.camera.close()
 
     # ------------------------------------------------------------ internals
-    @property
-    def genome_size(self) -> int:
-        """Values in a whole-episode candidate: n_waypoints x len(joints)."""
-        return self.n_waypoints * len(self.joints)
-
-    @property
-    def home_genome(self) -> np.ndarray:
-        """The genome that holds the `home` pose at every waypoint: a natural
-        first guess, since every reference starts where the robot starts."""
-        home = self.model.key("home").ctrl[self._actuators]
-        action = 2.0 * (home - self._low) / (self._high - self._low) - 1.0
-        return np.tile(action, self.n_waypoints)
-
     def _sample(self) -> bool:
         if not math.isfinite(self.data.qpos.sum()):
             self._frames += 1  # this frame's features stay as they were; the episode is void
             return False
-        if self.paint:
-            self.painter.touch(self.data, self.data.site_xpos[self._tip])
+        if self.painter is not None:
+            self.painter.touch(self.data, self.scene.tool_tip())
         values, visible = self.sensor.observe(self.data)
         self._observed[self._frames] = values
         self._frames += 1
@@ -357,11 +322,11 @@ class CGDAEnv(gym.Env, EzPickle):
 
     def _obs(self) -> np.ndarray:
         nxt = min(self._waypoint + 1, self.n_waypoints) * self.frames_per_waypoint
-        current = self._current
         qpos = self.data.qpos[self._qpos_idx]
         if not np.isfinite(qpos).all():
             qpos = np.zeros(len(self.joints))
-        obs = np.concatenate([np.clip(current, *self._f_bounds), np.clip(self._ref[nxt], *self._f_bounds),
+        obs = np.concatenate([np.clip(self._current, *self._f_bounds),
+                              np.clip(self.reference_samples[nxt], *self._f_bounds),
                               np.clip(qpos, *self._j_bounds), [self._waypoint / self.n_waypoints]])
         return obs.astype(np.float32)
 
@@ -374,14 +339,3 @@ class CGDAEnv(gym.Env, EzPickle):
             info["features_true"] = self.sensor.true_features(self.data)[0] if not self._unstable \
                 else info["features"].copy()
         return info
-
-
-def _reference(action) -> tuple[Generalization, str | None]:
-    """(generalization, built-in action name or None) for an action argument."""
-    if isinstance(action, str) and action in ACTIONS:
-        return load_reference(action), action
-    path = os.fspath(action)
-    if not path.endswith(".npz"):
-        raise ValueError(f"action must be one of {ACTIONS} or the path of a saved "
-                         f"Generalization (.npz), got {action!r}")
-    return Generalization.load(path), None

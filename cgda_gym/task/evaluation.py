@@ -1,22 +1,51 @@
-"""Whole-episode evaluation: roll genomes through ``CGDA-v0``, get their D.
+"""Whole-episode evaluation: the genome view of ``CGDA-v0`` and the batch
+evaluator that rolls genomes through it.
 
 An evolutionary agent treats an episode as one candidate: a genome of
-``n_waypoints x len(joints)`` values in [-1, 1], waypoint after waypoint. A
-:class:`TrajectoryEvaluator` keeps its environments between batches (one in
-this process, or one per worker process) and returns each genome's
-discrepancy D, the negative of its episode return.
+``n_waypoints x len(joints)`` values in [-1, 1], waypoint after waypoint
+(:class:`GenomeSpace`). A :class:`TrajectoryEvaluator` keeps its environments
+between batches on one of the :data:`BACKENDS` and returns each genome's
+discrepancy D, the negative of its episode return. Every backend gives the
+same values: an episode depends only on its genome and the reset seed.
 """
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from .._checks import check_int
+from .spec import get_action
 
-__all__ = ["TrajectoryEvaluator", "rollout"]
+__all__ = ["GenomeSpace", "TrajectoryEvaluator", "rollout", "BACKENDS", "SerialBackend",
+           "ProcessBackend"]
+
+
+class GenomeSpace:
+    """The genome view of an environment (a ``CGDAEnv`` or a wrapper of one).
+
+    Attributes:
+        size: values per genome, ``n_waypoints x len(joints)``.
+        home: the genome that holds the ``home`` pose at every waypoint: a
+            natural first guess, since every reference starts where the robot
+            starts.
+    """
+
+    def __init__(self, env):
+        base = env.unwrapped
+        self.n_waypoints = base.n_waypoints
+        self.n_joints = len(base.joints)
+        self.size = self.n_waypoints * self.n_joints
+        low, high = base.scene.ctrl_ranges(base.joints)
+        home = base.scene.home_ctrl(base.joints)
+        self.home = np.tile(2.0 * (home - low) / (high - low) - 1.0, self.n_waypoints)
+
+    def decode(self, genome) -> np.ndarray:
+        """The genome as (n_waypoints, len(joints)) actions."""
+        return np.asarray(genome, dtype=np.float64).reshape(self.n_waypoints, self.n_joints)
 
 
 def rollout(env, genome: np.ndarray, seed: int | None = 0) -> tuple[float, dict]:
@@ -36,17 +65,60 @@ def rollout(env, genome: np.ndarray, seed: int | None = 0) -> tuple[float, dict]
     return -total, info
 
 
+def make_env(**env_kwargs):
+    """A new ``CGDAEnv`` (a picklable factory: ``functools.partial(make_env, ...)``)."""
+    from .env import CGDAEnv
+    return CGDAEnv(**env_kwargs)
+
+
+# ------------------------------------------------------------------ backends
+class SerialBackend:
+    """Evaluates in this process, on one environment kept between batches."""
+
+    def __init__(self, env_factory, workers: int = 1):
+        if workers != 1:
+            raise ValueError(f"the serial backend evaluates with 1 worker, not {workers}")
+        self.env = env_factory()
+
+    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
+        return np.array([rollout(self.env, g, seed)[0] for g in genomes])
+
+    def close(self) -> None:
+        self.env.close()
+
+
 _WORKER_ENV = None
 
 
-def _worker_init(env_kwargs: dict) -> None:
+def _worker_init(env_factory) -> None:
     global _WORKER_ENV
-    from .env import CGDAEnv
-    _WORKER_ENV = CGDAEnv(**env_kwargs)
+    _WORKER_ENV = env_factory()
 
 
 def _worker_batch(genomes: np.ndarray, seed) -> np.ndarray:
     return np.array([rollout(_WORKER_ENV, g, seed)[0] for g in genomes])
+
+
+class ProcessBackend:
+    """Evaluates in ``workers`` processes (spawned), each keeping one
+    environment; a batch is split into contiguous chunks, one per worker."""
+
+    def __init__(self, env_factory, workers: int = 2):
+        self.workers = check_int(workers, "workers", 1)
+        self._pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_worker_init, initargs=(env_factory,))
+
+    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
+        chunks = np.array_split(genomes, min(self.workers, len(genomes)))
+        return np.concatenate(list(self._pool.map(_worker_batch, chunks, [seed] * len(chunks))))
+
+    def close(self) -> None:
+        self._pool.shutdown()
+
+
+#: name -> backend class ``(env_factory, workers)`` with ``evaluate(genomes,
+#: seed)`` and ``close()``.
+BACKENDS = {"serial": SerialBackend, "process": ProcessBackend}
 
 
 class TrajectoryEvaluator:
@@ -54,30 +126,40 @@ class TrajectoryEvaluator:
 
     Args:
         env_kwargs: keyword arguments of ``CGDA-v0`` (``ground_truth`` defaults
-            to False here: optimizers need only D).
-        workers: 1 evaluates in this process; more start that many worker
-            processes, each keeping one environment.
+            to False here: optimizers need only D). The action is resolved to
+            its spec here, and the spec itself (its data, not a name) goes to
+            the workers.
+        workers: evaluation workers.
         seed: the ``reset`` seed of every episode (None: fresh randomness).
+        backend: one of :data:`BACKENDS` (None: ``serial`` for one worker,
+            ``process`` for more).
 
     Attributes:
-        genome_size: values per genome; bounds are [-1, 1] for every value.
+        genome_size, home_genome: of the :class:`GenomeSpace`; bounds are
+            [-1, 1] for every value.
+        make_env: a picklable factory of the environment being evaluated.
         evaluations: episodes run so far.
     """
 
-    def __init__(self, env_kwargs: dict | None = None, workers: int = 1, seed: int | None = 0):
-        from .env import CGDAEnv
-
-        self.env_kwargs = {"ground_truth": False, **(env_kwargs or {})}
+    def __init__(self, env_kwargs: dict | None = None, workers: int = 1, seed: int | None = 0,
+                 backend: str | None = None):
+        env_kwargs = {"ground_truth": False, **(env_kwargs or {})}
+        env_kwargs["action"] = get_action(env_kwargs.get("action", "wax")).portable()
+        self.env_kwargs = env_kwargs
         self.workers = check_int(workers, "workers", 1)
+        self.backend_name = backend or ("serial" if workers == 1 else "process")
+        if self.backend_name not in BACKENDS:
+            raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
         self.seed = seed
-        self.env = CGDAEnv(**self.env_kwargs)
-        self.genome_size = self.env.genome_size
-        self.home_genome = self.env.home_genome
+        self.make_env = functools.partial(make_env, **env_kwargs)
+        self._local = SerialBackend(self.make_env)
+        self.env = self._local.env
+        space = GenomeSpace(self.env)
+        self.genome_size = space.size
+        self.home_genome = space.home
         self.evaluations = 0
-        self._pool = None
-        if workers > 1:
-            self._pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_worker_init, initargs=(self.env_kwargs,))
+        self._backend = None if self.backend_name == "serial" else \
+            BACKENDS[self.backend_name](self.make_env, self.workers)
 
     def __call__(self, genomes) -> np.ndarray:
         return self.evaluate(genomes)
@@ -92,20 +174,16 @@ class TrajectoryEvaluator:
         if not np.isfinite(genomes).all():
             row = int(np.argmax(~np.isfinite(genomes).all(axis=1)))
             raise ValueError(f"genome {row} holds a non-finite value")
-        if self._pool is None or len(genomes) == 1:
-            values = np.array([rollout(self.env, g, self.seed)[0] for g in genomes])
-        else:
-            chunks = np.array_split(genomes, min(self.workers, len(genomes)))
-            values = np.concatenate(list(self._pool.map(_worker_batch, chunks,
-                                                        [self.seed] * len(chunks))))
+        backend = self._local if self._backend is None or len(genomes) == 1 else self._backend
+        values = backend.evaluate(genomes, self.seed)
         self.evaluations += len(genomes)
         return values
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
-        self.env.close()
+        if self._backend is not None:
+            self._backend.close()
+            self._backend = None
+        self._local.close()
 
     def __enter__(self):
         return self

@@ -32,13 +32,11 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from ..core.feature_space import FEATURES, UNITS
 from .camera import DepthCamera, Frame, Intrinsics
 
 __all__ = ["FEATURES", "UNITS", "ObjectSensor", "region_features", "features_from_sums", "body_geoms"]
 
-FEATURES = ("x", "y", "z", "area", "hue", "saturation", "value", "angle")
-UNITS = {"x": "m", "y": "m", "z": "m", "area": "px (640x480)", "hue": "deg",
-         "saturation": "1", "value": "1", "angle": "deg"}
 KINECT_PIXELS = 640 * 480
 #: Fewer object pixels than this and the object counts as not visible.
 MIN_PIXELS = 3

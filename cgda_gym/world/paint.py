@@ -11,10 +11,12 @@ physics), so each environment must own its model.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 
-__all__ = ["Painter", "PAINT_RGBA"]
+__all__ = ["Painter", "CanvasLayout", "PAINT_RGBA"]
 
 #: The paint: blue (hue 232.5 degrees), against the canvas's green (hue 124).
 PAINT_RGBA = (0.1, 0.2, 0.9, 1.0)
@@ -71,3 +73,25 @@ class Painter:
             self.painted |= new
             self.model.geom_rgba[self.tiles[new]] = self.colour
         return int(new.sum())
+
+    def layout(self, data: mujoco.MjData) -> CanvasLayout:
+        """Where the tiles are in ``data`` (after ``mj_forward``), in the canvas frame."""
+        position = data.xpos[self.body].copy()
+        rotation = data.xmat[self.body].reshape(3, 3).copy()
+        local = (data.geom_xpos[self.tiles] - position) @ rotation
+        return CanvasLayout(position, rotation,
+                            top=float(local[0, 2] + self.model.geom_size[self.tiles[0], 2]),
+                            rows=np.unique(np.round(local[:, 1], 6)),
+                            span=(float(local[:, 0].min()), float(local[:, 0].max())))
+
+
+@dataclass(frozen=True)
+class CanvasLayout:
+    """The canvas's pose (world frame) and its tiles in the canvas frame: the
+    height of their top, the y of each row, the x span of their centres."""
+
+    position: np.ndarray
+    rotation: np.ndarray
+    top: float
+    rows: np.ndarray
+    span: tuple[float, float]

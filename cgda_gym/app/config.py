@@ -1,0 +1,146 @@
+"""One typed record of a run's settings: :class:`RunConfig`.
+
+It drives ``cgda execute``, ``--resume`` and the benchmarks through one
+:func:`cgda_gym.app.run.run`; ``run.json`` is this record serialized with a
+format version, and the command line's options and help text are its fields'.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import os
+from collections.abc import Mapping
+from dataclasses import MISSING, asdict, dataclass, field, fields
+from pathlib import Path
+
+__all__ = ["RunConfig", "RUN_FORMAT_VERSION", "ConfigError"]
+
+RUN_FORMAT_VERSION = 1
+#: Environment options a run may not set: the run sets them itself.
+_RUN_OWNED_ENV = ("action", "ground_truth", "render_mode")
+
+
+class ConfigError(ValueError):
+    """A run's settings are invalid, or a run.json cannot be read."""
+
+
+def _help(text: str, **kw):
+    return field(metadata={"help": text}, **kw)
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The settings of one execution run (one action, one agent, one seed)."""
+
+    action: str = _help("a built-in or registered action (move, rotate, wax, paint), a spec "
+                        "file (.toml, .json) or a saved generalization (.npz)", default="wax")
+    agent: str = _help("the optimizer: ga, cmaes, random, ppo, sac, or a plugin's name", default="ga")
+    seed: int = _help("seeds the agent (every episode resets with seed 0)", default=0)
+    max_evals: int | None = _help("the evaluation budget in episodes (default: the agent's own "
+                                  "stop; random, ppo and sac need one)", default=None)
+    batch: int | None = _help("candidates per ask (default: the agent's own); a setting of the "
+                              "run, so results never depend on the number of workers", default=None)
+    workers: int = _help("evaluation workers", default=1)
+    backend: str | None = _help("evaluation backend: serial or process (default: serial for one "
+                                "worker, process for more)", default=None)
+    out: str | None = _help("output folder (default runs/ACTION-AGENT-SEED)", default=None)
+    video: bool = _help("also record a video of the best execution", default=False)
+    agent_options: Mapping = _help("the agent's own options, KEY=VALUE", default_factory=dict)
+    env: Mapping = _help("CGDA-v0 options, KEY=VALUE (e.g. n_waypoints=12)", default_factory=dict)
+
+    def __post_init__(self):
+        def integer(name, minimum, optional=False):
+            value = getattr(self, name)
+            if value is None and optional:
+                return
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+                raise ConfigError(f"{name} must be an integer >= {minimum}"
+                                  f"{' or None' if optional else ''}, got {value!r}")
+        for name in ("action", "agent"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value:
+                raise ConfigError(f"{name} must be a non-empty string, got {value!r}")
+        integer("seed", -2 ** 63)
+        integer("max_evals", 1, optional=True)
+        integer("batch", 1, optional=True)
+        integer("workers", 1)
+        if self.backend is not None and not isinstance(self.backend, str):
+            raise ConfigError(f"backend must be a name or None, got {self.backend!r}")
+        if self.out is not None and (not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out)):
+            raise ConfigError(f"out must be a folder's path, got {self.out!r}")
+        if not isinstance(self.video, bool):
+            raise ConfigError(f"video must be True or False, got {self.video!r}")
+        for name in ("agent_options", "env"):
+            value = getattr(self, name)
+            if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+                raise ConfigError(f"{name} must be a mapping of option names to values, got {value!r}")
+            _check_json(value, name)
+            # as run.json will hold it (tuples become lists), so a config survives the round trip
+            object.__setattr__(self, name, json.loads(json.dumps(dict(value))))
+        owned = [k for k in self.env if k in _RUN_OWNED_ENV]
+        if owned:
+            raise ConfigError(f"env options {owned} are set by the run itself; give the action "
+                              "as `action`")
+
+    @property
+    def out_dir(self) -> Path:
+        """The output folder."""
+        if self.out is not None:
+            return Path(self.out)
+        stem = Path(self.action).stem if self.action.endswith((".npz", ".toml", ".json")) else self.action
+        return Path("runs") / f"{stem}-{self.agent}-{self.seed}"
+
+    def to_json(self) -> str:
+        """``run.json``'s text: the fields and the format version."""
+        return json.dumps({"format_version": RUN_FORMAT_VERSION, **asdict(self)}, indent=2) + "\n"
+
+    @classmethod
+    def from_json(cls, text: str, where: str = "run.json") -> RunConfig:
+        """The config ``to_json`` wrote; errors name ``where``."""
+        try:
+            raw = json.loads(text)
+        except ValueError as err:
+            raise ConfigError(f"{where}: not valid JSON: {err}") from None
+        if not isinstance(raw, dict):
+            raise ConfigError(f"{where}: expected a JSON object")
+        version = raw.pop("format_version", None)
+        if version != RUN_FORMAT_VERSION:
+            raise ConfigError(f"{where}: format_version {version!r}; this cgda-gym reads "
+                              f"{RUN_FORMAT_VERSION} (a run.json of cgda-gym 0.1 has none: start "
+                              "that run again)")
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(raw) - names)
+        if unknown:
+            raise ConfigError(f"{where}: unknown settings {unknown}")
+        try:
+            return cls(**raw)
+        except ConfigError as err:
+            raise ConfigError(f"{where}: {err}") from None
+
+    @classmethod
+    def help(cls) -> dict[str, str]:
+        """Field name -> help text."""
+        return {f.name: f.metadata["help"] for f in fields(cls)}
+
+    @classmethod
+    def defaults(cls) -> dict:
+        """Field name -> default value."""
+        return {f.name: (f.default if f.default is not MISSING else f.default_factory())
+                for f in fields(cls)}
+
+
+def _check_json(value, where: str) -> None:
+    """Settings must survive run.json unchanged: JSON types, finite numbers."""
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _check_json(v, f"{where}.{k}")
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            _check_json(v, f"{where}[{i}]")
+    elif isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(f"{where} must be a finite number, got {value!r}")
+    elif value is not None and not isinstance(value, (str, bool, int, float)):
+        raise ConfigError(f"{where} must be a JSON value (string, number, bool, list, mapping), "
+                          f"got {type(value).__name__}")

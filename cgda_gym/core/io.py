@@ -1,0 +1,406 @@
+"""Files of the numerics: trajectories and generalizations on disk.
+
+* Trajectories: comma-separated text (``.csv``), with or without a header line
+  of names; whitespace-separated text such as YARP's logs (any other suffix,
+  or a ``.csv`` whose first line holds no comma); NumPy archives (``.npz``)
+  with the arrays ``times``, ``values`` and ``names``.
+* Generalizations: ``.npz`` with ``points``, ``times``, ``duration``,
+  ``names``, ``kernel``, ``n_demos`` and ``extrapolation``.
+
+Both ``.npz`` kinds carry ``format_version`` (:data:`FORMAT_VERSION`); a file
+without it is the legacy version 0 (same arrays). Readers refuse versions they
+do not know, complex and object arrays, and files that are not what they claim,
+with a :class:`~cgda_gym.core.trajectory.TrajectoryError` (trajectories) or a
+ValueError (generalizations) naming the file, and the line and column in text.
+
+This module imports the numerics; they import it only inside their ``load``
+and ``save`` methods.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import struct
+import zipfile
+import zlib
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .generalization import Generalization
+from .trajectory import FeatureTrajectory, TrajectoryError, feature_indices
+
+__all__ = ["load_trajectory", "save_trajectory", "load_generalization", "save_generalization",
+           "fingerprint", "FORMAT_VERSION"]
+
+#: The ``format_version`` the writers put in ``.npz`` files.
+FORMAT_VERSION = 1
+#: The versions the readers understand (0: files without ``format_version``).
+READABLE_VERSIONS = (0, 1)
+#: Header names recognised as the time column when ``time_column`` is not given.
+TIME_NAMES = ("time", "t", "timestamp")
+_GENERALIZATION_KEYS = ("points", "times", "duration", "names", "kernel")
+# Errors a damaged archive raises somewhere inside zipfile or numpy's reader.
+_UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
+               struct.error, NotImplementedError, RuntimeError)
+
+
+# ----------------------------------------------------------------- trajectories
+def load_trajectory(path: str | os.PathLike, time_column: int | str | None = None,
+                    columns: Sequence[int | str] | None = None,
+                    names: Sequence[str] | None = None,
+                    delimiter: str | None = None) -> FeatureTrajectory:
+    """Read a trajectory from ``.csv``, whitespace-separated text or ``.npz``.
+
+    Args:
+        path: the file.
+        time_column: index (0-based) or header name of the time column in a
+            text file; by default the column named ``time``, ``t`` or
+            ``timestamp``, else column 0.
+        columns: indices or header names of the feature columns; by default
+            every column but the time column.
+        names: names for the selected features; by default the header's (or
+            the archive's), else ``f0, f1, ...``.
+        delimiter: the text files' field separator; by default a comma if
+            the first line holds one, else any run of white space.
+
+    A text file's first line is a header when none of its fields is a number;
+    a first line mixing numbers and text is an error. Line numbers in errors
+    count from 1, columns from 0 (like ``time_column`` and ``columns``).
+
+    Raises:
+        FileNotFoundError: no such file.
+        TrajectoryError: the file is not UTF-8 text or not a readable archive,
+            a field is not a finite number, or the data are not a trajectory.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such trajectory file")
+    if path.suffix == ".npz":
+        if time_column is not None:
+            raise TrajectoryError(f"{path}: time_column applies to text files; "
+                                  ".npz files store their times separately")
+        return _load_trajectory_npz(path, columns, names)
+    return _load_trajectory_text(path, time_column, columns, names, delimiter)
+
+
+def save_trajectory(traj: FeatureTrajectory, path: str | os.PathLike) -> Path:
+    """Write ``traj``; the suffix picks the format (``.npz``, ``.csv``, else
+    space-separated text). Text files get a header line ``time <names>`` so
+    that :func:`load_trajectory` reads them back with no further arguments.
+    Returns the path."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        unfit = [n for n in traj.names if not n or _is_number(n)
+                 or any(ch.isspace() or ch == "," for ch in n)]
+        if unfit:
+            raise TrajectoryError(f"{path}: feature names {unfit} cannot be written to a text "
+                                  "header (empty, numbers, or holding spaces or commas); use .npz")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix == ".npz":
+        np.savez(path, format_version=np.array(FORMAT_VERSION), times=traj.times,
+                 values=traj.values, names=np.array(traj.names, dtype=str))
+        return path
+    sep = "," if path.suffix == ".csv" else " "
+    header = sep.join(("time",) + traj.names)
+    data = np.column_stack([traj.times, traj.values])
+    np.savetxt(path, data, fmt="%.17g", delimiter=sep, header=header, comments="", encoding="utf-8")
+    return path
+
+
+def _load_trajectory_npz(path: Path, columns, names) -> FeatureTrajectory:
+    arrays = _read_npz(path, TrajectoryError)
+    missing = {"times", "values"} - set(arrays)
+    if missing:
+        raise TrajectoryError(f"{path}: missing arrays {sorted(missing)} (it holds {sorted(arrays)})")
+    times = _numbers(arrays, "times", path, TrajectoryError)
+    values = _numbers(arrays, "values", path, TrajectoryError)
+    if values.ndim == 1:
+        values = values[:, None]
+    if "names" in arrays:
+        stored = _strings(arrays, "names", path, TrajectoryError, ndim=1)
+    else:
+        stored = [f"f{i}" for i in range(values.shape[-1])]
+    if columns is not None:
+        idx = feature_indices(stored, columns, str(path))
+        values, stored = values[:, idx], [stored[i] for i in idx]
+    return FeatureTrajectory(times, values, names if names is not None else stored,
+                             source=str(path))
+
+
+def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) -> FeatureTrajectory:
+    header: list[str] | None = None
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    odd: dict[int, tuple[int, str]] = {}  # column -> (row, text) of its first non-finite value
+    width = None
+    for lineno, line in enumerate(_text_lines(path), 1):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        if delimiter is None:
+            delimiter = "," if "," in text else ""
+        fields = [s.strip() for s in (text.split(delimiter) if delimiter else text.split())]
+        if width is None:
+            width = len(fields)
+            numeric = [_is_number(s) for s in fields]
+            if not any(numeric):
+                header = fields
+                continue
+            if not all(numeric):
+                col = numeric.index(False)
+                raise TrajectoryError(f"{path}, line {lineno}, column {col}: {fields[col]!r} is "
+                                      "not a number (the first line mixes numbers and text, so it "
+                                      "is neither a header of names nor a row of data)")
+        if len(fields) != width:
+            raise TrajectoryError(f"{path}, line {lineno}: {len(fields)} fields, "
+                                  f"expected {width} like the first line")
+        try:
+            row = [float(s) for s in fields]
+        except ValueError:
+            col = next(i for i, s in enumerate(fields) if not _is_number(s))
+            raise TrajectoryError(f"{path}, line {lineno}, column {col}: "
+                                  f"{fields[col]!r} is not a number") from None
+        if not all(map(math.isfinite, row)):
+            for col, v in enumerate(row):
+                if not math.isfinite(v) and col not in odd:
+                    odd[col] = (len(rows), fields[col])
+        rows.append(row)
+        lines.append(lineno)
+    if width is None:
+        raise TrajectoryError(f"{path}: the file holds no data")
+    table = np.array(rows, dtype=np.float64).reshape(len(rows), width)
+    t_col, cols = _pick_columns(path, header, width, time_column, columns)
+    _refuse_non_finite(path, odd, lines, t_col, cols)
+    if names is None and header is not None:
+        names = [header[c] for c in cols]
+    return FeatureTrajectory(table[:, t_col], table[:, cols], names,
+                             source=str(path), _lines=lines)
+
+
+def _text_lines(path: Path) -> list[str]:
+    """The file's lines, decoded as UTF-8 (a leading byte-order mark is
+    dropped), or TrajectoryError saying where it is not UTF-8 text."""
+    data = path.read_bytes()
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise TrajectoryError(f"{path}: not UTF-8 text: a binary file (NUL byte at offset {nul}, "
+                              f"line {_line_at(data, nul)})")
+    try:
+        text = data.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as err:
+        raise TrajectoryError(f"{path}: not UTF-8 text: byte 0x{data[err.start]:02x} at offset "
+                              f"{err.start} (line {_line_at(data, err.start)}) does not "
+                              "decode; a binary file, or text in another encoding such as "
+                              "Latin-1 (convert it to UTF-8)") from None
+    return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+
+
+def _line_at(data: bytes, offset: int) -> int:
+    """The 1-based line number of byte ``offset``."""
+    return data.count(b"\n", 0, offset) + 1
+
+
+def _pick_columns(path: Path, header, width: int, time_column, columns) -> tuple[int, list[int]]:
+    """The time column's index and the feature columns' indices, checked."""
+    def column_index(col, role):
+        if isinstance(col, str):
+            if header is None:
+                raise TrajectoryError(f"{path}: {role} {col!r} given by name, "
+                                      "but the file has no header line")
+            if col not in header:
+                raise TrajectoryError(f"{path}: no {role} named {col!r}; the header has {header}")
+            return header.index(col)
+        if not 0 <= col < width:
+            raise TrajectoryError(f"{path}: {role} index {col} out of range; "
+                                  f"the file has {width} columns (0 to {width - 1})")
+        return int(col)
+
+    if time_column is None:
+        lowered = [h.lower() for h in header] if header else []
+        time_column = next((lowered.index(n) for n in TIME_NAMES if n in lowered), 0)
+    t_col = column_index(time_column, "time column")
+    if columns is None:
+        cols = [c for c in range(width) if c != t_col]
+    else:
+        if isinstance(columns, (str, int)):
+            columns = [columns]
+        cols = [column_index(c, "column") for c in columns]
+    if not cols:
+        raise TrajectoryError(f"{path}: no feature columns besides the time column {t_col}")
+    if t_col in cols:
+        raise TrajectoryError(f"{path}: column {t_col} is both the time and a feature")
+    return t_col, cols
+
+
+def _refuse_non_finite(path: Path, odd: dict, lines: list[int], t_col: int, cols: list[int]) -> None:
+    """TrajectoryError naming line and column of the first non-finite value in
+    the columns used (unused columns may hold anything numeric)."""
+    used = [c for c in [t_col, *cols] if c in odd]
+    if not used:
+        return
+    col = min(used, key=lambda c: (odd[c][0], c != t_col))
+    row, text = odd[col]
+    where = f"{path}, line {lines[row]}"
+    if text.lstrip("+-").lower() not in ("nan", "inf", "infinity"):
+        raise TrajectoryError(f"{where}, column {col}: {text!r} overflows float64 "
+                              f"(its largest magnitude is {np.finfo(np.float64).max:.4g})")
+    value = float(text)
+    if col == t_col:
+        raise TrajectoryError(f"{where}: time is {value} (column {col})")
+    raise TrajectoryError(f"{where}: value of feature {cols.index(col)} is {value} (column {col})")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+# ------------------------------------------------------------- generalizations
+def save_generalization(gen: Generalization, path: str | os.PathLike) -> Path:
+    """Write ``gen``'s points and settings to ``.npz`` (the only format);
+    :func:`load_generalization` refits the interpolant. Returns the path."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise ValueError(f"{path}: a generalization is saved as .npz")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(path, format_version=np.array(FORMAT_VERSION), points=gen.points, times=gen.times,
+             duration=gen.duration, names=np.array(gen.names, dtype=str), kernel=gen.kernel,
+             n_demos=gen.n_demos, extrapolation=gen.extrapolation)
+    return path
+
+
+def load_generalization(path: str | os.PathLike) -> Generalization:
+    """Read a :class:`Generalization` written by :func:`save_generalization`
+    (or a legacy file without ``format_version``).
+
+    Raises:
+        FileNotFoundError: no such file.
+        ValueError: not a readable archive, not a saved generalization, a
+            version this code does not know, or invalid content; the message
+            names the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such generalization file")
+    arrays = _read_npz(path, ValueError)
+    missing = set(_GENERALIZATION_KEYS) - set(arrays)
+    if missing:
+        raise ValueError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
+    points = _numbers(arrays, "points", path, ValueError)
+    times = _numbers(arrays, "times", path, ValueError)
+    duration = float(_scalar(arrays, "duration", path))
+    names = _strings(arrays, "names", path, ValueError, ndim=1)
+    kernel = _strings(arrays, "kernel", path, ValueError, ndim=0)
+    n_demos = int(_scalar(arrays, "n_demos", path)) if "n_demos" in arrays else 0
+    extrapolation = (_strings(arrays, "extrapolation", path, ValueError, ndim=0)
+                     if "extrapolation" in arrays else "clamp")
+    try:
+        return Generalization(points, times, duration, names, kernel, n_demos, extrapolation)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+
+
+def fingerprint(gen: Generalization) -> str:
+    """The sha256 hex digest of what defines ``gen``'s g(tau): its points and
+    times (float64, little-endian, C order; -0.0 counted as 0.0), duration,
+    feature names (UTF-8), kernel and extrapolation; not ``n_demos``. Every
+    field is tagged and length-prefixed, so the digest depends neither on the
+    file format nor on the numpy version."""
+    digest = hashlib.sha256()
+
+    def put(tag: str, payload: bytes) -> None:
+        digest.update(tag.encode("ascii") + struct.pack("<Q", len(payload)) + payload)
+
+    def floats(a) -> bytes:
+        return (np.asarray(a, dtype=np.float64) + 0.0).astype("<f8").tobytes(order="C")
+
+    put("cgda-gym generalization fingerprint", b"1")
+    put("shape", struct.pack("<QQ", *gen.points.shape))
+    put("points", floats(gen.points))
+    put("times", floats(gen.times))
+    put("duration", floats(gen.duration))
+    put("names", b"".join(struct.pack("<Q", len(b)) + b for b in
+                          (n.encode("utf-8") for n in gen.names)))
+    put("kernel", gen.kernel.encode("utf-8"))
+    put("extrapolation", gen.extrapolation.encode("utf-8"))
+    return digest.hexdigest()
+
+
+# ------------------------------------------------------------------ archives
+def _read_npz(path: Path, error: type[ValueError]) -> dict[str, np.ndarray]:
+    """Every array of the archive at ``path``, its format version checked;
+    ``error`` naming the file when it is not a readable archive or holds
+    object arrays (which are never unpickled)."""
+    with open(path, "rb") as f:
+        start = f.read(4)
+    if start[:2] != b"PK":  # zip files, empty or not, begin with PK
+        raise error(f"{path}: not a readable .npz archive (it does not begin like a zip file)")
+    arrays, objects = {}, None
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            for key in archive.files:
+                try:
+                    arrays[key] = archive[key]
+                except ValueError as err:
+                    if "allow_pickle" not in str(err):
+                        raise
+                    objects = key
+                    break
+    except _UNREADABLE as err:
+        raise error(f"{path}: not a readable .npz archive ({type(err).__name__}: {err})") from None
+    if objects is not None:
+        raise error(f"{path}: array {objects!r} holds Python objects (dtype object), which are "
+                    "refused (loading them would unpickle code); store numbers and strings")
+    if "format_version" in arrays:
+        version = _scalar(arrays, "format_version", path, error, kinds="iu")
+    else:
+        version = 0
+    if version not in READABLE_VERSIONS:
+        raise error(f"{path}: format_version {version} is not understood; this cgda-gym reads "
+                    f"versions {READABLE_VERSIONS[0]} (no format_version) to "
+                    f"{READABLE_VERSIONS[-1]}: upgrade cgda-gym to read it")
+    return arrays
+
+
+def _numbers(arrays: dict, key: str, path: Path, error: type[ValueError],
+             kinds: str = "biuf") -> np.ndarray:
+    """``arrays[key]``, refused unless it holds real numbers."""
+    a = arrays[key]
+    if not isinstance(a, np.ndarray):
+        raise error(f"{path}: {key!r} is not a NumPy array (the archive holds other data "
+                    "under that name)")
+    if a.dtype.kind == "c":
+        raise error(f"{path}: array {key!r} is complex ({a.dtype}); only real numbers are "
+                    "accepted (the imaginary part would be lost)")
+    if a.dtype.kind not in kinds:
+        raise error(f"{path}: array {key!r} has dtype {a.dtype}, not "
+                    f"{'integers' if kinds == 'iu' else 'real numbers'}")
+    return a
+
+
+def _scalar(arrays: dict, key: str, path: Path, error: type[ValueError] = ValueError,
+            kinds: str = "biuf"):
+    """The single number in ``arrays[key]``, as a Python int or float."""
+    a = _numbers(arrays, key, path, error, kinds)
+    if a.size != 1:
+        raise error(f"{path}: {key!r} must hold one number, got shape {a.shape}")
+    return a.reshape(-1)[0].item()
+
+
+def _strings(arrays: dict, key: str, path: Path, error: type[ValueError], ndim: int):
+    """``arrays[key]`` as a list of str (``ndim`` 1) or one str (``ndim`` 0)."""
+    a = arrays[key]
+    if not isinstance(a, np.ndarray) or a.dtype.kind not in "US" or a.ndim != ndim:
+        shape = "a 1-D array" if ndim else "one string"
+        raise error(f"{path}: {key!r} must be {shape} of text, got "
+                    f"{getattr(a, 'dtype', type(a).__name__)} of shape {getattr(a, 'shape', '?')}")
+    items = [a.item()] if ndim == 0 else a.tolist()
+    items = [s.decode("utf-8", "replace") if isinstance(s, bytes) else str(s) for s in items]
+    return items[0] if ndim == 0 else items

@@ -1,0 +1,38 @@
+"""``CGDA-v0``'s score and reward as pure functions of arrays (tested alone,
+as dm_control keeps its shaping functions)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.dtw import discrepancy
+
+__all__ = ["REWARD_MODES", "discrepancy_so_far", "discrepancy_bound", "reward"]
+
+REWARD_MODES = ("dense", "sparse")
+
+
+def discrepancy_so_far(observed: np.ndarray, reference: np.ndarray,
+                       frames: int) -> tuple[float, np.ndarray]:
+    """(D, D per feature) of the first ``frames`` observed frames against the
+    reference sampled at the same normalized times: the paper's per-feature
+    DTW, each normalized by N + M, summed."""
+    return discrepancy(observed[:frames], reference[:frames], per_feature=True)
+
+
+def discrepancy_bound(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Per feature, a D no episode reaches: with both trajectories inside
+    [low, high], every local cost is at most high - low and a warping path
+    of N + M - 1 cells normalized by N + M stays below it."""
+    return np.asarray(high, dtype=np.float64) - np.asarray(low, dtype=np.float64)
+
+
+def reward(d: float, previous: float, mode: str, done: bool) -> tuple[float, dict]:
+    """(reward, its named terms) of a step that took the episode's D from
+    ``previous`` to ``d``: dense, the decrease of D (the return is -D);
+    sparse, -D at the episode's end and 0 before."""
+    if mode == "dense":
+        change = previous - d
+        return change, {"discrepancy_change": change}
+    final = -d if done else 0.0
+    return final, {"final_discrepancy": final}

@@ -1,0 +1,405 @@
+"""What an action is: one frozen :class:`ActionSpec`, a registry of them, and
+their files.
+
+An action is data (dm_control's task as a record): the environment, the
+demonstrator, the runner and recognition read a spec and never ask which
+action it is. The built-in four are specs in :mod:`cgda_gym.task.actions`; a
+user adds one with :func:`register_action`, from a small file
+(``ActionSpec.load("mine.toml")``, ``cgda execute --action mine.toml``), or from
+an installed package through the entry-point group ``cgda_gym.actions``::
+
+    [project.entry-points."cgda_gym.actions"]
+    pour = "my_package.actions:POUR"      # an ActionSpec
+
+A spec file (TOML or JSON) names its reference generalization (and optionally
+the held-out human repetition) by a path relative to the file::
+
+    format_version = 1
+    name = "pour"
+    reference = "pour-reference.npz"      # a saved Generalization
+    held_out = "pour-held-out.npz"        # optional: the human yardstick
+    features = ["x", "y", "z", "angle"]
+    joints = ["shoulder_pitch", "shoulder_roll", "elbow_pitch", "wrist_yaw"]
+    tracked_body = "object"
+    [start]
+    grasped = true
+
+This module imports no simulator: specs resolve, load and score anywhere.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import zlib
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, fields, replace
+from functools import cached_property
+from importlib.metadata import entry_points
+from pathlib import Path
+
+import numpy as np
+
+from ..core.feature_space import check_features
+from ..core.generalization import Generalization
+from ..core.trajectory import FeatureTrajectory
+
+__all__ = ["ActionSpec", "StartState", "Demonstration", "register_action", "get_action",
+           "action_names", "action_references", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
+           "DEFAULT_JOINTS"]
+
+ENTRY_POINT_GROUP = "cgda_gym.actions"
+SPEC_FORMAT_VERSION = 1
+#: The joints a spec made from a bare generalization drives: the shoulder and
+#: elbow, which move the hand through space.
+DEFAULT_JOINTS = ("shoulder_pitch", "shoulder_roll", "elbow_pitch")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+
+
+@dataclass(frozen=True)
+class StartState:
+    """How an episode and a demonstration of the action start.
+
+    Attributes:
+        grasped: the object starts welded in the robot's hand (the scene's
+            ``grasp``), at the ``home`` keyframe; False releases it.
+        object_position: where the released object stands (world frame,
+            metres, upright); None keeps it where ``home`` has it.
+    """
+
+    grasped: bool = True
+    object_position: tuple[float, float, float] | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.grasped, bool):
+            raise TypeError(f"StartState.grasped must be True or False, got {self.grasped!r}")
+        if self.object_position is not None:
+            pos = tuple(float(v) for v in self.object_position)
+            if len(pos) != 3 or not all(np.isfinite(pos)):
+                raise ValueError(f"StartState.object_position must be 3 finite numbers, "
+                                 f"got {self.object_position!r}")
+            object.__setattr__(self, "object_position", pos)
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """A scripted demonstrator of an action (how a person would perform it).
+
+    Attributes:
+        motion: ``motion(scene) -> pose``, called once with the demonstrator's
+            :class:`~cgda_gym.world.scene.Scene` at its start; ``pose(s,
+            amplitude, offset)`` gives the object's ``(position, quaternion,
+            tool_tip)`` at progress ``s`` in [0, 1] for a repetition of relative
+            size ``amplitude`` whose hand is displaced by ``offset`` (metres);
+            ``tool_tip`` is where a marker touches (None: it paints nothing).
+        stream: mixed with the seed of :func:`~cgda_gym.task.demos.record_demos`
+            so that every action draws repetitions of its own (None: from the
+            action's name).
+    """
+
+    motion: Callable
+    stream: int | None = None
+
+
+def _as_tuple(value, name: str, where: str) -> tuple[str, ...]:
+    if isinstance(value, str):
+        raise TypeError(f"{where}: {name} must be a sequence of names, not the string {value!r}")
+    return tuple(value)
+
+
+@dataclass(frozen=True)
+class ActionSpec:
+    """Everything an action is.
+
+    Attributes:
+        name: how it is asked for (letters, digits, ``-`` and ``_``).
+        reference: its generalized trajectory: a :class:`Generalization` or
+            the path of a saved one (loaded on first use).
+        features: the features compared and observed by default.
+        joints: the arm joints driven by default.
+        tracked_body: the body whose features the camera tracks.
+        start: how episodes and demonstrations start (:class:`StartState`).
+        held_out: the held-out human repetition (a :class:`FeatureTrajectory`
+            or its path): the yardstick of how close a person comes; None if
+            there is none.
+        paints: the marker on the back of the robot's hand paints the canvas
+            where it touches.
+        demonstrator: a scripted :class:`Demonstration`, or None.
+        description: one line for listings.
+    """
+
+    name: str
+    reference: Generalization | str | os.PathLike
+    features: tuple[str, ...]
+    joints: tuple[str, ...] = DEFAULT_JOINTS
+    tracked_body: str = "object"
+    start: StartState = field(default_factory=StartState)
+    held_out: FeatureTrajectory | str | os.PathLike | None = None
+    paints: bool = False
+    demonstrator: Demonstration | None = field(default=None, compare=False)
+    description: str = ""
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not _NAME.match(self.name):
+            raise ValueError(f"ActionSpec.name must be letters, digits, '-' or '_' (starting with a "
+                             f"letter or digit), got {self.name!r}")
+        where = f"action {self.name!r}"
+        object.__setattr__(self, "features", check_features(self.features, where))
+        joints = _as_tuple(self.joints, "joints", where)
+        if not joints or len(set(joints)) != len(joints) or not all(isinstance(j, str) for j in joints):
+            raise ValueError(f"{where}: joints must be distinct joint names, got {list(joints)}")
+        object.__setattr__(self, "joints", joints)
+        if not isinstance(self.reference, (Generalization, str, os.PathLike)):
+            raise TypeError(f"{where}: reference must be a Generalization or the path of one, "
+                            f"got {type(self.reference).__name__}")
+        if not isinstance(self.start, StartState):
+            raise TypeError(f"{where}: start must be a StartState, got {self.start!r}")
+
+    # ------------------------------------------------------------ contents
+    @cached_property
+    def generalization(self) -> Generalization:
+        """The reference generalization (loaded from its path once)."""
+        ref = self.reference if isinstance(self.reference, Generalization) \
+            else Generalization.load(self.reference)
+        missing = [f for f in self.features if f not in ref.names]
+        if missing:
+            raise ValueError(f"action {self.name!r}: its reference has no {missing} "
+                             f"(it has {list(ref.names)})")
+        return ref
+
+    @cached_property
+    def human(self) -> FeatureTrajectory | None:
+        """The held-out human repetition, or None."""
+        if self.held_out is None or isinstance(self.held_out, FeatureTrajectory):
+            return self.held_out
+        return FeatureTrajectory.load(self.held_out)
+
+    @property
+    def gym_id(self) -> str:
+        """The Gymnasium id registered for it: ``CGDA-<Name>-v0``."""
+        return "CGDA-" + "-".join(p.capitalize() for p in re.split(r"[-_]", self.name) if p) + "-v0"
+
+    def human_discrepancy(self, tau, features=None) -> float | None:
+        """The yardstick: D of the held-out human repetition against the
+        reference, both sampled at the normalized times ``tau`` (as an episode
+        samples them), in ``features`` (default: the spec's). None without a
+        held-out repetition."""
+        from ..core.dtw import discrepancy
+
+        if self.human is None:
+            return None
+        features = list(features or self.features)
+        tau = np.asarray(tau, dtype=np.float64)
+        demo = self.human.select(features)
+        resampled = np.column_stack([np.interp(tau, demo.tau, demo.values[:, d])
+                                     for d in range(demo.n_features)])
+        return discrepancy(resampled, self.generalization.select(features).g(tau))
+
+    def portable(self) -> ActionSpec:
+        """A copy that carries its data instead of paths and no demonstrator:
+        what worker processes (and other machines) receive, since they may
+        see neither this process's registry nor its files."""
+        portable = replace(self, reference=self.generalization, held_out=self.human, demonstrator=None)
+        return self if portable == self and self.demonstrator is None else portable
+
+    def with_options(self, **changes) -> ActionSpec:
+        """A copy with some fields changed (a frozen spec is never edited)."""
+        return replace(self, **changes)
+
+    # ------------------------------------------------------------ files
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> ActionSpec:
+        """A spec from its TOML or JSON file; relative paths inside it are
+        relative to the file's folder."""
+        path = Path(path)
+        if path.suffix not in (".toml", ".json"):
+            raise ValueError(f"{path}: an action spec file ends in .toml or .json")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise FileNotFoundError(f"{path}: no such action spec file") from None
+        except UnicodeDecodeError:
+            raise ValueError(f"{path}: not UTF-8 text") from None
+        try:
+            if path.suffix == ".toml":
+                try:
+                    import tomllib
+                except ImportError:  # Python 3.10
+                    import tomli as tomllib
+                raw = tomllib.loads(text)
+            else:
+                raw = json.loads(text)
+        except ValueError as err:  # tomllib.TOMLDecodeError and JSONDecodeError both are
+            raise ValueError(f"{path}: not valid {path.suffix[1:].upper()}: {err}") from None
+        return cls._from_mapping(raw, path)
+
+    @classmethod
+    def _from_mapping(cls, raw: Mapping, path: Path) -> ActionSpec:
+        if not isinstance(raw, Mapping):
+            raise ValueError(f"{path}: expected a table of fields")
+        version = raw.get("format_version")
+        if version != SPEC_FORMAT_VERSION:
+            raise ValueError(f"{path}: format_version {version!r}; this cgda-gym reads "
+                             f"{SPEC_FORMAT_VERSION}")
+        allowed = {f.name for f in fields(cls)} - {"demonstrator"} | {"format_version"}
+        unknown = sorted(set(raw) - allowed)
+        if unknown:
+            raise ValueError(f"{path}: unknown fields {unknown}; a spec has {sorted(allowed)}")
+        for key in ("name", "reference", "features"):
+            if key not in raw:
+                raise ValueError(f"{path}: the field {key!r} is missing")
+        kwargs = {k: v for k, v in raw.items() if k != "format_version"}
+        for key in ("reference", "held_out"):
+            if kwargs.get(key) is not None:
+                if not isinstance(kwargs[key], str):
+                    raise ValueError(f"{path}: {key} must be a path (a string)")
+                kwargs[key] = str(path.parent / kwargs[key])
+        if "start" in kwargs:
+            start = kwargs["start"]
+            if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position"}:
+                raise ValueError(f"{path}: start takes grasped and object_position, got {start!r}")
+            kwargs["start"] = StartState(**start)
+        try:
+            return cls(**kwargs)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{path}: {err}") from None
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the spec as TOML or JSON (by the suffix) and, beside it, its
+        reference (and held-out repetition) as ``.npz`` files when they are
+        objects rather than paths. Returns the path."""
+        path = Path(path)
+        if path.suffix not in (".toml", ".json"):
+            raise ValueError(f"{path}: an action spec file ends in .toml or .json")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        raw = {"format_version": SPEC_FORMAT_VERSION, "name": self.name}
+        for key, value, suffix in (("reference", self.reference, "reference"),
+                                   ("held_out", self.held_out, "held-out")):
+            if value is None:
+                continue
+            if isinstance(value, (str, os.PathLike)):
+                raw[key] = os.path.relpath(Path(value).resolve(), path.parent.resolve())
+            else:
+                target = value.save(path.parent / f"{self.name}-{suffix}.npz")
+                raw[key] = target.name
+        raw.update(features=list(self.features), joints=list(self.joints),
+                   tracked_body=self.tracked_body, paints=self.paints, description=self.description)
+        start = {"grasped": self.start.grasped}
+        if self.start.object_position is not None:
+            start["object_position"] = list(self.start.object_position)
+        raw["start"] = start
+        path.write_text(json.dumps(raw, indent=2) + "\n" if path.suffix == ".json" else _toml(raw),
+                        encoding="utf-8")
+        return path
+
+    @classmethod
+    def from_generalization(cls, path: str | os.PathLike) -> ActionSpec:
+        """An anonymous spec for a bare saved generalization: named after the
+        file, comparing every camera feature the generalization has, driving
+        :data:`DEFAULT_JOINTS`, with no yardstick."""
+        from ..core.feature_space import FEATURES
+
+        gen = Generalization.load(path)
+        features = [f for f in gen.names if f in FEATURES]
+        if not features:
+            raise ValueError(f"{path}: the generalization has none of the camera's features "
+                             f"{FEATURES} (it has {list(gen.names)})")
+        stem = re.sub(r"[^A-Za-z0-9_-]", "_", Path(path).stem) or "action"
+        if not stem[0].isalnum():
+            stem = "a" + stem
+        return cls(name=stem, reference=gen, features=tuple(features))
+
+    def demo_stream(self) -> int:
+        """The stream that keeps this action's demonstrations apart from others'."""
+        if self.demonstrator is not None and self.demonstrator.stream is not None:
+            return self.demonstrator.stream
+        return zlib.crc32(self.name.encode())
+
+
+def _toml(raw: Mapping) -> str:
+    """A flat TOML writer for the spec's own fields (scalars, lists, one table)."""
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return json.dumps(v)  # strings and numbers: TOML accepts JSON's forms for these
+    lines = [f"{k} = {value(v)}" for k, v in raw.items() if not isinstance(v, Mapping)]
+    for k, v in raw.items():
+        if isinstance(v, Mapping):
+            lines += ["", f"[{k}]"] + [f"{kk} = {value(vv)}" for kk, vv in v.items()]
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ registry
+_ACTIONS: dict[str, ActionSpec] = {}
+
+
+def register_action(spec: ActionSpec, *, gym: bool = True) -> ActionSpec:
+    """Add ``spec`` to this process's actions (and, with ``gym``, register the
+    Gymnasium id :attr:`ActionSpec.gym_id` for it). Registering the same spec
+    again is a no-op; another spec under a taken name is an error."""
+    if not isinstance(spec, ActionSpec):
+        raise TypeError(f"register_action takes an ActionSpec, got {type(spec).__name__}")
+    known = _ACTIONS.get(spec.name)
+    if known is not None and known != spec:
+        raise ValueError(f"an action named {spec.name!r} is registered already")
+    _ACTIONS[spec.name] = spec
+    if gym:
+        from gymnasium.envs.registration import register, registry
+        if spec.gym_id not in registry:
+            register(id=spec.gym_id, entry_point="cgda_gym.task.env:CGDAEnv",
+                     kwargs={"action": spec})
+    return spec
+
+
+def _plugins() -> dict:
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def action_names() -> list[str]:
+    """Every action's name: registered ones first, then installed plugins."""
+    return list(_ACTIONS) + [n for n in _plugins() if n not in _ACTIONS]
+
+
+def get_action(action: ActionSpec | str | os.PathLike) -> ActionSpec:
+    """The spec for ``action``: a spec itself, a registered or installed name,
+    the path of a spec file (``.toml``, ``.json``) or of a bare saved
+    generalization (``.npz``: an anonymous spec)."""
+    if isinstance(action, ActionSpec):
+        return action
+    if not isinstance(action, (str, os.PathLike)):
+        raise TypeError(f"action must be an ActionSpec, a name or a path, got {action!r}")
+    if isinstance(action, str) and action in _ACTIONS:
+        return _ACTIONS[action]
+    if isinstance(action, str) and _NAME.match(action):
+        plugin = _plugins().get(action)
+        if plugin is not None:
+            spec = plugin.load()
+            spec = spec() if callable(spec) and not isinstance(spec, ActionSpec) else spec
+            if not isinstance(spec, ActionSpec) or spec.name != action:
+                raise ValueError(f"the entry point {action!r} of {ENTRY_POINT_GROUP} must give an "
+                                 f"ActionSpec named {action!r}")
+            return register_action(spec)
+    path = Path(action)
+    if path.suffix in (".toml", ".json"):
+        return ActionSpec.load(path)
+    if path.suffix == ".npz":
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no such generalization file")
+        return ActionSpec.from_generalization(path)
+    raise ValueError(f"action must be one of {action_names()}, a spec file (.toml, .json) or "
+                     f"the path of a saved Generalization (.npz), got {os.fspath(action)!r}")
+
+
+def action_references(actions: Iterable[ActionSpec | str | os.PathLike],
+                      features=None) -> dict[str, Generalization]:
+    """name -> reference generalization of each action (in ``features``, if
+    given), for :func:`~cgda_gym.recognize`."""
+    out = {}
+    for action in actions:
+        spec = get_action(action)
+        gen = spec.generalization
+        out[spec.name] = gen.select(list(features)) if features else gen
+    return out

@@ -1,0 +1,121 @@
+"""The simulated world: one place owns the scene's model, its data and the
+named parts code refers to (dm_control's ``Physics``).
+
+``assets/scene.xml`` holds a TEO-like arm with one position actuator per arm
+joint, the tracked object (free joint ``object_free``, welded in the hand by
+the equality ``grasp``), the canvas, the marker tip (site ``marker_tip``) and
+the Kinect. The arm's joints are read from the model: the joints its
+actuators drive, in actuator order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from ..resources import asset_path
+
+__all__ = ["Scene", "load_model"]
+
+
+def load_model() -> mujoco.MjModel:
+    """A fresh model of ``assets/scene.xml`` (fresh, since painting changes it)."""
+    return mujoco.MjModel.from_xml_path(str(asset_path("scene.xml")))
+
+
+class Scene:
+    """A model of the scene with its data, named ids and start states.
+
+    Args:
+        timestep: the physics time step, seconds (None: the model's own).
+
+    Attributes:
+        model, data: MuJoCo's.
+        arm_joints: the arm's joint names, shoulder to wrist (those with an actuator).
+    """
+
+    def __init__(self, timestep: float | None = None):
+        self.model = load_model()
+        if timestep is not None:
+            self.model.opt.timestep = float(timestep)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.home = m.key("home").id
+        self.arm_joints = tuple(m.joint(m.actuator_trnid[a, 0]).name for a in range(m.nu)
+                                if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT)
+        self.grasp = m.equality("grasp").id
+        adr = m.jnt_qposadr[m.joint("object_free").id]
+        self.object_qpos = slice(adr, adr + 7)
+        self.marker_tip = m.site("marker_tip").id
+
+    # ------------------------------------------------------------ names
+    def check_joints(self, joints: Sequence[str], where: str = "joints") -> tuple[str, ...]:
+        """``joints`` as a tuple, or ValueError unless they are distinct arm joints."""
+        joints = tuple(joints)
+        bad = [j for j in joints if j not in self.arm_joints]
+        if bad or not joints or len(set(joints)) != len(joints):
+            raise ValueError(f"{where} must be distinct arm joints from {self.arm_joints}, got {joints}")
+        return joints
+
+    def actuators(self, joints: Sequence[str]) -> np.ndarray:
+        """The ids of the position actuators of ``joints`` (named like them)."""
+        return np.array([self.model.actuator(j).id for j in joints])
+
+    def qpos_indices(self, joints: Sequence[str]) -> np.ndarray:
+        return np.array([self.model.jnt_qposadr[self.model.joint(j).id] for j in joints])
+
+    def joint_ranges(self, joints: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        ids = [self.model.joint(j).id for j in joints]
+        return self.model.jnt_range[ids, 0].copy(), self.model.jnt_range[ids, 1].copy()
+
+    def ctrl_ranges(self, joints: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        ids = self.actuators(joints)
+        return self.model.actuator_ctrlrange[ids, 0].copy(), self.model.actuator_ctrlrange[ids, 1].copy()
+
+    def home_ctrl(self, joints: Sequence[str]) -> np.ndarray:
+        """The actuators' targets of ``joints`` in the ``home`` keyframe."""
+        return self.model.key("home").ctrl[self.actuators(joints)].copy()
+
+    def object_home_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position, quaternion) of the object in the ``home`` keyframe."""
+        qpos = self.model.key_qpos[self.home]
+        return qpos[self.object_qpos.start:self.object_qpos.start + 3].copy(), \
+            qpos[self.object_qpos.start + 3:self.object_qpos.stop].copy()
+
+    def joint_axis_at_home(self, joint: str) -> np.ndarray:
+        """The world axis of ``joint`` in the ``home`` pose."""
+        data = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, data, self.home)
+        mujoco.mj_forward(self.model, data)
+        return data.xaxis[self.model.joint(joint).id].copy()
+
+    # ------------------------------------------------------------ states
+    def reset(self) -> None:
+        """The ``home`` keyframe, kinematics computed."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.home)
+        mujoco.mj_forward(self.model, self.data)
+
+    def start(self, start) -> None:
+        """An episode's start (a :class:`~cgda_gym.task.spec.StartState`): the
+        ``home`` keyframe, the object released and placed upright if asked.
+        Kinematics are not computed (the caller may change more first)."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.home)
+        if not start.grasped:
+            self.data.eq_active[self.grasp] = 0
+            if start.object_position is not None:
+                self.data.qpos[self.object_qpos] = [*start.object_position, 1.0, 0.0, 0.0, 0.0]
+
+    def hang_arm(self) -> None:
+        """Every arm joint at zero, the arm hanging out of the camera's way."""
+        self.data.qpos[self.qpos_indices(self.arm_joints)] = 0.0
+
+    def place_object(self, position, quaternion) -> None:
+        """Set the object's pose and compute the kinematics."""
+        self.data.qpos[self.object_qpos] = np.concatenate([position, quaternion])
+        mujoco.mj_forward(self.model, self.data)
+
+    def tool_tip(self) -> np.ndarray:
+        """The marker tip's world position now."""
+        return self.data.site_xpos[self.marker_tip]

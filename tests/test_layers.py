@@ -1,0 +1,54 @@
+"""The package's layers: core -> world -> task -> app, each module importing
+only its own layer and those before it (lazy imports inside functions
+included), and core importing no simulator at all."""
+
+import ast
+import pathlib
+
+import pytest
+
+PACKAGE = pathlib.Path(__file__).resolve().parents[1] / "cgda_gym"
+LAYERS = ["core", "world", "task", "app"]
+SIMULATORS = {"mujoco", "gymnasium"}
+
+
+def imports(path: pathlib.Path):
+    """(module imported, line) for every import in the file, absolute names."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = ["cgda_gym", *path.relative_to(PACKAGE).parent.parts]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - node.level + 1]
+                name = ".".join(base + ([node.module] if node.module else []))
+            else:
+                name = node.module
+            if node.module is None:  # from . import x
+                for alias in node.names:
+                    yield f"{name}.{alias.name}", node.lineno
+            else:
+                yield name, node.lineno
+
+
+def layer_of(module: str):
+    parts = module.split(".")
+    if parts[0] != "cgda_gym" or len(parts) < 2:
+        return None
+    return parts[1] if parts[1] in LAYERS else None
+
+
+@pytest.mark.parametrize("layer", LAYERS)
+def test_each_layer_imports_only_the_layers_before_it(layer):
+    allowed = set(LAYERS[:LAYERS.index(layer) + 1])
+    wrong = []
+    for path in sorted((PACKAGE / layer).glob("*.py")):
+        for module, line in imports(path):
+            target = layer_of(module)
+            if target is not None and target not in allowed:
+                wrong.append(f"{path.relative_to(PACKAGE)}:{line} imports {module}")
+            if layer == "core" and module.split(".")[0] in SIMULATORS:
+                wrong.append(f"{path.relative_to(PACKAGE)}:{line} imports {module}")
+    assert wrong == []
