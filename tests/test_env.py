@@ -16,7 +16,8 @@ import pytest
 
 import cgda_gym
 from cgda_gym.task.actions import BUILTIN
-from cgda_gym.task.env import UNSTABLE_DISCREPANCY, CGDAEnv
+from cgda_gym.core.feature_space import FEATURE_BOUNDS
+from cgda_gym.task.env import CGDAEnv
 from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
 
 ACTIONS = tuple(spec.name for spec in BUILTIN)
@@ -100,7 +101,8 @@ def test_return_equals_minus_final_discrepancy_in_both_modes(action):
 
 
 def test_info_and_observation_layout():
-    env = CGDAEnv()
+    assert "features_true" not in CGDAEnv().reset(seed=0)[1]  # ground truth only when asked for
+    env = CGDAEnv(ground_truth=True)
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     assert obs.shape == (2 * 3 + 3 + 1,)
@@ -160,18 +162,51 @@ def test_deterministic_within_and_across_processes(tmp_path):
     assert ast.literal_eval(out.stdout.strip()) == [r for _, r, _ in a[1:]]
 
 
-def test_unstable_simulation_truncates_with_a_finite_penalty(tmp_path, monkeypatch):
+def blow_up(env, after=1):
+    """Play `after` steps, then make the next physics step explode."""
+    env.reset(seed=0)
+    for _ in range(after):
+        env.step(np.zeros(env.action_space.shape))
+    env.data.qvel[:] = 1e12
+    return env.step(np.zeros(env.action_space.shape))
+
+
+@pytest.mark.parametrize("action, features", [("wax", None), ("rotate", None), ("wax", ("area",)),
+                                               ("paint", None), ("rotate", ("area", "angle"))])
+def test_an_unstable_episode_terminates_worse_than_any_finite_one(action, features, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to MUJOCO_LOG.TXT here
+    env = CGDAEnv(action=action, features=features)
+    obs, r, term, trunc, info = blow_up(env)
+    assert term and not trunc and info["unstable"]
+    assert np.isfinite(r) and np.isfinite(obs).all() and env.observation_space.contains(obs)
+    bound = sum(FEATURE_BOUNDS[f][1] - FEATURE_BOUNDS[f][0] for f in env.features)
+    assert info["discrepancy"] == pytest.approx(bound)
+    np.testing.assert_allclose(info["discrepancy_per_feature"], env.unstable_discrepancy)
+    # ordinary episodes, extreme ones included, all score below it
+    rng = np.random.default_rng(0)
+    finite = [rollout(env, g)[0] for g in rng.uniform(-1, 1, (8, GenomeSpace(env).size))]
+    finite += [rollout(env, np.full(GenomeSpace(env).size, v))[0] for v in (-1.0, 1.0)]
+    assert max(finite) < info["discrepancy"]
+    # and so does the worst trajectory the clipped features allow: constant at
+    # one bound against a reference constant at the other
+    low = np.array([FEATURE_BOUNDS[f][0] for f in env.features])
+    high = np.array([FEATURE_BOUNDS[f][1] for f in env.features])
+    n = len(env.sample_times)
+    worst = cgda_gym.discrepancy(np.tile(low, (n, 1)), np.tile(high, (n, 1)))
+    assert worst < info["discrepancy"]
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(env.action_space.shape))
+    assert np.isfinite(play(env, [np.zeros(env.action_space.shape)])[-1][1])  # a fresh episode works
+
+
+def test_unstable_dense_rewards_sum_to_minus_the_bound(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     env = CGDAEnv(reward_mode="dense")
     env.reset(seed=0)
-    env.step(np.zeros(3))
-    env.data.qvel[:] = 1e12  # blows up the next physics step
-    obs, r, term, trunc, info = env.step(np.zeros(3))
-    assert trunc and not term and info["unstable"]
-    assert np.isfinite(r) and np.isfinite(obs).all() and env.observation_space.contains(obs)
-    assert info["discrepancy"] == UNSTABLE_DISCREPANCY
-    total = sum(step[1] for step in play(env, [np.zeros(3)] * 1)[1:])  # a fresh episode works
-    assert np.isfinite(total)
+    total = env.step(np.zeros(3))[1]
+    env.data.qvel[:] = 1e12
+    _, r, term, _, info = env.step(np.zeros(3))
+    assert term and total + r == pytest.approx(-info["discrepancy"], abs=1e-12)
 
 
 def test_pickle_and_async_vector_env():

@@ -18,13 +18,11 @@ from ..world.camera import DepthCamera, KinectNoise
 from ..world.features import ObjectSensor
 from ..world.paint import Painter
 from ..world.scene import Scene
-from .reward import REWARD_MODES, discrepancy_so_far, reward
+from .reward import REWARD_MODES, discrepancy_bound, discrepancy_so_far, reward
 from .spec import ActionSpec, get_action
 
-__all__ = ["CGDAEnv", "FEATURE_BOUNDS", "UNSTABLE_DISCREPANCY"]
+__all__ = ["CGDAEnv", "FEATURE_BOUNDS"]
 
-#: The episode's discrepancy when the simulation goes unstable.
-UNSTABLE_DISCREPANCY = 100.0
 _BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
               mujoco.mjtWarning.mjWARN_BADQVEL)
 
@@ -85,12 +83,17 @@ class CGDAEnv(gym.Env, EzPickle):
 
     ## Episode End
     ### Termination
-    After `n_waypoints` steps.
+    After `n_waypoints` steps, or when the simulation goes unstable (a MuJoCo
+    bad-state warning or a non-finite state): then `info["unstable"]` is True
+    and the episode's discrepancy is `env.unstable_discrepancy.sum()`, the sum
+    over features of (high - low) of `FEATURE_BOUNDS`. Since the features that
+    enter D are clipped into those bounds, that is more than any finite
+    episode's D (each feature's D is at most (N + M - 1) / (N + M) of its
+    range); the rewards still sum to -D. A blow-up is an outcome of the
+    actions, not a time limit, so it terminates: a bootstrapping agent does
+    not value the blown-up state as if the episode went on.
     ### Truncation
-    When the simulation goes unstable (a MuJoCo bad-state warning or a
-    non-finite state): `info["unstable"]` is True and the episode's discrepancy
-    is set to `UNSTABLE_DISCREPANCY` (the rewards still sum to -D). No time
-    limit is added by the registration: the episode length is fixed.
+    Never: no time limit is added by the registration, the episode length is fixed.
 
     ## Arguments
     `gymnasium.make("CGDA-v0", action="rotate", reward_mode="sparse")`
@@ -108,13 +111,20 @@ class CGDAEnv(gym.Env, EzPickle):
     | `timestep` | **float** | `0.01` | physics time step, seconds |
     | `reward_mode` | **str** | `"dense"` | `"dense"` or `"sparse"` |
     | `reset_noise_scale` | **float** | `0.0` | uniform noise on the driven joints' start, radians |
-    | `ground_truth` | **bool** | `True` | compute `info["features_true"]` from the simulator's state (costs time) |
+    | `ground_truth` | **bool** | `False` | also compute `info["features_true"]` from the simulator's state (about +45 % per episode) |
     | `tracked_body` | **str or None** | `None` | the body whose features count; None: the spec's (`object`; `canvas` for paint) |
     | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres) from the `overview` camera |
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
 
     ## Version History
-    * v0: initial version.
+    Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.2): the action is an `ActionSpec` (a name, a spec or a
+      file); an unstable simulation terminates the episode (it truncated it)
+      with D = the sum of the features' ranges (it was 100, which ordinary
+      ROTATE and area-only episodes exceed); the features entering D are
+      clipped into `FEATURE_BOUNDS` like the observations; `ground_truth`
+      defaults to False; `step()` before `reset()` is refused.
+    * v0 (cgda-gym 0.1): initial version.
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 10}
@@ -124,7 +134,7 @@ class CGDAEnv(gym.Env, EzPickle):
                  camera_backend: str = "raycast", camera_resolution: tuple[int, int] = (160, 120),
                  camera_noise: bool = False, sample_rate: float = 10.0, timestep: float = 0.01,
                  reward_mode: str = "dense", reset_noise_scale: float = 0.0,
-                 ground_truth: bool = True, tracked_body: str | None = None,
+                 ground_truth: bool = False, tracked_body: str | None = None,
                  render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360)):
         EzPickle.__init__(self, action, features, joints, n_waypoints, camera_backend,
                           camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
@@ -176,13 +186,15 @@ class CGDAEnv(gym.Env, EzPickle):
         self.frames_per_waypoint = max(1, round(self.reference.duration / self.n_waypoints / self.frame_dt))
         n_frames = self.n_waypoints * self.frames_per_waypoint + 1
         self.sample_times = np.arange(n_frames) * self.frame_dt
-        #: The reference sampled at the frames' normalized times: what D compares against.
-        self.reference_samples = self.reference.select(list(self.features)).g(
-            self.sample_times / self.sample_times[-1])
-
         f_low = np.array([FEATURE_BOUNDS[f][0] for f in self.features])
         f_high = np.array([FEATURE_BOUNDS[f][1] for f in self.features])
         self._f_bounds = (f_low, f_high)
+        #: The reference sampled at the frames' normalized times, within the
+        #: features' bounds: what D compares against.
+        self.reference_samples = np.clip(self.reference.select(list(self.features)).g(
+            self.sample_times / self.sample_times[-1]), f_low, f_high)
+        #: Per feature, a D above any finite episode's: an unstable episode's.
+        self.unstable_discrepancy = discrepancy_bound(f_low, f_high)
         j_low, j_high = self._j_bounds
         self.observation_space = spaces.Box(
             np.concatenate([f_low, f_low, j_low, [0.0]]).astype(np.float32),
@@ -256,13 +268,11 @@ class CGDAEnv(gym.Env, EzPickle):
         self._waypoint += 1
         previous = self._d
         if self._unstable:
-            self._d = UNSTABLE_DISCREPANCY
-            per_feature = np.full(len(self.features), UNSTABLE_DISCREPANCY / len(self.features))
+            per_feature = self.unstable_discrepancy.copy()
+            self._d = float(per_feature.sum())
         else:
             self._d, per_feature = discrepancy_so_far(self._observed, self.reference_samples, self._frames)
-        terminated = self._waypoint >= self.n_waypoints and not self._unstable
-        truncated = self._unstable
-        done = terminated or truncated
+        terminated = done = self._waypoint >= self.n_waypoints or self._unstable
         r, terms = reward(self._d, previous, self.reward_mode, done)
         info = self._info(visible, self.frames_per_waypoint * self.steps_per_frame, per_feature)
         info["reward_terms"] = terms
@@ -270,7 +280,7 @@ class CGDAEnv(gym.Env, EzPickle):
             info["trajectory"] = FeatureTrajectory(self.sample_times[:self._frames],
                                                    self._observed[:self._frames].copy(),
                                                    self.features, source=f"CGDA-v0 {self.action_name}")
-        return self._obs(), float(r), terminated, truncated, info
+        return self._obs(), float(r), terminated, False, info
 
     def render(self):
         if self.render_mode is None:
@@ -302,7 +312,7 @@ class CGDAEnv(gym.Env, EzPickle):
         if self.painter is not None:
             self.painter.touch(self.data, self.scene.tool_tip())
         values, visible = self.sensor.observe(self.data)
-        self._observed[self._frames] = values
+        self._observed[self._frames] = np.clip(values, *self._f_bounds)
         self._frames += 1
         return visible
 
@@ -325,8 +335,7 @@ class CGDAEnv(gym.Env, EzPickle):
         qpos = self.data.qpos[self._qpos_idx]
         if not np.isfinite(qpos).all():
             qpos = np.zeros(len(self.joints))
-        obs = np.concatenate([np.clip(self._current, *self._f_bounds),
-                              np.clip(self.reference_samples[nxt], *self._f_bounds),
+        obs = np.concatenate([self._current, self.reference_samples[nxt],
                               np.clip(qpos, *self._j_bounds), [self._waypoint / self.n_waypoints]])
         return obs.astype(np.float32)
 
