@@ -20,13 +20,20 @@ to know (``needs_budget``, ``checkpointable``, ``cost``). One loop
             x0=evaluate.home_genome,  # for agents that take a first guess
             make_env=functools.partial(CGDAEnv, action="wax", ground_truth=False))  # for RL
         agent = agents.make("ga", problem)
-        run = agents.optimize(agent, evaluate, max_evals=2000)
+        run = agents.optimize(agent, evaluate, max_evals=2000, checkpoint="ga.npz")
     run.agent.result.value, run.agent.result.genome
+
+A checkpoint (:mod:`agents.checkpoint`) holds data, not code: the log of the
+batches asked and the values told. To resume, make a fresh agent as the first
+was and replay it: ``agents.optimize(agents.make("ga", problem), evaluate,
+max_evals=2000, checkpoint="ga.npz", resume=True)``.
 """
 
 from .base import BOUNDS, Agent, Optimizer, Problem, Result
-from .loop import Run, load_checkpoint, optimize
+from .checkpoint import Checkpoint, CheckpointError, ReplayError, read_checkpoint
+from .loop import Run, optimize
 from .registry import factory, make, names, register
 
 __all__ = ["BOUNDS", "Problem", "Optimizer", "Agent", "Result", "Run", "optimize",
-           "load_checkpoint", "make", "names", "factory", "register"]
+           "read_checkpoint", "Checkpoint", "CheckpointError", "ReplayError", "make", "names",
+           "factory", "register"]

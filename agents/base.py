@@ -131,7 +131,10 @@ class Optimizer(Protocol):
     result: Result
     #: True if it never stops by itself: the loop then requires a budget.
     needs_budget: bool
-    #: True if the loop may pickle it as a checkpoint.
+    #: True if a fresh agent made as this one was retraces its run when the
+    #: log of asks and tells is replayed (:mod:`agents.checkpoint`): then the
+    #: loop checkpoints it. Deterministic ask/tell agents are; False for one
+    #: that cannot replay (e.g. trained on an environment).
     checkpointable: bool
 
     def ask(self) -> np.ndarray:

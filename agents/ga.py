@@ -9,8 +9,12 @@ The original lab code used the ECF library's SteadyStateTournament. One step:
 
 A generation is as many steps as the population has individuals; the run stops
 after 10 generations without improvement of the best D (the loop adds any
-evaluation budget). The first population is uniform in ``problem.bounds``
-(``problem.x0`` is not used). Operators (:mod:`agents.operators`), chosen for
+evaluation budget). The first population is seeded from the first guess
+``problem.x0`` when there is one (``init="x0"``: x0 itself and the others
+about it, N(0, ``init_sigma`` of the range) per gene, clipped; on CGDA-v0 from
+the home pose: wax 0.60 and 0.69 times the human repetition's D at 1,500
+evaluations against 2.28 and 1.74 from a uniform start), else uniform in
+``problem.bounds`` (``init="uniform"``, the paper's). Operators (:mod:`agents.operators`), chosen for
 real-valued genomes in a box:
 
 * crossover ``blx`` (default): BLX-alpha, each gene uniform in the parents'
@@ -44,6 +48,8 @@ SIGMA = 0.1
 MUTATION_PROBABILITY = 0.7
 STAGNATION_GENERATIONS = 10
 BATCH = 1
+INITS = ("uniform", "x0")
+INIT_SIGMA = 0.15
 
 
 class TournamentGA(Agent):
@@ -51,7 +57,7 @@ class TournamentGA(Agent):
     :mod:`agents.operators`.
 
     Args:
-        problem: dimension, bounds and seed (x0 is not used).
+        problem: dimension, bounds, seed and (for ``init="x0"``) the first guess.
         population: individuals (default 20; see the README for the measurement).
         crossover: a name of ``CROSSOVERS``: ``"blx"`` or ``"arithmetic"``.
         alpha: BLX-alpha's widening.
@@ -60,13 +66,23 @@ class TournamentGA(Agent):
         mutation_probability: 0.7 in the paper.
         stagnation: generations without improvement before stopping (10).
         batch: independent tournaments per ask (default: ``problem.batch``, else 1).
+        init: the first population: ``"x0"`` about the problem's first guess
+            (the default when it has one), or ``"uniform"`` in the bounds.
+        init_sigma: with ``init="x0"``, the spread about it, in units of the range.
     """
 
     def __init__(self, problem: Problem, *, population: int = POPULATION, crossover: str = "blx",
                  alpha: float = ALPHA, mutation: str = "gauss", sigma: float = SIGMA,
                  mutation_probability: float = MUTATION_PROBABILITY,
-                 stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None):
+                 stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None,
+                 init: str | None = None, init_sigma: float = INIT_SIGMA):
         super().__init__(problem)
+        if init is None:
+            init = "uniform" if problem.x0 is None else "x0"
+        if init not in INITS:
+            raise ValueError(f"init must be one of {INITS}, got {init!r}")
+        if init == "x0" and problem.x0 is None:
+            raise ValueError("init='x0' needs a problem with a first guess x0")
         if crossover not in CROSSOVERS:
             raise ValueError(f"crossover must be one of {', '.join(map(repr, CROSSOVERS))}, "
                              f"got {crossover!r}")
@@ -87,6 +103,9 @@ class TournamentGA(Agent):
         self.mutation_probability = float(mutation_probability)
         self.stagnation = int(stagnation)
         self.batch = int(batch)
+        self.init = init
+        self.init_sigma = float(init_sigma)
+        self._x0 = problem.x0
         # the operators with their parameter bound, as DEAP's toolbox registers them
         parameters = {"blx": {"alpha": self.alpha}, "gauss": {"sigma": self.sigma}}
         self._mate = partial(CROSSOVERS[crossover], **parameters.get(crossover, {}))
@@ -104,6 +123,11 @@ class TournamentGA(Agent):
     def ask(self) -> np.ndarray:
         if self.genomes is None:
             self._pending = []
+            if self.init == "x0":
+                low, high = self.bounds
+                spread = self.rng.normal(0.0, self.init_sigma * (high - low),
+                                         (self.population - 1, self.dimension))
+                return np.clip(np.vstack([self._x0, self._x0 + spread]), low, high)
             return self.rng.uniform(*self.bounds, (self.population, self.dimension))
         picks = self.rng.permutation(self.population)[:TOURNAMENT * self.batch]
         offspring, self._pending = [], []

@@ -5,27 +5,33 @@ required), ``checkpointable`` (else no checkpoint is written) and ``cost``
 (the evaluations an ask will count, checked against the budget before it is
 evaluated).
 
-Checkpoints pickle the whole agent (its Generator included) after every tell,
-atomically (write, then rename), so a run killed at any moment loses at most
-the evaluations in flight, and a resumed run continues exactly where the
-checkpoint left it: with deterministic evaluations it reaches the same result
-as a run never interrupted.
+Checkpoints (:mod:`agents.checkpoint`) hold data, not code: how the agent was
+made and the log of every batch asked and the values told, written
+atomically after every tell, so a run killed at any moment loses at most the
+evaluations in flight. ``optimize(fresh_agent, ..., checkpoint=path,
+resume=True)`` replays that log into an agent made as the first one was and
+goes on: with deterministic evaluations it reaches the same result as a run
+never interrupted.
+
+The budget is never exceeded: a batch that would take the run past
+``max_evals`` is not evaluated, and the stop reason says so, e.g.
+``{"max_evaluations": "40 (the next batch of 14 would exceed it; 28 run)"}``.
 """
 
 from __future__ import annotations
 
 import os
-import pickle
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .base import Optimizer
+from .checkpoint import Checkpoint, agent_class, canonical_settings, read_checkpoint
 
-__all__ = ["optimize", "Run", "load_checkpoint"]
+__all__ = ["optimize", "Run"]
 
 
 @dataclass
@@ -38,25 +44,18 @@ class Run:
     wall_time_s: float
 
 
-def load_checkpoint(path: str | os.PathLike) -> tuple[object, float]:
-    """(agent, wall time so far) from a checkpoint file."""
-    with open(path, "rb") as f:
-        state = pickle.load(f)
-    return state["agent"], state["wall_time_s"]
-
-
-def _save(path: Path, agent, wall: float) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        pickle.dump({"agent": agent, "wall_time_s": wall}, f, protocol=pickle.HIGHEST_PROTOCOL)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+def budget_reason(max_evals: int, done: int, cost: int | None = None) -> str:
+    """Why the budget stopped a run, as ``result.json`` and the summary say it:
+    ``"40"`` when it was spent, else why fewer were run."""
+    if cost is None or done >= max_evals:
+        return str(max_evals)
+    return f"{max_evals} (the next batch of {cost} would exceed it; {done} run)"
 
 
 def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: int | None = None,
              callback: Callable[[object], bool | None] | None = None, progress: bool = False,
-             checkpoint: str | os.PathLike | None = None, elapsed: float = 0.0) -> Run:
+             checkpoint: str | os.PathLike | None = None, elapsed: float = 0.0,
+             settings: Mapping | None = None, resume: bool = False) -> Run:
     """Ask, evaluate, tell until the agent stops or the budget is spent.
 
     Args:
@@ -67,37 +66,60 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
             ``result.evaluations``.
         callback: called with the agent after every tell; returning True stops.
         progress: show a progress bar (evaluations, best D, time left).
-        checkpoint: a file to pickle the agent to after every tell (ignored for
-            agents that are not ``checkpointable``).
-        elapsed: wall time already spent (when resuming).
+        checkpoint: a file (``.npz``) to write the run's log to after every tell
+            (ignored for agents that are not ``checkpointable``).
+        elapsed: wall time already spent (when resuming, the checkpoint's).
+        settings: a record of the run (JSON values: for ``cgda execute``, its
+            RunConfig) written into the checkpoint; on resume the checkpoint's
+            must equal these (CheckpointError naming the differences).
+        resume: ``agent`` is fresh, made as the checkpointed one was: replay
+            the log in ``checkpoint`` into it (ReplayError if it does not
+            retrace it bit for bit) and go on from there.
     """
     if not isinstance(agent, Optimizer):
         raise TypeError(f"{type(agent).__name__} is not an agents.base.Optimizer: it needs "
                         "dimension, result, needs_budget, checkpointable, ask, tell, stop and cost")
     if max_evals is None and agent.needs_budget:
         raise ValueError(f"{type(agent).__name__} never stops by itself: give it max_evals")
+    log = None
+    if checkpoint is not None and agent.checkpointable:
+        log = Checkpoint(agent=agent_class(agent), dimension=int(agent.dimension),
+                         settings=canonical_settings(settings, "optimize(settings=...)"))
+    if resume:
+        if checkpoint is None:
+            raise ValueError("resume=True needs checkpoint=, the file to resume from")
+        if not agent.checkpointable:
+            raise ValueError(f"{type(agent).__name__} is not checkpointable: its runs cannot be resumed")
+        log = read_checkpoint(checkpoint)
+        log.check_settings(settings)
+        log.replay(agent)
+        elapsed = log.wall_time_s
+    path = Path(checkpoint) if log is not None else None
     start = time.perf_counter() - elapsed
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=max_evals, initial=agent.result.evaluations, unit="eval", dynamic_ncols=True)
-    path = Path(checkpoint) if checkpoint is not None and agent.checkpointable else None
     reasons: dict = {}
     try:
         while True:
             reasons = dict(agent.stop())
             if max_evals is not None and agent.result.evaluations >= max_evals:
-                reasons["max_evaluations"] = max_evals
+                reasons["max_evaluations"] = budget_reason(max_evals, agent.result.evaluations)
             if reasons:
                 break
             candidates = agent.ask()
-            if max_evals is not None and agent.result.evaluations + agent.cost(candidates) > max_evals:
-                reasons["max_evaluations"] = max_evals
+            cost = agent.cost(candidates)
+            if max_evals is not None and agent.result.evaluations + cost > max_evals:
+                reasons["max_evaluations"] = budget_reason(max_evals, agent.result.evaluations, cost)
                 break
             before = agent.result.evaluations
-            agent.tell(candidates, evaluate(candidates))
-            if path is not None:
-                _save(path, agent, time.perf_counter() - start)
+            asked = np.array(candidates, dtype=np.float64) if log is not None else None  # as asked
+            values = evaluate(candidates)
+            agent.tell(candidates, values)
+            if log is not None:
+                log.record(asked, values, agent.result.evaluations)
+                log.save(path, time.perf_counter() - start)
             if bar is not None:
                 bar.update(agent.result.evaluations - before)
                 bar.set_postfix(best_D=f"{agent.result.value:.4g}", refresh=False)
@@ -108,3 +130,4 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
         if bar is not None:
             bar.close()
     return Run(agent, reasons, time.perf_counter() - start)
+

@@ -7,6 +7,11 @@ defaults)::
 
     [project.entry-points."cgda_gym.agents"]
     my-es = "my_package.es:MyES"
+
+Families of agents are named by a prefix: ``ng:NAME`` is nevergrad's
+optimizer NAME (:mod:`agents.nevergrad_agent`), ``optuna:NAME`` Optuna's
+sampler NAME (:mod:`agents.optuna_agent`); :func:`names` lists one of each
+(``ng:NGOpt``, ``optuna:TPE``) beside the built-ins.
 """
 
 from __future__ import annotations
@@ -30,11 +35,21 @@ _REGISTRY: dict[str, str | Callable] = {
     "ppo": "agents.rl:PPOAgent",
     "sac": "agents.rl:SACAgent",
 }
+#: prefix -> "module:function" making the factory of ``PREFIX + NAME`` (KeyError if NAME is unknown)
+FAMILIES = {
+    "ng:": "agents.nevergrad_agent:factory_for",
+    "optuna:": "agents.optuna_agent:factory_for",
+}
+#: the member of each family that names() lists (and the conformance suite covers)
+REPRESENTATIVES = ("ng:NGOpt", "optuna:TPE")
 
 
 def register(name: str, factory: str | Callable) -> None:
     """Add an agent: a factory ``(problem, **options) -> agent`` declaring the
     capabilities as attributes (an agent class), or its ``"module:attribute"`` path."""
+    if any(name.startswith(prefix) for prefix in FAMILIES):
+        raise ValueError(f"agent names starting with {', '.join(FAMILIES)} are reserved for their "
+                         f"families; got {name!r}")
     if name in names():
         raise ValueError(f"an agent named {name!r} is registered already; taken: {', '.join(names())}")
     _REGISTRY[name] = factory
@@ -45,21 +60,32 @@ def _plugins() -> dict[str, str]:
 
 
 def names() -> list[str]:
-    """Every agent's name: built-ins first, then plugins."""
-    return list(_REGISTRY) + [n for n in _plugins() if n not in _REGISTRY]
+    """Every agent's name: built-ins, one representative of each family
+    (``ng:NGOpt``, ``optuna:TPE``; the others are any ``ng:NAME`` and
+    ``optuna:NAME``), then plugins."""
+    known = list(_REGISTRY) + list(REPRESENTATIVES)
+    return known + [n for n in _plugins() if n not in known]
+
+
+def _resolve(spec: str) -> Callable:
+    module, _, attribute = spec.partition(":")
+    return getattr(import_module(module), attribute)
 
 
 def factory(name: str) -> Callable:
     """The factory of agent ``name`` (for a built-in, its class: its capabilities
     can be read before making one)."""
-    spec = _REGISTRY.get(name) or _plugins().get(name)
-    if spec is None:
-        raise KeyError(f"no agent named {name!r}; available: {', '.join(names())}")
-    if callable(spec):
+    family = next((p for p in FAMILIES if isinstance(name, str) and name.startswith(p)), None)
+    spec = None if family else _REGISTRY.get(name) or _plugins().get(name)
+    if family is not None:
+        made = _resolve(FAMILIES[family])(name[len(family):])
+    elif spec is None:
+        raise KeyError(f"no agent named {name!r}; available: {', '.join(names())}, or any "
+                       f"{', '.join(p + 'NAME' for p in FAMILIES)}")
+    elif callable(spec):
         made = spec
     else:
-        module, _, attribute = spec.partition(":")
-        made = getattr(import_module(module), attribute)
+        made = _resolve(spec)
     missing = [c for c in CAPABILITIES if not hasattr(made, c)]
     if missing:
         raise TypeError(f"agent {name!r}: its factory {made!r} does not declare {', '.join(missing)}; "

@@ -5,8 +5,10 @@
   Names code relies on:
     cameras   kinect (the observing sensor, fovy 43 deg = Kinect v1 vertical field of view; use a
               4:3 image, e.g. 640x480: 55.4 deg across with square pixels, the Kinect's nominal 57), overview (for videos)
-    bodies    object (free joint object_free, box geom object_geom), table (geom table_top)
-    equality  grasp: weld of object to hand, active by default (deactivate to release)
+    bodies    object (free joint object_free, box geom object_geom, paint tiles paint_top*, paint_side*),
+              table (geom table_top)
+    equality  grasp: weld of object to hand, active by default (deactivate to release);
+              fixture: weld of object to world, inactive by default (holds a released object still)
     keyframe  home: arm bent, object in the hand over the middle of the table, in view of kinect
 
   The weld's relpose is the grasp: object centre 0.036 m from the hand frame along the palm normal
@@ -38,6 +40,9 @@
     </default>
     <default class="prop">
       <geom group="2" contype="0" conaffinity="0" material="kinect_black"/>
+    </default>
+    <default class="paint_tile">
+      <geom type="box" group="0" rgba="0.05 0.8 0.1 1" contype="0" conaffinity="0" mass="0"/>
     </default>
   </default>
 
@@ -86,20 +91,19 @@
       <joint name="object_free" type="free"/>
       <geom name="object_geom" type="box" size="0.06 0.04 0.02" mass="0.2" material="object_green"
             condim="4" friction="1 0.01 0.001"/>
-    </body>
-
-    <!-- The canvas PAINT acts on: a 0.16 x 0.12 x 0.008 m board lying on the table, its top
-         covered by 8 x 6 paint tiles of 2 x 2 cm (geoms tile0 ... tile47, no material: painting
-         sets their rgba from object green to paint blue). Static: it does not move. -->
-    <body name="canvas" pos="0.46 -0.32 0.754">
-      <geom name="canvas_board" type="box" size="0.08 0.06 0.004" rgba="0.05 0.8 0.1 1"/>
-      <replicate count="8" offset="0.02 0 0">
-        <replicate count="6" offset="0 0.02 0">
-          <geom name="tile" type="box" size="0.01 0.01 0.0005" pos="-0.07 -0.05 0.0045"
-                rgba="0.05 0.8 0.1 1" contype="0" conaffinity="0"/>
+      <!-- Paint tiles (2 x 2 cm, 0.5 mm thick, no mass, no contacts) over the two faces the Kinect
+           sees in the home pose: the top (+z, 6 x 4 tiles) and the side facing it (-y, 6 x 2).
+           Painting blends their rgba from the object's green towards the paint's blue. -->
+      <replicate count="6" offset="0.02 0 0">
+        <replicate count="4" offset="0 0.02 0">
+          <geom name="paint_top" class="paint_tile" size="0.01 0.01 0.0005" pos="-0.05 -0.03 0.0205"/>
+        </replicate>
+        <replicate count="2" offset="0 0 0.02">
+          <geom name="paint_side" class="paint_tile" size="0.01 0.0005 0.01" pos="-0.05 -0.0405 -0.01"/>
         </replicate>
       </replicate>
     </body>
+
   </worldbody>
 
   <contact>
@@ -112,6 +116,9 @@
   <equality>
     <weld name="grasp" body1="hand" body2="object" relpose="0.036 0 -0.06 0.5 0.5 0.5 0.5"
           solref="0.005 1"/>
+    <!-- Holds the released object still where it is (its relpose, the object's world pose, is set
+         when an episode starts with the object fixed). -->
+    <weld name="fixture" body1="world" body2="object" active="false" solref="0.005 1"/>
   </equality>
 
   <keyframe>

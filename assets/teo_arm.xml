@@ -18,8 +18,9 @@
 
   Sizes: shoulder 1.25 m above the floor, upper arm 0.30 m (shoulder to elbow), forearm 0.30 m
   (elbow to wrist), hand 0.17 m (wrist to finger tips). The `grip` site is the centre of the palm
-  surface: a grasped object rests against the palm there. The `marker` geom is a pen fixed to the
-  back of the hand for painting; `marker_tip` is its tip.
+  surface: a grasped object rests against the palm there. The `nozzle` geom is a spray nozzle on
+  the back of the hand for painting; the `nozzle` site is its opening, its z axis the spray
+  direction (out of the back of the hand, opposite the palm normal).
 
   Control: one position actuator per joint, named like its joint, with ctrlrange equal to the
   joint range (inheritrange="1"). The arm links carry gravcomp="1", which stands for the gravity
@@ -117,10 +118,10 @@
                   <geom name="finger_ring" class="finger" fromto="0.004 0.01 -0.108 0.012 0.01 -0.167"/>
                   <geom name="finger_little" class="finger" fromto="0.004 0.03 -0.108 0.012 0.03 -0.155"/>
                   <geom name="thumb" class="finger" fromto="0.008 -0.045 -0.035 0.03 -0.05 -0.08"/>
-                  <geom name="marker" type="capsule" fromto="-0.03 0.01 -0.04 -0.03 0.01 -0.18" size="0.008"
+                  <geom name="nozzle" type="cylinder" fromto="-0.015 0 -0.06 -0.04 0 -0.06" size="0.008"
                         material="marker_red"/>
                   <site name="grip" pos="0.015 0 -0.06" size="0.01"/>
-                  <site name="marker_tip" pos="-0.03 0.01 -0.188" size="0.005"/>
+                  <site name="nozzle" pos="-0.041 0 -0.06" zaxis="-1 0 0" size="0.005"/>
                 </body>
               </body>
             </body>

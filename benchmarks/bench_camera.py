@@ -8,14 +8,20 @@ waypoints drawn by a seeded Generator within +-0.2 rad of home, clipped to
 ctrlrange; each segment of 0.6 s eases from one waypoint to the next in its
 first half, then holds it). The trajectory is computed before timing. The
 camera rows add ``ObjectSensor(camera, body="object", features=...).observe(data)``
-every ``round(0.1 / timestep)`` steps (10 Hz: 60 frames per episode).
+every ``round(0.1 / timestep)`` steps (10 Hz: 60 frames per episode): for the raycast
+backend that is the lean sensor (one compiled call per frame that casts the object's
+window against the geoms that can be hit there only).
 
 Columns:
 
-* ``camera``       ``physics`` (no camera), ``raycast`` or ``opengl`` (the
-                   DepthCamera backend); ``raycast, no ROI`` casts the full
-                   image (``sensor.extract(camera.capture(data))``, no geoms),
-                   to show what the region-of-interest window saves;
+* ``camera``       ``physics`` (no camera), ``raycast`` (the lean sensor) or
+                   ``opengl`` (the DepthCamera backend); ``raycast, frame
+                   path`` captures the object's window with ``mj_multiRay``
+                   and extracts from the frame
+                   (``sensor.extract(camera.capture(data, sensor.geoms))``, the
+                   sensor before the lean one); ``raycast, no ROI`` casts the
+                   full image (``sensor.extract(camera.capture(data))``), to
+                   show what the region-of-interest window saves;
 * ``resolution``   the camera image, W x H;
 * ``episode ms``   median over the repeats of one episode's wall time;
 * ``× physics``    median over the repeats of episode / physics-alone episode
@@ -24,6 +30,8 @@ Columns:
                    160x120) is at most 1.5×;
 * ``per frame µs`` (episode - physics) / frames: what each 10 Hz sample costs
                    inside the episode;
+* ``observe µs``   one ``sensor.observe(data)`` alone (the ``home`` pose),
+                   median of 5 repeats;
 * ``capture µs``   one ``camera.capture(data, sensor.geoms)`` alone (the
                    ``home`` pose), median of 5 repeats;
 * ``extract µs``   one ``sensor.extract(frame)`` alone, on a frame captured
@@ -135,6 +143,7 @@ def main(argv=None) -> int:
 
     # (label, backend, (W, H), ROI?, run episodes?)
     configs = [("raycast", "raycast", (160, 120), True, True),
+               ("raycast, frame path", "raycast", (160, 120), True, True),
                ("raycast", "raycast", (320, 240), True, True),
                ("raycast", "raycast", (640, 480), True, True),
                ("raycast, no ROI", "raycast", (160, 120), False, True),
@@ -160,6 +169,9 @@ def main(argv=None) -> int:
             sensor.reset()
             full_values, _ = sensor.extract(cam.capture(still))
             assert np.allclose(values, full_values, rtol=0, atol=1e-9), (w, h, values, full_values)
+            sensor.reset()
+            lean_values, _ = sensor.observe(still)
+            assert np.array_equal(values, lean_values), (w, h, values, lean_values)
             reference[(w, h)] = values
         elif backend == "opengl" and (w, h) in reference:
             # same pixels up to depth-buffer precision: centroid to 0.1 mm, area to 1 %
@@ -169,13 +181,18 @@ def main(argv=None) -> int:
         sensor.reset()
         capture_us = per_call_us(lambda: cam.capture(still, geoms), min_time)
         extract_us = per_call_us(lambda: sensor.extract(frame), min_time)
-        if roi:
+        observe_us = per_call_us(lambda: sensor.observe(still), min_time)
+        if roi and label != "raycast, frame path":
             sample = sensor.observe
+        elif roi:
+            def sample(d, cam=cam, sensor=sensor):
+                return sensor.extract(cam.capture(d, sensor.geoms))
         else:
             def sample(d, cam=cam, sensor=sensor):
                 return sensor.extract(cam.capture(d))
         cases.append(dict(label=label, res=f"{w}x{h}", cam=cam, sensor=sensor, sample=sample,
                           run=run_episodes, capture=capture_us, extract=extract_us,
+                          observe=observe_us,
                           times=[], ratios=[], seen=None))
 
     # episodes, interleaved round by round
@@ -195,13 +212,13 @@ def main(argv=None) -> int:
         c["cam"].close()
 
     phys_ms = float(np.median(physics)) * 1e3
-    head = ("| camera | resolution | episode ms | × physics | per frame µs | capture µs "
-            "| extract µs | seen |")
+    head = ("| camera | resolution | episode ms | × physics | per frame µs | observe µs "
+            "| capture µs | extract µs | seen |")
     print(f"{steps} steps of {model.opt.timestep * 1e3:g} ms, {frames} frames at "
           f"{1 / SAMPLE_S:g} Hz, features {','.join(FEATURES)}; median of {repeats} episodes\n")
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
-    print(f"| physics | — | {phys_ms:.1f} | 1.00× | — | — | — | — |")
+    print(f"| physics | — | {phys_ms:.1f} | 1.00× | — | — | — | — | — |")
     for c in cases:
         if c["times"]:
             ep_ms = float(np.median(c["times"])) * 1e3
@@ -210,8 +227,8 @@ def main(argv=None) -> int:
             seen = f"{c['seen']}/{frames}"
         else:
             ep, seen = "not run | — | —", "—"
-        print(f"| {c['label']} | {c['res']} | {ep} | {c['capture']:.0f} | {c['extract']:.0f} "
-              f"| {seen} |")
+        print(f"| {c['label']} | {c['res']} | {ep} | {c['observe']:.0f} | {c['capture']:.0f} "
+              f"| {c['extract']:.0f} | {seen} |")
     goal = cases[0]
     if goal["ratios"]:
         r = float(np.median(goal["ratios"]))

@@ -1,67 +1,50 @@
-"""Environment cost: CGDA-v0 episodes against bare physics, throughput, memory.
+"""Environment cost: CGDA-v0 episodes against bare physics, batch and vector throughput, memory
+and how an episode's cost grows, with every goal's ratio printed in one run.
 
-All in one run (this machine is shared and noisy, so only the ratios within a
-run mean much). Every environment is ``CGDA-v0`` with its default arguments
-(action ``wax``: 10 waypoints of 3 joints, 6 camera frames of 10 physics
-steps per waypoint, raycast camera 160x120), with ``ground_truth=False`` (what
-optimizers use) unless a row says ``ground_truth=True`` (the default of
-``gymnasium.make``, which also computes ``info["features_true"]`` every step).
-Genomes are (10 x 3) waypoints in [-1, 1] drawn by a seeded numpy Generator;
-an episode is ``rollout(env.unwrapped, genome)``: reset
-(seed 0) and 10 steps, the path TrajectoryEvaluator takes.
+This machine is shared and noisy, so only ratios measured within one run mean much: every
+comparison below runs its configurations interleaved, round by round, and reports the median
+over rounds of the per-round ratio (with the range over rounds). Every environment is
+``CGDA-v0`` with its default arguments (action ``wax``: 10 waypoints of 3 joints, 6 camera
+frames of 10 physics steps per waypoint, lean raycast camera 160x120, ``ground_truth=False``)
+unless a row says otherwise. Genomes are (10 x 3) waypoints in [-1, 1] drawn by a seeded
+numpy Generator; an episode is ``rollout(env.unwrapped, genome)``: reset (seed 0) and 10 steps,
+the path TrajectoryEvaluator takes.
 
-1. Episode vs physics (configurations interleaved, round by round; medians):
+1. Episode vs bare physics. ``physics``: a fresh ``MjData`` of the env's own model, reset to
+   the ``home`` keyframe, then the env's ramp replicated and nothing else (for each waypoint,
+   for k in 1..frames_per_waypoint, ``data.ctrl[actuators] = start + (target - start) * k /
+   frames_per_waypoint`` and ``mj_step(model, data, nstep=steps_per_frame)``); the script
+   first checks that its step count is the env's and that both end in the same ``qpos``.
+   Wall time and the thread's CPU time (``time.thread_time``, less disturbed by other
+   processes) are both reported. Goal: an episode at most 1.5x bare physics. Then a profile
+   (cProfile, which inflates the Python-heavy parts) split into ``mj_step``, the sensor's
+   compiled frame (``observe_object``, or the frame path when it falls back), the running DTW
+   (``IncrementalDiscrepancy.extend``), reset, and the rest.
 
-   * ``physics``: a fresh ``MjData`` of the env's own model, reset to the
-     ``home`` keyframe, then the env's ramp replicated and nothing else: for
-     each waypoint, for k in 1..frames_per_waypoint, ``data.ctrl[actuators] =
-     start + (target - start) * k / frames_per_waypoint`` and
-     ``mj_step(model, data, nstep=steps_per_frame)``. Before timing the script
-     checks that the step count equals the sum of ``info["physics_steps"]``
-     of an env episode and that both end in the same ``qpos``.
-   * columns: ``episode ms`` (median wall time of one episode), ``× physics``
-     (median over rounds of episode / physics episode of the same round; the
-     project's goal is at most 1.5× for ground_truth=False), ``extra per frame
-     µs`` ((episode - physics) / camera frames, reset's frame included),
-     ``physics steps``.
-   * profile: cProfile over the ``--profile`` episodes of each env (cProfile's
-     own overhead inflates the Python-heavy parts); the top functions by
-     tottime, then a breakdown into disjoint parts: ``mj_step`` (tottime),
-     camera ``capture`` (cumtime: ROI window + ``mj_multiRay``), feature
-     ``extract`` (cumtime), ground-truth ``true_features`` (cumtime),
-     ``discrepancy`` (cumtime: DTW), ``mj_resetDataKeyframe + mj_forward``
-     (tottime), and the rest (observation, info dicts, stability checks, numpy
-     glue; no wrappers: rollout calls the unwrapped env).
+2. Batch evaluation: episodes per second on the same batches of ``--batch`` random genomes
+   (after a warm-up batch that starts the workers and loads the kernels; every configuration
+   must return the same D for every genome): ``bare physics, 1 core`` (BarePhysics.run per
+   genome, the floor), ``loop`` (rollout genome after genome), ``TrajectoryEvaluator`` with
+   the ``serial``, ``process`` (2 workers) and, when the evaluation module has it, ``thread``
+   (2 workers) backends, and ``make_vec async`` with 2 worlds. Goals, on 2 cores: at least 150
+   episodes/s, and at least 1.5x the bare-physics rate of one core, side by side.
 
-2. Episodes per second, on the same batch of ``--batch`` random genomes in
-   every configuration (interleaved round by round, after a warm-up batch
-   that starts the worker processes and loads the numba kernels); the script
-   checks every configuration returns the same D for every genome:
+3. Vector environments, ``num_envs=4``: steps per second of the same random actions through
+   ``make_vec(..., vectorization_mode="vector_entry_point")`` (CGDAVectorEnv, threads),
+   ``"sync"`` and ``"async"`` (NEXT_STEP autoreset: every 11th step of a world is its reset
+   step); all must give the same rewards. Goals: at least 1.5x sync and at least async.
 
-   * ``loop``: one process, ``rollout`` on one env, genome after genome;
-   * ``evaluator w=1`` / ``w=2``: ``TrajectoryEvaluator(workers=K).evaluate``;
-   * ``make_vec async 2``: ``gymnasium.make_vec("CGDA-v0", num_envs=2,
-     vectorization_mode="async", ground_truth=False)``, all envs stepped
-     together with batched actions. Gymnasium 1.x autoreset (NEXT_STEP): the
-     step after an env's terminal step is a reset step (its action ignored,
-     reward 0, terminated and truncated False), so an episode costs 11
-     ``step`` calls in steady state; episodes are counted on terminated |
-     truncated, and the final D read from ``info["discrepancy"]``. Actions are
-     passed as float64, as rollout passes them (float32 actions move the
-     final qpos by ~3e-8 and so D slightly, which the equality check would
-     flag).
-   * columns: ``episodes/s`` (median over rounds), ``ms/episode`` (its
-     inverse), ``× loop`` (median over rounds of its rate / the loop's rate).
+4. Memory: VmRSS after the imports, after making one env, after its first episode (the numba
+   kernels load), then over ``--episodes`` episodes.
 
-3. Memory: VmRSS of this process (/proc/self/status) after the imports,
-   after creating one env, and after its first episode (which loads the DTW
-   kernels); then ``--episodes`` episodes of that env with random genomes,
-   RSS read every ``--every`` episodes, with the growth from the first
-   checkpoint to the last, the mean ms per episode of each chunk, and the
-   peak (VmHWM).
+5. Cost growth (``--growth``; on by default, smaller with ``--quick``): one episode's cost
+   against its own bare physics as the reference's duration, the waypoints, the camera's
+   resolution and frame rate, and the features vary one at a time from the default; with
+   the running DTW's share, and what recomputing every prefix's DTW (as CGDA-v0 did before)
+   would cost on the same frames.
 
-Run: ``python benchmarks/bench_env.py`` (about 7 minutes on 2 cores, most of
-it the 10,000-episode memory loop; ``--quick`` for a smoke test).
+Run: ``python benchmarks/bench_env.py`` (about 2 minutes on 2 cores; ``--quick`` for a smoke
+test of about 30 seconds). Run it on an idle machine: the parallel rows need both cores.
 """
 
 from __future__ import annotations
@@ -77,7 +60,16 @@ import mujoco
 import numpy as np
 
 import cgda_gym  # noqa: F401  (registers CGDA-v0)
+from cgda_gym import discrepancy, get_action
+from cgda_gym.core.generalization import Generalization
+from cgda_gym.task import evaluation
 from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
+
+GOAL_EPISODE_X_PHYSICS = 1.5
+GOAL_EPISODES_PER_S = 150.0
+GOAL_X_ONE_CORE_PHYSICS = 1.5
+GOAL_VECTOR_X_SYNC = 1.5
+VECTOR_ENVS = 4
 
 
 def rss_mib(field: str = "VmRSS") -> float:
@@ -108,11 +100,11 @@ class BarePhysics:
         self.frames = env.frames_per_waypoint
         self.nstep = env.steps_per_frame
 
-    def run(self, targets: np.ndarray) -> tuple[float, int]:
+    def run(self, targets: np.ndarray) -> int:
+        """One episode; returns the physics steps taken."""
         m, d, act, frames, nstep = self.model, self.data, self.actuators, self.frames, self.nstep
         step = mujoco.mj_step
         steps = 0
-        t0 = time.perf_counter()
         mujoco.mj_resetDataKeyframe(m, d, self.key)
         start = d.ctrl[act].copy()
         for target in targets:
@@ -121,24 +113,25 @@ class BarePhysics:
                 step(m, d, nstep=nstep)
                 steps += nstep
             start = target
-        return time.perf_counter() - t0, steps
+        return steps
 
 
-def timed_rollout(env, genome) -> tuple[float, float]:
-    t0 = time.perf_counter()
-    d, _ = rollout(env, genome)
-    return time.perf_counter() - t0, d
+def clocked(fn, *args):
+    """(wall seconds, thread CPU seconds, result) of fn(*args)."""
+    w0, c0 = time.perf_counter(), time.thread_time()
+    out = fn(*args)
+    return time.perf_counter() - w0, time.thread_time() - c0, out
 
 
 def checked_episode(wrapped, genome) -> tuple[int, float, np.ndarray]:
-    """One episode through the gymnasium.make wrappers: (sum of
-    info["physics_steps"], final D, final qpos)."""
+    """One episode through the gymnasium.make wrappers: (sum of info["physics_steps"],
+    final D, final qpos)."""
     u = wrapped.unwrapped
     wrapped.reset(seed=0)
     steps = 0
     info = {}
     for action in np.asarray(genome).reshape(u.n_waypoints, len(u.joints)):
-        _, _, terminated, truncated, info = wrapped.step(action)  # float64, as rollout passes it
+        _, _, terminated, truncated, info = wrapped.step(action)
         steps += info["physics_steps"]
         assert not info["unstable"], "the fixed genome made the simulation unstable: change --seed"
         if terminated or truncated:
@@ -147,13 +140,30 @@ def checked_episode(wrapped, genome) -> tuple[int, float, np.ndarray]:
     return steps, info["discrepancy"], u.data.qpos.copy()
 
 
+def ratio_text(values) -> str:
+    v = np.asarray(values)
+    return f"{np.median(v):.2f}× ({v.min():.2f} to {v.max():.2f})"
+
+
+def verdict(ok: bool) -> str:
+    return "met" if ok else "MISSED"
+
+
+def table(head: list[str], rows: list[list[str]]) -> None:
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for row in rows:
+        print("| " + " | ".join(row) + " |")
+    print()
+
+
 # ---------------------------------------------------------------- profile
 PARTS = [  # (label, (file suffix, function name), tottime or cumtime)
     ("mj_step (physics)", ("~", "<built-in method mujoco._functions.mj_step>"), "tt"),
-    ("camera capture (ROI window + mj_multiRay)", ("camera.py", "capture"), "ct"),
-    ("feature extract", ("features.py", "extract"), "ct"),
-    ("ground truth (true_features)", ("features.py", "true_features"), "ct"),
-    ("discrepancy (DTW)", ("dtw.py", "discrepancy"), "ct"),
+    ("sensor: compiled frame (observe_object)", ("_image_kernels.py", "observe_object"), "tt"),
+    ("sensor: frame path (capture + extract, fallback only)", ("features.py", "extract"), "ct"),
+    ("sensor: Python around it (observe_into)", ("features.py", "observe_into"), "tt"),
+    ("running DTW (IncrementalDiscrepancy.extend)", ("dtw.py", "extend"), "ct"),
     ("mj_resetDataKeyframe + mj_forward", None, "tt"),
 ]
 
@@ -172,8 +182,7 @@ def profile(env, genome, episodes: int):
     for _ in range(episodes):
         rollout(env, genome)
     prof.disable()
-    st = pstats.Stats(prof)
-    stats = st.stats
+    stats = pstats.Stats(prof).stats
     total = _find(stats, "evaluation.py", "rollout", "ct")
     parts = []
     for label, key, kind in PARTS:
@@ -183,263 +192,327 @@ def profile(env, genome, episodes: int):
         else:
             t = _find(stats, key[0], key[1], kind)
         parts.append((label, t))
-    parts.append(("rest (obs, info, checks, numpy glue)", total - sum(t for _, t in parts)))
-    top = sorted(stats.items(), key=lambda kv: kv[1][2], reverse=True)
-    return total, parts, top
+    parts.append(("rest (step, obs, info, checks, numpy glue)", total - sum(t for _, t in parts)))
+    return total, parts
 
 
-def func_label(key) -> str:
-    file, line, func = key
-    if file == "~":
-        return func.replace("<built-in method ", "").replace("<method ", "").rstrip(">")
-    short = file.split("site-packages/")[-1].split("/work/main/")[-1]
-    return f"{short}:{line}({func})"
+# ------------------------------------------------------------- vector envs
+def play_actions(vec, actions) -> np.ndarray:
+    """Step ``vec`` through ``actions`` (steps, num_envs, J); returns the rewards."""
+    return np.array([vec.step(a)[1] for a in actions])
 
 
-# ------------------------------------------------------------- throughput
-def run_vec(vec, genomes: np.ndarray, state: dict) -> np.ndarray:
-    """Play genomes through an autoresetting vector env (NEXT_STEP); returns D per
-    genome in order. ``state`` carries, per sub-env, whether its next step is a
-    reset step, across calls."""
-    n_envs = vec.num_envs
-    n_wp, n_j = state["shape"]
-    ways = genomes.reshape(len(genomes), n_wp, n_j)  # float64, as rollout
-    d = np.full(len(genomes), np.nan)
-    queue = list(range(len(genomes)))
-    current = [None] * n_envs     # genome index an env plays, None: idle
-    waypoint = [0] * n_envs
-    needs_reset = state["needs_reset"]
-    for i in range(n_envs):
-        if not needs_reset[i] and queue:
-            current[i] = queue.pop(0)
-    done_count = 0
-    while done_count < len(genomes):
-        actions = np.zeros((n_envs, n_j))
-        for i in range(n_envs):
-            if not needs_reset[i] and current[i] is not None:
-                actions[i] = ways[current[i], waypoint[i]]
-        _, _, terminated, truncated, info = vec.step(actions)
-        for i in range(n_envs):
-            ended = bool(terminated[i] or truncated[i])
-            if needs_reset[i]:           # this was a reset step
-                assert not ended, "a reset step reported an episode end"
-                needs_reset[i] = False
-                waypoint[i] = 0
-                current[i] = queue.pop(0) if queue else None
-                continue
-            waypoint[i] += 1
-            if ended:
-                assert waypoint[i] == n_wp and not truncated[i], (waypoint[i], truncated[i])
-                if current[i] is not None:
-                    d[current[i]] = info["discrepancy"][i]
-                    done_count += 1
-                needs_reset[i] = True
-                current[i] = None
-    return d
+# ------------------------------------------------------------- growth
+def stretched(spec, factor: float):
+    """The action with its reference's duration times ``factor`` (same shape)."""
+    g = spec.generalization
+    gen = Generalization(g.points, g.times, g.duration * factor, g.names, kernel=g.kernel,
+                         n_demos=g.n_demos, extrapolation=g.extrapolation)
+    return spec.with_options(name=f"{spec.name}-x{factor:g}".replace(".", "p"), reference=gen,
+                             held_out=None)
+
+
+def growth_case(label, kwargs, rng, repeats):
+    """Median episode and bare-physics times of one configuration, its DTW time and what
+    recomputing every prefix would have cost on the same frames."""
+    env = gym.make("CGDA-v0", **kwargs).unwrapped
+    physics = BarePhysics(env)
+    genome = rng.uniform(-1.0, 1.0, GenomeSpace(env).size)
+    targets = targets_of(env, genome)
+    rollout(env, genome)
+    physics.run(targets)
+    times, ratios = [], []
+    for _ in range(repeats):
+        tp, cp, _ = clocked(physics.run, targets)
+        te, ce, _ = clocked(rollout, env, genome)
+        times.append(te)
+        ratios.append(ce / cp)
+    # the DTW work of one episode: incremental (as now) vs every prefix recomputed (as before)
+    frames = env._frames
+    observed, reference = env._observed[:frames].copy(), env.reference_samples[:frames]
+    ends = list(range(1 + env.frames_per_waypoint, frames + 1, env.frames_per_waypoint))
+    from cgda_gym.task.reward import EpisodeDiscrepancy
+    running = EpisodeDiscrepancy(env.reference_samples)
+    running.update(observed, ends[0])  # warm both paths up (kernels loaded, buffers touched)
+    discrepancy(observed[:ends[0]], reference[:ends[0]], per_feature=True)
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        running.reset()
+        for end in ends:
+            running.update(observed, end)
+    t_inc = (time.perf_counter() - t0) / repeats
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        for end in ends:
+            discrepancy(observed[:end], reference[:end], per_feature=True)
+    t_full = (time.perf_counter() - t0) / repeats
+    row = [label, f"{frames}", f"{env.n_waypoints}", f"{float(np.median(times)) * 1e3:.1f}",
+           f"{np.median(ratios):.2f}×", f"{t_inc * 1e3:.2f}", f"{t_full * 1e3:.2f}"]
+    env.close()
+    return row
+
+
+def growth_table(quick: bool, seed: int) -> None:
+    """Section 5: the cost-growth table (every row's genome from the same seed: the same
+    genome wherever the genome has the same size)."""
+    g_repeats = 5 if quick else 11
+    wax = get_action("wax")
+    cases = [(f"default (wax, {wax.generalization.duration:.1f} s, 10 waypoints, 160x120, 10 Hz, "
+               "x y z)", {})]
+    for factor in ((2.0, 4.0) if quick else (0.5, 2.0, 4.0)):
+        cases.append((f"reference {wax.generalization.duration * factor:.1f} s",
+                      {"action": stretched(wax, factor)}))
+    for n in ((40,) if quick else (5, 20, 40)):
+        cases.append((f"{n} waypoints", {"n_waypoints": n}))
+    for res in (((640, 480),) if quick else ((80, 60), (320, 240), (640, 480))):
+        cases.append((f"camera {res[0]}x{res[1]}", {"camera_resolution": res}))
+    for rate in ((50.0,) if quick else (5.0, 20.0, 50.0)):
+        cases.append((f"{rate:g} frames/s", {"sample_rate": rate}))
+    for feats in ((("x", "y", "z", "area", "hue", "saturation", "value", "angle"),) if quick else
+                  (("x",), ("x", "y", "z", "area", "hue", "saturation", "value", "angle"))):
+        cases.append((f"{len(feats)} feature{'s' if len(feats) > 1 else ''}",
+                      {"features": feats, "joints": ("shoulder_pitch", "shoulder_roll",
+                                                     "elbow_pitch")}))
+    cases.append(("4 x longer reference, 40 waypoints", {"action": stretched(wax, 4.0),
+                                                        "n_waypoints": 40}))
+    print("## 5. How an episode's cost grows\n")
+    print(f"one random genome per row (the same one where the sizes agree), {g_repeats} rounds each; × physics is thread CPU time "
+          f"against the same episode's bare physics; DTW ms: the running DTW of the episode's "
+          f"steps (as now) against recomputing each step's growing prefix (as before), on the "
+          f"same frames\n")
+    table(["configuration", "frames", "waypoints", "episode ms", "× physics",
+           "DTW ms (incremental)", "DTW ms (every prefix)"],
+          [growth_case(label, kwargs, np.random.default_rng(seed), g_repeats) for label, kwargs in cases])
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true",
-                        help="smoke test: fewer repeats, batch 16, 1000 memory episodes")
+                        help="smoke test: fewer repeats, smaller batches, 500 memory episodes")
     parser.add_argument("--repeats", type=int, default=None,
-                        help="rounds of the episode-vs-physics timing (default 21; 5 with --quick)")
+                        help="rounds of the episode-vs-physics timing (default 31; 9 with --quick)")
     parser.add_argument("--profile", type=int, default=None,
-                        help="profiled episodes per env (default 50; 10 with --quick)")
+                        help="profiled episodes (default 50; 10 with --quick)")
     parser.add_argument("--batch", type=int, default=None,
-                        help="genomes per throughput batch (default 64; 16 with --quick)")
+                        help="genomes per throughput batch (default 64; 32 with --quick)")
     parser.add_argument("--rounds", type=int, default=None,
-                        help="timed throughput rounds (default 5; 2 with --quick)")
+                        help="timed throughput rounds (default 5; 3 with --quick)")
+    parser.add_argument("--vector-steps", type=int, default=None,
+                        help="vector env steps per round (default 110; 55 with --quick)")
     parser.add_argument("--episodes", type=int, default=None,
-                        help="episodes of the memory loop (default 10000; 1000 with --quick)")
-    parser.add_argument("--every", type=int, default=None,
-                        help="RSS read every this many episodes (default 1000; 100 with --quick)")
+                        help="episodes of the memory loop (default 5000; 500 with --quick)")
+    parser.add_argument("--no-growth", action="store_true", help="skip the cost-growth table")
+    parser.add_argument("--growth-only", action="store_true", help="only the cost-growth table")
     parser.add_argument("--seed", type=int, default=0, help="of the genome Generator")
     args = parser.parse_args(argv)
     q = args.quick
-    repeats = args.repeats or (5 if q else 21)
+    repeats = args.repeats or (9 if q else 31)
     n_profile = args.profile or (10 if q else 50)
-    batch = args.batch or (16 if q else 64)
-    rounds = args.rounds or (2 if q else 5)
-    n_memory = args.episodes or (1000 if q else 10000)
-    every = args.every or (100 if q else 1000)
+    batch = args.batch or (32 if q else 64)
+    rounds = args.rounds or (3 if q else 5)
+    vector_steps = args.vector_steps or (55 if q else 110)
+    n_memory = args.episodes or (500 if q else 5000)
     rng = np.random.default_rng(args.seed)
     t_start = time.perf_counter()
     load0 = os.getloadavg()
+    goals = []
+    if args.growth_only:
+        growth_table(q, args.seed)
+        return 0
 
-    # ------------------------------------------------ 3a. RSS around one env
+    # ------------------------------------------------ 4a. RSS around one env
     rss = [("after imports (numpy, mujoco, gymnasium, cgda_gym)", rss_mib())]
-    env_f = gym.make("CGDA-v0", ground_truth=False)
-    rss.append(("after gymnasium.make('CGDA-v0', ground_truth=False)", rss_mib()))
-    uf = env_f.unwrapped
-    genome = rng.uniform(-1.0, 1.0, GenomeSpace(uf).size)
-    rollout(uf, genome)
-    rss.append(("after its first episode (DTW kernels loaded)", rss_mib()))
-    env_t = gym.make("CGDA-v0")  # ground_truth=True, the default
-    ut = env_t.unwrapped
+    env = gym.make("CGDA-v0")
+    rss.append(("after gymnasium.make('CGDA-v0')", rss_mib()))
+    u = env.unwrapped
+    genome = rng.uniform(-1.0, 1.0, GenomeSpace(u).size)
+    rollout(u, genome)
+    rss.append(("after its first episode (numba kernels loaded)", rss_mib()))
 
     # ------------------------------------------------ 1. episode vs physics
-    physics = BarePhysics(uf)
-    targets = targets_of(uf, genome)
-    _, phys_steps = physics.run(targets)
+    physics = BarePhysics(u)
+    targets = targets_of(u, genome)
+    phys_steps = physics.run(targets)
     phys_qpos = physics.data.qpos.copy()
-    env_steps, d_checked, env_qpos = checked_episode(env_f, genome)
+    env_steps, d_checked, env_qpos = checked_episode(env, genome)
     assert env_steps == phys_steps, (env_steps, phys_steps)
-    d_true_steps, d_checked_t, _ = checked_episode(env_t, genome)
-    assert d_true_steps == phys_steps, (d_true_steps, phys_steps)
     qpos_diff = float(np.abs(env_qpos - phys_qpos).max())
     assert qpos_diff < 1e-9, f"env and bare physics end in different states (max |Δqpos| {qpos_diff})"
-    frames = uf.n_waypoints * uf.frames_per_waypoint + 1  # + the reset frame
-    d_f = rollout(uf, genome)[0]
-    d_t = rollout(ut, genome)[0]
-    assert np.isclose(d_f, d_checked) and np.isclose(d_t, d_checked_t) and np.isclose(d_f, d_t)
+    frames = u.n_waypoints * u.frames_per_waypoint + 1  # + the reset frame
+    d_f = rollout(u, genome)[0]
+    assert np.isclose(d_f, d_checked)
 
-    times = {"physics": [], "env": [], "env_gt": []}
-    ratios = {"env": [], "env_gt": []}
+    wall = {"physics": [], "env": []}
+    wall_ratio, cpu_ratio = [], []
     for _ in range(repeats):
-        tp, _ = physics.run(targets)
-        te, _ = timed_rollout(uf, genome)
-        tg, _ = timed_rollout(ut, genome)
-        times["physics"].append(tp)
-        times["env"].append(te)
-        times["env_gt"].append(tg)
-        ratios["env"].append(te / tp)
-        ratios["env_gt"].append(tg / tp)
-    med = {k: float(np.median(v)) * 1e3 for k, v in times.items()}
-
+        tp, cp, _ = clocked(physics.run, targets)
+        te, ce, _ = clocked(rollout, u, genome)
+        wall["physics"].append(tp)
+        wall["env"].append(te)
+        wall_ratio.append(te / tp)
+        cpu_ratio.append(ce / cp)
+    med = {k: float(np.median(v)) * 1e3 for k, v in wall.items()}
     print("## 1. One episode vs bare physics\n")
-    print(f"CGDA-v0 wax: {uf.n_waypoints} waypoints x {uf.frames_per_waypoint} frames x "
-          f"{uf.steps_per_frame} steps of {uf.model.opt.timestep * 1e3:g} ms = {phys_steps} "
-          f"mj_step, {frames} camera frames ({uf.camera.backend} "
-          f"{uf.camera.intrinsics.width}x{uf.camera.intrinsics.height}); D = {d_f:.4f}; "
-          f"median of {repeats} rounds; env and physics end in the same qpos "
-          f"(max |Δ| {qpos_diff:.1e})\n")
-    head = "| run | episode ms | × physics | extra per frame µs | physics steps |"
-    print(head)
-    print("|" + "---|" * (head.count("|") - 1))
-    print(f"| physics | {med['physics']:.1f} | 1.00× | — | {phys_steps} |")
-    for key, label in (("env", "env, ground_truth=False"), ("env_gt", "env, ground_truth=True")):
-        r = float(np.median(ratios[key]))
-        extra = (med[key] - med["physics"]) * 1e3 / frames
-        print(f"| {label} | {med[key]:.1f} | {r:.2f}× | {extra:.0f} | {phys_steps} |")
-    r = float(np.median(ratios["env"]))
-    print(f"\ngoal, env (ground_truth=False) ≤ 1.5× physics: {r:.2f}× "
-          f"({'met' if r <= 1.5 else 'MISSED'})\n")
+    print(f"CGDA-v0 wax: {u.n_waypoints} waypoints x {u.frames_per_waypoint} frames x "
+          f"{u.steps_per_frame} steps of {u.model.opt.timestep * 1e3:g} ms = {phys_steps} mj_step, "
+          f"{frames} camera frames ({u.camera.backend} {u.camera.intrinsics.width}x"
+          f"{u.camera.intrinsics.height}, lean sensor: {u.sensor.lean}); D = {d_f:.4f}; "
+          f"{repeats} rounds; env and physics end in the same qpos (max |Δ| {qpos_diff:.1e})\n")
+    extra = (med["env"] - med["physics"]) * 1e3 / frames
+    table(["run", "episode ms (wall)", "× physics, wall", "× physics, thread CPU time",
+           "extra per frame µs"],
+          [["bare physics", f"{med['physics']:.2f}", "1.00×", "1.00×", "—"],
+           ["CGDA-v0", f"{med['env']:.2f}", ratio_text(wall_ratio), ratio_text(cpu_ratio),
+            f"{extra:.0f}"]])
+    r = float(np.median(cpu_ratio))
+    goals.append((f"episode ≤ {GOAL_EPISODE_X_PHYSICS}× bare physics (thread CPU time; wall "
+                  f"{np.median(wall_ratio):.2f}×)", f"{r:.2f}×", r <= GOAL_EPISODE_X_PHYSICS))
 
-    # profile
-    prof_f = profile(uf, genome, n_profile)
-    prof_t = profile(ut, genome, n_profile)
-    print(f"### Where the time goes (cProfile, {n_profile} episodes each; ms per episode)\n")
-    head = "| part | ground_truth=False | % | ground_truth=True | % |"
-    print(head)
-    print("|" + "---|" * (head.count("|") - 1))
-    for (label, tf), (_, tt) in zip(prof_f[1], prof_t[1]):
-        print(f"| {label} | {tf / n_profile * 1e3:.2f} | {100 * tf / prof_f[0]:.0f} % "
-              f"| {tt / n_profile * 1e3:.2f} | {100 * tt / prof_t[0]:.0f} % |")
-    print(f"| **total (rollout, profiled)** | {prof_f[0] / n_profile * 1e3:.2f} | 100 % "
-          f"| {prof_t[0] / n_profile * 1e3:.2f} | 100 % |\n")
-    print("Top functions by tottime, ground_truth=False:\n")
-    head = "| function | calls per episode | tottime ms per episode | % |"
-    print(head)
-    print("|" + "---|" * (head.count("|") - 1))
-    for key, (_cc, nc, tt, _ct, _callers) in prof_f[2][:12]:
-        print(f"| `{func_label(key)}` | {nc / n_profile:.0f} | {tt / n_profile * 1e3:.2f} "
-              f"| {100 * tt / prof_f[0]:.1f} % |")
-    print()
+    total, parts = profile(u, genome, n_profile)
+    print(f"Where the time goes (cProfile, {n_profile} episodes; ms per episode):\n")
+    table(["part", "ms", "%"], [[label, f"{t / n_profile * 1e3:.2f}", f"{100 * t / total:.0f} %"]
+                                for label, t in parts]
+          + [["**total (rollout, profiled)**", f"{total / n_profile * 1e3:.2f}", "100 %"]])
 
-    # ------------------------------------------------ 2. throughput
-    ev1 = TrajectoryEvaluator({}, workers=1)
-    ev2 = TrajectoryEvaluator({}, workers=2)
-    vec = gym.make_vec("CGDA-v0", num_envs=2, vectorization_mode="async", ground_truth=False)
-    assert vec.metadata.get("autoreset_mode", gym.vector.AutoresetMode.NEXT_STEP) \
-        == gym.vector.AutoresetMode.NEXT_STEP, vec.metadata.get("autoreset_mode")
-    vec.reset(seed=0)
-    vec_state = {"needs_reset": [False] * vec.num_envs, "shape": (uf.n_waypoints, len(uf.joints))}
+    # ------------------------------------------------ 2. batch evaluation
+    evaluators = [("TrajectoryEvaluator serial (1 worker)", TrajectoryEvaluator({}, workers=1)),
+                  ("TrajectoryEvaluator process, 2 workers",
+                   TrajectoryEvaluator({}, workers=2, backend="process"))]
+    if "thread" in evaluation.BACKENDS:
+        evaluators.append(("TrajectoryEvaluator thread, 2 workers",
+                           TrajectoryEvaluator({}, workers=2, backend="thread")))
+    vec2 = gym.make_vec("CGDA-v0", num_envs=2, vectorization_mode="async")
+
+    def bare(g):
+        for x in g:
+            physics.run(targets_of(u, x))
+        return None
 
     def loop(g):
-        return np.array([rollout(uf, x)[0] for x in g])
+        return np.array([rollout(u, x)[0] for x in g])
 
-    configs = [("loop (1 process, 1 env)", loop),
-               ("TrajectoryEvaluator workers=1", ev1.evaluate),
-               ("TrajectoryEvaluator workers=2", ev2.evaluate),
-               ("make_vec async, 2 envs", lambda g: run_vec(vec, g, vec_state))]
-    warm = rng.uniform(-1.0, 1.0, (batch, GenomeSpace(uf).size))
+    def async_vec(g):
+        # whole episodes on 2 worlds: reset, 10 steps each, D from the last info
+        vec2.reset(seed=0)
+        out = []
+        for pair in range(0, len(g), 2):
+            chunk = g[pair:pair + 2]
+            if len(chunk) < 2:
+                chunk = np.vstack([chunk, chunk])
+            vec2.reset(seed=0)
+            ways = chunk.reshape(2, u.n_waypoints, len(u.joints))
+            for t in range(u.n_waypoints):
+                _, _, _, _, info = vec2.step(ways[:, t])
+            out.extend(info["discrepancy"][:len(g[pair:pair + 2])])
+        return np.array(out)
+
+    configs = [("bare physics, 1 core (the floor)", bare), ("loop (rollout, 1 env)", loop)] + \
+        [(label, ev.evaluate) for label, ev in evaluators] + \
+        [("make_vec async, 2 worlds (whole episodes)", async_vec)]
+    warm = rng.uniform(-1.0, 1.0, (batch, GenomeSpace(u).size))
     t0 = time.perf_counter()
     for _, fn in configs:
-        fn(warm)  # starts workers, loads kernels; leaves the vec envs needing a reset step
+        fn(warm)
     warm_s = time.perf_counter() - t0
     rates = {label: [] for label, _ in configs}
-    rel = {label: [] for label, _ in configs}
     for _ in range(rounds):
-        genomes = rng.uniform(-1.0, 1.0, (batch, GenomeSpace(uf).size))
+        genomes = rng.uniform(-1.0, 1.0, (batch, GenomeSpace(u).size))
         ds = []
         for label, fn in configs:
             t0 = time.perf_counter()
             d = fn(genomes)
             rates[label].append(batch / (time.perf_counter() - t0))
-            ds.append(d)
-        for label, d in zip(rates, ds):
-            assert np.allclose(d, ds[0], rtol=1e-9, atol=1e-12), (label, d, ds[0])
-        for label in rates:
-            rel[label].append(rates[label][-1] / rates[configs[0][0]][-1])
-    ev1.close()
-    ev2.close()
-    vec.close()
-
-    print("## 2. Throughput\n")
-    print(f"batches of {batch} random genomes, median of {rounds} rounds after a warm-up batch "
-          f"(warm-up of all four: {warm_s:.1f} s); all configurations gave the same D\n")
-    head = "| configuration | episodes/s | ms/episode | × loop |"
-    print(head)
-    print("|" + "---|" * (head.count("|") - 1))
+            if d is not None:
+                ds.append((label, d))
+        for label, d in ds:
+            assert np.allclose(d, ds[0][1], rtol=1e-9, atol=1e-12), (label, d, ds[0][1])
+    for _, ev in evaluators:
+        ev.close()
+    vec2.close()
+    floor = np.array(rates[configs[0][0]])
+    print("## 2. Batch evaluation\n")
+    print(f"batches of {batch} random genomes, {rounds} rounds after a warm-up batch ({warm_s:.1f} s); "
+          f"every configuration gave the same D; × bare physics: per round, over the bare-physics "
+          f"rate of one core in the same round\n")
+    rows = []
     for label, _ in configs:
-        rate = float(np.median(rates[label]))
-        print(f"| {label} | {rate:.1f} | {1e3 / rate:.1f} | {float(np.median(rel[label])):.2f}× |")
-    best = max(float(np.median(rates[label])) for label, _ in configs)
-    print(f"\ngoal, ≥ 100 episodes/s on both cores at default settings: best {best:.1f} "
-          f"episodes/s ({'met' if best >= 100 else 'MISSED'})\n")
+        v = np.array(rates[label])
+        rows.append([label, f"{np.median(v):.0f}", f"{1e3 / np.median(v):.2f}", ratio_text(v / floor)])
+    table(["configuration", "episodes/s", "ms/episode", "× bare physics, 1 core"], rows)
+    for label, _ in evaluators[1:]:
+        v = np.array(rates[label])
+        goals.append((f"{label}: ≥ {GOAL_EPISODES_PER_S:g} episodes/s", f"{np.median(v):.0f}/s",
+                      np.median(v) >= GOAL_EPISODES_PER_S))
+        x = np.median(v / floor)
+        goals.append((f"{label}: ≥ {GOAL_X_ONE_CORE_PHYSICS}× one core's bare physics",
+                      f"{x:.2f}×", x >= GOAL_X_ONE_CORE_PHYSICS))
 
-    # ------------------------------------------------ 3. memory
-    checkpoints = [(0, rss_mib(), float("nan"))]
-    t0 = time.perf_counter()
+    # ------------------------------------------------ 3. vector envs
+    vecs = {mode: gym.make_vec("CGDA-v0", num_envs=VECTOR_ENVS, vectorization_mode=mode)
+            for mode in ("vector_entry_point", "sync", "async")}
+    actions = rng.uniform(-1.0, 1.0, (vector_steps, VECTOR_ENVS, len(u.joints))).astype(np.float32)
+    for vec in vecs.values():
+        vec.reset(seed=0)
+        play_actions(vec, actions[:11])
+    steps_per_s = {mode: [] for mode in vecs}
+    for _ in range(rounds):
+        rewards = {}
+        for mode, vec in vecs.items():
+            vec.reset(seed=1)
+            t0 = time.perf_counter()
+            rewards[mode] = play_actions(vec, actions)
+            steps_per_s[mode].append(vector_steps * VECTOR_ENVS / (time.perf_counter() - t0))
+        for mode in vecs:
+            assert np.array_equal(rewards[mode], rewards["sync"]), mode
+    threads = vecs["vector_entry_point"].unwrapped.threads
+    for vec in vecs.values():
+        vec.close()
+    native, sync, asyn = (np.array(steps_per_s[m]) for m in ("vector_entry_point", "sync", "async"))
+    print(f"## 3. Vector environments, num_envs={VECTOR_ENVS}\n")
+    print(f"{vector_steps} steps of {VECTOR_ENVS} worlds per round, {rounds} rounds; the same "
+          f"rewards in every mode; CGDAVectorEnv on {threads} threads\n")
+    table(["vectorization_mode", "steps/s", "× sync"],
+          [["vector_entry_point (CGDAVectorEnv)", f"{np.median(native):.0f}", ratio_text(native / sync)],
+           ["sync", f"{np.median(sync):.0f}", "1.00×"],
+           ["async", f"{np.median(asyn):.0f}", ratio_text(asyn / sync)]])
+    goals.append((f"vector env ≥ {GOAL_VECTOR_X_SYNC}× sync", f"{np.median(native / sync):.2f}×",
+                  np.median(native / sync) >= GOAL_VECTOR_X_SYNC))
+    goals.append(("vector env ≥ async", f"{np.median(native / asyn):.2f}× async",
+                  np.median(native / asyn) >= 1.0))
+
+    # ------------------------------------------------ 4. memory
+    every = max(1, n_memory // 5)
+    checkpoints = [(0, rss_mib())]
     done = 0
     while done < n_memory:
-        chunk = min(every, n_memory - done)
-        for g in rng.uniform(-1.0, 1.0, (chunk, GenomeSpace(uf).size)):
-            rollout(uf, g)
-        t1 = time.perf_counter()
-        done += chunk
-        checkpoints.append((done, rss_mib(), (t1 - t0) / chunk * 1e3))
-        t0 = t1
-
-    print("## 3. Memory (VmRSS)\n")
-    head = "| stage | RSS MiB | Δ MiB |"
-    print(head)
-    print("|" + "---|" * (head.count("|") - 1))
+        for g in rng.uniform(-1.0, 1.0, (every, GenomeSpace(u).size)):
+            rollout(u, g)
+        done += every
+        checkpoints.append((done, rss_mib()))
+    print("## 4. Memory (VmRSS)\n")
     prev = rss[0][1]
+    rows = []
     for label, value in rss:
-        print(f"| {label} | {value:.1f} | {value - prev:+.1f} |")
+        rows.append([label, f"{value:.1f}", f"{value - prev:+.1f}"])
         prev = value
-    print(f"\n{n_memory} episodes of one env (ground_truth=False, random genomes), "
-          f"RSS every {every}:\n")
-    head = "| episodes | RSS MiB | Δ from first MiB | ms/episode (chunk) |"
-    print(head)
-    print("|" + "---|" * (head.count("|") - 1))
-    first = checkpoints[0][1]
-    for n, value, ms in checkpoints:
-        print(f"| {n} | {value:.1f} | {value - first:+.1f} | "
-              f"{'—' if np.isnan(ms) else f'{ms:.1f}'} |")
-    growth = checkpoints[-1][1] - checkpoints[1][1]
-    print(f"\ngrowth from the first checkpoint after episodes ({checkpoints[1][0]}) to the last "
-          f"({checkpoints[-1][0]}): {growth:+.2f} MiB "
-          f"({growth * 1024 / max(1, checkpoints[-1][0] - checkpoints[1][0]):+.3f} KiB per episode); "
-          f"from before the loop: {checkpoints[-1][1] - first:+.2f} MiB; peak RSS (VmHWM) "
-          f"{rss_mib('VmHWM'):.1f} MiB")
-    env_f.close()
-    env_t.close()
-    print(f"\n(total run {time.perf_counter() - t_start:.0f} s; load average at the start "
-          f"{load0[0]:.2f}, at the end {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs: "
-          f"other processes' load skews the absolute figures, the parallel ones most)")
+    table(["stage", "RSS MiB", "Δ MiB"], rows)
+    growth_mib = checkpoints[-1][1] - checkpoints[1][1]
+    print(f"{n_memory} episodes: RSS {checkpoints[0][1]:.1f} MiB before, "
+          + ", ".join(f"{v:.1f} after {n}" for n, v in checkpoints[1:])
+          + f"; growth after the first {checkpoints[1][0]}: {growth_mib:+.2f} MiB; "
+          f"peak (VmHWM) {rss_mib('VmHWM'):.1f} MiB\n")
+    env.close()
+
+    # ------------------------------------------------ 5. growth
+    if not args.no_growth:
+        growth_table(q, args.seed)
+
+    # ------------------------------------------------ goals
+    print("## Goals (ratios within this run)\n")
+    table(["goal", "measured", ""], [[g, m, verdict(ok)] for g, m, ok in goals])
+    print(f"(total run {time.perf_counter() - t_start:.0f} s; load average at the start "
+          f"{load0[0]:.2f}, at the end {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs: other "
+          f"processes' load skews the absolute figures, the parallel ones most)")
     return 0
 
 

@@ -39,7 +39,8 @@ from .task.spec import (ActionSpec, Demonstration, StartState, action_names, act
 __version__ = "0.2.0"
 
 if "CGDA-v0" not in _registry:
-    _register(id="CGDA-v0", entry_point="cgda_gym.task.env:CGDAEnv")
+    _register(id="CGDA-v0", entry_point="cgda_gym.task.env:CGDAEnv",
+              vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv")
 
 __all__ = [
     "FeatureTrajectory", "TrajectoryError",

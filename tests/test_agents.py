@@ -6,7 +6,6 @@ and resumed."""
 import functools
 import json
 import os
-import pickle
 import signal
 import subprocess
 import sys
@@ -18,12 +17,16 @@ import pytest
 import agents
 from agents.base import BOUNDS, Optimizer, Problem
 from agents.ga import TournamentGA
-from agents.loop import load_checkpoint, optimize
+from agents.checkpoint import read_checkpoint
+from agents.loop import optimize
 from agents.operators import (CROSSOVERS, MUTATIONS, arithmetic_crossover, blx_crossover,
                               gaussian_mutation, uniform_mutation)
 
 GENOME_AGENTS = ["ga", "cmaes", "random"]
 RL_AGENTS = ["ppo", "sac"]
+#: the families' representatives that agents.names() lists, and more members of each
+FAMILY_AGENTS = ["ng:NGOpt", "optuna:TPE"]
+MORE_FAMILY_AGENTS = ["ng:TwoPointsDE", "optuna:CmaEs"]
 #: a short CGDA-v0 (4 waypoints of 3 joints), so that every agent's defaults run quickly
 CONFORMANCE_ENV = {"action": "wax", "n_waypoints": 4}
 #: enough for every agent's first ask at its defaults (RL: 100 training episodes + the played one)
@@ -42,7 +45,7 @@ def rosenbrock(x):
 
 
 def test_every_registered_agent_is_covered_here():
-    assert set(agents.names()) == set(GENOME_AGENTS + RL_AGENTS)
+    assert set(agents.names()) == set(GENOME_AGENTS + RL_AGENTS + FAMILY_AGENTS)
 
 
 def recording(fn, asked):
@@ -65,7 +68,7 @@ def episode():
         yield evaluate, problem
 
 
-@pytest.mark.parametrize("name", agents.names())
+@pytest.mark.parametrize("name", agents.names() + MORE_FAMILY_AGENTS)
 def test_conformance(name, episode, tmp_path):
     """The same Problem, budget and checks for every registered agent."""
     evaluate, problem = episode
@@ -76,7 +79,7 @@ def test_conformance(name, episode, tmp_path):
     if agent.needs_budget:
         with pytest.raises(ValueError, match="never stops by itself"):
             optimize(agent, evaluate)
-    asked, path = [], tmp_path / "ckpt.pkl"
+    asked, path = [], tmp_path / "ckpt.npz"
     run = optimize(agent, recording(evaluate, asked), max_evals=CONFORMANCE_EVALS, checkpoint=path)
     result = run.agent.result
     everything = np.concatenate(asked)
@@ -88,8 +91,10 @@ def test_conformance(name, episode, tmp_path):
     evals, values = zip(*result.history)
     assert list(values) == sorted(values, reverse=True) and list(evals) == sorted(evals)
     assert path.is_file() == agent.checkpointable                                # capability honoured
-    if agent.checkpointable:
-        assert load_checkpoint(path)[0].result.history == result.history
+    if agent.checkpointable:  # its log replays into a fresh agent made the same way
+        replayed = read_checkpoint(path).replay(agents.make(name, problem(3))).result
+        assert replayed.history == result.history and replayed.evaluations == result.evaluations
+        np.testing.assert_array_equal(replayed.genome, result.genome)
     again = optimize(agents.make(name, problem(3)), evaluate, max_evals=CONFORMANCE_EVALS).agent.result
     np.testing.assert_array_equal(again.genome, result.genome)                  # same seed, same result
     assert again.history == result.history
@@ -296,35 +301,46 @@ def test_optimize_takes_only_optimizers():
         optimize(object(), sphere, max_evals=10)
 
 
-def test_checkpoint_resume_reaches_the_uninterrupted_result(tmp_path):
-    full = optimize(TournamentGA(Problem(dimension=6, seed=5), population=8), sphere, max_evals=400).agent.result
-    path = tmp_path / "ckpt.pkl"
+@pytest.mark.parametrize("name", GENOME_AGENTS)
+def test_checkpoint_resume_reaches_the_uninterrupted_result(name, tmp_path):
+    """Interrupted, then resumed by replaying the log into a fresh agent: the
+    same run as one never interrupted (GA, CMA-ES, random are deterministic)."""
+    def fresh():
+        return agents.make(name, Problem(dimension=6, seed=5))
+
+    full = optimize(fresh(), sphere, max_evals=400)
+    path = tmp_path / "ckpt.npz"
 
     def interrupt(agent):
         if agent.result.evaluations >= 150:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        optimize(TournamentGA(Problem(dimension=6, seed=5), population=8), sphere, max_evals=400,
-                 callback=interrupt, checkpoint=path)
-    agent, _ = load_checkpoint(path)
-    assert agent.result.evaluations == 150
-    resumed = optimize(agent, sphere, max_evals=400).agent.result
-    assert resumed.history == full.history
-    np.testing.assert_array_equal(resumed.genome, full.genome)
+        optimize(fresh(), sphere, max_evals=400, callback=interrupt, checkpoint=path,
+                 settings={"seed": 5})
+    checkpoint = read_checkpoint(path)
+    assert 150 <= checkpoint.evaluations < 150 + 20 and checkpoint.settings == {"seed": 5}
+    assert checkpoint.wall_time_s > 0
+    resumed = optimize(fresh(), sphere, max_evals=400, checkpoint=path, settings={"seed": 5},
+                       resume=True)
+    assert resumed.agent.result.history == full.agent.result.history
+    assert resumed.stop == full.stop
+    np.testing.assert_array_equal(resumed.agent.result.genome, full.agent.result.genome)
+    assert read_checkpoint(path).evaluations == full.agent.result.evaluations
 
 
-def test_cgda_execute_killed_and_resumed(tmp_path):
+@pytest.mark.parametrize("workers", [1, 2])
+def test_cgda_execute_killed_and_resumed(workers, tmp_path):
     """A real run killed mid-way (SIGKILL), resumed, equals one never interrupted."""
     cmd = [sys.executable, "-m", "cgda_gym", "execute", "--action", "wax", "--agent", "ga",
-           "--seed", "1", "--max-evals", "70"]
+           "--seed", "1", "--max-evals", "70", "--batch", "2", "--workers", str(workers)]
     subprocess.run(cmd + ["--out", str(tmp_path / "whole")], check=True, capture_output=True, timeout=300)
     out = tmp_path / "killed"
     proc = subprocess.Popen(cmd + ["--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while time.time() < deadline:
-        ckpt = out / "checkpoint.pkl"
-        if ckpt.is_file() and load_checkpoint(ckpt)[0].result.evaluations >= 30:
+        ckpt = out / "checkpoint.npz"
+        if ckpt.is_file() and read_checkpoint(ckpt).evaluations >= 30:
             break
         time.sleep(0.05)
     os.kill(proc.pid, signal.SIGKILL)
@@ -334,7 +350,8 @@ def test_cgda_execute_killed_and_resumed(tmp_path):
                    capture_output=True, timeout=300)
     whole = json.loads((tmp_path / "whole" / "result.json").read_text())
     resumed = json.loads((out / "result.json").read_text())
-    for key in ("best_discrepancy", "evaluations", "best_genome", "history", "reference_discrepancy"):
+    for key in ("best_discrepancy", "evaluations", "best_genome", "history", "reference_discrepancy",
+                "stop"):
         assert resumed[key] == whole[key], key
     for key in ("action", "agent", "seed", "wall_time_s"):
         assert key in resumed
@@ -389,9 +406,17 @@ def test_a_first_guess_goes_to_agents_that_take_one():
     cma = agents.make("cmaes", Problem(dimension=4, seed=0, x0=x0))
     np.testing.assert_allclose(cma.es.mean, x0)
     np.testing.assert_allclose(agents.make("cmaes", Problem(dimension=4, bounds=(0, 2))).es.mean, 1.0)
-    for name in ("ga", "random"):  # they start uniform in the box, ignoring x0
-        with_guess = agents.make(name, Problem(dimension=4, seed=0, x0=x0)).ask()
-        np.testing.assert_array_equal(with_guess, agents.make(name, Problem(dimension=4, seed=0)).ask())
+    # the GA seeds its first population about x0 (x0 itself first) unless told init="uniform"
+    ga = agents.make("ga", Problem(dimension=4, seed=0, x0=x0)).ask()
+    np.testing.assert_array_equal(ga[0], x0)
+    assert np.abs(ga - x0).max() < 1.0 and np.abs(ga[1:] - x0).max() > 0
+    uniform = agents.make("ga", Problem(dimension=4, seed=0, x0=x0), init="uniform").ask()
+    np.testing.assert_array_equal(uniform, agents.make("ga", Problem(dimension=4, seed=0)).ask())
+    with pytest.raises(ValueError, match="init='x0' needs a problem with a first guess"):
+        agents.make("ga", Problem(dimension=4), init="x0")
+    # random search starts uniform in the box, ignoring x0
+    with_guess = agents.make("random", Problem(dimension=4, seed=0, x0=x0)).ask()
+    np.testing.assert_array_equal(with_guess, agents.make("random", Problem(dimension=4, seed=0)).ask())
 
 
 def test_resuming_an_rl_run_says_it_cannot(tmp_path):

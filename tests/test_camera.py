@@ -16,7 +16,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from cgda_gym.world.camera import DepthCamera, Intrinsics, KinectNoise  # noqa: E402
+from cgda_gym.world.camera import DepthCamera, Frame, Intrinsics, KinectNoise  # noqa: E402
 from cgda_gym.world.features import ObjectSensor, body_geoms  # noqa: E402
 from cgda_gym.resources import asset_path  # noqa: E402
 
@@ -122,7 +122,8 @@ def test_intrinsics_project_inverts_rays():
 # ----------------------------------------------------------------------------- frames
 def test_to_world_lands_on_object_surface(model, data, raycam, object_geoms):
     """Every object pixel of a full raycast capture back-projects (Frame.to_world with its
-    depth) onto the object's box surface: depth, intrinsics and camera pose agree."""
+    depth) onto the surface of the object's geom it sees: depth, intrinsics and camera pose
+    agree."""
     checked = 0
     for _ in random_poses(model, data, raycam, seed=10, n=12):
         frame = raycam.capture(data)
@@ -132,7 +133,9 @@ def test_to_world_lands_on_object_surface(model, data, raycam, object_geoms):
             continue
         rows, cols = np.nonzero(mask)
         points = frame.to_world(rows, cols, frame.depth[mask])
-        dist = box_signed_distance(model, data, object_geoms[0], points)
+        # on the surface of the geom the pixel sees (the box or one of its paint tiles)
+        seen = frame.segmentation[mask]
+        dist = np.array([box_signed_distance(model, data, g, p[None])[0] for g, p in zip(seen, points)])
         assert np.abs(dist).max() < 1e-6, f"back-projected points {np.abs(dist).max():.2e} m off"
         checked += len(rows)
     assert checked > 500
@@ -200,7 +203,8 @@ def test_roi_when_object_out_of_view(model, data, raycam, object_geoms):
 def test_backends_agree(model, data, raycam, glcam, object_geoms):
     """The opengl backend (MuJoCo's renderer) and the raycast backend see the same object:
     pixel masks (IoU >= 0.95), depths (median difference < 5 mm) and ObjectSensor features
-    (centroid within 5 mm, angle within 3 deg, area within 10%), under occlusion too."""
+    (the lean raycast sensor's against OpenGL frames': centroid within 5 mm, angle within 3
+    deg, area within 10%), under occlusion too."""
     ray_sensor = ObjectSensor(raycam)
     gl_sensor = ObjectSensor(glcam)
     ious, centroid, angle, area = [], [], [], []
@@ -219,7 +223,7 @@ def test_backends_agree(model, data, raycam, glcam, object_geoms):
         assert np.median(np.abs(ray.depth[common] - gl.depth[common])) < 0.005
         ray_sensor.reset()
         gl_sensor.reset()
-        (vr, seen_r), (vg, seen_g) = ray_sensor.extract(ray), gl_sensor.extract(gl)
+        (vr, seen_r), (vg, seen_g) = ray_sensor.observe(data), gl_sensor.extract(gl)  # lean raycast
         assert seen_r and seen_g
         centroid.append(np.linalg.norm(vr[:3] - vg[:3]))
         angle.append(abs((vr[7] - vg[7] + 90.0) % 180.0 - 90.0))
@@ -366,3 +370,110 @@ def test_noise_without_quantization(model, data):
     with np.errstate(divide="ignore", invalid="ignore"):
         frame = DepthCamera(model, noise=off, rng=np.random.default_rng(0)).capture(data)
     np.testing.assert_array_equal(frame.depth, exact.depth)
+
+
+# ----------------------------------------------------------------------------- lean sensor
+def mj_ray_frame(model, data, cam, geoms):
+    """The object's window cast pixel by pixel with mj_ray, which tests every geom (no
+    culling), the rays' directions written out as the camera computes them."""
+    r0, r1, c0, c1 = cam.window(data, geoms)
+    pos, mat = cam.pose(data)
+    R, intr = mat.ravel(), cam.intrinsics
+    depth = np.zeros((r1 - r0, c1 - c0))
+    seg = np.full(depth.shape, -1, dtype=np.int32)
+    gid = np.zeros(1, dtype=np.int32)
+    for r in range(r0, r1):
+        for c in range(c0, c1):
+            rx, ry = (c + 0.5 - intr.cx) / intr.fx, -(r + 0.5 - intr.cy) / intr.fy
+            vec = np.array([R[0] * rx + R[1] * ry - R[2], R[3] * rx + R[4] * ry - R[5],
+                            R[6] * rx + R[7] * ry - R[8]])
+            dist = mujoco.mj_ray(model, data, pos, vec, cam._groups, 1, -1, gid)
+            if gid[0] >= 0:
+                depth[r - r0, c - c0], seg[r - r0, c - c0] = dist, gid[0]
+    return Frame(depth, seg, (r0, c0), intr, pos, mat)
+
+
+@pytest.mark.parametrize("width, height, n", [(160, 120, 24), (320, 240, 6)])
+def test_lean_sensor_is_casting_every_pixel(model, data, width, height, n):
+    """The lean sensor (ObjectSensor.observe: one compiled call that casts only against the
+    geoms that can be hit in the object's window) gives bit for bit the features of the
+    window cast pixel by pixel with mj_ray, occluded and border-cut poses included; and those
+    of the mj_multiRay frame wherever that frame has the same object pixels."""
+    cam = DepthCamera(model, width=width, height=height)
+    sensor = ObjectSensor(cam)
+    assert cam.lean and sensor.lean
+    occluded = cut = culled = 0
+    for kind in random_poses(model, data, cam, seed=21, n=n):
+        sensor.reset()
+        lean, seen = sensor.observe(data)
+        sensor.reset()
+        exact = mj_ray_frame(model, data, cam, sensor.geoms)
+        truth, truly_seen = sensor.extract(exact)
+        assert seen == truly_seen, kind
+        np.testing.assert_array_equal(lean, truth, err_msg=kind)
+        multi = cam.capture(data, sensor.geoms)
+        mask = np.isin(exact.full()[1], sensor.geoms)
+        if np.array_equal(np.isin(multi.full()[1], sensor.geoms), mask):
+            sensor.reset()
+            np.testing.assert_array_equal(sensor.extract(multi)[0], lean, err_msg=kind)
+        else:
+            culled += 1
+        occluded += object_pixels_without_robot(model, data, cam, sensor.geoms) > mask.sum()
+        cut += touches_border(mask)
+    print(f"lean sensor at {width}x{height}: {n} poses, {occluded} occluded, {cut} cut by the "
+          f"border, {culled} where mj_multiRay missed a pixel mj_ray hits")
+    assert sensor.fallback_frames == 0
+    if n > 20:
+        assert occluded >= 3 and cut >= 3
+
+
+def test_lean_sensor_sees_paint_and_the_arm_moving(model):
+    """The lean sensor reads the model's colours and the data's poses each frame: after
+    painting tiles and moving the arm it still equals the frame path."""
+    model = load_model()  # colours change: a model of its own
+    data = mujoco.MjData(model)
+    to_home(model, data)
+    cam = DepthCamera(model)
+    sensor = ObjectSensor(cam)
+    tiles = [g for g in sensor.geoms if model.geom(g).name.startswith("paint")]
+    model.geom_rgba[tiles[::2]] = [0.1, 0.2, 0.9, 1.0]
+    for shoulder in (0.2, 0.3, 0.4):
+        data.qpos[model.jnt_qposadr[model.joint("shoulder_pitch").id]] = shoulder
+        mujoco.mj_forward(model, data)
+        state = sensor._state.copy()
+        lean, _ = sensor.observe(data)
+        sensor._state[:] = state
+        frame_path, _ = sensor.extract(mj_ray_frame(model, data, cam, sensor.geoms))
+        np.testing.assert_array_equal(lean, frame_path)
+    assert 124 + 20 < lean[4] < 232  # the hue moved towards the paint's
+
+
+def test_lean_sensor_falls_back_for_a_mesh_in_view():
+    """A mesh geom (not cast by the compiled sensor) between the camera and the object makes
+    the frame fall back to mj_multiRay, with the same values as the frame path; the same mesh
+    out of the object's window costs nothing."""
+    spec = mujoco.MjSpec.from_file(str(asset_path("scene.xml")))
+    mesh = spec.add_mesh()
+    mesh.name = "wedge"
+    mesh.uservert = [0, 0, 0, 0.05, 0, 0, 0, 0.05, 0, 0, 0, 0.05]
+    shard = spec.worldbody.add_geom()
+    shard.name, shard.type, shard.meshname = "shard", mujoco.mjtGeom.mjGEOM_MESH, "wedge"
+    shard.contype = shard.conaffinity = 0
+    for place, falls_back in (([1.0, -0.23, 1.22], True), ([1.0, 0.6, 0.3], False)):
+        shard.pos = place
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        to_home(model, data)
+        cam = DepthCamera(model)
+        sensor = ObjectSensor(cam)
+        lean, seen = sensor.observe(data)
+        assert sensor.fallback_frames == int(falls_back)
+        sensor.reset()
+        np.testing.assert_array_equal(lean, sensor.extract(cam.capture(data, sensor.geoms))[0])
+        assert seen
+
+
+def test_only_the_raycast_camera_without_noise_is_lean(model, glcam):
+    assert DepthCamera(model).lean
+    assert not DepthCamera(model, noise=KinectNoise(), rng=np.random.default_rng(0)).lean
+    assert not glcam.lean

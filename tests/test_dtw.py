@@ -136,3 +136,80 @@ def test_batch_checks_feature_names_too():
     b = FeatureTrajectory([0, 1, 2], np.ones((3, 2)), ["y", "x"])
     with pytest.raises(ValueError, match=r"feature names differ: queries\[0\]"):
         discrepancy_batch([a], b)
+
+
+# ----------------------------------------------------------------------------- incremental
+@pytest.mark.parametrize("prefix", [True, False])
+def test_incremental_equals_recomputing_every_prefix_bit_for_bit(prefix):
+    """IncrementalDiscrepancy.extend, chunk after chunk of random sizes, gives exactly the
+    D and per-feature costs of discrepancy() on the query so far against the reference's
+    same-length prefix (prefix=True, what CGDA-v0 scores) or the whole reference; the
+    plain full-matrix DTW agrees."""
+    from cgda_gym.core.dtw import IncrementalDiscrepancy
+
+    rng = np.random.default_rng(7 + prefix)
+    for trial in range(25):
+        m = int(rng.integers(1, 70))
+        dims = int(rng.integers(1, 5))
+        y = rng.normal(size=(m, dims))
+        n_max = m if prefix else int(rng.integers(1, 90))
+        x = rng.normal(size=(n_max, dims)) * rng.uniform(0.5, 3.0)
+        inc = IncrementalDiscrepancy(y, n_max, prefix=prefix)
+        n = 0
+        while n < n_max:
+            k = int(min(n_max - n, rng.integers(1, 9)))
+            d, per_feature = inc.extend(x[n:n + k])
+            n += k
+            part = y[:n] if prefix else y
+            d_full, per_full = discrepancy(x[:n], part, per_feature=True)
+            assert d == d_full, (trial, n)
+            np.testing.assert_array_equal(per_feature, per_full)
+            if trial < 4:
+                assert d == pytest.approx(reference_discrepancy(x[:n], part), rel=1e-12)
+        assert inc.n == n_max
+        inc.reset()
+        d, _ = inc.extend(x[:1])
+        assert d == discrepancy(x[:1], y[:1] if prefix else y)
+
+
+def test_episode_discrepancy_is_discrepancy_so_far():
+    """CGDA-v0's running D (cgda_gym.task.reward.EpisodeDiscrepancy), updated after each
+    step of 6 frames, is bit for bit discrepancy_so_far of the frames observed so far."""
+    from cgda_gym.task.reward import EpisodeDiscrepancy, discrepancy_so_far
+
+    rng = np.random.default_rng(3)
+    reference = rng.normal(size=(61, 3))
+    observed = np.zeros_like(reference)
+    running = EpisodeDiscrepancy(reference)
+    for episode in range(2):
+        running.reset()
+        observed[:] = 0.0
+        for frames in range(1, 62, 6):
+            observed[frames - (6 if frames > 1 else 1):frames] = rng.normal(size=(6 if frames > 1 else 1, 3))
+            d, per_feature = running.update(observed, frames)
+            d_full, per_full = discrepancy_so_far(observed, reference, frames)
+            assert d == d_full
+            np.testing.assert_array_equal(per_feature, per_full)
+        assert running.frames == 61
+    with pytest.raises(ValueError, match="reset"):
+        running.update(observed, 10)
+
+
+def test_incremental_errors_are_clear():
+    from cgda_gym.core.dtw import IncrementalDiscrepancy
+
+    y = np.zeros((5, 2))
+    with pytest.raises(ValueError, match="n_max .* longer than the reference"):
+        IncrementalDiscrepancy(y, 6)
+    with pytest.raises(ValueError, match="reference holds a non-finite"):
+        IncrementalDiscrepancy(np.array([[0.0], [np.nan]]))
+    inc = IncrementalDiscrepancy(y)
+    with pytest.raises(ValueError, match="frames have 3 features, the reference 2"):
+        inc.extend(np.zeros((1, 3)))
+    with pytest.raises(ValueError, match="frames holds a non-finite value"):
+        inc.extend(np.array([[0.0, np.inf]]))
+    inc.extend(np.ones((4, 2)))
+    with pytest.raises(ValueError, match="exceeds n_max=5"):
+        inc.extend(np.ones((2, 2)))
+    d, _ = inc.extend(np.ones((1, 2)))  # the refused calls left the state alone
+    assert d == discrepancy(np.ones((5, 2)), y)

@@ -1,7 +1,7 @@
 """Tests of the object features (cgda_gym/world/features.py): the region_features kernel on synthetic
 regions, ObjectSensor (pixels of the simulated Kinect) against its ground truth
 (ObjectSensor.true_features, from the simulator's state), visibility, angle unwrapping, feature
-selection and the colour of the painted canvas.
+selection and the colour of the painted object.
 
 Poses are set kinematically (no physics), as in test_camera.py: the arm at random joint values
 in a safe box around `home` with the object where its `grasp` weld holds it, the object alone at
@@ -121,21 +121,30 @@ def test_region_centroid_colour_and_area():
 
 
 def test_body_geoms(model):
-    """body_geoms: the object's one box, the canvas board with its 48 tiles; unknown bodies
-    raise ValueError."""
-    np.testing.assert_array_equal(body_geoms(model, "object"), [model.geom("object_geom").id])
-    canvas = body_geoms(model, "canvas")
-    assert len(canvas) == 49 and model.geom("canvas_board").id in canvas
+    """body_geoms: the object's box with its 36 paint tiles; unknown bodies raise ValueError."""
+    geoms = body_geoms(model, "object")
+    assert len(geoms) == 37 and model.geom("object_geom").id in geoms
+    assert all(model.geom(g).name.startswith(("object_geom", "paint")) for g in geoms)
     with pytest.raises(ValueError, match="no body named 'bucket'"):
         body_geoms(model, "bucket")
 
 
 # ----------------------------------------------------------------------------- ground truth
-def test_true_features_of_a_face_on_box(model, data, camera):
-    """true_features of the object face-on on the optical axis, 1 m away: centroid at the
-    face's centre, area the face's projection fx fy A / d^2, angle the spin, the object's
-    colour; the sensor agrees to within its pixels."""
+def test_true_features_of_a_face_on_box():
+    """true_features of the bare box (the scene without its paint tiles) face-on on the
+    optical axis, 1 m away: centroid at the face's centre, area the face's projection
+    fx fy A / d^2, angle the spin, the object's colour; the sensor agrees to within its
+    pixels."""
+    spec = mujoco.MjSpec.from_file(str(asset_path("scene.xml")))
+    for geom in list(spec.geoms):
+        if geom.name.startswith("paint"):
+            spec.delete(geom)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    to_home(model, data)
+    camera = DepthCamera(model)
     sensor = ObjectSensor(camera)
+    assert len(sensor.geoms) == 1
     intr = camera.intrinsics
     face = face_on(model, data, camera, 1.0, 25.0)
     truth, visible = sensor.true_features(data)
@@ -167,7 +176,7 @@ def sensor_errors(model, data, camera, seed, n):
         mask = np.isin(frame.segmentation, sensor.geoms)
         if mask.sum() < min_pixels:
             continue
-        seen, visible = sensor.extract(frame)
+        seen, visible = sensor.observe(data)  # the lean sensor CGDA-v0 uses (see test_camera.py)
         truth, truly_visible = sensor.true_features(data)
         assert visible and truly_visible
         rows.append((np.linalg.norm(seen[:3] - truth[:3]),
@@ -295,38 +304,40 @@ def test_feature_selection(model, data, camera):
 
 # ----------------------------------------------------------------------------- painting
 def test_painting_shifts_hue_towards_blue():
-    """Tracking the canvas, painting its tiles blue one row at a time raises the hue from the
-    canvas green (124 deg) towards the paint blue (229 deg). The sensor's colour is the mean of
-    its pixels' geom colours (checked independently) and stays near the ground truth."""
+    """Spraying the object's top more and more raises its hue from the object's
+    green (124 deg) towards the paint blue (232 deg). The sensor's colour is the
+    mean of its pixels' geom colours (checked independently) and stays near the
+    ground truth."""
     model = load_model()  # painting changes the model's colours: a model of its own
     data = mujoco.MjData(model)
     to_home(model, data)
     camera = DepthCamera(model)
-    sensor = ObjectSensor(camera, body="canvas")
+    sensor = ObjectSensor(camera, body="object")
     painter = Painter(model)
     hue_green = 360 * colorsys.rgb_to_hsv(0.05, 0.8, 0.1)[0]
     hue_blue = 360 * colorsys.rgb_to_hsv(*PAINT_RGBA[:3])[0]
+    obj = model.body("object").id
+    normal = data.xmat[obj].reshape(3, 3)[:, 2]
+    nozzle = data.xpos[obj] + 0.15 * normal - 0.05 * data.xmat[obj].reshape(3, 3)[:, 1]
+    aim = data.xpos[obj] - nozzle
 
     hues = []
-    for row in range(9):  # nothing painted, then one more row of 6 tiles each time
-        if row:
-            for tile in painter.tiles[6 * (row - 1):6 * row]:
-                top = data.geom_xpos[tile] + [0, 0, model.geom_size[tile, 2] + 0.001]
-                assert painter.touch(data, top) == 1
+    for step in range(8):  # nothing painted, then more spray each time
+        if step:
+            assert painter.spray(data, nozzle, aim / np.linalg.norm(aim), dt=0.5 * step) > 0
         frame = camera.capture(data, sensor.geoms)
         values, visible = sensor.extract(frame)
         assert visible
         seg = frame.segmentation[np.isin(frame.segmentation, sensor.geoms) & (frame.depth > 0)]
-        mean_rgb = model.geom_rgba[seg, :3].astype(float).mean(axis=0)
-        assert values[I_HUE] == pytest.approx(360 * colorsys.rgb_to_hsv(*mean_rgb)[0], abs=1e-6)
+        rgb = model.geom_rgba[seg, :3].astype(float)
+        rgb[seg == model.geom("object_geom").id] = model.mat_rgba[model.geom_matid[model.geom("object_geom").id], :3]
+        assert values[I_HUE] == pytest.approx(360 * colorsys.rgb_to_hsv(*rgb.mean(axis=0))[0], abs=1e-6)
         truth, _ = sensor.true_features(data)
         assert values[I_HUE] == pytest.approx(truth[I_HUE], abs=6.0)
         hues.append(values[I_HUE])
-    assert painter.fraction == 1.0
     assert hues[0] == pytest.approx(hue_green, abs=0.5)
-    assert np.all(np.diff(hues) > 2.0), np.round(hues, 1)
-    assert hue_blue - 10 < hues[-1] <= hue_blue
-
+    assert np.all(np.diff(hues) > 1.0), np.round(hues, 1)
+    assert hues[-1] > hue_green + 40 and hues[-1] < hue_blue
 
 def test_colour_follows_the_renderers_rgba_over_material_rule():
     """A geom with a material shows its own rgba once that is not the default."""
@@ -338,6 +349,9 @@ def test_colour_follows_the_renderers_rgba_over_material_rule():
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     mujoco.mj_forward(model, data)
+    # the object's bare bottom face (no paint tiles) towards the camera, 1 m away
+    pos, mat = DepthCamera(model).pose(data)
+    place_object(model, data, pos - mat[:, 2] * (1.0 + OBJECT_HALF_SIZE[2]), mat @ np.diag([1.0, -1.0, -1.0]))
     hue = ObjectSensor(DepthCamera(model), features=["hue"]).observe(data)[0][0]
     assert abs(hue - 124) < 1  # the object's green material
     model.geom_rgba[model.geom("object_geom").id] = [0.9, 0.1, 0.1, 1.0]

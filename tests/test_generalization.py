@@ -137,10 +137,31 @@ def test_errors():
         generalize(demos, n_intervals=1)
     with pytest.raises(ValueError, match="interval must be a positive"):
         generalize(demos, interval=0)
-    with pytest.raises(ValueError, match=r"interval \d+ of 500 holds no sample"):
+    with pytest.raises(ValueError, match=r"interval \d+ of 150 holds no sample"):
+        generalize(demos, n_intervals=150)   # fewer than the 207 samples, but unevenly spread
+    with pytest.raises(ValueError, match=r"500 intervals for 207 samples in all"):
         generalize(demos, n_intervals=500)
+    with pytest.raises(ValueError, match=r"e\+300 intervals for 207 samples in all"):
+        generalize(demos, interval=1e-300)
     other = FeatureTrajectory([0, 1, 2], np.zeros((3, 2)), ["a", "b"], source="odd.csv")
     with pytest.raises(ValueError, match=r"demos\[1\] \(odd.csv\) has features \('a', 'b'\)"):
         generalize([demos[0], other])
     with pytest.raises(ValueError, match="unknown kernel"):
         generalize(demos, kernel="gaussian")
+
+
+def test_generalize_records_the_demonstrations_spread_as_a_yardstick(tmp_path):
+    from cgda_gym import discrepancy
+    rng = np.random.default_rng(5)
+    demos = [FeatureTrajectory(np.linspace(0, 3 + k, 40), rng.normal(size=(40, 3)).cumsum(axis=0),
+                               ["x", "y", "z"]) for k in range(4)]
+    gen = generalize(demos)
+    assert gen.demo_discrepancies.shape == (4, 3)
+    for demo, row in zip(demos, gen.demo_discrepancies):
+        np.testing.assert_allclose(row, discrepancy(demo, gen, per_feature=True)[1], rtol=1e-12)
+    assert gen.yardstick() == pytest.approx(np.median([discrepancy(d, gen) for d in demos]))
+    sub = gen.select(["z", "x"])
+    assert sub.yardstick() == pytest.approx(np.median(gen.demo_discrepancies[:, [2, 0]].sum(axis=1)))
+    back = Generalization.load(gen.save(tmp_path / "g.npz"))
+    np.testing.assert_array_equal(back.demo_discrepancies, gen.demo_discrepancies)
+    assert Generalization(gen.points, gen.times, gen.duration, gen.names).yardstick() is None

@@ -58,11 +58,15 @@ def test_writers_stamp_format_version(tmp_path):
 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in REFERENCES.glob("*.npz")))
-def test_shipped_legacy_files_load_bit_for_bit(name):
-    path = REFERENCES / name
-    with np.load(path, allow_pickle=False) as f:
+@pytest.mark.parametrize("legacy", [False, True])
+def test_shipped_files_load_bit_for_bit_also_as_legacy_version_0(name, legacy, tmp_path):
+    with np.load(REFERENCES / name, allow_pickle=False) as f:
         raw = {k: f[k] for k in f.files}
-    assert "format_version" not in raw  # version 0
+    assert int(raw.pop("format_version")) == 1
+    path = REFERENCES / name
+    if legacy:  # the same content as cgda-gym 0.1 wrote it: no format_version
+        path = tmp_path / name
+        np.savez(path, **raw)
     if "points" in raw:
         g = io.load_generalization(path)
         assert g.points.tobytes() == raw["points"].tobytes()

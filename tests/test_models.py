@@ -38,7 +38,7 @@ STEP_SIZE = 0.3  # rad, joint step of the response-time test
 STEP_SETTLE_SECONDS = 0.3  # a joint should be within JOINT_TOLERANCE of a step target by then
 
 # Random joint targets are drawn from this sub-range of the control ranges, a box around `home`
-# (0.22, 0.19, 0.11, 1.7, 0, -0.7) in which the arm, its marker and the held object touch neither
+# (0.22, 0.19, 0.11, 1.7, 0, -0.7) in which the arm, its nozzle and the held object touch neither
 # the table nor the trunk (checked on 20,000 random configurations with the object at its grasp
 # pose, 0.02 rad beyond every face of the box included). Outside it some targets push the hand
 # into the table or the forearm into the trunk, where a position-controlled joint cannot reach
@@ -144,10 +144,11 @@ def test_named_elements_exist(model):
         assert model.camera(name).id >= 0
     for name in ("hand", "object", "table", "torso"):
         assert model.body(name).id >= 0
-    for name in ("table_top", "object_geom", "marker", "floor"):
+    for name in ("table_top", "object_geom", "nozzle", "floor"):
         assert model.geom(name).id >= 0
     assert model.site("grip").bodyid[0] == model.body("hand").id
-    assert model.geom("marker").bodyid[0] == model.body("hand").id
+    assert model.geom("nozzle").bodyid[0] == model.body("hand").id
+    assert model.site("nozzle").bodyid[0] == model.body("hand").id
 
 
 def test_grasp_is_an_active_weld_of_object_to_hand(model):

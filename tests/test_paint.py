@@ -1,64 +1,119 @@
+"""Spray painting: where the spray lands, how it fades, what hides a tile,
+what the camera then sees, and PAINT executed on the held-still object."""
+
+import colorsys
+
 import mujoco
 import numpy as np
 import pytest
 
-from cgda_gym.world.scene import load_model as load_scene
-from cgda_gym.world.paint import PAINT_RGBA, Painter
+from cgda_gym.world.camera import DepthCamera
+from cgda_gym.world.features import ObjectSensor
+from cgda_gym.world.paint import PAINT_RGBA, Painter, SprayNozzle
+from cgda_gym.world.scene import Scene
 
 
 @pytest.fixture
 def world():
-    model = load_scene()
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
-    mujoco.mj_forward(model, data)
-    return model, data, Painter(model)
+    scene = Scene()
+    scene.reset()
+    return scene, Painter(scene.model)
 
 
-def tile_top(model, data, painter, k):
-    g = painter.tiles[k]
-    return data.geom_xpos[g] + np.array([0, 0, model.geom_size[g, 2]])
+def top(scene):
+    """(centre of the object's top face, its outward normal)."""
+    d, obj = scene.data, scene.model.body("object").id
+    rot = d.xmat[obj].reshape(3, 3)
+    return d.xpos[obj] + 0.0205 * rot[:, 2], rot[:, 2]
 
 
-def test_canvas_has_a_grid_of_tiles(world):
-    model, data, painter = world
-    assert len(painter.tiles) == 48
-    centres = data.geom_xpos[painter.tiles]
-    assert np.allclose(centres[:, 2], centres[0, 2])
-    assert len(np.unique(np.round(centres[:, 0], 6))) == 8
-    assert len(np.unique(np.round(centres[:, 1], 6))) == 6
-    assert painter.fraction == 0.0
+def test_the_object_carries_tiles_on_the_faces_the_camera_sees(world):
+    scene, painter = world
+    assert len(painter.tiles) == 36 and painter.fraction == 0.0
+    names = [scene.model.geom(g).name for g in painter.tiles]
+    assert sum(n.startswith("paint_top") for n in names) == 24
+    assert sum(n.startswith("paint_side") for n in names) == 12
+    assert (scene.model.geom_contype[painter.tiles] == 0).all()
 
 
-def test_touching_paints_only_the_tiles_under_the_tip(world):
-    model, data, painter = world
-    tip = tile_top(model, data, painter, 10) + [0, 0, 0.002]
-    assert painter.touch(data, tip) == 1
-    assert painter.painted[10] and painter.painted.sum() == 1
-    np.testing.assert_allclose(model.geom_rgba[painter.tiles[10]], PAINT_RGBA, atol=1e-6)
-    assert painter.touch(data, tip) == 0  # already painted
-    # halfway between two tiles of a row (2 cm apart), a 1.2 cm brush paints both
-    a, b = tile_top(model, data, painter, 20), tile_top(model, data, painter, 21)
-    assert painter.touch(data, (a + b) / 2 + [0, 0, 0.001]) == 2
+def test_a_spot_under_the_nozzle_fading_with_angle_and_distance(world):
+    scene, painter = world
+    centre, normal = top(scene)
+    painter.spray(scene.data, centre + 0.1 * normal, -normal, dt=1.0)
+    near = painter.deposit.copy()
+    hit = near > 0
+    assert 0 < hit.sum() < len(near)  # a spot, not the whole object
+    assert near.argmax() in np.argsort(np.linalg.norm(scene.data.geom_xpos[painter.tiles] - centre, axis=1))[:4]
+    far = Painter(scene.model)
+    far.spray(scene.data, centre + 0.3 * normal, -normal, dt=1.0)
+    assert 0 < far.deposit.max() < near.max() / 4        # about 1/r^2 further away
+    assert (far.deposit > 0).sum() >= hit.sum()           # and a wider spot
+    away = Painter(scene.model)
+    assert away.spray(scene.data, centre + 0.1 * normal, normal, dt=1.0) == 0.0  # pointing away
 
 
-def test_no_paint_from_above_the_contact_height(world):
-    model, data, painter = world
-    tip = tile_top(model, data, painter, 5) + [0, 0, 0.02]
-    assert painter.touch(data, tip) == 0 and painter.fraction == 0.0
-
-
-def test_reset_cleans_every_tile(world):
-    model, data, painter = world
-    clean = model.geom_rgba[painter.tiles].copy()
-    for k in range(0, 48, 3):
-        painter.touch(data, tile_top(model, data, painter, k))
-    assert painter.fraction == pytest.approx(16 / 48)
+def test_colour_blends_towards_the_paint_and_reset_cleans(world):
+    scene, painter = world
+    centre, normal = top(scene)
+    clean = scene.model.geom_rgba[painter.tiles].copy()
+    for _ in range(200):
+        painter.spray(scene.data, centre + 0.08 * normal, -normal, dt=0.1)
+    k = painter.deposit.argmax()
+    np.testing.assert_allclose(scene.model.geom_rgba[painter.tiles[k]], PAINT_RGBA, atol=0.02)
+    assert painter.coverage.max() > 0.98 and (painter.coverage <= 1.0).all()
     painter.reset()
+    np.testing.assert_array_equal(scene.model.geom_rgba[painter.tiles], clean)
     assert painter.fraction == 0.0
-    np.testing.assert_array_equal(model.geom_rgba[painter.tiles], clean)
 
 
-def test_unknown_canvas():
-    with pytest.raises(ValueError, match="no canvas body named 'easel'"):
-        Painter(load_scene(), canvas="easel")
+def test_a_hidden_tile_gets_no_paint(world):
+    """From below the object, the top face is behind the object's own box."""
+    scene, painter = world
+    centre, normal = top(scene)
+    below = centre - 0.15 * normal
+    painter.spray(scene.data, below, normal, dt=1.0, exclude_body=scene.model.body("hand").id)
+    names = [scene.model.geom(g).name for g in painter.tiles]
+    assert all(painter.deposit[i] == 0 for i, n in enumerate(names) if n.startswith("paint_top"))
+
+
+def test_the_camera_sees_the_hue_move_towards_blue(world):
+    scene, painter = world
+    camera = DepthCamera(scene.model, "kinect", 160, 120)
+    sensor = ObjectSensor(camera, "object", ["hue", "saturation", "value"])
+    before, _ = sensor.observe(scene.data)
+    centre, normal = top(scene)
+    for _ in range(50):
+        painter.spray(scene.data, centre + 0.1 * normal, -normal, dt=0.2)
+    after, _ = sensor.observe(scene.data)
+    hue_blue = 360 * colorsys.rgb_to_hsv(*PAINT_RGBA[:3])[0]
+    assert 120 < before[0] < 130 and before[0] + 20 < after[0] < hue_blue
+
+
+def test_bad_nozzles_and_bodies_are_refused(world):
+    scene, _ = world
+    with pytest.raises(ValueError, match="cone must be a positive number"):
+        SprayNozzle(cone=0)
+    with pytest.raises(ValueError, match="no paint tiles"):
+        Painter(scene.model, body="table")
+    with pytest.raises(ValueError, match="no body named"):
+        Painter(scene.model, body="easel")
+
+
+def test_paint_episode_keeps_the_object_still_and_paints_it():
+    """PAINT in CGDA-v0: the object is held still; lifting the hand over it
+    (the nozzle on the back of the hand points down) paints it."""
+    from cgda_gym.task.env import CGDAEnv
+    from cgda_gym.task.evaluation import GenomeSpace, rollout
+    env = CGDAEnv(action="paint", features=("x", "y", "z", "hue"))
+    home = GenomeSpace(env).home.reshape(env.n_waypoints, -1)
+    lift = np.clip(home + [0.15, 0.0, 0.2], -1, 1)  # shoulder pitch and elbow: the hand over the object
+    lift[0] = home[0]
+    env.reset(seed=0)
+    start = env.data.xpos[env.model.body("object").id].copy()
+    _, info = rollout(env, lift.ravel())
+    values = info["trajectory"].values
+    assert np.linalg.norm(env.data.xpos[env.model.body("object").id] - start) < 0.002  # held still
+    assert np.ptp(values[:, :3], axis=0).max() < 0.02  # what the camera sees of it: the hand hides some
+    assert values[-1, 3] > values[0, 3] + 20 and env.painter.fraction > 0.2
+    rollout(env, home.ravel())                                  # holding home paints nothing
+    assert env.painter.fraction == 0.0

@@ -88,7 +88,9 @@ def test_a_users_action_through_gymnasium_execute_and_recognition(tilt, tmp_path
     result = execute(action="tilt", agent="random", max_evals=40, out=tmp_path / "run", progress=False,
                      workers=2)  # worker processes receive the spec itself, not its name
     assert result["action"] == "tilt" and result["evaluations"] == 40
-    assert result["reference_discrepancy"] is None  # no yardstick given
+    # no held-out repetition: the yardstick is the demonstrations' spread
+    assert result["reference_discrepancy"] == pytest.approx(spec.generalization.select(
+        list(spec.features)).yardstick())
 
     query = get_action("rotate").human.select(list(spec.features))
     label, scores = cgda_gym.recognize(query, cgda_gym.action_references(["wax", "tilt"],
@@ -123,11 +125,15 @@ def test_a_spec_file_runs_in_a_fresh_process(tilt, tmp_path):
     assert "tilt-held-out" in proc.stdout and ": tilt" in proc.stdout
 
 
-def test_a_bare_generalization_is_an_anonymous_spec(tmp_path):
-    path = get_action("move").generalization.select(["x", "y", "z", "angle"]).save(tmp_path / "mine.npz")
-    spec = get_action(str(path))
+def test_a_bare_generalization_is_an_anonymous_spec_with_its_own_yardstick(tmp_path):
+    gen = get_action("move").generalization.select(["x", "y", "z", "angle"])
+    spec = get_action(str(gen.save(tmp_path / "mine.npz")))
     assert spec.name == "mine" and spec.features == ("x", "y", "z", "angle")
+    assert spec.joints == ("shoulder_pitch", "shoulder_roll", "elbow_pitch", "wrist_yaw")  # angle: + wrist
     assert spec.human is None
+    # no held-out repetition: the spread of the demonstrations it was generalized from
+    tau = np.linspace(0, 1, 61)
+    assert spec.human_discrepancy(tau) == pytest.approx(gen.yardstick()) and gen.yardstick() > 0
 
 
 @pytest.mark.parametrize("text, message", [

@@ -7,6 +7,11 @@
     cgda demo-recognition --seeds 0 1 2   the paper's Tables II and III
     cgda execute --action wax --agent ga --seed 0 [--max-evals N] [--workers K] [--out DIR]
     cgda execute --resume DIR
+    cgda bench --preset smoke | --config FILE.toml [--dry-run]   many runs, resumable, and a report
+
+Bad input ends with one line ``cgda COMMAND: error: ...`` naming the file,
+line and column or the argument at fault, and exit status 2; Ctrl-C with one
+line (and, for a run, how to resume it) and status 130.
 """
 
 from __future__ import annotations
@@ -16,6 +21,25 @@ import sys
 from pathlib import Path
 
 __all__ = ["main"]
+
+#: The most repetitions ``cgda demos`` and ``cgda demo-recognition`` record per action.
+MAX_DEMOS = 1000
+#: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
+INTERRUPTED = 130
+
+
+def _integer(minimum: int, maximum: int | None = None):
+    """An argparse type: an integer within [minimum, maximum], else a message saying the range."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < minimum or (maximum is not None and value > maximum):
+            bounds = f">= {minimum}" if maximum is None else f"from {minimum} to {maximum}"
+            raise argparse.ArgumentTypeError(f"must be an integer {bounds}, got {value}")
+        return value
+    return parse
 
 
 def _columns(text: str | None):
@@ -54,9 +78,23 @@ def _load(paths, args):
 
 
 def _generalize(demos, args):
-    from ..core.generalization import generalize
-    return generalize(demos, interval=args.interval, n_intervals=args.n_intervals,
-                      kernel=args.kernel)
+    """Generalize with the command line's options; K is bounded by the samples
+    there are (more intervals than samples leave some empty)."""
+    from ..core.generalization import generalize, n_intervals_for
+
+    if not demos:
+        raise ValueError("generalize needs at least one demonstration")
+    if args.n_intervals is not None:
+        k, option = args.n_intervals, f"--n-intervals {args.n_intervals}"
+    else:
+        k = n_intervals_for([d.duration for d in demos], args.interval)
+        shown = k if k < 10 ** 9 else f"{float(k):.3g}"
+        option = f"--interval {args.interval:g} (K = mean duration / interval = {shown})"
+    samples = sum(len(d) for d in demos)
+    if k > samples:
+        raise ValueError(f"{option}: more intervals than the {samples} samples of the "
+                         f"demonstrations; K must be at most {samples}")
+    return generalize(demos, n_intervals=k, kernel=args.kernel)
 
 
 def cmd_generalize(args) -> int:
@@ -74,8 +112,6 @@ def cmd_generalize(args) -> int:
 def _reference(spec: str, args):
     """ACTION (a registered action's name or a spec file) or NAME=FILE[,FILE...]:
     a saved generalization (.npz holding points) or demonstrations to generalize."""
-    import numpy as np
-
     from ..core.generalization import Generalization
 
     name, sep, files = spec.partition("=")
@@ -86,17 +122,36 @@ def _reference(spec: str, args):
     if not name or not files:
         raise ValueError(f"--reference {spec!r}: expected ACTION or NAME=FILE[,FILE...]")
     paths = [f for f in files.split(",") if f]
-    if len(paths) == 1 and paths[0].endswith(".npz") and Path(paths[0]).is_file():
-        with np.load(paths[0], allow_pickle=False) as archive:
-            if "points" in archive.files:
-                return name, Generalization.load(paths[0])
+    if len(paths) == 1 and paths[0].endswith(".npz") and _holds_points(paths[0]):
+        return name, Generalization.load(paths[0])
     return name, _generalize(_load(paths, args), args)
+
+
+def _holds_points(path: str) -> bool:
+    """True if the .npz at ``path`` looks like a saved Generalization (it has
+    ``points``), or is no readable archive at all: then Generalization.load
+    says what is wrong with it, naming the file."""
+    import zipfile
+
+    if not Path(path).is_file():
+        return False  # the trajectory loader names the missing file
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return "points.npy" in archive.namelist()
+    except (zipfile.BadZipFile, OSError, ValueError):
+        return True
 
 
 def cmd_recognize(args) -> int:
     from ..core.recognition import confusion_table
 
-    refs = dict(_reference(spec, args) for spec in args.reference)
+    refs = {}
+    for spec in args.reference:
+        name, reference = _reference(spec, args)
+        if name in refs:
+            raise ValueError(f"--reference {spec!r}: an action named {name!r} is given twice; "
+                             "give each action once (NAME=FILE,FILE,... for several files)")
+        refs[name] = reference
     queries = _load(args.queries, args)
     features = args.features.split(",") if args.features else None
     table = confusion_table([(None, q) for q in queries], refs,
@@ -170,18 +225,30 @@ def cmd_demos(args) -> int:
     return 0
 
 
+def _table_name(title: str) -> str:
+    """A table's title up to its first comma outside parentheses:
+    "Table III (x, y, z), raw features, seed 0" -> "Table III (x, y, z)"."""
+    depth = 0
+    for i, char in enumerate(title):
+        depth += {"(": 1, ")": -1}.get(char, 0)
+        if char == "," and depth == 0:
+            return title[:i]
+    return title
+
+
 def cmd_demo_recognition(args) -> int:
     import numpy as np
 
-    from ..task.demos import paper_recognition
+    from .experiments import paper_recognition
 
     summary = []
     for seed in args.seeds:
         for scale in (False, True):
-            tables = paper_recognition(seed, n=args.n, scale=scale, **_camera_kwargs(args))
+            tables = paper_recognition(seed, n=args.n, scale=scale, spatial=args.spatial,
+                                       **_camera_kwargs(args))
             for table in tables:
                 print(table.format(), end="\n\n")
-                summary.append((table.title.split(",")[0], "standardized" if scale else "raw",
+                summary.append((_table_name(table.title), "standardized" if scale else "raw",
                                 seed, int(table.correct.sum()), len(table.rows),
                                 float(np.min(table.margins))))
     print("summary (recognized / actions, smallest margin = second-best D / best D):")
@@ -209,33 +276,77 @@ def _key_values(items, option: str) -> dict:
 
 def cmd_execute(args) -> int:
     from .config import RunConfig
-    from .run import CHECKPOINT, resume, run
+    from .run import CHECKPOINT, RESULT, resume, run
 
+    given = sorted(getattr(args, "given", set()) | ({"overwrite"} if args.overwrite else set()))
     if args.resume is not None:
+        if not args.resume.strip():
+            raise ValueError("--resume needs a folder: the output folder of the run to continue")
+        if given:
+            flags = ", ".join("--" + name.replace("_", "-") for name in given)
+            raise ValueError(f"--resume {args.resume} continues that run with the settings in its "
+                             f"run.json; it takes no other run options (got {flags}): to change "
+                             "them, start a new run with --out")
         where = Path(args.resume)
     else:
         settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}
         config = RunConfig(**settings, agent_options=_key_values(args.agent_option, "--agent-option"),
                            env=_key_values(args.env, "--env"))
         where = config.out_dir
+    reported = (where / RESULT).is_file() and not args.overwrite
     try:
-        result = resume(where) if args.resume is not None else run(config)
+        result = resume(where) if args.resume is not None else run(config, overwrite=args.overwrite)
     except KeyboardInterrupt:
+        _quiet_interrupt()
         hint = f"; continue with: cgda execute --resume {where}" if (where / CHECKPOINT).is_file() else ""
         print(f"\ninterrupted{hint}", file=sys.stderr)
-        return 130
+        return INTERRUPTED
     human = result["reference_discrepancy"]
+    budget = result.get("stop", {}).get("max_evaluations", "")  # "40 (the next batch ... ; 28 run)"
+    short = f" of {budget[:budget.index(' (')]} ({budget[budget.index('(') + 1:budget.index(';')]})" \
+        if "(" in budget else ""
     print(f"{result['action']} by {result['agent']} (seed {result['seed']}): best D = "
-          f"{result['best_discrepancy']:.5g} after {result['evaluations']} evaluations, "
+          f"{result['best_discrepancy']:.5g} after {result['evaluations']} evaluations{short}, "
           f"{result['wall_time_s']:.1f} s; held-out human repetition D = "
           + (f"{human:.5g} (ratio {result['ratio_to_reference']:.3g})" if human else
              "n/a (the action has no held-out repetition)"))
+    if reported:
+        print(f"(this run had finished: its {RESULT} reported, nothing run again; "
+              "--overwrite runs it again)")
     print(f"results, plots -> {where}")
     return 0
 
 
+def _quiet_interrupt() -> None:
+    """After a first Ctrl-C, ignore further ones: the one line is all that is printed."""
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        pass
+
+
+class _Given(argparse.Action):
+    """Stores an option's value and notes that it was given (``--resume``
+    refuses run options given beside it, even at their defaults)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, self.const if self.nargs == 0 else values)
+        namespace.given = getattr(namespace, "given", set()) | {self.dest}
+
+
+class _GivenAppend(argparse.Action):
+    """Appends an option's value (KEY=VALUE options, repeated) and notes that it was given."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, [*(getattr(namespace, self.dest, None) or []), values])
+        namespace.given = getattr(namespace, "given", set()) | {self.dest}
+
+
 #: RunConfig fields that are plain command-line options of cgda execute.
-_EXECUTE_FIELDS = ("action", "agent", "seed", "max_evals", "batch", "workers", "backend", "out", "video")
+_EXECUTE_FIELDS = ("action", "agent", "seed", "max_evals", "batch", "workers", "backend",
+                   "ray_address", "out", "video")
 
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
@@ -246,13 +357,34 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     for name in _EXECUTE_FIELDS:
         flag = "--" + name.replace("_", "-")
         if name == "video":
-            p.add_argument(flag, action="store_true", help=helps[name])
+            p.add_argument(flag, action=_Given, nargs=0, const=True, default=False, help=helps[name])
         else:
             default = defaults[name]
-            p.add_argument(flag, type=types.get(name, str), default=default,
+            p.add_argument(flag, action=_Given, type=types.get(name, str), default=default,
                            help=helps[name] + (f" (default {default})" if default is not None else ""))
-    p.add_argument("--agent-option", action="append", metavar="KEY=VALUE", help=helps["agent_options"])
-    p.add_argument("--env", action="append", metavar="KEY=VALUE", help=helps["env"])
+    p.add_argument("--agent-option", action=_GivenAppend, metavar="KEY=VALUE", help=helps["agent_options"])
+    p.add_argument("--env", action=_GivenAppend, metavar="KEY=VALUE", help=helps["env"])
+
+
+def cmd_score(args) -> int:
+    import json
+
+    from .score import score_folder
+
+    for folder in args.folders:
+        result = score_folder(folder)
+        if args.json:
+            print(json.dumps({"folder": folder, **result}))
+            continue
+        human = result["human_discrepancy"]
+        per_feature = ", ".join(f"{k} {v:.4g}" for k, v in result["discrepancy_per_feature"].items())
+        print(f"{folder}: D = {result['discrepancy']:.5g} ({per_feature}); path error "
+              f"{result['path_error']:.3g} in {', '.join(result['path_features'])}"
+              + (f"; human repetition D = {human:.5g} (ratio {result['ratio_to_human']:.3g})"
+                 if human else "; no yardstick")
+              + (f", path error {result['human_path_error']:.3g} (ratio "
+                 f"{result['path_ratio_to_human']:.3g})" if result["human_path_error"] else ""))
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -288,23 +420,40 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("demos", help="record scripted demonstrations of an action in simulation")
     p.add_argument("--action", required=True, help="an action with a scripted demonstrator: move, rotate, wax or paint")
-    p.add_argument("-n", type=int, default=7, help="repetitions (default 7)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("-n", type=_integer(1, MAX_DEMOS), default=7,
+                   help=f"repetitions (default 7, at most {MAX_DEMOS})")
+    p.add_argument("--seed", type=_integer(0), default=0)
     p.add_argument("-o", "--output", required=True, help="folder for the CSV files and the plot")
     _add_camera_options(p)
     p.set_defaults(run=cmd_demos)
 
     p = sub.add_parser("demo-recognition", help="the paper's recognition experiment (Tables II, III) "
                        "on scripted demonstrations")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    p.add_argument("-n", type=int, default=7, help="repetitions per action; the last is the query")
+    p.add_argument("--seeds", type=_integer(0), nargs="+", default=[0, 1, 2])
+    p.add_argument("-n", type=_integer(2, MAX_DEMOS), default=7,
+                   help="repetitions per action; the last is the query (default 7)")
+    p.add_argument("--spatial", choices=("world-m", "camera-mm"), default="world-m",
+                   help="x, y, z in the world frame in metres (default), or in the camera's "
+                        "optical frame in millimetres, the paper's sensor units")
     _add_camera_options(p)
     p.set_defaults(run=cmd_demo_recognition)
 
+    p = sub.add_parser("score", help="re-score cgda execute output folders from their files alone")
+    p.add_argument("folders", nargs="+", metavar="DIR", help="cgda execute output folders")
+    p.add_argument("--json", action="store_true", help="one JSON object per folder")
+    p.set_defaults(run=cmd_score)
+
     p = sub.add_parser("execute", help="execute an action: optimize the robot's joint trajectory")
     _add_run_options(p)
-    p.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its folder")
+    p.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its folder "
+                   "(with its run.json's settings: no other run options)")
+    p.add_argument("--overwrite", action="store_true", help="replace the run the output folder "
+                   "holds (without it, a folder holding a run with other settings is refused)")
     p.set_defaults(run=cmd_execute)
+
+    from .bench import add_arguments as add_bench_arguments  # cgda bench: many runs and a report
+    add_bench_arguments(sub.add_parser("bench", help="benchmark agents on actions over seeds, resumable, "
+                                       "with a report"))
     return parser
 
 
@@ -313,7 +462,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.run(args)
-    except (ValueError, KeyError, FileNotFoundError) as err:
+    except KeyboardInterrupt:
+        _quiet_interrupt()
+        print(f"\ncgda {args.command}: interrupted", file=sys.stderr)
+        return INTERRUPTED
+    except (ValueError, KeyError, OSError) as err:
         message = err.args[0] if isinstance(err, KeyError) and err.args else err
         print(f"cgda {args.command}: error: {message}", file=sys.stderr)
         return 2

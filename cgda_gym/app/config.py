@@ -15,9 +15,15 @@ from collections.abc import Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
-__all__ = ["RunConfig", "RUN_FORMAT_VERSION", "ConfigError"]
+__all__ = ["RunConfig", "RUN_FORMAT_VERSION", "ConfigError", "WHERE_AND_HOW"]
 
 RUN_FORMAT_VERSION = 1
+#: The most candidates one ask may hold (a batch is held in memory, and
+#: evaluated, at once).
+MAX_BATCH = 10_000
+#: Fields that say where and how a run is evaluated, never what it computes:
+#: they may differ between a run and its checkpoint or a later look at its folder.
+WHERE_AND_HOW = ("out", "workers", "backend", "ray_address")
 #: Environment options a run may not set: the run sets them itself.
 _RUN_OWNED_ENV = ("action", "ground_truth", "render_mode")
 
@@ -43,31 +49,38 @@ class RunConfig:
     batch: int | None = _help("candidates per ask (default: the agent's own); a setting of the "
                               "run, so results never depend on the number of workers", default=None)
     workers: int = _help("evaluation workers", default=1)
-    backend: str | None = _help("evaluation backend: serial or process (default: serial for one "
-                                "worker, process for more)", default=None)
+    backend: str | None = _help("evaluation backend: serial, process, thread or ray (default: ray "
+                                "with a ray_address, else serial for one worker, process for "
+                                "more)", default=None)
+    ray_address: str | None = _help("a Ray cluster's address (default: $RAY_ADDRESS, else a local "
+                                    "Ray for the run)", default=None)
     out: str | None = _help("output folder (default runs/ACTION-AGENT-SEED)", default=None)
     video: bool = _help("also record a video of the best execution", default=False)
     agent_options: Mapping = _help("the agent's own options, KEY=VALUE", default_factory=dict)
     env: Mapping = _help("CGDA-v0 options, KEY=VALUE (e.g. n_waypoints=12)", default_factory=dict)
 
     def __post_init__(self):
-        def integer(name, minimum, optional=False):
+        def integer(name, minimum, optional=False, maximum=None):
             value = getattr(self, name)
             if value is None and optional:
                 return
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
-                raise ConfigError(f"{name} must be an integer >= {minimum}"
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum \
+                    or (maximum is not None and value > maximum):
+                bounds = f">= {minimum}" if maximum is None else f"from {minimum} to {maximum}"
+                raise ConfigError(f"{name} must be an integer {bounds}"
                                   f"{' or None' if optional else ''}, got {value!r}")
         for name in ("action", "agent"):
             value = getattr(self, name)
             if not isinstance(value, str) or not value:
                 raise ConfigError(f"{name} must be a non-empty string, got {value!r}")
-        integer("seed", -2 ** 63)
+        integer("seed", 0)
         integer("max_evals", 1, optional=True)
-        integer("batch", 1, optional=True)
+        integer("batch", 1, optional=True, maximum=MAX_BATCH)
         integer("workers", 1)
-        if self.backend is not None and not isinstance(self.backend, str):
-            raise ConfigError(f"backend must be a name or None, got {self.backend!r}")
+        for name in ("backend", "ray_address"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, str) or not value):
+                raise ConfigError(f"{name} must be a non-empty string or None, got {value!r}")
         if self.out is not None and (not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out)):
             raise ConfigError(f"out must be a folder's path, got {self.out!r}")
         if not isinstance(self.video, bool):
@@ -91,6 +104,21 @@ class RunConfig:
             return Path(self.out)
         stem = Path(self.action).stem if self.action.endswith((".npz", ".toml", ".json")) else self.action
         return Path("runs") / f"{stem}-{self.agent}-{self.seed}"
+
+    def settings(self) -> dict:
+        """The settings a run's result depends on, as run.json holds them: every
+        field but where and how it is evaluated (:data:`WHERE_AND_HOW`). A
+        checkpoint records them; a folder's run is the same run if they agree."""
+        return {k: v for k, v in json.loads(self.to_json()).items()
+                if k not in WHERE_AND_HOW and k != "format_version"}
+
+    def differences(self, recorded: Mapping) -> list[tuple[str, object, object]]:
+        """(name, recorded value, this config's value) for each of :meth:`settings`
+        on which ``recorded`` (another config's settings) disagrees."""
+        mine = self.settings()
+        return [(k, recorded.get(k), v) for k, v in mine.items() if recorded.get(k) != v] + \
+            [(k, recorded[k], None) for k in recorded
+             if k not in mine and k not in WHERE_AND_HOW and k != "format_version"]
 
     def to_json(self) -> str:
         """``run.json``'s text: the fields and the format version."""

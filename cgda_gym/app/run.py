@@ -4,14 +4,29 @@ trajectory, from a :class:`~cgda_gym.app.config.RunConfig`.
 :func:`run` writes into the config's output folder:
 
 * ``run.json``: the config (so that ``--resume`` needs nothing else);
-* ``checkpoint.pkl``: the agent after every evaluation batch (resumable);
+* ``checkpoint.npz`` (and, for long runs, ``checkpoint-part0001.npz``, ...):
+  the run's settings and the log of every batch asked and the values told,
+  after every tell (:mod:`agents.checkpoint`: data, never code; resuming
+  replays the log into a fresh agent);
 * ``result.json``: action, agent, seed, best_discrepancy, evaluations,
   wall_time_s, history, best_genome, reference_discrepancy (the held-out human
-  repetition's D) and their ratio, and the provenance: package and library
-  versions, the git commit when there is one, the sha256 of the reference;
+  repetition's D) and their ratio, D per feature, the path error (discrete
+  Fréchet distance in the action's path features, in units of their spread)
+  beside the human repetition's, why the run stopped, the config, and the
+  provenance: package and library versions, the git commit when there is one,
+  the sha256 of the reference;
+* ``reference.npz``, ``human.npz`` (when the action has one), ``executed.npz``
+  and ``score.json``: what the execution was scored against, loadable with
+  the public loaders; ``cgda score DIR`` re-scores the folder from them
+  (:mod:`cgda_gym.app.score`);
 * ``convergence.png`` (the paper's Fig. 4: best D against evaluations) and
   ``features.png`` (Fig. 5: per feature, reference against executed);
 * with ``video``, ``video/`` holds an episode of the best genome.
+
+``run.json``, the checkpoints and ``result.json`` are written atomically. A
+folder belongs to one run: a fresh run into a folder that holds one with
+other settings is refused (``overwrite=True`` replaces it), the same settings
+finished just report the stored result, and unfinished ask for ``--resume``.
 """
 
 from __future__ import annotations
@@ -20,83 +35,236 @@ import functools
 import json
 import os
 import platform
+import shutil
 import subprocess
 from dataclasses import replace
 from pathlib import Path
 
 from .config import ConfigError, RunConfig
 
-__all__ = ["run", "execute", "resume", "provenance", "CHECKPOINT"]
+__all__ = ["run", "execute", "resume", "provenance", "CHECKPOINT", "RESULT", "SETTINGS"]
 
-CHECKPOINT = "checkpoint.pkl"
+SETTINGS = "run.json"
+CHECKPOINT = "checkpoint.npz"
+RESULT = "result.json"
+#: The pickled checkpoint of cgda-gym 0.2: recognised, never loaded.
+LEGACY_CHECKPOINT = "checkpoint.pkl"
+PLOTS = ("convergence.png", "features.png")
+VIDEO = "video"
 
 
 def execute(action: str = "wax", agent: str = "ga", seed: int = 0, max_evals: int | None = None,
             workers: int = 1, out: str | os.PathLike | None = None, video: bool = False,
             progress: bool = True, agent_options: dict | None = None,
-            env_kwargs: dict | None = None, **settings) -> dict:
+            env_kwargs: dict | None = None, overwrite: bool = False, **settings) -> dict:
     """:func:`run` with the config's fields as keyword arguments."""
     config = RunConfig(action=os.fspath(action), agent=agent, seed=seed, max_evals=max_evals,
                        workers=workers, out=os.fspath(out) if out is not None else None, video=video,
                        agent_options=agent_options or {}, env=env_kwargs or {}, **settings)
-    return run(config, progress=progress)
+    return run(config, progress=progress, overwrite=overwrite)
 
 
 def resume(out: str | os.PathLike, progress: bool = True) -> dict:
-    """Continue the run in ``out`` from its checkpoint."""
+    """Continue the run in ``out`` from its checkpoint (its result, if it finished)."""
+    if not isinstance(out, (str, os.PathLike)) or not os.fspath(out):
+        raise ConfigError(f"resume needs a run's folder, got {out!r}")
     out = Path(out)
-    settings = out / "run.json"
+    settings = out / SETTINGS
     if not settings.is_file():
-        raise FileNotFoundError(f"{out}: no run.json here; is this a cgda execute output folder?")
-    config = RunConfig.from_json(settings.read_text(), where=str(settings))
+        raise FileNotFoundError(f"{out}: no {SETTINGS} here; is this a cgda execute output folder?")
+    config = RunConfig.from_json(_read_text(settings), where=str(settings))
     if config.out_dir.resolve() != out.resolve():
         config = replace(config, out=os.fspath(out))  # the folder moved since
     return run(config, progress=progress, resume=True)
 
 
-def run(config: RunConfig, *, progress: bool = True, resume: bool = False) -> dict:
+def run(config: RunConfig, *, progress: bool = True, resume: bool = False,
+        overwrite: bool = False) -> dict:
     """Run ``config``: optimize, then report into its folder; returns the
-    result dictionary (also in ``result.json``). With ``resume``, continue
-    from the folder's checkpoint (a fresh start if there is none yet)."""
-    import agents
-    from agents.loop import load_checkpoint
+    result dictionary (also in ``result.json``).
 
-    from ..task.evaluation import TrajectoryEvaluator
+    Args:
+        config: the run's settings.
+        progress: show a progress bar.
+        resume: ``config`` is the folder's run.json: continue from the
+            folder's checkpoint (a fresh start if there is none yet), after
+            checking that it was written for these settings.
+        overwrite: replace a run with other settings (or this one, finished or
+            not) that the folder holds; without it such a folder is refused,
+            unless it holds this run finished: then its result is returned as
+            stored, nothing recomputed.
+    """
+    import agents
+
     from ..task.spec import get_action
 
     out = config.out_dir
-    spec = get_action(config.action)
-    state = None
+    existed = True
     if resume:
         if not agents.factory(config.agent).checkpointable:
             raise ConfigError(f"{out}: {config.agent} runs are not checkpointed and cannot be "
                               "resumed; start the run again")
-        if (out / CHECKPOINT).is_file():
-            state = load_checkpoint(out / CHECKPOINT)
+        finished = _finished(config, out)
+        if finished is not None:
+            return finished
+        checkpoint = _checkpoint_of(config, out)
     else:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "run.json").write_text(config.to_json())
-    with TrajectoryEvaluator({"action": spec, **config.env}, workers=config.workers,
-                             backend=config.backend) as evaluate:
-        if state is None:
-            problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
-                                     x0=evaluate.home_genome, make_env=evaluate.make_env,
-                                     batch=config.batch)
-            agent, elapsed = agents.make(config.agent, problem, **config.agent_options), 0.0
-        else:
-            agent, elapsed = state
+        existed = out.exists()
+        finished = _claim(config, out, overwrite)
+        if finished is not None:
+            return finished
+        checkpoint = None
+    made = not resume and not existed  # the folder is this run's: removed if it cannot start
+    try:  # everything that checks the settings, before anything is written
+        spec = get_action(config.action)
+        evaluate = _evaluator(config, spec)
+    except BaseException:
+        _drop_if_empty(out, made)
+        raise
+    with evaluate:
+        problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
+                                 x0=evaluate.home_genome, make_env=evaluate.make_env,
+                                 batch=config.batch)
+        try:
+            agent = agents.make(config.agent, problem, **config.agent_options)
+        except TypeError as err:
+            _drop_if_empty(out, made)
+            raise ConfigError(f"agent options {dict(config.agent_options)}: {err}") from None
+        except BaseException:
+            _drop_if_empty(out, made)
+            raise
+        if not resume:
+            _start(config, out, overwrite)
         outcome = agents.optimize(agent, evaluate, max_evals=config.max_evals, progress=progress,
                                   checkpoint=out / CHECKPOINT if agent.checkpointable else None,
-                                  elapsed=elapsed)
+                                  settings=config.settings(), resume=checkpoint is not None)
     if outcome.agent.result.genome is None:
         raise ConfigError(f"the budget of {config.max_evals} evaluations is smaller than "
                           f"{config.agent}'s first batch of candidates: give more --max-evals")
     return _report(config, spec, outcome, out)
 
 
+def _evaluator(config: RunConfig, spec):
+    """The run's TrajectoryEvaluator; ConfigError naming the options when the
+    environment does not take them."""
+    from ..task.evaluation import TrajectoryEvaluator
+
+    options = {"backend": config.backend}
+    if config.ray_address is not None:
+        options["ray_address"] = config.ray_address
+    try:
+        return TrajectoryEvaluator({"action": spec, **config.env}, workers=config.workers, **options)
+    except TypeError as err:
+        raise ConfigError(f"environment options {dict(config.env)}: {err}") from None
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+
+
+def _claim(config: RunConfig, out: Path, overwrite: bool) -> dict | None:
+    """Check that ``out`` can take a fresh run of ``config`` (and create it);
+    the stored result when it holds this run finished."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder; give a folder's path")
+    held = [name for name in (SETTINGS, CHECKPOINT, LEGACY_CHECKPOINT, RESULT) if (out / name).exists()]
+    if held and not overwrite:
+        again = "add --overwrite to replace it, or give another --out"
+        if SETTINGS not in held:
+            raise ConfigError(f"{out} holds {', '.join(held)} of a run but no {SETTINGS}: {again}")
+        try:
+            existing = RunConfig.from_json(_read_text(out / SETTINGS), where=str(out / SETTINGS))
+        except ConfigError as err:
+            raise ConfigError(f"{err}; {again}") from None
+        wrong = config.differences(existing.settings())
+        if wrong:
+            raise ConfigError(f"{out} holds a run with other settings (" + "; ".join(
+                f"{key} {old!r} there, {new!r} here" for key, old, new in wrong) + f"): {again}")
+        finished = _finished(config, out)
+        if finished is not None:
+            return finished
+        raise ConfigError(f"{out} holds this run, unfinished: continue it with "
+                          f"cgda execute --resume {out} (or add --overwrite to start it again)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(f"--out {out}: cannot create the folder ({err.strerror or err})") from None
+    return None
+
+
+def _drop_if_empty(out: Path, made: bool) -> None:
+    """Remove the folder made for a run that could not start, if it is still empty."""
+    if made and out.is_dir() and not any(out.iterdir()):
+        out.rmdir()
+
+
+def _start(config: RunConfig, out: Path, overwrite: bool) -> None:
+    """Clear what an earlier run left (with ``overwrite``), then write run.json."""
+    from agents.checkpoint import write_atomically
+
+    try:
+        if overwrite:
+            for name in (SETTINGS, CHECKPOINT, LEGACY_CHECKPOINT, RESULT, *PLOTS):
+                (out / name).unlink(missing_ok=True)
+            for part in out.glob(f"{Path(CHECKPOINT).stem}-part*.npz"):
+                part.unlink()
+            if (out / VIDEO).is_dir():
+                shutil.rmtree(out / VIDEO)
+        write_atomically(out / SETTINGS, lambda f: f.write(config.to_json().encode("utf-8")))
+    except OSError as err:
+        raise ConfigError(f"--out {out}: cannot write there ({err.strerror or err})") from None
+
+
+def _finished(config: RunConfig, out: Path) -> dict | None:
+    """The stored result when ``out`` holds this run finished (None if it has
+    no result.json); ConfigError when its result.json is not this run's."""
+    path = out / RESULT
+    if not path.is_file():
+        return None
+    again = "add --overwrite to run it again, or give another --out"
+    try:
+        result = json.loads(_read_text(path))
+    except ValueError as err:
+        raise ConfigError(f"{path}: not valid JSON ({err}): {again}") from None
+    recorded = result.get("config") if isinstance(result, dict) else None
+    if not isinstance(recorded, dict):
+        raise ConfigError(f"{path} records no settings (written by cgda-gym 0.2 or older): {again}")
+    wrong = config.differences(recorded)
+    if wrong:
+        raise ConfigError(f"{path} was written for " + "; ".join(
+            f"{key} {old!r}, {SETTINGS} says {new!r}" for key, old, new in wrong) + f": {again}")
+    return result
+
+
+def _checkpoint_of(config: RunConfig, out: Path):
+    """The folder's checkpoint, checked against ``config`` (None when the run
+    was stopped before its first tell)."""
+    from agents.checkpoint import read_checkpoint
+
+    if not (out / CHECKPOINT).is_file():
+        if (out / LEGACY_CHECKPOINT).is_file():
+            raise ConfigError(f"{out / LEGACY_CHECKPOINT} is a pickled checkpoint of cgda-gym 0.2, "
+                              "which is not read (loading it could run code): start the run again "
+                              f"with cgda execute ... --out {out} --overwrite")
+        return None
+    checkpoint = read_checkpoint(out / CHECKPOINT)
+    wrong = config.differences(checkpoint.settings)
+    if wrong:
+        raise ConfigError(f"{CHECKPOINT} was written for " + "; ".join(
+            f"{key} {old!r}, {SETTINGS} says {new!r}" for key, old, new in wrong)
+            + f" (in {out}): the folder mixes two runs; start again with --overwrite")
+    return checkpoint
+
+
 def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
+    from agents.checkpoint import write_atomically
+
     from ..core.io import fingerprint
     from ..task.env import CGDAEnv
+    from .score import write_artifacts
     from ..task.evaluation import rollout
     from .plotting import plot_convergence, plot_features
 
@@ -107,6 +275,8 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
         raise RuntimeError(f"the best genome replays to D = {best_d}, not the {result.value} "
                            "it was scored: the evaluation is not deterministic")
     human = spec.human_discrepancy(env.sample_times / env.sample_times[-1], env.features)
+    executed = info["trajectory"]
+    scores = write_artifacts(out, spec, env.features, executed)
     summary = {
         "action": spec.name, "agent": config.agent, "seed": config.seed,
         "best_discrepancy": result.value, "evaluations": result.evaluations,
@@ -114,19 +284,24 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
         "best_genome": result.genome.tolist(), "reference_discrepancy": human,
         "ratio_to_reference": result.value / human if human else None,
         "stop": {k: str(v) for k, v in outcome.stop.items()},
+        "discrepancy_per_feature": scores["discrepancy_per_feature"],
+        "path_error": scores["path_error"], "path_features": scores["path_features"],
+        "human_path_error": scores["human_path_error"],
+        "path_ratio_to_human": scores["path_ratio_to_human"],
         "features": list(env.features), "joints": list(env.joints),
-        "reference_sha256": fingerprint(env.reference),
+        "reference_sha256": fingerprint(env.reference.select(list(env.features))),
+        "config": json.loads(config.to_json()),
         "provenance": provenance(),
     }
-    (out / "result.json").write_text(json.dumps(summary, indent=2))
     title = f"{spec.name}: {config.agent}, seed {config.seed}"
-    plot_convergence(result.history, out / "convergence.png", human=human, title=title)
-    executed = info["trajectory"]
+    plot_convergence(result.history, out / PLOTS[0], human=human, title=title)
     plot_features(env.sample_times, env.reference_samples, executed.times, executed.values,
-                  env.features, out / "features.png", title=f"{spec.name}: D = {result.value:.4g}")
+                  env.features, out / PLOTS[1], title=f"{spec.name}: D = {result.value:.4g}")
     if config.video:
-        _video(spec, config.env, result.genome, out / "video")
+        _video(spec, config.env, result.genome, out / VIDEO)
     env.close()
+    # last, so that a folder with a result.json is a finished run, plots and all
+    write_atomically(out / RESULT, lambda f: f.write(json.dumps(summary, indent=2).encode("utf-8")))
     return summary
 
 

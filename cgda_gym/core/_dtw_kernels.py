@@ -168,3 +168,126 @@ def dtw_batch(flat, offsets, yt, radius, out):
                 out[b, d] = _accumulated(yt[d], q, radius, row) * scale
             else:
                 out[b, d] = _accumulated(q, yt[d], radius, row) * scale
+
+
+@njit(cache=True, nogil=True)
+def _new_columns(x, y, n_old, m_old, m_new, r, c):
+    """The cells (i < n_old, m_old <= j < m_new), column by column; c holds
+    A(:n_old, m_old - 1) and ends holding the last new column; r[j] gets
+    A(n_old - 1, j). Swept four columns at a time (the transpose of
+    _unbanded's four rows: the same operations)."""
+    j = m_old
+    if j == 0:  # the first column only comes from above
+        acc = 0.0
+        y0 = y[0]
+        for i in range(n_old):
+            acc += abs(x[i] - y0)
+            c[i] = acc
+        r[0] = c[n_old - 1]
+        j = 1
+    while j + 3 < m_new:
+        ya, yb, yc, yd = y[j], y[j + 1], y[j + 2], y[j + 3]
+        # A(0, j') only comes from the left; l* hold A(i - 1, j'), d* hold A(i - 1, j' - 1)
+        da = c[0]
+        la = abs(x[0] - ya) + da
+        lb = abs(x[0] - yb) + la
+        lc = abs(x[0] - yc) + lb
+        ld = abs(x[0] - yd) + lc
+        c[0] = ld
+        db, dc, dd = la, lb, lc
+        for i in range(1, n_old):
+            xi = x[i]
+            left = c[i]
+            a = abs(xi - ya) + min(min(da, left), la)
+            b = abs(xi - yb) + min(min(db, a), lb)
+            cc = abs(xi - yc) + min(min(dc, b), lc)
+            d = abs(xi - yd) + min(min(dd, cc), ld)
+            c[i] = d
+            da, db, dc, dd = left, a, b, cc
+            la, lb, lc, ld = a, b, cc, d
+        r[j], r[j + 1], r[j + 2], r[j + 3] = la, lb, lc, ld
+        j += 4
+    while j < m_new:
+        yj = y[j]
+        diag = c[0]
+        up = abs(x[0] - yj) + diag
+        c[0] = up
+        for i in range(1, n_old):
+            left = c[i]
+            up = abs(x[i] - yj) + min(min(diag, up), left)
+            diag = left
+            c[i] = up
+        r[j] = c[n_old - 1]
+        j += 1
+
+
+@njit(cache=True, nogil=True)
+def _new_rows(x, y, n_old, n_new, m_new, r, c):
+    """The rows n_old <= i < n_new over columns :m_new; r holds A(n_old - 1,
+    :m_new) (unless n_old is 0) and ends holding the last row; c[i] gets
+    A(i, m_new - 1). Swept four rows at a time, as _unbanded."""
+    i = n_old
+    if i == 0:  # the first row only comes from the left
+        acc = 0.0
+        x0 = x[0]
+        for j in range(m_new):
+            acc += abs(x0 - y[j])
+            r[j] = acc
+        c[0] = r[m_new - 1]
+        i = 1
+    while i + 3 < n_new:
+        xa, xb, xc, xd = x[i], x[i + 1], x[i + 2], x[i + 3]
+        da = r[0]
+        la = abs(xa - y[0]) + da
+        lb = abs(xb - y[0]) + la
+        lc = abs(xc - y[0]) + lb
+        ld = abs(xd - y[0]) + lc
+        r[0] = ld
+        db, dc, dd = la, lb, lc
+        for j in range(1, m_new):
+            yj = y[j]
+            up = r[j]
+            a = abs(xa - yj) + min(min(da, up), la)
+            b = abs(xb - yj) + min(min(db, a), lb)
+            cc = abs(xc - yj) + min(min(dc, b), lc)
+            d = abs(xd - yj) + min(min(dd, cc), ld)
+            r[j] = d
+            da, db, dc, dd = up, a, b, cc
+            la, lb, lc, ld = a, b, cc, d
+        c[i], c[i + 1], c[i + 2], c[i + 3] = la, lb, lc, ld
+        i += 4
+    while i < n_new:
+        xi = x[i]
+        diag = r[0]
+        left = abs(xi - y[0]) + diag
+        r[0] = left
+        for j in range(1, m_new):
+            up = r[j]
+            left = abs(xi - y[j]) + min(min(diag, up), left)
+            diag = up
+            r[j] = left
+        c[i] = r[m_new - 1]
+        i += 1
+
+
+@njit(cache=True, nogil=True)
+def extend_accumulated(xt, yt, n_old, n_new, m_old, m_new, row, col, out):
+    """Grow the accumulated cost of ``xt[:, :n_old]`` against ``yt[:, :m_old]``
+    to ``xt[:, :n_new]`` against ``yt[:, :m_new]``, one dimension at a time,
+    computing only the new cells: the new columns of the old rows, then the
+    new rows. ``row`` (n, >= m_new) holds A(n_old - 1, :m_old) and ``col``
+    (n, >= n_new) A(:n_old, m_old - 1); both are updated to the new last row
+    and column (O(N + M) memory). Every cell gets the same operations as in
+    _unbanded, so the costs are bit for bit those of dtw_per_dim. Writes each
+    dimension's cost normalized by (n_new + m_new) to ``out`` (n,) and returns
+    their sum."""
+    scale = 1.0 / (n_new + m_new)
+    total = 0.0
+    for d in range(xt.shape[0]):
+        if n_old > 0 and m_new > m_old:
+            _new_columns(xt[d], yt[d], n_old, m_old, m_new, row[d], col[d])
+        if n_new > n_old:
+            _new_rows(xt[d], yt[d], n_old, n_new, m_new, row[d], col[d])
+        out[d] = row[d, m_new - 1] * scale
+        total += out[d]
+    return total

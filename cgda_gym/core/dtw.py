@@ -7,6 +7,8 @@ discrepancy D is the sum of the normalized costs over the dimensions.
 
 The compiled kernels live in :mod:`cgda_gym.core._dtw_kernels` and are imported on
 the first call, so ``import cgda_gym`` does not pay for numba.
+:class:`IncrementalDiscrepancy` scores a query that grows (an episode, step
+after step) by extending the accumulated costs instead of recomputing them.
 
 Inputs are checked for non-finite values after the kernel ran, not before: a
 NaN or an infinity anywhere in either series always reaches the last cell
@@ -27,7 +29,7 @@ from .._checks import check_int
 from .generalization import Generalization
 from .trajectory import FeatureTrajectory
 
-__all__ = ["discrepancy", "discrepancy_batch", "dtw_cost"]
+__all__ = ["discrepancy", "discrepancy_batch", "dtw_cost", "IncrementalDiscrepancy"]
 
 
 _KERNELS = None
@@ -194,3 +196,77 @@ def discrepancy_batch(queries, reference, *, window: int | None = None,
         b = int(np.argmax(~np.isfinite(total)))
         _non_finite(total[b], (series[b], f"queries[{b}]"), (y, "reference"))
     return out if per_feature else total
+
+
+class IncrementalDiscrepancy:
+    """D of a query that grows frame by frame, against a reference, in O(N M)
+    work over the whole query instead of recomputing every prefix.
+
+    ``extend(frames)`` appends frames to the query and returns ``(D,
+    per_feature)`` of the query so far, bit for bit what
+    ``discrepancy(query_so_far, reference_part, per_feature=True)`` returns,
+    where ``reference_part`` is, with ``prefix=True`` (the default; what
+    ``CGDA-v0`` scores after each step), the reference's first ``len(query)``
+    samples, and with ``prefix=False`` the whole reference. Only the new cells
+    of each feature's accumulated-cost matrix are computed (the new columns
+    of the old rows, then the new rows), keeping its last row and column:
+    O(N + M) memory. No Sakoe-Chiba band.
+
+    Args:
+        reference: array (M, n) (or (M,)), finite.
+        n_max: the longest query, frames (None: M); with ``prefix``, at most M.
+        prefix: compare against the reference's first len(query) samples.
+
+    Attributes:
+        n: frames of the query so far.
+    """
+
+    def __init__(self, reference, n_max: int | None = None, *, prefix: bool = True):
+        y = _finite(_as_series(reference, "reference"), "reference")
+        self.prefix = bool(prefix)
+        if n_max is None:
+            n_max = len(y)
+        self.n_max = check_int(n_max, "n_max", 1)
+        if self.prefix and self.n_max > len(y):
+            raise ValueError(f"n_max ({self.n_max}) is longer than the reference ({len(y)} samples): "
+                             "with prefix=True the query is compared with the reference's first "
+                             "len(query) samples")
+        self._yt = np.ascontiguousarray(y.T)
+        self.n_features = y.shape[1]
+        self._xt = np.zeros((self.n_features, self.n_max))
+        self._row = np.zeros((self.n_features, len(y)))
+        self._col = np.zeros((self.n_features, self.n_max))
+        self._out = np.zeros(self.n_features)
+        self.n = 0
+        self._m = 0
+
+    def reset(self) -> None:
+        """Forget the query (a new episode)."""
+        self.n = 0
+        self._m = 0
+
+    def extend(self, frames) -> tuple[float, np.ndarray]:
+        """Append ``frames`` (k, n) (k >= 1) and return (D, D per feature) of
+        the query so far (a new array)."""
+        frames = np.asarray(frames, dtype=np.float64)
+        if frames.ndim == 1 and self.n_features > 1:
+            frames = frames[None]
+        if frames.ndim != 2 or not len(frames):
+            frames = _as_series(frames, "frames")
+        if not np.isfinite(frames).all():
+            _finite(frames, "frames")
+        k = len(frames)
+        if frames.shape[1] != self.n_features:
+            raise ValueError(f"frames have {frames.shape[1]} features, the reference {self.n_features}")
+        if self.n + k > self.n_max:
+            raise ValueError(f"extending a query of {self.n} frames by {k} exceeds n_max={self.n_max}")
+        n_old, n_new = self.n, self.n + k
+        m_old = self._m
+        m_new = n_new if self.prefix else self._yt.shape[1]
+        self._xt[:, n_old:n_new] = frames.T
+        total = _kernels().extend_accumulated(self._xt, self._yt, n_old, n_new, m_old, m_new,
+                                              self._row, self._col, self._out)
+        if not math.isfinite(total):
+            raise OverflowError(f"the discrepancy overflowed to {total} on finite inputs")
+        self.n, self._m = n_new, m_new
+        return total, self._out.copy()

@@ -9,7 +9,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["FEATURES", "UNITS", "FEATURE_BOUNDS", "check_features"]
+import numpy as np
+
+__all__ = ["FEATURES", "UNITS", "FEATURE_BOUNDS", "FEATURE_FLOORS", "SPATIAL_FRAMES", "check_features",
+           "to_camera_frame"]
 
 FEATURES = ("x", "y", "z", "area", "hue", "saturation", "value", "angle")
 UNITS = {"x": "m", "y": "m", "z": "m", "area": "px (640x480)", "hue": "deg",
@@ -19,6 +22,10 @@ UNITS = {"x": "m", "y": "m", "z": "m", "area": "px (640x480)", "hue": "deg",
 FEATURE_BOUNDS = {"x": (-3.0, 3.0), "y": (-3.0, 3.0), "z": (-1.0, 4.0), "area": (0.0, 640.0 * 480.0),
                   "hue": (0.0, 360.0), "saturation": (0.0, 1.0), "value": (0.0, 1.0),
                   "angle": (-720.0, 720.0)}
+#: The smallest spread a feature's scale takes (about its sensor error): a
+#: feature that barely moves in an action is not blown up by a tiny spread.
+FEATURE_FLOORS = {"x": 0.01, "y": 0.01, "z": 0.01, "area": 100.0, "hue": 2.0, "saturation": 0.01,
+                  "value": 0.01, "angle": 2.0}
 
 
 def check_features(features: Sequence[str], where: str) -> tuple[str, ...]:
@@ -35,3 +42,27 @@ def check_features(features: Sequence[str], where: str) -> tuple[str, ...]:
     if len(set(features)) != len(features):
         raise ValueError(f"{where}: features {list(features)} name a feature twice")
     return features
+
+
+#: How x, y, z are reported: the world frame in metres (the default), or the
+#: camera's optical frame in millimetres (x right, y down, z along the optical
+#: axis: what a Kinect's SDK reports, and the paper's sensor units).
+SPATIAL_FRAMES = ("world-m", "camera-mm")
+
+
+def to_camera_frame(trajectory, camera_position, camera_matrix):
+    """``trajectory`` (a FeatureTrajectory) with its x, y, z (world frame,
+    metres) in the camera's optical frame in millimetres; ``camera_position``
+    and ``camera_matrix`` are the MuJoCo camera's world pose (its frame: x
+    right, y up, looking down -z). Other features are unchanged."""
+    from .trajectory import FeatureTrajectory
+
+    names = list(trajectory.names)
+    if not {"x", "y", "z"} <= set(names):
+        raise ValueError(f"to_camera_frame needs x, y and z; the trajectory has {names}")
+    index = [names.index(n) for n in ("x", "y", "z")]
+    values = trajectory.values.copy()
+    rot = np.asarray(camera_matrix, dtype=np.float64).reshape(3, 3)
+    local = (values[:, index] - np.asarray(camera_position, dtype=np.float64)) @ rot
+    values[:, index] = 1000.0 * local * np.array([1.0, -1.0, -1.0])
+    return FeatureTrajectory(trajectory.times, values, names, source=trajectory.source)

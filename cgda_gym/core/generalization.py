@@ -57,10 +57,15 @@ class Generalization:
         kernel: one of :data:`KERNELS`.
         n_demos: how many demonstrations were averaged (information only).
         extrapolation: one of :data:`EXTRAPOLATIONS` (see the module docstring).
+        demo_discrepancies: (n_demos, n) each demonstration's per-feature D
+            against this generalization (:func:`generalize` records them), or
+            None: the demonstrations' spread about it, the yardstick of an
+            action that has no held-out repetition (:meth:`yardstick`).
     """
 
     def __init__(self, points, times, duration: float, names: Sequence[str],
-                 kernel: str = "linear", n_demos: int = 0, extrapolation: str = "clamp"):
+                 kernel: str = "linear", n_demos: int = 0, extrapolation: str = "clamp",
+                 demo_discrepancies=None):
         points = np.array(points, dtype=np.float64)
         times = np.array(times, dtype=np.float64)
         if points.ndim != 2 or times.shape != (len(points),) or len(points) < 2:
@@ -88,6 +93,14 @@ class Generalization:
         self.kernel = kernel
         self.n_demos = int(n_demos)
         self.extrapolation = extrapolation
+        if demo_discrepancies is not None:
+            demo_discrepancies = np.array(demo_discrepancies, dtype=np.float64)
+            if demo_discrepancies.ndim != 2 or demo_discrepancies.shape[1] != points.shape[1] \
+                    or not np.isfinite(demo_discrepancies).all() or (demo_discrepancies < 0).any():
+                raise ValueError(f"demo_discrepancies must be (demos, {points.shape[1]}) finite "
+                                 f"non-negative values, got shape {demo_discrepancies.shape}")
+            demo_discrepancies.flags.writeable = False
+        self.demo_discrepancies = demo_discrepancies
         if kernel == "linear":
             phi = np.abs(times[:, None] - times[None, :])
             self._weights = np.linalg.solve(phi, points)
@@ -121,6 +134,14 @@ class Generalization:
             return self._rbf(tau[:, None])
         return np.abs(tau[:, None] - self.times[None, :]) @ self._weights
 
+    def yardstick(self) -> float | None:
+        """The median over its demonstrations of their D against this
+        generalization (in-sample, so stricter than a held-out repetition's),
+        or None when they were not recorded."""
+        if self.demo_discrepancies is None or not len(self.demo_discrepancies):
+            return None
+        return float(np.median(self.demo_discrepancies.sum(axis=1)))
+
     def sample(self, n: int) -> FeatureTrajectory:
         """f at ``n`` evenly spaced rescaled times, as a trajectory over
         ``duration`` seconds."""
@@ -131,9 +152,10 @@ class Generalization:
     def select(self, features: Sequence[str | int]) -> Generalization:
         """The generalization of a subset of features, by name or index."""
         idx = feature_indices(self.names, features, "generalization")
+        spread = None if self.demo_discrepancies is None else self.demo_discrepancies[:, idx]
         return Generalization(self.points[:, idx], self.times, self.duration,
                               [self.names[i] for i in idx], self.kernel, self.n_demos,
-                              self.extrapolation)
+                              self.extrapolation, spread)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the points and metadata to ``.npz``; :meth:`load` refits
@@ -154,13 +176,19 @@ def n_intervals_for(durations: Sequence[float], interval: float) -> int:
     up, and at least 2."""
     if not (math.isfinite(interval) and interval > 0):
         raise ValueError(f"interval must be a positive number of seconds, got {interval!r}")
-    return max(2, math.floor(float(np.mean(durations)) / interval + 0.5))
+    k = float(np.mean(durations)) / interval + 0.5
+    if not math.isfinite(k):
+        raise ValueError(f"interval {interval!r} s gives more intervals than a float holds")
+    return max(2, math.floor(k))
 
 
 def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
     """The K interval points: (points (K, n), times (K,)). Raises when an
     interval holds no sample."""
     tau = np.concatenate([d.tau for d in demos])
+    if k > len(tau):
+        raise ValueError(f"{float(k):.4g} intervals for {len(tau)} samples in all: an interval would hold no "
+                         "sample; ask for fewer intervals (a longer interval)")
     values = np.concatenate([d.values for d in demos])
     bins = np.minimum((tau * k).astype(np.int64), k - 1)
     counts = np.bincount(bins, minlength=k)
@@ -205,6 +233,11 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
         k = n_intervals_for(durations, interval)
     else:
         k = check_int(n_intervals, "n_intervals", 2)
+    from .dtw import discrepancy
+
     points, times = interval_averages(demos, k)
-    return Generalization(points, times, float(np.mean(durations)), demos[0].names,
-                          kernel, n_demos=len(demos), extrapolation=extrapolation)
+    gen = Generalization(points, times, float(np.mean(durations)), demos[0].names,
+                         kernel, n_demos=len(demos), extrapolation=extrapolation)
+    spread = [discrepancy(demo, gen, per_feature=True)[1] for demo in demos]
+    return Generalization(points, times, gen.duration, gen.names, kernel, len(demos),
+                          extrapolation, spread)

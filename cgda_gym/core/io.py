@@ -270,9 +270,10 @@ def save_generalization(gen: Generalization, path: str | os.PathLike) -> Path:
     if path.suffix != ".npz":
         raise ValueError(f"{path}: a generalization is saved as .npz")
     path.parent.mkdir(parents=True, exist_ok=True)
+    extra = {} if gen.demo_discrepancies is None else {"demo_discrepancies": gen.demo_discrepancies}
     np.savez(path, format_version=np.array(FORMAT_VERSION), points=gen.points, times=gen.times,
              duration=gen.duration, names=np.array(gen.names, dtype=str), kernel=gen.kernel,
-             n_demos=gen.n_demos, extrapolation=gen.extrapolation)
+             n_demos=gen.n_demos, extrapolation=gen.extrapolation, **extra)
     return path
 
 
@@ -301,8 +302,10 @@ def load_generalization(path: str | os.PathLike) -> Generalization:
     n_demos = int(_scalar(arrays, "n_demos", path)) if "n_demos" in arrays else 0
     extrapolation = (_strings(arrays, "extrapolation", path, ValueError, ndim=0)
                      if "extrapolation" in arrays else "clamp")
+    spread = (_numbers(arrays, "demo_discrepancies", path, ValueError)
+              if "demo_discrepancies" in arrays else None)
     try:
-        return Generalization(points, times, duration, names, kernel, n_demos, extrapolation)
+        return Generalization(points, times, duration, names, kernel, n_demos, extrapolation, spread)
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
 

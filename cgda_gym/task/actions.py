@@ -10,8 +10,9 @@ below):
   robot's wrist turns about in the home pose (roughly the camera's line of sight);
 * ``wax``: the object's centre moved once around a circle of 30 cm diameter in
   the vertical plane facing the camera, orientation fixed;
-* ``paint``: the canvas on the table painted by a marker sweeping over it in
-  rows, until almost all of it is blue.
+* ``paint``: the object, set down 4.6 cm from where the others start and held
+  still, while a spray can sweeps over it and its colour turns from green
+  towards blue.
 
 A motion receives the demonstrator's scene and returns ``pose(s, amplitude,
 offset) -> (position, quaternion, tool tip or None)`` (see
@@ -34,9 +35,12 @@ MOVE_DISTANCE = 0.30        # m
 MOVE_DIRECTION = (0.0, -1.0, 0.0)
 ROTATE_ANGLE = 90.0         # degrees
 WAX_DIAMETER = 0.30         # m
-PAINT_HOVER = 0.002         # m, the tip above the tiles' top while painting
-#: Where the object waits on the table while the canvas is painted.
-PARKED_OBJECT = (0.80, 0.30, 0.775)
+#: Where the object is set down to be painted: 4.6 cm from where it is held at home
+#: (3 cm nearer the camera, 3.5 cm lower).
+PAINT_PLACE = (0.449234, -0.249492, 1.036365)
+SPRAY_DISTANCE = 0.12      # m, the spray can from the object's centre
+SPRAY_TILT = math.radians(35.0)  # from the top's normal towards the side the camera sees
+SPRAY_SWEEP = 0.05          # m, half the sweep along the object's long edge
 _REFERENCES = ASSETS / "references"
 
 
@@ -75,27 +79,34 @@ def _wax(scene):
 
 
 def _paint(scene):
-    """The object waits on the table; the marker tip sweeps the canvas along a
-    boustrophedon over the tile rows (canvas frame), at arc-length fraction s,
-    scaled about the canvas centre by the amplitude."""
-    from ..world.paint import Painter
-
+    """The object is put down at :data:`PAINT_PLACE` (displaced by the
+    repetition's start offset) in its home orientation and left there; a
+    spray can held over it, tilted towards the camera's side, sweeps twice
+    along its long edge, so the paint lands on its top and on the side the
+    camera sees."""
     _, quat0 = scene.object_home_pose()
-    canvas = Painter(scene.model).layout(scene.data)
-    x0, x1 = canvas.span
-    rows = canvas.rows
-    parked = np.asarray(PARKED_OBJECT)
+    rot = _rotation(quat0)
+    long_edge, camera_side = rot[:, 0], -rot[:, 1]
+    out = rot[:, 2] * math.cos(SPRAY_TILT) + camera_side * math.sin(SPRAY_TILT)
+    place = np.asarray(PAINT_PLACE)
+    placed = [place]
 
     def pose(s, amplitude, offset):
-        leg = s * len(rows)
-        k = min(int(leg), len(rows) - 1)
-        f = leg - k
-        x = x0 + (x1 - x0) * (f if k % 2 == 0 else 1.0 - f)
-        local = np.array([x * amplitude, rows[k] * amplitude, canvas.top + PAINT_HOVER])
-        local[:2] += offset[:2]
-        local[2] += offset[2] * 0.1  # a steadier hand along the pressing direction
-        return parked, quat0.copy(), canvas.position + canvas.rotation @ local
+        if s == 0.0:  # a repetition starts: the object is put down, then left alone
+            placed[0] = place + offset
+        where = placed[0]
+        sweep = -math.cos(2 * math.pi * s) * amplitude * SPRAY_SWEEP
+        nozzle = place + offset + SPRAY_DISTANCE * out + sweep * long_edge
+        aim = where + 0.5 * sweep * long_edge - nozzle
+        return where, quat0.copy(), (nozzle, aim / np.linalg.norm(aim))
     return pose
+
+
+def _rotation(quat) -> np.ndarray:
+    import mujoco
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, quat)
+    return mat.reshape(3, 3)
 
 
 def _spec(name, motion, stream, features, joints, description, **kwargs) -> ActionSpec:
@@ -106,16 +117,18 @@ def _spec(name, motion, stream, features, joints, description, **kwargs) -> Acti
 
 
 MOVE = _spec("move", _move, 0, ("x", "y", "z"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch"),
-             "the object 30 cm in a straight line, to the robot's right")
+             "the object 30 cm in a straight line, to the robot's right", path_features=("x", "y", "z"))
 ROTATE = _spec("rotate", _rotate, 1, ("x", "y", "z", "angle"),
-               ("shoulder_roll", "elbow_pitch", "wrist_yaw"), "the object turned 90 degrees")
+               ("shoulder_roll", "elbow_pitch", "wrist_yaw"), "the object turned 90 degrees",
+               path_features=("angle",))
 WAX = _spec("wax", _wax, 2, ("x", "y", "z"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch"),
-            "the object's centre once around a 30 cm circle, orientation fixed")
+            "the object's centre once around a 30 cm circle, orientation fixed",
+            path_features=("x", "y", "z"))
 PAINT = _spec("paint", _paint, 3, ("hue", "saturation", "value"),
               ("shoulder_pitch", "shoulder_roll", "elbow_pitch"),
-              "the canvas on the table painted blue by the marker on the robot's hand",
-              tracked_body="canvas", paints=True,
-              start=StartState(grasped=False, object_position=PARKED_OBJECT))
+              "the object, held still, spray-painted blue by the nozzle on the robot's hand",
+              paints=True, start=StartState(grasped=False, object_position=PAINT_PLACE, fixed=True),
+              path_features=("hue", "saturation", "value"))
 BUILTIN = (MOVE, ROTATE, WAX, PAINT)
 
 for _spec_ in BUILTIN:

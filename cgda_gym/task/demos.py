@@ -5,8 +5,8 @@ demonstrator performs an action's motion (its spec's
 :class:`~cgda_gym.task.spec.Demonstration`) in the scene while the robot's arm
 hangs out of the way, and the simulated Kinect records the tracked body's
 features at 30 Hz. The demonstrator holds the object rigidly (its pose is set,
-then the scene's kinematics computed) and its own hand is not seen; a tool tip
-the motion returns paints the canvas where it touches. Every repetition varies
+then the scene's kinematics computed) and its own hand is not seen; a spray
+nozzle the motion returns paints the object where its spray lands. Every repetition varies
 as a person's would (:class:`HumanVariability`): duration, speed profile,
 amplitude, start position and a small tremor, all drawn from the Generator
 passed in, so a seed reproduces a set of demonstrations exactly.
@@ -84,7 +84,7 @@ class Demonstrator:
         self.camera = DepthCamera(self.scene.model, "kinect", width, height, backend, noise,
                                   np.random.default_rng(0) if noise is not None else None)
         self.sensor = ObjectSensor(self.camera, self.action.tracked_body, features)
-        self.painter = Painter(self.scene.model)
+        self.painter = Painter(self.scene.model, self.action.tracked_body) if self.action.paints else None
         self.scene.reset()
         self._pose = self.action.demonstrator.motion(self.scene)
 
@@ -112,13 +112,14 @@ class Demonstrator:
         self.scene.reset()
         self.scene.hang_arm()
         self.sensor.reset()
-        self.painter.reset()
+        if self.painter is not None:
+            self.painter.reset()
         values = np.empty((len(times), len(self.sensor.features)))
         for k, (s, shake) in enumerate(zip(progress, tremor)):
-            position, quaternion, tip = self._pose(s, amplitude, offset + shake)
+            position, quaternion, tool = self._pose(s, amplitude, offset + shake)
             self.scene.place_object(position, quaternion)
-            if tip is not None:
-                self.painter.touch(self.scene.data, tip)
+            if tool is not None and self.painter is not None:  # sprays over the frame's interval
+                self.painter.spray(self.scene.data, *tool, times[k] - times[k - 1] if k else 0.0)
             values[k], _ = self.sensor.observe(self.scene.data)
         return FeatureTrajectory(times, values, self.sensor.features, source=f"{self.action.name} demo")
 

@@ -18,13 +18,18 @@ from ..world.camera import DepthCamera, KinectNoise
 from ..world.features import ObjectSensor
 from ..world.paint import Painter
 from ..world.scene import Scene
-from .reward import REWARD_MODES, discrepancy_bound, discrepancy_so_far, reward
+from .reward import REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, reward
 from .spec import ActionSpec, get_action
 
 __all__ = ["CGDAEnv", "FEATURE_BOUNDS"]
 
 _BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
               mujoco.mjtWarning.mjWARN_BADQVEL)
+#: The longest episode an environment accepts, in camera frames and in physics
+#: steps (the default episode: 61 frames, 600 steps): a reference of a day, a
+#: billion waypoints or a frame rate of one per decade are refused, not hung on.
+MAX_EPISODE_FRAMES = 10_000
+MAX_EPISODE_PHYSICS_STEPS = 1_000_000
 
 
 class CGDAEnv(gym.Env, EzPickle):
@@ -41,7 +46,7 @@ class CGDAEnv(gym.Env, EzPickle):
     (`cgda_gym.task.spec`): its reference, default features and joints, tracked
     body and start state. Built-in actions (`cgda_gym.task.actions`): `move`
     (the object 30 cm to the robot's right), `rotate` (90 degrees), `wax` (a
-    30 cm circle), and `paint` (paint the canvas on the table blue); their
+    30 cm circle), and `paint` (spray the object, held still, blue); their
     references are generalized from scripted demonstrations
     (`cgda_gym.task.references`). `cgda_gym.register_action` adds yours.
 
@@ -74,10 +79,11 @@ class CGDAEnv(gym.Env, EzPickle):
     the last, which is -D. `info["reward_terms"]` holds the reward's parts.
 
     ## Starting State
-    The `home` keyframe: arm bent, the object welded in the hand, every tile of
-    the canvas clean; an action's `StartState` may release the object and place
-    it (`paint`: it waits on the table while the marker on the back of the hand
-    paints, which only actions with `paints=True` do). With
+    The `home` keyframe: arm bent, the object welded in the hand, its paint
+    tiles clean; an action's `StartState` may release the object, put it
+    elsewhere and hold it still (`paint`: it is held 4.6 cm from its home place
+    while the spray nozzle on the back of the hand paints, which only actions
+    with `paints=True` do). With
     `reset_noise_scale` > 0 the driven joints start uniformly within that many
     radians of home.
 
@@ -112,7 +118,7 @@ class CGDAEnv(gym.Env, EzPickle):
     | `reward_mode` | **str** | `"dense"` | `"dense"` or `"sparse"` |
     | `reset_noise_scale` | **float** | `0.0` | uniform noise on the driven joints' start, radians |
     | `ground_truth` | **bool** | `False` | also compute `info["features_true"]` from the simulator's state (about +45 % per episode) |
-    | `tracked_body` | **str or None** | `None` | the body whose features count; None: the spec's (`object`; `canvas` for paint) |
+    | `tracked_body` | **str or None** | `None` | the body whose features count; None: the spec's (`object`) |
     | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres) from the `overview` camera |
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
 
@@ -151,6 +157,14 @@ class CGDAEnv(gym.Env, EzPickle):
             raise TypeError(f"joints must be a sequence of names, e.g. {spec.joints}, "
                             f"not the string {joints!r}")
         check_int(n_waypoints, "n_waypoints", 1)
+        for name, flag in (("camera_noise", camera_noise), ("ground_truth", ground_truth)):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise ValueError(f"{name} must be True or False, got {flag!r}")
+        for name, size in (("camera_resolution", camera_resolution),
+                           ("render_resolution", render_resolution)):
+            if isinstance(size, (str, bytes)) or not isinstance(size, Sequence) or len(size) != 2 \
+                    or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size):
+                raise ValueError(f"{name} must be (width, height), two integers, got {size!r}")
         if not (math.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
             raise ValueError(f"reset_noise_scale must be a non-negative number, got {reset_noise_scale!r}")
         if reward_mode not in REWARD_MODES:
@@ -173,7 +187,7 @@ class CGDAEnv(gym.Env, EzPickle):
         self._qpos_idx = scene.qpos_indices(self.joints)
         self._low, self._high = scene.ctrl_ranges(self.joints)
         self._j_bounds = scene.joint_ranges(self.joints)
-        self.painter = Painter(scene.model) if spec.paints else None
+        self.painter = Painter(scene.model, tracked_body or spec.tracked_body) if spec.paints else None
         width, height = camera_resolution
         self.camera = DepthCamera(scene.model, "kinect", int(width), int(height), camera_backend,
                                   KinectNoise() if camera_noise else None,
@@ -185,6 +199,18 @@ class CGDAEnv(gym.Env, EzPickle):
         self.frame_dt = self.steps_per_frame * scene.model.opt.timestep
         self.frames_per_waypoint = max(1, round(self.reference.duration / self.n_waypoints / self.frame_dt))
         n_frames = self.n_waypoints * self.frames_per_waypoint + 1
+        if n_frames > MAX_EPISODE_FRAMES or n_frames * self.steps_per_frame > MAX_EPISODE_PHYSICS_STEPS:
+            raise ValueError(
+                f"an episode of {self.n_waypoints} waypoints over the {spec.name!r} reference's "
+                f"{self.reference.duration:g} s, at {1.0 / self.frame_dt:g} frames per second and "
+                f"{self.steps_per_frame} physics steps per frame, would take {n_frames} camera frames "
+                f"and {n_frames * self.steps_per_frame} physics steps; the limits are "
+                f"{MAX_EPISODE_FRAMES} frames and {MAX_EPISODE_PHYSICS_STEPS} steps: use a shorter "
+                "reference, fewer waypoints or a larger timestep or sample_rate")
+        off = (scene.model.vis.global_.offwidth, scene.model.vis.global_.offheight)
+        if not all(1 <= v <= limit for v, limit in zip(render_resolution, off)):
+            raise ValueError(f"render_resolution {render_resolution[0]}x{render_resolution[1]} "
+                             f"outside 1x1 to {off[0]}x{off[1]} (the model's offscreen buffer)")
         self.sample_times = np.arange(n_frames) * self.frame_dt
         f_low = np.array([FEATURE_BOUNDS[f][0] for f in self.features])
         f_high = np.array([FEATURE_BOUNDS[f][1] for f in self.features])
@@ -195,6 +221,7 @@ class CGDAEnv(gym.Env, EzPickle):
             self.sample_times / self.sample_times[-1]), f_low, f_high)
         #: Per feature, a D above any finite episode's: an unstable episode's.
         self.unstable_discrepancy = discrepancy_bound(f_low, f_high)
+        self._running_d = EpisodeDiscrepancy(self.reference_samples)
         j_low, j_high = self._j_bounds
         self.observation_space = spaces.Box(
             np.concatenate([f_low, f_low, j_low, [0.0]]).astype(np.float32),
@@ -239,6 +266,7 @@ class CGDAEnv(gym.Env, EzPickle):
         self._target = self.data.ctrl[self._actuators].copy()
         self._observed[:] = 0.0
         self._frames = 0
+        self._running_d.reset()
         self._waypoint = 0
         self._d = 0.0
         self._unstable = False
@@ -255,13 +283,18 @@ class CGDAEnv(gym.Env, EzPickle):
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
         if not np.isfinite(action).all():
             raise ValueError(f"action holds a non-finite value: {action}")
-        target = self._low + (np.clip(action, -1.0, 1.0) + 1.0) / 2.0 * (self._high - self._low)
+        # min(max()): np.clip's values for finite actions, without its dispatch
+        target = self._low + (np.minimum(np.maximum(action, -1.0), 1.0) + 1.0) / 2.0 * (self._high - self._low)
         start = self._target
         visible = False
-        for k in range(1, self.frames_per_waypoint + 1):
-            self.data.ctrl[self._actuators] = start + (target - start) * (k / self.frames_per_waypoint)
-            mujoco.mj_step(self.model, self.data, nstep=self.steps_per_frame)
-            visible = self._sample()
+        model, data, ctrl, actuators = self.model, self.data, self.data.ctrl, self._actuators
+        frames, nstep, sample = self.frames_per_waypoint, self.steps_per_frame, self._sample
+        # the targets of the frames k = 1..frames: start + (target - start) * (k / frames)
+        ramp = start + (target - start) * (np.arange(1, frames + 1) / frames)[:, None]
+        for k in range(frames):
+            ctrl[actuators] = ramp[k]
+            mujoco.mj_step(model, data, nstep=nstep)
+            visible = sample()
         # checked once per step: frames sampled after a blow-up are discarded with the episode
         self._went_unstable()
         self._target = target
@@ -271,7 +304,7 @@ class CGDAEnv(gym.Env, EzPickle):
             per_feature = self.unstable_discrepancy.copy()
             self._d = float(per_feature.sum())
         else:
-            self._d, per_feature = discrepancy_so_far(self._observed, self.reference_samples, self._frames)
+            self._d, per_feature = self._running_d.update(self._observed, self._frames)
         terminated = done = self._waypoint >= self.n_waypoints or self._unstable
         r, terms = reward(self._d, previous, self.reward_mode, done)
         info = self._info(visible, self.frames_per_waypoint * self.steps_per_frame, per_feature)
@@ -306,13 +339,19 @@ class CGDAEnv(gym.Env, EzPickle):
 
     # ------------------------------------------------------------ internals
     def _sample(self) -> bool:
-        if not math.isfinite(self.data.qpos.sum()):
+        """Observe a frame into the next row of the observed features, clipped
+        into their bounds."""
+        data = self.scene.data
+        if not math.isfinite(data.qpos.sum()):
             self._frames += 1  # this frame's features stay as they were; the episode is void
             return False
-        if self.painter is not None:
-            self.painter.touch(self.data, self.scene.tool_tip())
-        values, visible = self.sensor.observe(self.data)
-        self._observed[self._frames] = np.clip(values, *self._f_bounds)
+        if self.painter is not None:  # the nozzle sprays over the frame's interval
+            self.painter.spray(data, *self.scene.nozzle(), self.frame_dt if self._frames else 0.0,
+                               exclude_body=self.scene.nozzle_body)
+        row = self._observed[self._frames]
+        visible = self.sensor.observe_into(data, row)
+        # np.clip's values (NaN included), without its dispatch
+        np.minimum(np.maximum(row, self._f_bounds[0], out=row), self._f_bounds[1], out=row)
         self._frames += 1
         return visible
 

@@ -4,24 +4,25 @@ evaluator that rolls genomes through it.
 An evolutionary agent treats an episode as one candidate: a genome of
 ``n_waypoints x len(joints)`` values in [-1, 1], waypoint after waypoint
 (:class:`GenomeSpace`). A :class:`TrajectoryEvaluator` keeps its environments
-between batches on one of the :data:`BACKENDS` and returns each genome's
+between batches on one of the :data:`BACKENDS` (``serial``, ``thread``,
+``process``, ``ray``; :mod:`cgda_gym.task.backends`) and returns each genome's
 discrepancy D, the negative of its episode return. Every backend gives the
-same values: an episode depends only on its genome and the reset seed.
+same values bit for bit: an episode depends only on its genome and the reset
+seed.
 """
 
 from __future__ import annotations
 
 import functools
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from .._checks import check_int
+from .backends import BACKENDS, ProcessBackend, RayBackend, SerialBackend, ThreadBackend
 from .spec import get_action
 
 __all__ = ["GenomeSpace", "TrajectoryEvaluator", "rollout", "BACKENDS", "SerialBackend",
-           "ProcessBackend"]
+           "ThreadBackend", "ProcessBackend", "RayBackend"]
 
 
 class GenomeSpace:
@@ -71,56 +72,6 @@ def make_env(**env_kwargs):
     return CGDAEnv(**env_kwargs)
 
 
-# ------------------------------------------------------------------ backends
-class SerialBackend:
-    """Evaluates in this process, on one environment kept between batches."""
-
-    def __init__(self, env_factory, workers: int = 1):
-        if workers != 1:
-            raise ValueError(f"the serial backend evaluates with 1 worker, not {workers}")
-        self.env = env_factory()
-
-    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
-        return np.array([rollout(self.env, g, seed)[0] for g in genomes])
-
-    def close(self) -> None:
-        self.env.close()
-
-
-_WORKER_ENV = None
-
-
-def _worker_init(env_factory) -> None:
-    global _WORKER_ENV
-    _WORKER_ENV = env_factory()
-
-
-def _worker_batch(genomes: np.ndarray, seed) -> np.ndarray:
-    return np.array([rollout(_WORKER_ENV, g, seed)[0] for g in genomes])
-
-
-class ProcessBackend:
-    """Evaluates in ``workers`` processes (spawned), each keeping one
-    environment; a batch is split into contiguous chunks, one per worker."""
-
-    def __init__(self, env_factory, workers: int = 2):
-        self.workers = check_int(workers, "workers", 1)
-        self._pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_worker_init, initargs=(env_factory,))
-
-    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
-        chunks = np.array_split(genomes, min(self.workers, len(genomes)))
-        return np.concatenate(list(self._pool.map(_worker_batch, chunks, [seed] * len(chunks))))
-
-    def close(self) -> None:
-        self._pool.shutdown()
-
-
-#: name -> backend class ``(env_factory, workers)`` with ``evaluate(genomes,
-#: seed)`` and ``close()``.
-BACKENDS = {"serial": SerialBackend, "process": ProcessBackend}
-
-
 class TrajectoryEvaluator:
     """Evaluates batches of whole-episode genomes.
 
@@ -129,27 +80,38 @@ class TrajectoryEvaluator:
             to False here: optimizers need only D). The action is resolved to
             its spec here, and the spec itself (its data, not a name) goes to
             the workers.
-        workers: evaluation workers.
+        workers: evaluation workers: at most the usable cores for ``thread``
+            and ``process``, the cluster's CPUs for ``ray``.
         seed: the ``reset`` seed of every episode (None: fresh randomness).
-        backend: one of :data:`BACKENDS` (None: ``serial`` for one worker,
-            ``process`` for more).
+        backend: one of :data:`BACKENDS` (None: ``ray`` if ``ray_address`` is
+            given, else ``serial`` for one worker, ``process`` for more).
+        ray_address: the Ray cluster to evaluate on (``host:port``; None:
+            ``$RAY_ADDRESS``, else a local Ray for the run); ``ray`` only.
 
     Attributes:
         genome_size, home_genome: of the :class:`GenomeSpace`; bounds are
             [-1, 1] for every value.
         make_env: a picklable factory of the environment being evaluated.
+        env: this process's own environment (it plays single genomes).
         evaluations: episodes run so far.
     """
 
     def __init__(self, env_kwargs: dict | None = None, workers: int = 1, seed: int | None = 0,
-                 backend: str | None = None):
+                 backend: str | None = None, ray_address: str | None = None):
+        if ray_address is not None and (not isinstance(ray_address, str) or not ray_address):
+            raise ValueError(f"ray_address must be a cluster's host:port or None, got {ray_address!r}")
+        self.workers = check_int(workers, "workers", 1)
+        self.backend_name = backend or ("ray" if ray_address else "serial" if workers == 1 else "process")
+        if self.backend_name not in BACKENDS:
+            raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
+        if self.backend_name == "serial" and self.workers != 1:
+            raise ValueError(f"the serial backend evaluates with 1 worker, not {workers}: "
+                             "choose backend='thread', 'process' or 'ray' for more")
+        if ray_address is not None and self.backend_name != "ray":
+            raise ValueError(f"ray_address is for the ray backend, not {self.backend_name!r}")
         env_kwargs = {"ground_truth": False, **(env_kwargs or {})}
         env_kwargs["action"] = get_action(env_kwargs.get("action", "wax")).portable()
         self.env_kwargs = env_kwargs
-        self.workers = check_int(workers, "workers", 1)
-        self.backend_name = backend or ("serial" if workers == 1 else "process")
-        if self.backend_name not in BACKENDS:
-            raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
         self.seed = seed
         self.make_env = functools.partial(make_env, **env_kwargs)
         self._local = SerialBackend(self.make_env)
@@ -158,8 +120,19 @@ class TrajectoryEvaluator:
         self.genome_size = space.size
         self.home_genome = space.home
         self.evaluations = 0
-        self._backend = None if self.backend_name == "serial" else \
-            BACKENDS[self.backend_name](self.make_env, self.workers)
+        self._backend = None
+        if self.backend_name != "serial":
+            options = {"address": ray_address} if self.backend_name == "ray" else {}
+            try:
+                self._backend = BACKENDS[self.backend_name](self.make_env, self.workers, **options)
+            except BaseException:
+                self._local.close()
+                raise
+
+    @property
+    def backend(self):
+        """The backend that evaluates batches (for one genome, :attr:`env` plays it)."""
+        return self._backend or self._local
 
     def __call__(self, genomes) -> np.ndarray:
         return self.evaluate(genomes)
@@ -174,6 +147,8 @@ class TrajectoryEvaluator:
         if not np.isfinite(genomes).all():
             row = int(np.argmax(~np.isfinite(genomes).all(axis=1)))
             raise ValueError(f"genome {row} holds a non-finite value")
+        if len(genomes) == 0:
+            return np.zeros(0)
         backend = self._local if self._backend is None or len(genomes) == 1 else self._backend
         values = backend.evaluate(genomes, self.seed)
         self.evaluations += len(genomes)

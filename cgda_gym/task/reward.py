@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.dtw import discrepancy
+from ..core.dtw import IncrementalDiscrepancy, discrepancy
 
-__all__ = ["REWARD_MODES", "discrepancy_so_far", "discrepancy_bound", "reward"]
+__all__ = ["REWARD_MODES", "discrepancy_so_far", "discrepancy_bound", "reward", "EpisodeDiscrepancy"]
 
 REWARD_MODES = ("dense", "sparse")
 
@@ -36,3 +36,33 @@ def reward(d: float, previous: float, mode: str, done: bool) -> tuple[float, dic
         return change, {"discrepancy_change": change}
     final = -d if done else 0.0
     return final, {"final_discrepancy": final}
+
+
+class EpisodeDiscrepancy:
+    """An episode's running D: after each step, :func:`discrepancy_so_far` of
+    the frames observed so far, bit for bit, computed incrementally (only the
+    new frames' cells of the DTW matrices; O(N M) per episode, not O(steps N M)).
+
+    Args:
+        reference: (M, n) the reference sampled at the episode's frames.
+    """
+
+    def __init__(self, reference: np.ndarray):
+        self._dtw = IncrementalDiscrepancy(reference)
+
+    @property
+    def frames(self) -> int:
+        """Frames taken into account so far."""
+        return self._dtw.n
+
+    def reset(self) -> None:
+        """A new episode."""
+        self._dtw.reset()
+
+    def update(self, observed: np.ndarray, frames: int) -> tuple[float, np.ndarray]:
+        """(D, D per feature) of ``observed[:frames]``, whose first
+        :attr:`frames` rows are those of the previous update."""
+        if frames < self._dtw.n:
+            raise ValueError(f"frames went back from {self._dtw.n} to {frames}: call reset() "
+                             "for a new episode")
+        return self._dtw.extend(observed[self._dtw.n:frames])

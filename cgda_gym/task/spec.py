@@ -64,16 +64,23 @@ class StartState:
     Attributes:
         grasped: the object starts welded in the robot's hand (the scene's
             ``grasp``), at the ``home`` keyframe; False releases it.
-        object_position: where the released object stands (world frame,
-            metres, upright); None keeps it where ``home`` has it.
+        object_position: where the released object is put (world frame,
+            metres), in its ``home`` orientation; None keeps it where
+            ``home`` has it.
+        fixed: the released object is held still where it starts (the
+            scene's ``fixture``), as if clamped.
     """
 
     grasped: bool = True
     object_position: tuple[float, float, float] | None = None
+    fixed: bool = False
 
     def __post_init__(self):
-        if not isinstance(self.grasped, bool):
-            raise TypeError(f"StartState.grasped must be True or False, got {self.grasped!r}")
+        for name in ("grasped", "fixed"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"StartState.{name} must be True or False, got {getattr(self, name)!r}")
+        if self.fixed and self.grasped:
+            raise ValueError("StartState: a grasped object cannot also be fixed; give grasped=False")
         if self.object_position is not None:
             pos = tuple(float(v) for v in self.object_position)
             if len(pos) != 3 or not all(np.isfinite(pos)):
@@ -90,9 +97,10 @@ class Demonstration:
         motion: ``motion(scene) -> pose``, called once with the demonstrator's
             :class:`~cgda_gym.world.scene.Scene` at its start; ``pose(s,
             amplitude, offset)`` gives the object's ``(position, quaternion,
-            tool_tip)`` at progress ``s`` in [0, 1] for a repetition of relative
+            tool)`` at progress ``s`` in [0, 1] for a repetition of relative
             size ``amplitude`` whose hand is displaced by ``offset`` (metres);
-            ``tool_tip`` is where a marker touches (None: it paints nothing).
+            ``tool`` is the demonstrator's spray nozzle, ``(position,
+            direction)``, or None (it paints nothing).
         stream: mixed with the seed of :func:`~cgda_gym.task.demos.record_demos`
             so that every action draws repetitions of its own (None: from the
             action's name).
@@ -123,8 +131,11 @@ class ActionSpec:
         held_out: the held-out human repetition (a :class:`FeatureTrajectory`
             or its path): the yardstick of how close a person comes; None if
             there is none.
-        paints: the marker on the back of the robot's hand paints the canvas
-            where it touches.
+        paints: the spray nozzle on the back of the robot's hand paints the
+            tracked body's paint tiles where its spray lands.
+        path_features: the features whose path shows whether an execution
+            looks right (the path error, :func:`cgda_gym.core.paths.path_error`,
+            is measured in them); None: ``features``.
         demonstrator: a scripted :class:`Demonstration`, or None.
         description: one line for listings.
     """
@@ -137,6 +148,7 @@ class ActionSpec:
     start: StartState = field(default_factory=StartState)
     held_out: FeatureTrajectory | str | os.PathLike | None = None
     paints: bool = False
+    path_features: tuple[str, ...] | None = None
     demonstrator: Demonstration | None = field(default=None, compare=False)
     description: str = ""
 
@@ -146,6 +158,12 @@ class ActionSpec:
                              f"letter or digit), got {self.name!r}")
         where = f"action {self.name!r}"
         object.__setattr__(self, "features", check_features(self.features, where))
+        if self.path_features is not None:
+            path = check_features(self.path_features, f"{where}, path_features")
+            if set(path) - set(self.features):
+                raise ValueError(f"{where}: path_features {list(path)} must be among its features "
+                                 f"{list(self.features)}")
+            object.__setattr__(self, "path_features", path)
         joints = _as_tuple(self.joints, "joints", where)
         if not joints or len(set(joints)) != len(joints) or not all(isinstance(j, str) for j in joints):
             raise ValueError(f"{where}: joints must be distinct joint names, got {list(joints)}")
@@ -183,13 +201,15 @@ class ActionSpec:
     def human_discrepancy(self, tau, features=None) -> float | None:
         """The yardstick: D of the held-out human repetition against the
         reference, both sampled at the normalized times ``tau`` (as an episode
-        samples them), in ``features`` (default: the spec's). None without a
-        held-out repetition."""
+        samples them), in ``features`` (default: the spec's). Without a
+        held-out repetition, the spread of the demonstrations the reference
+        was generalized from (:meth:`Generalization.yardstick`), if it records
+        them; else None."""
         from ..core.dtw import discrepancy
 
-        if self.human is None:
-            return None
         features = list(features or self.features)
+        if self.human is None:
+            return self.generalization.select(features).yardstick()
         tau = np.asarray(tau, dtype=np.float64)
         demo = self.human.select(features)
         resampled = np.column_stack([np.interp(tau, demo.tau, demo.values[:, d])
@@ -257,8 +277,8 @@ class ActionSpec:
                 kwargs[key] = str(path.parent / kwargs[key])
         if "start" in kwargs:
             start = kwargs["start"]
-            if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position"}:
-                raise ValueError(f"{path}: start takes grasped and object_position, got {start!r}")
+            if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position", "fixed"}:
+                raise ValueError(f"{path}: start takes grasped, object_position and fixed, got {start!r}")
             kwargs["start"] = StartState(**start)
         try:
             return cls(**kwargs)
@@ -283,9 +303,11 @@ class ActionSpec:
             else:
                 target = value.save(path.parent / f"{self.name}-{suffix}.npz")
                 raw[key] = target.name
+        if self.path_features is not None:
+            raw["path_features"] = list(self.path_features)
         raw.update(features=list(self.features), joints=list(self.joints),
                    tracked_body=self.tracked_body, paints=self.paints, description=self.description)
-        start = {"grasped": self.start.grasped}
+        start = {"grasped": self.start.grasped, "fixed": self.start.fixed}
         if self.start.object_position is not None:
             start["object_position"] = list(self.start.object_position)
         raw["start"] = start
@@ -297,7 +319,9 @@ class ActionSpec:
     def from_generalization(cls, path: str | os.PathLike) -> ActionSpec:
         """An anonymous spec for a bare saved generalization: named after the
         file, comparing every camera feature the generalization has, driving
-        :data:`DEFAULT_JOINTS`, with no yardstick."""
+        :data:`DEFAULT_JOINTS` (and ``wrist_yaw``, which turns the object in
+        the camera's view, when the features include the angle); its yardstick
+        is the demonstrations' spread when the file records it."""
         from ..core.feature_space import FEATURES
 
         gen = Generalization.load(path)
@@ -308,7 +332,8 @@ class ActionSpec:
         stem = re.sub(r"[^A-Za-z0-9_-]", "_", Path(path).stem) or "action"
         if not stem[0].isalnum():
             stem = "a" + stem
-        return cls(name=stem, reference=gen, features=tuple(features))
+        joints = DEFAULT_JOINTS + (("wrist_yaw",) if "angle" in features else ())
+        return cls(name=stem, reference=gen, features=tuple(features), joints=joints)
 
     def demo_stream(self) -> int:
         """The stream that keeps this action's demonstrations apart from others'."""
@@ -350,6 +375,7 @@ def register_action(spec: ActionSpec, *, gym: bool = True) -> ActionSpec:
         from gymnasium.envs.registration import register, registry
         if spec.gym_id not in registry:
             register(id=spec.gym_id, entry_point="cgda_gym.task.env:CGDAEnv",
+                     vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv",
                      kwargs={"action": spec})
     return spec
 

@@ -12,10 +12,17 @@ sees; -1 for none), from one of two backends with the same interface:
 * ``opengl``: ``mujoco.Renderer``'s depth and segmentation rendering
   (headless with ``MUJOCO_GL=egl``).
 
+A raycast camera without noise is :attr:`DepthCamera.lean`: an
+:class:`~cgda_gym.world.features.ObjectSensor` on it does not capture frames
+but casts the object's window itself, in one compiled call per frame, against
+the geoms that can be hit there only (``_image_kernels.observe_object``).
+
 Pixel (row r, column c) looks through its centre: in the camera frame (x right,
 y up, looking down -z) its ray is ``((c + 0.5 - cx) / fx, -(r + 0.5 - cy) / fy, -1)``,
 with ``fy = (H / 2) / tan(fovy / 2)``, ``fx = fy`` and ``(cx, cy) = (W / 2, H / 2)``,
-the pinhole model MuJoCo renders with.
+the pinhole model MuJoCo renders with. Both raycast paths rotate it to the
+world with the same arithmetic (``_image_kernels.world_rays``, not a BLAS
+product, whose rounding depends on the machine).
 """
 
 from __future__ import annotations
@@ -185,10 +192,17 @@ class DepthCamera:
             self._scene_option = mujoco.MjvOption()
             self._scene_option.geomgroup[:] = self._groups
             self._scene_option.sitegroup[:] = 0
-        else:
-            # pixel grid of the full image, cached for the ray directions
-            rows, cols = np.mgrid[0:height, 0:width]
-            self._rays_cam = self.intrinsics.rays(rows.ravel(), cols.ravel()).reshape(height, width, 3)
+        #: Ids of the geoms the camera can see (its groups), ascending.
+        self.seen_geoms = np.array([g for g in range(model.ngeom)
+                                    if self._groups[min(max(int(model.geom_group[g]), 0), len(VISIBLE_GROUPS) - 1)]],
+                                   dtype=np.int32)
+
+    @property
+    def lean(self) -> bool:
+        """Whether :class:`~cgda_gym.world.features.ObjectSensor` may cast an
+        object's pixels itself, in one compiled call per frame (the raycast
+        backend without noise), instead of capturing a :class:`Frame`."""
+        return self._renderer is None and self.noise is None
 
     def close(self) -> None:
         if self._renderer is not None:
@@ -235,11 +249,16 @@ class DepthCamera:
         return Frame(depth, seg, origin, self.intrinsics, pos, mat)
 
     def _cast(self, data, pos, mat, r0, r1, c0, c1):
-        rays = self._rays_cam[r0:r1, c0:c1].reshape(-1, 3) @ mat.T
-        n = len(rays)
+        from ._image_kernels import world_rays
+
+        intr = self.intrinsics
+        n = (r1 - r0) * (c1 - c0)
+        rays = np.empty((n, 3))
         geomid = np.empty(n, dtype=np.int32)
         dist = np.empty(n)
         if n:
+            # the same arithmetic as the lean sensor's (observe_object), not BLAS's
+            world_rays(r0, r1, c0, c1, intr.fx, intr.fy, intr.cx, intr.cy, mat.ravel(), rays)
             mujoco.mj_multiRay(self.model, data, pos, rays.ravel(), self._groups, 1, -1,
                                geomid, dist, None, n, mujoco.mjMAXVAL)
         shape = (r1 - r0, c1 - c0)

@@ -17,7 +17,8 @@ The features, by name (:data:`FEATURES`; units in :data:`UNITS`):
 
 :func:`features_from_sums` turns a region's weighted sums into the features,
 for both paths: the sensor sums its object pixels (weight 1 each, in a
-compiled kernel); :meth:`ObjectSensor.true_features` sums, through
+compiled kernel, which also casts them on a lean camera: see
+:meth:`ObjectSensor.observe_into`); :meth:`ObjectSensor.true_features` sums, through
 :func:`region_features`, a dense sampling of the object's visible surface from
 its geometry, each sample weighted by the image area it would cover, so sensor
 error is measured against the same definitions.
@@ -121,34 +122,103 @@ class ObjectSensor:
         self._slot = np.zeros(self.model.ngeom + 1, dtype=np.int64)  # geom id -> row of _colours()
         self._slot[self.geoms] = np.arange(len(self.geoms))
         self._surface = [_box_surface(self.model, g) for g in self.geoms]
-        self._sums = np.zeros(12)
         mat = self.model.geom_matid[self.geoms]
         default = np.all(self.model.geom_rgba[self.geoms] == _DEFAULT_RGBA, axis=1)
         self._material_rows = np.nonzero((mat >= 0) & default)[0]
         self._material_rgb = self.model.mat_rgba[mat[self._material_rows], :3]
+        self._use_material = np.zeros(len(self.geoms), dtype=bool)
+        self._use_material[self._material_rows] = True
+        self._slot_rgb = np.zeros((len(self.geoms), 3), dtype=np.float32)
+        self._slot_rgb[self._material_rows] = self._material_rgb
+        # scratch of the compiled kernels: the 12 sums, then the 8 features
+        self._work = np.zeros(12 + len(FEATURES))
+        self._out = np.zeros(len(self.features))
+        self._bound = None  # the MjData whose arrays _args holds
+        self._args = ()
+        #: The sensor's memory: the last values seen (all eight features), then
+        #: the last angle (NaN before the first sighting).
+        self._state = np.zeros(len(FEATURES) + 1)
+        #: Frames a lean sensor cast with mj_multiRay instead (a mesh, height
+        #: field or SDF geom could be hit in the object's window).
+        self.fallback_frames = 0
         self.reset()
 
     def reset(self) -> None:
         """Forget the last sighting (call at the start of every episode)."""
-        self._last = np.zeros(len(FEATURES))
-        self._last_angle = None
+        self._state[:] = 0.0
+        self._state[-1] = np.nan
+
+    @property
+    def lean(self) -> bool:
+        """Whether :meth:`observe` casts the object's pixels in one compiled call
+        (the camera's :attr:`~cgda_gym.world.camera.DepthCamera.lean`) rather than
+        through a captured :class:`Frame`; both give the same values."""
+        return self.camera.lean
 
     # --------------------------------------------------------------- sensor
     def observe(self, data: mujoco.MjData) -> tuple[np.ndarray, bool]:
-        """Capture a frame and extract the features from its pixels."""
-        return self.extract(self.camera.capture(data, self.geoms))
+        """The object's features now, from its pixels."""
+        visible = self.observe_into(data, self._out)
+        return self._out.copy(), visible
+
+    def observe_into(self, data: mujoco.MjData, out: np.ndarray) -> bool:
+        """:meth:`observe`, writing the values into ``out`` (len(features),
+        float64); returns whether the object was visible.
+
+        A lean sensor (:attr:`lean`) casts a ray per pixel of the object's
+        window against the geoms that can be hit there only (MuJoCo's own
+        ray-geom intersections, compiled, without the GIL) and sums the
+        object's pixels as it goes, in one call: bit for bit the values of
+        casting each pixel with ``mj_ray``, and of
+        ``extract(camera.capture(data, geoms))`` but where ``mj_multiRay``
+        misses a geom that lies outside its body's collision geoms (it culls
+        by a bounding volume built from those only: the paint tiles, which
+        have no contacts and stand out of the object's box, at grazing
+        pixels now and then). It falls back to the captured frame for a
+        frame in which a mesh, height field or SDF geom could be hit
+        (:attr:`fallback_frames` counts them)."""
+        if self.camera.lean:
+            if data is not self._bound:
+                self._bind(data)
+            status = self._kernel(*self._args, out)
+            if status != self._fallback:
+                return status == self._visible
+            self.fallback_frames += 1
+        values, visible = self.extract(self.camera.capture(data, self.geoms))
+        out[:] = values
+        return visible
+
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Keep ``data``'s and the model's arrays (views, valid while they live)
+        for the compiled call, so a frame costs no attribute lookups."""
+        from . import _image_kernels as kernels
+
+        m, cam, intr = self.model, self.camera, self.camera.intrinsics
+        self._kernel = kernels.observe_object
+        self._fallback, self._visible = kernels.FALLBACK, kernels.VISIBLE
+        self._bound = data
+        self._args = (data.cam_xpos, data.cam_xmat, cam.cam_id, data.geom_xpos, data.geom_xmat,
+                      m.geom_size, m.geom_aabb, m.geom_rbound, m.geom_type, m.geom_rgba,
+                      m.geom_matid, m.mat_rgba, cam.seen_geoms, self._is_object, self._slot,
+                      self._slot_rgb, self._use_material, intr.fx, intr.fy, intr.cx, intr.cy,
+                      intr.width, intr.height, float(KINECT_PIXELS), float(MIN_PIXELS),
+                      self._state, self._index, self._work)
 
     def extract(self, frame: Frame) -> tuple[np.ndarray, bool]:
         """The features of a captured frame's object pixels (weight 1 each)."""
-        from ._image_kernels import object_pixel_sums
+        from ._image_kernels import features_from_sums as compiled_features
+        from ._image_kernels import object_pixel_sums, remember
 
         intr = frame.intrinsics
+        sums, values = self._work[:12], self._work[12:]
         object_pixel_sums(frame.segmentation, frame.depth, self._is_object, self._slot,
                           self._colours(), frame.origin[0], frame.origin[1], intr.fx, intr.fy,
-                          intr.cx, intr.cy, frame.cam_mat, frame.cam_pos, self._sums)
-        if self._sums[0] < MIN_PIXELS:
-            return self._last[self._index].copy(), False
-        return self._remember(features_from_sums(self._sums, intr)), True
+                          intr.cx, intr.cy, frame.cam_mat, frame.cam_pos, sums)
+        if sums[0] >= MIN_PIXELS:
+            compiled_features(sums, float(KINECT_PIXELS), intr.width * intr.height, values)
+        out = np.empty(len(self.features))
+        visible = remember(values, self._state, self._index, float(MIN_PIXELS), sums[0], out)
+        return out, bool(visible)
 
     # --------------------------------------------------------- ground truth
     def true_features(self, data: mujoco.MjData) -> tuple[np.ndarray, bool]:
@@ -202,12 +272,6 @@ class ObjectSensor:
             rgb[self._material_rows] = self._material_rgb
         return rgb
 
-    def _remember(self, values: np.ndarray) -> np.ndarray:
-        if self._last_angle is not None:
-            values[7] += 180.0 * round((self._last_angle - values[7]) / 180.0)
-        self._last_angle = values[7]
-        self._last = values
-        return values[self._index].copy()
 
 
 def _box_surface(model: mujoco.MjModel, geom: int):

@@ -1,97 +1,139 @@
-"""Simulated painting: a marker tip colours the canvas tile by tile.
+"""Simulated spray painting of the tracked object's tiles.
 
-The canvas (``assets/scene.xml``) is a board whose top is covered by square
-tiles. A tile is painted once the tip has passed within ``radius`` of its
-centre, in the canvas plane, while touching (within ``contact`` of the tile's
-top, above or pressed below it). A painted tile takes the paint colour, so the camera sees
-the canvas's mean colour move from green towards blue as its painted fraction
-grows. The painted state lives in the model's ``geom_rgba`` (it changes no
-physics), so each environment must own its model.
+The object (``assets/scene.xml``) carries thin paint tiles (geoms named
+``paint*``) over the faces the Kinect sees. A spray nozzle (the robot's is the
+``nozzle`` site on the back of its hand, spraying along the site's z axis)
+deposits paint on every tile its cone reaches, and a tile's colour blends from
+clean towards the paint's as its paint builds up, so the camera sees the
+object's mean colour move from green towards blue. The deposit rate on a tile
+at distance r, at angle theta off the nozzle's axis, whose face turns cos(phi)
+towards the nozzle, is
+
+    rate * cos(phi) / r^2 * exp(-(theta / spread)^2)     (theta < cone, r < reach)
+
+per second: a spot that widens with distance and fades with it, so every pose
+that points the nozzle roughly at the object paints some of it (the search
+has a slope, not a plateau). A tile hidden from the nozzle (a ray from the
+nozzle to the tile's centre hits something else first) gets nothing. The
+coverage c of a tile, deposit d, is 1 - exp(-d); its colour is the clean
+colour blended with the paint's by c.
+
+The painted state lives in the model's ``geom_rgba`` (it changes no physics),
+so each environment must own its model.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
 import mujoco
 import numpy as np
 
-__all__ = ["Painter", "CanvasLayout", "PAINT_RGBA"]
+__all__ = ["Painter", "PAINT_RGBA", "SprayNozzle"]
 
-#: The paint: blue (hue 232.5 degrees), against the canvas's green (hue 124).
+#: The paint: blue (hue 232.5 degrees), against the object's green (hue 124).
 PAINT_RGBA = (0.1, 0.2, 0.9, 1.0)
 
 
+class SprayNozzle:
+    """The spray's shape.
+
+    Attributes:
+        rate: deposit per second on a tile facing the nozzle 1 m away on its axis.
+        cone: half-angle beyond which nothing lands, degrees.
+        spread: the spot's angular width (the 1/e angle), degrees.
+        reach: distance beyond which nothing lands, metres.
+    """
+
+    def __init__(self, rate: float = 0.05, cone: float = 40.0, spread: float = 15.0, reach: float = 0.6):
+        for name, value in (("rate", rate), ("cone", cone), ("spread", spread), ("reach", reach)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"SprayNozzle.{name} must be a positive number, got {value!r}")
+        self.rate, self.reach = float(rate), float(reach)
+        self.cos_cone = math.cos(math.radians(cone))
+        self.spread = math.radians(spread)
+
+
 class Painter:
-    """Paints the tiles of ``canvas`` (geoms named ``tile*``) where a tip touches.
+    """Paints the tiles of ``body`` (geoms named ``paint*``) where a nozzle sprays.
 
     Args:
         model: the MjModel whose tile colours this painter owns.
-        canvas: the canvas body's name.
-        radius: the marker's painting radius, metres.
-        contact: how far above a tile's top the tip still paints, metres.
+        body: the painted body's name.
+        nozzle: the spray's shape (:class:`SprayNozzle`).
+        colour: the paint's rgba.
     """
 
-    def __init__(self, model: mujoco.MjModel, canvas: str = "canvas", radius: float = 0.012,
-                 contact: float = 0.006, colour=PAINT_RGBA):
-        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, canvas)
-        if body < 0:
-            raise ValueError(f"no canvas body named {canvas!r} in the model")
+    def __init__(self, model: mujoco.MjModel, body: str = "object", nozzle: SprayNozzle | None = None,
+                 colour=PAINT_RGBA):
+        body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if body_id < 0:
+            raise ValueError(f"no body named {body!r} in the model")
         self.model = model
-        self.body = body
-        self.tiles = np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] == body
-                               and model.geom(g).name.startswith("tile")], dtype=np.int32)
+        self.body = body_id
+        self.tiles = np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] == body_id
+                               and model.geom(g).name.startswith("paint")], dtype=np.int32)
         if not len(self.tiles):
-            raise ValueError(f"the canvas {canvas!r} has no geoms named tile*")
-        self.radius = radius
-        self.contact = contact
-        self.colour = np.array(colour, dtype=np.float32)
+            raise ValueError(f"the body {body!r} has no paint tiles (geoms named paint*)")
+        self.nozzle = nozzle or SprayNozzle()
+        self.colour = np.array(colour, dtype=np.float64)
         self._clean = model.geom_rgba[self.tiles].copy()
-        self.painted = np.zeros(len(self.tiles), dtype=bool)
+        # each tile's outward normal in its own frame: along its thinnest axis, away from the body
+        thin = np.argmin(model.geom_size[self.tiles], axis=1)
+        local = np.zeros((len(self.tiles), 3))
+        local[np.arange(len(self.tiles)), thin] = 1.0
+        outward = np.einsum("ij,ij->i", local, model.geom_pos[self.tiles]) < 0
+        local[outward] *= -1.0  # (tiles' frames are aligned with the body's in the scene)
+        self._normal_local = local
+        self.deposit = np.zeros(len(self.tiles))
+        self._ray_hit = np.zeros(1, dtype=np.int32)
 
     def reset(self) -> None:
         """Every tile clean again."""
-        self.painted[:] = False
+        self.deposit[:] = 0.0
         self.model.geom_rgba[self.tiles] = self._clean
 
     @property
+    def coverage(self) -> np.ndarray:
+        """Per tile, the painted fraction of its colour, 1 - exp(-deposit)."""
+        return -np.expm1(-self.deposit)
+
+    @property
     def fraction(self) -> float:
-        """The painted fraction of the canvas's tiles."""
-        return float(self.painted.mean())
+        """The mean coverage of the tiles."""
+        return float(self.coverage.mean())
 
-    def touch(self, data: mujoco.MjData, tip: np.ndarray) -> int:
-        """Paint what the tip at world position ``tip`` touches now; returns the
-        number of tiles newly painted."""
-        rot = data.xmat[self.body].reshape(3, 3)
-        centres = (data.geom_xpos[self.tiles] - data.xpos[self.body]) @ rot
-        local = (np.asarray(tip, dtype=float) - data.xpos[self.body]) @ rot
-        top = centres[:, 2] + self.model.geom_size[self.tiles, 2]
-        near = np.hypot(centres[:, 0] - local[0], centres[:, 1] - local[1]) <= self.radius
-        touching = (local[2] >= top - self.contact) & (local[2] <= top + self.contact)
-        new = near & touching & ~self.painted
-        if new.any():
-            self.painted |= new
-            self.model.geom_rgba[self.tiles[new]] = self.colour
-        return int(new.sum())
+    def spray(self, data: mujoco.MjData, position, axis, dt: float, exclude_body: int = -1) -> float:
+        """Spray for ``dt`` seconds from a nozzle at world ``position`` pointing
+        along the unit vector ``axis``; ``exclude_body`` is the nozzle's own body
+        (its rays do not hit it). Returns the paint deposited."""
+        nz = self.nozzle
+        position = np.asarray(position, dtype=np.float64)
+        axis = np.asarray(axis, dtype=np.float64)
+        centres = data.geom_xpos[self.tiles]
+        to_tile = centres - position
+        r = np.linalg.norm(to_tile, axis=1)
+        cos_axis = to_tile @ axis / np.maximum(r, 1e-9)
+        rot = data.geom_xmat[self.tiles].reshape(-1, 3, 3)
+        normals = np.einsum("kij,kj->ki", rot, self._normal_local)
+        cos_face = -np.einsum("ij,ij->i", normals, to_tile) / np.maximum(r, 1e-9)
+        reached = np.nonzero((cos_axis > nz.cos_cone) & (cos_face > 0) & (r < nz.reach) & (r > 1e-6))[0]
+        total = 0.0
+        for k in reached:
+            if not self._visible(data, position, to_tile[k], self.tiles[k], exclude_body):
+                continue
+            theta = math.acos(min(1.0, cos_axis[k]))
+            amount = nz.rate * dt * cos_face[k] / r[k] ** 2 * math.exp(-(theta / nz.spread) ** 2)
+            self.deposit[k] += amount
+            total += amount
+        if total > 0.0:
+            c = self.coverage[:, None]
+            self.model.geom_rgba[self.tiles] = self._clean * (1.0 - c) + self.colour * c
+        return total
 
-    def layout(self, data: mujoco.MjData) -> CanvasLayout:
-        """Where the tiles are in ``data`` (after ``mj_forward``), in the canvas frame."""
-        position = data.xpos[self.body].copy()
-        rotation = data.xmat[self.body].reshape(3, 3).copy()
-        local = (data.geom_xpos[self.tiles] - position) @ rotation
-        return CanvasLayout(position, rotation,
-                            top=float(local[0, 2] + self.model.geom_size[self.tiles[0], 2]),
-                            rows=np.unique(np.round(local[:, 1], 6)),
-                            span=(float(local[:, 0].min()), float(local[:, 0].max())))
-
-
-@dataclass(frozen=True)
-class CanvasLayout:
-    """The canvas's pose (world frame) and its tiles in the canvas frame: the
-    height of their top, the y of each row, the x span of their centres."""
-
-    position: np.ndarray
-    rotation: np.ndarray
-    top: float
-    rows: np.ndarray
-    span: tuple[float, float]
+    def _visible(self, data, position, to_tile, tile, exclude_body) -> bool:
+        """Whether the first thing on the ray from the nozzle to the tile's
+        centre is the tile (or its own body, whose tiles cover its faces)."""
+        dist = mujoco.mj_ray(self.model, data, position, to_tile, None, 1, exclude_body, self._ray_hit)
+        hit = int(self._ray_hit[0])
+        return hit == tile or (hit >= 0 and self.model.geom_bodyid[hit] == self.body and dist >= 0.99)

@@ -3,8 +3,9 @@ named parts code refers to (dm_control's ``Physics``).
 
 ``assets/scene.xml`` holds a TEO-like arm with one position actuator per arm
 joint, the tracked object (free joint ``object_free``, welded in the hand by
-the equality ``grasp``), the canvas, the marker tip (site ``marker_tip``) and
-the Kinect. The arm's joints are read from the model: the joints its
+the equality ``grasp``, or held still by ``fixture``; paint tiles over its
+faces), the spray nozzle on the back of the hand (site ``nozzle``) and the
+Kinect. The arm's joints are read from the model: the joints its
 actuators drive, in actuator order.
 """
 
@@ -46,9 +47,11 @@ class Scene:
         self.arm_joints = tuple(m.joint(m.actuator_trnid[a, 0]).name for a in range(m.nu)
                                 if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT)
         self.grasp = m.equality("grasp").id
+        self.fixture = m.equality("fixture").id
         adr = m.jnt_qposadr[m.joint("object_free").id]
         self.object_qpos = slice(adr, adr + 7)
-        self.marker_tip = m.site("marker_tip").id
+        self.nozzle_site = m.site("nozzle").id
+        self.nozzle_body = int(m.site_bodyid[self.nozzle_site])
 
     # ------------------------------------------------------------ names
     def check_joints(self, joints: Sequence[str], where: str = "joints") -> tuple[str, ...]:
@@ -84,6 +87,13 @@ class Scene:
         return qpos[self.object_qpos.start:self.object_qpos.start + 3].copy(), \
             qpos[self.object_qpos.start + 3:self.object_qpos.stop].copy()
 
+    def camera_pose(self, camera: str) -> tuple[np.ndarray, np.ndarray]:
+        """(position, 3 x 3 orientation) of a camera fixed to the world."""
+        data = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, data)
+        cam = self.model.camera(camera).id
+        return data.cam_xpos[cam].copy(), data.cam_xmat[cam].reshape(3, 3).copy()
+
     def joint_axis_at_home(self, joint: str) -> np.ndarray:
         """The world axis of ``joint`` in the ``home`` pose."""
         data = mujoco.MjData(self.model)
@@ -99,13 +109,18 @@ class Scene:
 
     def start(self, start) -> None:
         """An episode's start (a :class:`~cgda_gym.task.spec.StartState`): the
-        ``home`` keyframe, the object released and placed upright if asked.
-        Kinematics are not computed (the caller may change more first)."""
+        ``home`` keyframe; the object released and put elsewhere if asked,
+        held still where it is by the fixture if asked. Kinematics are not
+        computed (the caller may change more first)."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.home)
         if not start.grasped:
             self.data.eq_active[self.grasp] = 0
-            if start.object_position is not None:
-                self.data.qpos[self.object_qpos] = [*start.object_position, 1.0, 0.0, 0.0, 0.0]
+            if start.object_position is not None:  # in its home orientation
+                self.data.qpos[self.object_qpos.start:self.object_qpos.start + 3] = start.object_position
+            if start.fixed:
+                # weld body1 = world, body2 = object: its relpose is the object's world pose
+                self.model.eq_data[self.fixture, 3:10] = self.data.qpos[self.object_qpos]
+                self.data.eq_active[self.fixture] = 1
 
     def hang_arm(self) -> None:
         """Every arm joint at zero, the arm hanging out of the camera's way."""
@@ -116,6 +131,6 @@ class Scene:
         self.data.qpos[self.object_qpos] = np.concatenate([position, quaternion])
         mujoco.mj_forward(self.model, self.data)
 
-    def tool_tip(self) -> np.ndarray:
-        """The marker tip's world position now."""
-        return self.data.site_xpos[self.marker_tip]
+    def nozzle(self) -> tuple[np.ndarray, np.ndarray]:
+        """The spray nozzle's world position and spray direction now."""
+        return self.data.site_xpos[self.nozzle_site], self.data.site_xmat[self.nozzle_site][2::3]

@@ -1,0 +1,20 @@
+# RL Baselines3 Zoo hyperparameters of SAC for cgda-gym's actions (10-step
+# episodes). See ppo.yml for the command; --algo sac. The settings mirror the
+# `sac` agent (agents/rl.py): a short warm-up, observations normalized,
+# rewards not.
+CGDA-Wax-v0: &cgda
+  n_envs: 4
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  learning_starts: 200
+  batch_size: 128
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  buffer_size: 100000
+  train_freq: 1
+  gradient_steps: 1
+  policy_kwargs: "dict(net_arch=[256, 256])"
+
+CGDA-Move-v0:
+  <<: *cgda

@@ -1,0 +1,394 @@
+"""Where a batch of genomes is played: the evaluation backends.
+
+A backend is a class ``(env_factory, workers)`` with ``evaluate(genomes,
+seed) -> D`` and ``close()``; it keeps its environments between batches and
+splits each batch into contiguous chunks, one per worker. An episode depends
+only on its genome and the reset seed, so every backend, with any number of
+workers, returns the same values bit for bit.
+
+* ``serial``: this process, one environment.
+* ``thread``: this process, one environment per worker thread. MuJoCo's
+  ``mj_step`` and ``mj_multiRay`` and our compiled per-frame kernels release
+  the GIL; the per-frame Python between them holds it (see
+  ``benchmarks/bench_backends.py`` for what that costs).
+* ``process``: spawned worker processes. A worker that dies mid-batch breaks
+  the pool; the pool is started again and the unfinished chunks re-run on
+  the new workers (logged on ``cgda_gym.evaluation``). Workers exit when their
+  parent dies and never see a Ctrl-C meant for the parent.
+* ``ray``: Ray actors, one per worker, each owning an environment; on a
+  cluster (``address``, else ``$RAY_ADDRESS``) or on a local Ray started for
+  the run and shut down at ``close()``. A dead actor is replaced and its chunk
+  re-run. Ray is an optional extra: ``pip install "cgda-gym[ray]"``.
+
+Workers are bounded by the usable cores (``os.sched_getaffinity``) for
+``thread`` and ``process``, and by the cluster's CPUs for ``ray``.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import multiprocessing.context
+import os
+import signal
+import sys
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+
+import numpy as np
+
+from .._checks import check_int
+
+__all__ = ["BACKENDS", "SerialBackend", "ThreadBackend", "ProcessBackend", "RayBackend",
+           "usable_cores", "play"]
+
+LOG = logging.getLogger("cgda_gym.evaluation")
+
+#: How often a worker process checks that its parent is alive, seconds.
+PARENT_POLL_S = 0.2
+#: The exit status of a worker process whose parent died.
+ORPHAN_EXIT_STATUS = 3
+#: Times one batch may lose a worker (and re-run the lost chunks) before the
+#: evaluation gives up: a genome that crashes every worker it meets must end
+#: the run with a message, not loop.
+MAX_WORKER_DEATHS = 3
+#: How long Ray may take to place and start an actor (import, environment).
+RAY_ACTOR_START_TIMEOUT_S = 300.0
+#: The object store of a local Ray: batches are a few kilobytes.
+RAY_LOCAL_OBJECT_STORE_BYTES = 128 * 2 ** 20
+#: The node address of a local Ray on Linux. Ray replaces 127.0.0.1 by the
+#: machine's network address; any other address of 127/8 (all loopback on
+#: Linux) keeps a run's own Ray off the network. Elsewhere Ray itself uses
+#: 127.0.0.1 for a single machine.
+RAY_LOCAL_NODE_IP = "127.0.0.2" if sys.platform.startswith("linux") else None
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity, e.g. a container's
+    or ``taskset``'s share), not the machine's count."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def _check_workers(workers, limit: int, what: str) -> int:
+    workers = check_int(workers, "workers", 1)
+    if workers > limit:
+        raise ValueError(f"workers={workers} is more than {what}: use at most {limit} workers")
+    return workers
+
+
+def _chunks(n: int, parts: int) -> list[slice]:
+    """``n`` items as at most ``parts`` contiguous, nearly equal slices."""
+    bounds = np.linspace(0, n, min(parts, n) + 1).round().astype(int)
+    return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def play(env, genomes: np.ndarray, seed) -> np.ndarray:
+    """D of each genome of ``genomes``, played one after another through ``env``."""
+    from .evaluation import rollout  # evaluation re-exports this module's names
+    return np.array([rollout(env, g, seed)[0] for g in genomes], dtype=np.float64)
+
+
+# ------------------------------------------------------------------ serial
+class SerialBackend:
+    """Evaluates in this process, on one environment kept between batches."""
+
+    def __init__(self, env_factory, workers: int = 1):
+        if workers != 1:
+            raise ValueError(f"the serial backend evaluates with 1 worker, not {workers}")
+        self.workers = 1
+        self.env = env_factory()
+
+    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
+        return play(self.env, genomes, seed)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+# ------------------------------------------------------------------ thread
+class ThreadBackend:
+    """Evaluates in this process on ``workers`` threads, each owning one
+    environment that it made and only it steps (so an OpenGL camera's context
+    stays on its thread)."""
+
+    def __init__(self, env_factory, workers: int = 2):
+        self.workers = _check_workers(workers, usable_cores(),
+                                      f"the {usable_cores()} usable cores of this machine")
+        self._threads = [ThreadPoolExecutor(1, thread_name_prefix=f"cgda-eval-{i}")
+                         for i in range(self.workers)]
+        self._envs = []
+        try:
+            for future in [t.submit(env_factory) for t in self._threads]:
+                self._envs.append(future.result())
+        except BaseException:
+            self.close()
+            raise
+
+    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
+        futures = [thread.submit(play, env, genomes[part], seed)
+                   for thread, env, part in zip(self._threads, self._envs, _chunks(len(genomes), self.workers))]
+        return np.concatenate([f.result() for f in futures])
+
+    def close(self) -> None:
+        for thread, env in zip(self._threads, self._envs):
+            thread.submit(env.close).result()
+        for thread in self._threads:
+            thread.shutdown()
+        self._envs, self._threads = [], []
+
+
+# ------------------------------------------------------------------ process
+class _QuietSpawnProcess(multiprocessing.context.SpawnProcess):
+    """A spawned process that starts with SIGINT blocked (a signal mask is
+    inherited through fork and exec): the Ctrl-C a terminal sends to the
+    whole foreground process group reaches only the parent, which stops the
+    workers, and no worker prints a traceback, even during its start-up."""
+
+    def start(self):
+        if not hasattr(signal, "pthread_sigmask"):
+            return super().start()
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            return super().start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+class _QuietSpawnContext(multiprocessing.context.SpawnContext):
+    Process = _QuietSpawnProcess
+
+
+_WORKER_ENV = None
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """End this process as soon as ``parent_pid`` is no longer its parent (it
+    died: the process was handed to init or a subreaper). A polling thread
+    rather than Linux's PR_SET_PDEATHSIG, which fires when the parent's
+    *thread* that started the worker ends, and is Linux only."""
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(ORPHAN_EXIT_STATUS)
+    threading.Thread(target=watch, name="cgda-parent-watch", daemon=True).start()
+
+
+def _worker_init(env_factory, parent_pid: int) -> None:
+    global _WORKER_ENV
+    if hasattr(signal, "SIGINT"):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _exit_with_parent(parent_pid)
+    _WORKER_ENV = env_factory()
+
+
+def _worker_batch(genomes: np.ndarray, seed) -> np.ndarray:
+    return play(_WORKER_ENV, genomes, seed)
+
+
+class ProcessBackend:
+    """Evaluates in ``workers`` spawned processes, each keeping one
+    environment; a batch is split into contiguous chunks, one per worker. A
+    worker that dies (killed, out of memory, a crash) breaks the pool: a new
+    pool is started and the chunks not finished run again on it."""
+
+    def __init__(self, env_factory, workers: int = 2):
+        self.workers = _check_workers(workers, usable_cores(),
+                                      f"the {usable_cores()} usable cores of this machine")
+        self._env_factory = env_factory
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(self.workers, mp_context=_QuietSpawnContext(),
+                                   initializer=_worker_init, initargs=(self._env_factory, os.getpid()))
+
+    def worker_pids(self) -> list[int]:
+        """The pids of the worker processes started so far (they start with
+        the first batches that need them)."""
+        return sorted(getattr(self._pool, "_processes", None) or {})
+
+    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
+        parts = _chunks(len(genomes), self.workers)
+        results: list = [None] * len(parts)
+        todo, deaths = list(range(len(parts))), 0
+        try:
+            while todo:
+                futures, lost = {}, []
+                for i in todo:
+                    try:
+                        futures[i] = self._pool.submit(_worker_batch, genomes[parts[i]], seed)
+                    except BrokenProcessPool:
+                        lost.append(i)
+                for i, future in futures.items():
+                    try:
+                        results[i] = future.result()
+                    except BrokenProcessPool:
+                        lost.append(i)
+                todo = sorted(lost)
+                if todo:
+                    deaths += 1
+                    self._restart(genomes, parts, todo, deaths)
+        except KeyboardInterrupt:
+            self._terminate()  # the workers ignore Ctrl-C: stop them now, not after their chunk
+            raise
+        return np.concatenate(results)
+
+    def _restart(self, genomes, parts, todo, deaths) -> None:
+        n = sum(len(genomes[parts[i]]) for i in todo)
+        if deaths > MAX_WORKER_DEATHS:
+            raise RuntimeError(f"worker processes died {deaths} times during one batch; the last "
+                               f"time {n} of its {len(genomes)} genomes were unfinished: the "
+                               "environment may crash on them, or the workers cannot start "
+                               "(see their own error above)")
+        LOG.warning("a worker process died during a batch: starting %d new workers and running "
+                    "the %d unfinished genomes (of %d) again", self.workers, n, len(genomes))
+        self._pool.shutdown(wait=True)
+        self._pool = self._new_pool()
+
+    def _terminate(self) -> None:
+        for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+            process.terminate()
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+# ------------------------------------------------------------------ ray
+class _EnvWorker:
+    """A Ray actor's state: one environment kept between batches."""
+
+    def __init__(self, env_factory):
+        self.env = env_factory()
+
+    def pid(self) -> int:
+        return os.getpid()
+
+    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
+        return play(self.env, genomes, seed)
+
+
+def _import_ray():
+    try:
+        import ray
+    except ImportError as err:
+        raise ImportError("the ray backend needs Ray: pip install 'cgda-gym[ray]' "
+                          "(or pip install ray)") from err
+    return ray
+
+
+class RayBackend:
+    """Evaluates on ``workers`` Ray actors (one CPU each), each owning one
+    environment kept between batches; a batch is split into contiguous
+    chunks, one per actor. An actor that dies is replaced by a new one, which
+    runs its chunk again.
+
+    Args:
+        env_factory: a picklable factory of the environment; the cluster's
+            nodes need cgda-gym installed (the same version).
+        workers: actors, at most the cluster's CPUs.
+        address: a Ray cluster's address (``host:port``); None: ``$RAY_ADDRESS``,
+            else a local Ray is started with ``workers`` CPUs and stopped at
+            :meth:`close`. If this process is already connected to Ray
+            (``ray.init`` by the caller), that connection is used and kept.
+    """
+
+    def __init__(self, env_factory, workers: int = 2, address: str | None = None):
+        ray = self._ray = _import_ray()
+        self.workers = check_int(workers, "workers", 1)
+        self._env_factory = env_factory
+        self._actors: list = []
+        self._pids: list[int] = []
+        self._connected = False
+        address = address or os.environ.get("RAY_ADDRESS") or None
+        if ray.is_initialized():
+            self.address = "the Ray this process is connected to"
+        elif address is not None:
+            self.address = f"the Ray cluster at {address}"
+            ray.init(address=address, log_to_driver=False)
+            self._connected = True
+        else:
+            self.address = "a local Ray"
+            _check_workers(workers, usable_cores(),
+                           f"the {usable_cores()} usable cores of this machine (a local Ray; "
+                           "give an address to use a cluster)")
+            os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # a run's own Ray reports nothing
+            ray.init(address="local", num_cpus=self.workers, include_dashboard=False,
+                     log_to_driver=False, object_store_memory=RAY_LOCAL_OBJECT_STORE_BYTES,
+                     _node_ip_address=RAY_LOCAL_NODE_IP)
+            self._connected = True
+        try:
+            cpus = int(ray.cluster_resources().get("CPU", 0))
+            _check_workers(workers, cpus, f"the {cpus} CPUs of {self.address}")
+            self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(_EnvWorker)
+            self._actors = [self._actor_class.remote(env_factory) for _ in range(self.workers)]
+            self._pids = self._started(self._actors)
+        except BaseException:
+            self.close()
+            raise
+
+    def _started(self, actors) -> list[int]:
+        ray = self._ray
+        try:
+            return ray.get([a.pid.remote() for a in actors], timeout=RAY_ACTOR_START_TIMEOUT_S)
+        except ray.exceptions.GetTimeoutError:
+            raise RuntimeError(f"{self.address} did not start {len(actors)} evaluation actors "
+                               f"within {RAY_ACTOR_START_TIMEOUT_S:g} s: are its CPUs busy?") from None
+
+    def worker_pids(self) -> list[int]:
+        """The pids of the actors' processes (on their nodes)."""
+        return list(self._pids)
+
+    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
+        ray = self._ray
+        parts = _chunks(len(genomes), self.workers)
+        results: list = [None] * len(parts)
+        pending = {self._actors[i].evaluate.remote(genomes[part], seed): i
+                   for i, part in enumerate(parts)}
+        deaths = 0
+        while pending:
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            i = pending.pop(ref)
+            try:
+                results[i] = ray.get(ref)
+            except ray.exceptions.RayActorError as err:
+                deaths += 1
+                if deaths > MAX_WORKER_DEATHS:
+                    raise RuntimeError(f"Ray actors died {deaths} times during one batch of "
+                                       f"{len(genomes)} genomes: the environment may crash on "
+                                       "them") from err
+                LOG.warning("a Ray actor (pid %d) died during a batch: a new actor runs its %d "
+                            "genomes (of %d) again", self._pids[i], len(genomes[parts[i]]), len(genomes))
+                self._replace(i)
+                pending[self._actors[i].evaluate.remote(genomes[parts[i]], seed)] = i
+        return np.concatenate(results)
+
+    def _replace(self, i: int) -> None:
+        ray = self._ray
+        try:
+            ray.kill(self._actors[i], no_restart=True)
+        except Exception:  # noqa: BLE001 - it is dead already; nothing to release
+            pass
+        self._actors[i] = self._actor_class.remote(self._env_factory)
+        self._pids[i] = self._started([self._actors[i]])[0]
+
+    def close(self) -> None:
+        ray = self._ray
+        for actor in self._actors:
+            try:
+                ray.kill(actor, no_restart=True)
+            except Exception:  # noqa: BLE001 - an actor that died needs no kill
+                pass
+        self._actors = []
+        if self._connected:
+            ray.shutdown()  # disconnects from a cluster; stops a local Ray
+            self._connected = False
+
+
+#: name -> backend class ``(env_factory, workers)`` with ``evaluate(genomes,
+#: seed)`` and ``close()``; ``ray`` also takes ``address``.
+BACKENDS = {"serial": SerialBackend, "thread": ThreadBackend, "process": ProcessBackend,
+            "ray": RayBackend}

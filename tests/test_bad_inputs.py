@@ -1,0 +1,247 @@
+"""Every bad input of issue 11, tried as a hostile user would: the command
+line answers with exit status 2, no traceback, and one message naming the
+file (line, column) or the argument at fault; the library raises a clear
+error. One table: input -> a fragment of what the user sees."""
+
+import json
+import os
+import pickle
+import stat
+
+import numpy as np
+import pytest
+
+from agents.checkpoint import Checkpoint
+from cgda_gym.app.cli import main
+from cgda_gym.app.config import RunConfig
+from cgda_gym.core.generalization import Generalization
+
+
+def _env(**kwargs):
+    from cgda_gym.task.env import CGDAEnv
+    return CGDAEnv(**kwargs)
+
+
+def _step_before_reset():
+    env = _env()
+    env.step(env.action_space.sample())
+
+
+def _step_after_the_end():
+    env = _env(n_waypoints=1)
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape))
+    env.step(np.zeros(env.action_space.shape))
+
+
+#: (case, input, fragment of the message). A list is a command line (run
+#: from the test's working folder, which holds the files named; {readonly}
+#: is a folder nobody may write); a callable is a library call.
+CASES = [
+    # --- resuming: checkpoints hold data, and belong to their run.json
+    ("resume an unset shell variable", ["execute", "--resume", ""],
+     "--resume needs a folder"),
+    ("resume with other run flags", ["execute", "--resume", "run-wax", "--agent", "cmaes",
+                                     "--max-evals", "100"],
+     "takes no other run options (got --agent, --max-evals)"),
+    ("resume with a flag at its default", ["execute", "--resume", "run-wax", "--agent", "ga"],
+     "takes no other run options (got --agent)"),
+    ("resume with --env", ["execute", "--resume", "run-wax", "--env", "n_waypoints=3"],
+     "takes no other run options (got --env)"),
+    ("resume with --overwrite", ["execute", "--resume", "run-wax", "--overwrite"],
+     "takes no other run options (got --overwrite)"),
+    ("resume a folder that is no run", ["execute", "--resume", "."],
+     ".: no run.json here; is this a cgda execute output folder?"),
+    ("resume a pickled checkpoint", ["execute", "--resume", "run-pickled"],
+     "checkpoint.npz: not a checkpoint archive (.npz); a pickled checkpoint of cgda-gym 0.2"),
+    ("resume a legacy checkpoint.pkl", ["execute", "--resume", "run-legacy"],
+     "checkpoint.pkl is a pickled checkpoint of cgda-gym 0.2, which is not read"),
+    ("resume a truncated checkpoint", ["execute", "--resume", "run-truncated"],
+     "run-truncated/checkpoint.npz: not a readable checkpoint (BadZipFile"),
+    ("resume a WAX checkpoint under a ROTATE run.json", ["execute", "--resume", "run-mixed"],
+     "checkpoint.npz was written for action 'wax', run.json says 'rotate'"),
+    ("resume a GA checkpoint under a CMA-ES run.json", ["execute", "--resume", "run-agents"],
+     "checkpoint.npz was written for agent 'ga', run.json says 'cmaes'"),
+    ("resume a run.json that is not JSON", ["execute", "--resume", "run-badjson"],
+     "run-badjson/run.json: not valid JSON"),
+    # --- a fresh run into a folder that holds another
+    ("execute into a folder holding another run", ["execute", "--agent", "cmaes", "--out", "run-wax"],
+     "run-wax holds a run with other settings (agent 'ga' there, 'cmaes' here): add --overwrite"),
+    ("execute into a folder holding this run unfinished", ["execute", "--out", "run-wax"],
+     "run-wax holds this run, unfinished: continue it with cgda execute --resume run-wax"),
+    # --- where the output goes
+    ("--out at an existing file", ["execute", "--out", "good.csv"],
+     "--out good.csv: exists and is not a folder"),
+    ("--out in a read-only place", ["execute", "--out", "{readonly}"],
+     "cannot create the folder"),
+    ("--out under a file", ["execute", "--out", "good.csv/run"],
+     "--out good.csv/run: cannot create the folder (Not a directory)"),
+    # --- run settings
+    ("--workers 1000", ["execute", "--workers", "1000", "--out", "w"],
+     "workers=1000 is more than the"),
+    ("--backend nope", ["execute", "--backend", "nope", "--out", "n"], "backend must be one of"),
+    ("--ray-address with another backend", ["execute", "--ray-address", "127.0.0.1:1", "--backend",
+                                            "process", "--workers", "2", "--out", "n"],
+     "ray_address is for the ray backend, not 'process'"),
+    ("--ray-address ''", ["execute", "--ray-address", ""],
+     "ray_address must be a non-empty string or None"),
+    ("--max-evals 0", ["execute", "--max-evals", "0"], "max_evals must be an integer >= 1"),
+    ("--seed -1", ["execute", "--seed", "-1"], "seed must be an integer >= 0, got -1"),
+    ("--batch 100000", ["execute", "--batch", "100000"], "batch must be an integer from 1 to 10000"),
+    ("--agent nope", ["execute", "--agent", "nope", "--out", "n"], "no agent named 'nope'"),
+    ("an unknown agent option", ["execute", "--agent-option", "popsize=3", "--out", "n"],
+     "agent options {'popsize': 3}: TournamentGA.__init__() got an unexpected keyword"),
+    ("an unknown environment option", ["execute", "--env", "colour=1", "--out", "n"],
+     "environment options {'colour': 1}: CGDAEnv.__init__() got an unexpected keyword"),
+    ("--env KEY without =", ["execute", "--env", "n_waypoints"], "--env 'n_waypoints': expected KEY=VALUE"),
+    ("--env camera_noise=yes", ["execute", "--env", "camera_noise=yes", "--out", "n"],
+     "camera_noise must be True or False, got 'yes'"),
+    ("--env duplicate features", ["execute", "--env", 'features=["x","x"]', "--out", "n"],
+     "features ['x', 'x'] name a feature twice"),
+    ("--env a billion waypoints", ["execute", "--env", "n_waypoints=1000000000", "--out", "n"],
+     "would take 1000000001 camera frames and 10000000010 physics steps; the limits are 10000 "
+     "frames and 1000000 steps"),
+    ("--env one frame per 1000 s", ["execute", "--env", "sample_rate=0.001", "--out", "n"],
+     "the limits are 10000 frames and 1000000 steps"),
+    ("--env a huge camera", ["execute", "--env", "camera_resolution=[100000,100000]", "--out", "n"],
+     "camera resolution 100000x100000 outside 1x1 to 640x480"),
+    ("--env a huge render", ["execute", "--env", "render_resolution=[100000,5]", "--out", "n"],
+     "render_resolution 100000x5 outside 1x1 to 1280x960"),
+    ("--env camera_resolution=5", ["execute", "--env", "camera_resolution=5", "--out", "n"],
+     "camera_resolution must be (width, height), two integers, got 5"),
+    ("--env action=move", ["execute", "--env", "action=move"], "are set by the run itself"),
+    ("a generalization of 1e6 s as --action", ["execute", "--action", "day.npz", "--out", "n"],
+     "over the 'day' reference's 1e+06 s, at 10 frames per second and 10 physics steps per "
+     "frame, would take 10000001 camera frames"),
+    # --- files (the readers' checks, seen from the command line)
+    ("generalize a corrupt .npz", ["generalize", "corrupt.npz", "-o", "g.npz"],
+     "corrupt.npz: not a readable .npz archive"),
+    ("recognize against a corrupt .npz", ["recognize", "--reference", "x=corrupt.npz", "good.csv"],
+     "corrupt.npz: not a readable .npz archive"),
+    ("recognize against a complex .npz", ["recognize", "--reference", "x=complex.npz", "good.csv"],
+     "complex.npz: array 'values' is complex (complex128); only real numbers are accepted"),
+    ("generalize a complex .npz", ["generalize", "complex.npz", "-o", "g.npz"],
+     "complex.npz: array 'values' is complex"),
+    ("generalize a binary file", ["generalize", "binary.csv", "-o", "g.npz"],
+     "binary.csv: not UTF-8 text: a binary file (NUL byte at offset 11, line 3)"),
+    ("generalize a Latin-1 file", ["generalize", "latin1.csv", "-o", "g.npz"],
+     "latin1.csv: not UTF-8 text: byte 0xe9 at offset 16 (line 3)"),
+    ("a header-less CSV with a bad first row", ["generalize", "headerless.csv", "-o", "g.npz"],
+     "headerless.csv, line 1, column 2: 'oops' is not a number"),
+    ("generalize a missing file", ["generalize", "missing.csv", "-o", "g.npz"],
+     "missing.csv: no such trajectory file"),
+    ("--interval 1e-300", ["generalize", "good.csv", "-o", "g.npz", "--interval", "1e-300"],
+     "more intervals than the 3 samples of the demonstrations; K must be at most 3"),
+    ("--n-intervals 10**12", ["generalize", "good.csv", "-o", "g.npz", "--n-intervals", "1000000000000"],
+     "--n-intervals 1000000000000: more intervals than the 3 samples"),
+    ("--interval nan", ["generalize", "good.csv", "-o", "g.npz", "--interval", "nan"],
+     "interval must be a positive number of seconds, got nan"),
+    ("a repeated --reference NAME=", ["recognize", "--reference", "x=good.csv", "--reference",
+                                      "x=good.csv", "good.csv"],
+     "--reference 'x=good.csv': an action named 'x' is given twice"),
+    ("--window -1", ["recognize", "--reference", "x=good.csv", "good.csv", "--window", "-1"],
+     "window (the Sakoe-Chiba radius, in samples) must be an integer >= 0, got -1"),
+    # --- demonstrations
+    ("cgda demos -n -1", ["demos", "--action", "wax", "-n", "-1", "-o", "d"],
+     "argument -n: must be an integer from 1 to 1000, got -1"),
+    ("cgda demos --seed -1", ["demos", "--action", "wax", "--seed", "-1", "-o", "d"],
+     "argument --seed: must be an integer >= 0, got -1"),
+    ("cgda demos: a huge camera", ["demos", "--action", "wax", "-n", "1", "-o", "d", "--resolution",
+                                   "100000x100000"],
+     "camera resolution 100000x100000 outside 1x1 to 640x480"),
+    ("cgda demo-recognition -n 1", ["demo-recognition", "-n", "1"],
+     "argument -n: must be an integer from 2 to 1000, got 1"),
+    # --- the environment from Python
+    ("CGDAEnv(action=None)", lambda: _env(action=None), "action must be an ActionSpec, a name or a path"),
+    ('CGDAEnv(camera_noise="yes")', lambda: _env(camera_noise="yes"), "camera_noise must be True or False"),
+    ('CGDAEnv(ground_truth="no")', lambda: _env(ground_truth="no"), "ground_truth must be True or False"),
+    ('CGDAEnv(features=["x", "x"])', lambda: _env(features=["x", "x"]), "name a feature twice"),
+    ("CGDAEnv(n_waypoints=10**12)", lambda: _env(n_waypoints=10 ** 12), "the limits are 10000 frames"),
+    ("CGDAEnv(timestep=1e-9)", lambda: _env(timestep=1e-9), "the limits are 10000 frames and 1000000 steps"),
+    ("step() before reset()", _step_before_reset, "step() before reset() or after the episode ended"),
+    ("step() after the episode ended", _step_after_the_end, "call reset()"),
+]
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    """A working folder holding the files the table names."""
+    (tmp_path / "good.csv").write_text("time,x\n0,1\n1,2\n2,3\n")
+    (tmp_path / "corrupt.npz").write_bytes(b"PK\x03\x04 not really a zip archive")
+    (tmp_path / "binary.csv").write_bytes(b"time,x\n0,1\n\x00\x01\x02")
+    (tmp_path / "latin1.csv").write_bytes("time,x\n0,1\n1,caf\xe9\n".encode("latin-1"))
+    (tmp_path / "headerless.csv").write_text("0,1,oops\n1,2,3\n2,3,4\n")
+    np.savez(tmp_path / "complex.npz", times=np.arange(3.0), values=np.ones((3, 1)) * (1 + 2j),
+             names=np.array(["x"]))
+    Generalization(np.array([[0.0, 0, 0], [0.1, 0.1, 0.1], [0.2, 0.2, 0.2]]),
+                   np.array([0.1, 0.5, 0.9]), 1e6, ["x", "y", "z"]).save(tmp_path / "day.npz")
+    wax = RunConfig(out="run-wax")
+    for name, config, recorded in [("run-wax", wax, wax), ("run-truncated", wax, wax),
+                                   ("run-mixed", RunConfig(action="rotate"), wax),
+                                   ("run-agents", RunConfig(agent="cmaes"), wax.__class__(agent="ga"))]:
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "run.json").write_text(config.to_json())
+        log = Checkpoint(agent="agents.ga:TournamentGA", dimension=30, settings=recorded.settings())
+        log.record(np.zeros((20, 30)), np.ones(20), 20)
+        log.save(folder / "checkpoint.npz", wall_time_s=1.0)
+    truncated = tmp_path / "run-truncated" / "checkpoint.npz"
+    truncated.write_bytes(truncated.read_bytes()[:200])
+    for name, file in [("run-pickled", "checkpoint.npz"), ("run-legacy", "checkpoint.pkl")]:
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "run.json").write_text(wax.to_json())
+        (tmp_path / name / file).write_bytes(pickle.dumps({"agent": None, "wall_time_s": 0.0}))
+    (tmp_path / "run-badjson").mkdir()
+    (tmp_path / "run-badjson" / "run.json").write_text('{"action": "wax",')
+    if os.geteuid() == 0:  # root writes anywhere chmod allows: take a file system that refuses
+        readonly = "/sys/cgda-gym-test-run"
+    else:
+        (tmp_path / "ro").mkdir()
+        (tmp_path / "ro").chmod(stat.S_IRUSR | stat.S_IXUSR)
+        readonly = str(tmp_path / "ro" / "run")
+    monkeypatch.chdir(tmp_path)
+    yield {"readonly": readonly}
+    if (tmp_path / "ro").exists():
+        (tmp_path / "ro").chmod(stat.S_IRWXU)
+
+
+@pytest.mark.parametrize("case, given, fragment", CASES, ids=[c[0] for c in CASES])
+def test_a_bad_input_gets_a_clear_message(case, given, fragment, workdir, capsys):
+    if callable(given):
+        with pytest.raises((ValueError, TypeError, RuntimeError)) as caught:
+            given()
+        assert fragment in str(caught.value)
+        return
+    argv = [a.format(**workdir) for a in given]
+    before = sorted(os.listdir("."))
+    capsys.readouterr()
+    try:
+        code = main(argv)
+    except SystemExit as exit_:  # argparse's own usage errors
+        code = exit_.code
+    out, err = capsys.readouterr()
+    assert code == 2, (out, err)
+    assert "Traceback" not in err and out == ""
+    message = err.strip().splitlines()[-1]
+    assert message.startswith(f"cgda {argv[0]}: error: "), err
+    assert fragment in message, message
+    assert sorted(os.listdir(".")) == before  # nothing created: no output folder, no file
+
+
+def test_the_table_covers_every_row_of_the_issue():
+    """The issue's list of bad inputs, each with at least one row above."""
+    rows = " | ".join(c[0] for c in CASES)
+    for tried in ("resume an unset shell variable", "resume with other run flags", "pickled",
+                  "truncated checkpoint", "ROTATE run.json", "CMA-ES run.json", "corrupt .npz",
+                  "binary file", "Latin-1", "header-less CSV", "--out at an existing file",
+                  "read-only", "1e6 s", "demos -n -1", "action=None", "step() before reset()",
+                  "camera_noise", "duplicate features", "repeated --reference", "--workers 1000",
+                  "complex .npz", "--interval 1e-300", "--n-intervals 10**12", "huge camera"):
+        assert tried in rows, tried
+
+
+def test_the_resume_refusal_leaves_the_checkpoint_untouched(workdir, capsys):
+    before = open("run-mixed/checkpoint.npz", "rb").read()
+    assert main(["execute", "--resume", "run-mixed"]) == 2
+    assert open("run-mixed/checkpoint.npz", "rb").read() == before
+    assert json.loads(open("run-mixed/run.json").read())["action"] == "rotate"

@@ -1,0 +1,291 @@
+"""The run pipeline's promises: a run folder belongs to one run, checkpoints
+hold data and never code, they belong to their run.json, writes are atomic,
+Ctrl-C says one line, and a budget says why fewer evaluations were run."""
+
+import json
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import agents
+import agents.checkpoint as checkpoint_module
+from agents.checkpoint import CheckpointError, read_checkpoint, write_atomically
+from cgda_gym.app.cli import main
+
+#: a short run: random search, two batches of 10 short episodes
+SMALL = ["--agent", "random", "--max-evals", "20", "--batch", "10", "--env", "n_waypoints=3"]
+
+
+def cgda(capsys, *argv):
+    """(exit status, stdout, stderr) of ``cgda ARGV`` run in this process."""
+    capsys.readouterr()
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def finished(tmp_path, capsys):
+    """A finished small run's folder."""
+    out = tmp_path / "run"
+    code, _, err = cgda(capsys, "execute", *SMALL, "--out", out)
+    assert code == 0, err
+    return out
+
+
+def test_the_same_run_twice_reports_its_result_without_running_again(finished, capsys):
+    before = (finished / "result.json").read_bytes()
+    code, out, _ = cgda(capsys, "execute", *SMALL, "--out", finished, "--workers", "1")
+    assert code == 0
+    assert "had finished: its result.json reported, nothing run again" in out
+    assert (finished / "result.json").read_bytes() == before
+    stored = json.loads(before)
+    assert f"after {stored['evaluations']} evaluations" in out
+    assert stored["config"]["agent"] == "random" and stored["config"]["max_evals"] == 20
+
+
+def test_a_run_with_other_settings_is_refused_and_overwrite_replaces_it(finished, capsys):
+    code, _, err = cgda(capsys, "execute", *SMALL[:-2], "--env", "n_waypoints=4", "--seed", "3",
+                        "--out", finished)
+    assert code == 2 and "Traceback" not in err
+    assert "holds a run with other settings" in err
+    assert "seed 0 there, 3 here" in err and "{'n_waypoints': 3} there, {'n_waypoints': 4} here" in err
+    assert "--overwrite" in err and "another --out" in err
+    code, _, err = cgda(capsys, "execute", *SMALL, "--seed", "3", "--out", finished, "--overwrite")
+    assert code == 0, err
+    assert json.loads((finished / "result.json").read_text())["seed"] == 3
+    assert json.loads((finished / "run.json").read_text())["seed"] == 3
+
+
+def test_an_unfinished_run_asks_for_resume(finished, capsys):
+    (finished / "result.json").unlink()
+    code, _, err = cgda(capsys, "execute", *SMALL, "--out", finished)
+    assert code == 2
+    assert f"holds this run, unfinished: continue it with cgda execute --resume {finished}" in err
+    code, out, err = cgda(capsys, "execute", "--resume", finished)  # all told: replays and reports
+    assert code == 0, err
+    assert json.loads((finished / "result.json").read_text())["evaluations"] == 20
+
+
+def _set(folder, **changes):
+    settings = json.loads((folder / "run.json").read_text())
+    settings.update(changes)
+    (folder / "run.json").write_text(json.dumps(settings))
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"action": "rotate"}, "checkpoint.npz was written for action 'wax', run.json says 'rotate'"),
+    ({"agent": "ga"}, "checkpoint.npz was written for agent 'random', run.json says 'ga'"),
+    ({"seed": 4}, "checkpoint.npz was written for seed 0, run.json says 4"),
+])
+def test_a_checkpoint_of_another_run_is_refused(finished, capsys, changes, message):
+    (finished / "result.json").unlink()
+    _set(finished, **changes)
+    before = (finished / "checkpoint.npz").read_bytes()
+    code, _, err = cgda(capsys, "execute", "--resume", finished)
+    assert code == 2 and message in err and "Traceback" not in err
+    assert (finished / "checkpoint.npz").read_bytes() == before  # left as it was
+
+
+def test_a_result_of_another_run_is_refused(finished, capsys):
+    _set(finished, max_evals=30)
+    code, _, err = cgda(capsys, "execute", "--resume", finished)
+    assert code == 2 and "result.json was written for max_evals 20, run.json says 30" in err
+
+
+class _Payload:
+    """Unpickling this runs code: it creates the file ``marker``."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+@pytest.mark.parametrize("how", ["pickle as checkpoint.npz", "pickle as checkpoint.pkl",
+                                 "object array in the npz"])
+def test_a_crafted_checkpoint_cannot_run_code(finished, capsys, tmp_path, how):
+    marker = tmp_path / "ran"
+    (finished / "result.json").unlink()
+    (finished / "checkpoint.npz").unlink()
+    if how == "pickle as checkpoint.npz":
+        (finished / "checkpoint.npz").write_bytes(pickle.dumps({"agent": _Payload(marker)}))
+        message = "not a checkpoint archive (.npz); a pickled checkpoint"
+    elif how == "pickle as checkpoint.pkl":
+        (finished / "checkpoint.pkl").write_bytes(pickle.dumps({"agent": _Payload(marker)}))
+        message = "checkpoint.pkl is a pickled checkpoint of cgda-gym 0.2, which is not read"
+    else:
+        np.savez(finished / "checkpoint.npz", header=np.array([_Payload(marker)], dtype=object),
+                 candidates=np.zeros((0, 9)), values=np.zeros(0), sizes=np.zeros(0, int),
+                 evaluations=np.zeros(0, int))
+        message = "not a readable checkpoint (it holds Python objects, which are refused)"
+    code, _, err = cgda(capsys, "execute", "--resume", finished)
+    assert code == 2 and message in err and "Traceback" not in err
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda b: b[:len(b) // 2], "not a readable checkpoint"),
+    (lambda b: b"", "not a checkpoint archive"),
+])
+def test_a_damaged_checkpoint_is_a_clear_error(finished, capsys, damage, message):
+    (finished / "result.json").unlink()
+    path = finished / "checkpoint.npz"
+    path.write_bytes(damage(path.read_bytes()))
+    code, _, err = cgda(capsys, "execute", "--resume", finished)
+    assert code == 2 and message in err and str(path) in err and "Traceback" not in err
+
+
+def test_a_moved_run_folder_resumes(finished, capsys, tmp_path):
+    (finished / "result.json").unlink()
+    moved = tmp_path / "elsewhere"
+    finished.rename(moved)
+    code, out, err = cgda(capsys, "execute", "--resume", moved)
+    assert code == 0, err
+    assert (moved / "result.json").is_file() and not finished.exists()
+
+
+def test_long_logs_are_sealed_into_parts_and_read_back(tmp_path, monkeypatch):
+    monkeypatch.setattr(checkpoint_module, "PART_BYTES", 2000)
+    path = tmp_path / "ckpt.npz"
+
+    def sphere(x):
+        return ((np.asarray(x) - 0.3) ** 2).sum(axis=1)
+
+    def fresh():
+        return agents.make("cmaes", agents.Problem(dimension=5, seed=2))
+
+    run = agents.optimize(fresh(), sphere, max_evals=200, checkpoint=path)
+    parts = sorted(p.name for p in tmp_path.glob("ckpt-part*.npz"))
+    assert len(parts) >= 3 and parts[0] == "ckpt-part0001.npz"
+    log = read_checkpoint(path)
+    assert log.evaluations == run.agent.result.evaluations and [p["file"] for p in log.parts] == parts
+    assert log.replay(fresh()).result.history == run.agent.result.history
+    second = tmp_path / parts[1]
+    data = bytearray(second.read_bytes())
+    data[-30] ^= 1
+    second.write_bytes(bytes(data))
+    with pytest.raises(CheckpointError, match="ckpt-part0002.npz: not the part ckpt.npz was written with"):
+        read_checkpoint(path)
+    second.unlink()
+    with pytest.raises(CheckpointError, match="its part ckpt-part0002.npz is missing"):
+        read_checkpoint(path)
+
+
+class _Unseeded(agents.Agent):
+    """A third-party agent that forgot its seed (and still says checkpointable)."""
+
+    needs_budget = True
+
+    def __init__(self, problem):
+        super().__init__(problem)
+        self.rng = np.random.default_rng()
+
+    def ask(self):
+        return self.rng.uniform(-1, 1, (4, self.dimension))
+
+    def tell(self, candidates, values):
+        self.result.update(*agents.base.check_told(self, candidates, values))
+
+
+def test_an_agent_that_does_not_replay_is_named(tmp_path):
+    path = tmp_path / "ckpt.npz"
+
+    def evaluate(x):
+        return np.abs(x).sum(axis=1)
+
+    agents.optimize(_Unseeded(agents.Problem(dimension=3)), evaluate, max_evals=8, checkpoint=path)
+    with pytest.raises(agents.ReplayError, match="the agent did not replay: is it deterministic"):
+        agents.optimize(_Unseeded(agents.Problem(dimension=3)), evaluate, max_evals=16,
+                        checkpoint=path, resume=True)
+    with pytest.raises(agents.ReplayError, match="written by .*_Unseeded on 3 dimensions, not by "
+                                                 "agents.random_search:RandomSearch"):
+        read_checkpoint(path).replay(agents.make("random", agents.Problem(dimension=3)))
+    agents.optimize(agents.make("random", agents.Problem(dimension=3)), evaluate, max_evals=40,
+                    checkpoint=tmp_path / "b.npz", settings={"seed": 1})
+    with pytest.raises(CheckpointError, match=r"b.npz was written for seed 1, not 2"):
+        agents.optimize(agents.make("random", agents.Problem(dimension=3)), evaluate, max_evals=40,
+                        checkpoint=tmp_path / "b.npz", settings={"seed": 2}, resume=True)
+
+
+def test_an_atomic_write_killed_midway_leaves_the_previous_file(tmp_path):
+    path = tmp_path / "result.json"
+    write_atomically(path, lambda f: f.write(b'{"old": 1}'))
+
+    def half_then_die(f):
+        f.write(b'{"new": ')
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_atomically(path, half_then_die)
+    assert path.read_bytes() == b'{"old": 1}'
+    assert [p.name for p in tmp_path.iterdir()] == ["result.json"]  # no temporary file left
+
+
+def test_a_budget_says_why_fewer_evaluations_were_run(tmp_path, capsys):
+    code, out, err = cgda(capsys, "execute", "--agent", "cmaes", "--max-evals", "40",
+                          "--out", tmp_path / "c")
+    assert code == 0, err
+    result = json.loads((tmp_path / "c" / "result.json").read_text())
+    popsize, run = 14, 28  # pycma's 4 + 3 ln 30 for wax's 10 waypoints of 3 joints: two asks fit
+    assert agents.make("cmaes", agents.Problem(dimension=30)).population == popsize
+    assert result["evaluations"] == run
+    assert result["stop"] == {"max_evaluations": f"40 (the next batch of {popsize} would exceed it; "
+                                                 f"{run} run)"}
+    assert f"after {run} evaluations of 40 (the next batch of {popsize} would exceed it)" in out
+
+
+def test_ctrl_c_prints_one_line_and_the_resume_hint(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cgda_gym", "execute", "--agent", "random", "--max-evals", "100000",
+         "--batch", "4", "--env", "n_waypoints=3", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        # as a terminal's Ctrl-C: SIGINT to the whole process group, handled (not inherited as ignored)
+        preexec_fn=lambda: (signal.signal(signal.SIGINT, signal.SIG_DFL), os.setpgrp()))
+    try:
+        deadline = time.time() + 120
+        while not (out / "checkpoint.npz").is_file() and time.time() < deadline:
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130 and stdout == ""
+    assert "Traceback" not in stderr
+    after_bar = stderr.rstrip("\n").split("\n")[-1]
+    assert after_bar == f"interrupted; continue with: cgda execute --resume {out}"
+
+
+def test_demo_recognition_labels_its_tables_whole(capsys):
+    from cgda_gym.app.cli import _table_name
+    assert _table_name("Table III (x, y, z), raw features, seed 0") == "Table III (x, y, z)"
+    assert _table_name("Table II (all features)") == "Table II (all features)"
+    code, out, err = cgda(capsys, "demo-recognition", "-n", "2", "--seeds", "0", "--resolution", "80x60")
+    assert code == 0, err
+    summary = out[out.index("summary"):]
+    assert "  Table III (x, y, z) " in summary and "  Table II (all features) " in summary
+    assert "Table III (x\n" not in summary and "(x " not in summary.replace("(x, y, z)", "")
+
+
+def test_the_evaluation_settings_reach_the_run_but_not_its_identity():
+    from cgda_gym.app.cli import build_parser
+    from cgda_gym.app.config import RunConfig
+
+    args = build_parser().parse_args(["execute", "--backend", "ray", "--ray-address", "10.0.0.1:6379",
+                                      "--workers", "2"])
+    assert (args.backend, args.ray_address, args.workers) == ("ray", "10.0.0.1:6379", 2)
+    config = RunConfig(backend="ray", ray_address="10.0.0.1:6379", workers=2, out="elsewhere")
+    assert RunConfig.from_json(config.to_json()) == config
+    assert config.differences(RunConfig().settings()) == []  # where and how: not what is computed
+    assert [d[0] for d in RunConfig(seed=1).differences(RunConfig().settings())] == ["seed"]
+    assert "ray_address" not in config.settings() and "seed" in config.settings()
+    assert "a Ray cluster's address" in RunConfig.help()["ray_address"]
