@@ -59,6 +59,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from .config import ConfigError, RunConfig
+from .options import key_values
 
 __all__ = ["BenchConfig", "Job", "BenchError", "load_config", "preset", "preset_names", "plan",
            "job_state", "run_bench", "estimate", "add_arguments", "cmd_bench", "PRESETS"]
@@ -620,16 +621,7 @@ def config_from_args(args) -> BenchConfig:
     if args.seeds:
         changes["seeds"] = tuple(args.seeds)
     if args.env:
-        env = dict(bench.env)
-        for item in args.env:
-            key, sep, value = item.partition("=")
-            if not sep or not key:
-                raise BenchError(f"--env {item!r}: expected KEY=VALUE")
-            try:
-                env[key] = json.loads(value)
-            except ValueError:
-                env[key] = value
-        changes["env"] = env
+        changes["env"] = {**bench.env, **key_values(args.env, "--env", BenchError)}
     return replace(bench, **changes) if changes else bench
 
 

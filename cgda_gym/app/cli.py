@@ -257,25 +257,9 @@ def cmd_demo_recognition(args) -> int:
     return 0
 
 
-def _key_values(items, option: str) -> dict:
-    """['n_waypoints=12', 'sigma=0.2'] -> {'n_waypoints': 12, 'sigma': 0.2}: each value
-    read as JSON (numbers, true/false, lists, quoted strings), else kept as text."""
-    import json
-
-    out = {}
-    for item in items or []:
-        key, sep, text = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"{option} {item!r}: expected KEY=VALUE")
-        try:
-            out[key] = json.loads(text)
-        except ValueError:
-            out[key] = text
-    return out
-
-
 def cmd_execute(args) -> int:
     from .config import RunConfig
+    from .options import key_values
     from .run import CHECKPOINT, RESULT, resume, run
 
     given = sorted(getattr(args, "given", set()) | ({"overwrite"} if args.overwrite else set()))
@@ -290,8 +274,8 @@ def cmd_execute(args) -> int:
         where = Path(args.resume)
     else:
         settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}
-        config = RunConfig(**settings, agent_options=_key_values(args.agent_option, "--agent-option"),
-                           env=_key_values(args.env, "--env"))
+        config = RunConfig(**settings, agent_options=key_values(args.agent_option, "--agent-option"),
+                           env=key_values(args.env, "--env"))
         where = config.out_dir
     reported = (where / RESULT).is_file() and not args.overwrite
     try:
