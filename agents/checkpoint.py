@@ -304,7 +304,7 @@ def _read_log(path: Path, data: bytes | None, dimension: int | None = None):
     """(header, (candidates, values, evaluations after) per tell) of one file's bytes."""
     if data is None or data[:2] != b"PK":
         raise CheckpointError(f"{path}: not a checkpoint archive (.npz); a pickled checkpoint of "
-                              "cgda-gym 0.2 or older is not read, since loading it could run code")
+                              "cgda-gym 0.1 is not read, since loading it could run code")
     arrays = {}
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:

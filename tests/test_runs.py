@@ -120,7 +120,7 @@ def test_a_crafted_checkpoint_cannot_run_code(finished, capsys, tmp_path, how):
         message = "not a checkpoint archive (.npz); a pickled checkpoint"
     elif how == "pickle as checkpoint.pkl":
         (finished / "checkpoint.pkl").write_bytes(pickle.dumps({"agent": _Payload(marker)}))
-        message = "checkpoint.pkl is a pickled checkpoint of cgda-gym 0.2, which is not read"
+        message = "checkpoint.pkl is a pickled checkpoint of cgda-gym 0.1, which is not read"
     else:
         np.savez(finished / "checkpoint.npz", header=np.array([_Payload(marker)], dtype=object),
                  candidates=np.zeros((0, 9)), values=np.zeros(0), sizes=np.zeros(0, int),

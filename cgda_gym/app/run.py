@@ -47,7 +47,7 @@ __all__ = ["run", "execute", "resume", "provenance", "CHECKPOINT", "RESULT", "SE
 SETTINGS = "run.json"
 CHECKPOINT = "checkpoint.npz"
 RESULT = "result.json"
-#: The pickled checkpoint of cgda-gym 0.2: recognised, never loaded.
+#: The pickled checkpoint of cgda-gym 0.1: recognised, never loaded.
 LEGACY_CHECKPOINT = "checkpoint.pkl"
 PLOTS = ("convergence.png", "features.png")
 VIDEO = "video"
@@ -231,7 +231,7 @@ def _finished(config: RunConfig, out: Path) -> dict | None:
         raise ConfigError(f"{path}: not valid JSON ({err}): {again}") from None
     recorded = result.get("config") if isinstance(result, dict) else None
     if not isinstance(recorded, dict):
-        raise ConfigError(f"{path} records no settings (written by cgda-gym 0.2 or older): {again}")
+        raise ConfigError(f"{path} records no settings (written by cgda-gym 0.1): {again}")
     wrong = config.differences(recorded)
     if wrong:
         raise ConfigError(f"{path} was written for " + "; ".join(
@@ -246,7 +246,7 @@ def _checkpoint_of(config: RunConfig, out: Path):
 
     if not (out / CHECKPOINT).is_file():
         if (out / LEGACY_CHECKPOINT).is_file():
-            raise ConfigError(f"{out / LEGACY_CHECKPOINT} is a pickled checkpoint of cgda-gym 0.2, "
+            raise ConfigError(f"{out / LEGACY_CHECKPOINT} is a pickled checkpoint of cgda-gym 0.1, "
                               "which is not read (loading it could run code): start the run again "
                               f"with cgda execute ... --out {out} --overwrite")
         return None
