@@ -274,9 +274,9 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
     if abs(best_d - result.value) > 1e-9 * max(1.0, abs(best_d)):
         raise RuntimeError(f"the best genome replays to D = {best_d}, not the {result.value} "
                            "it was scored: the evaluation is not deterministic")
-    human = spec.human_discrepancy(env.sample_times / env.sample_times[-1], env.features)
     executed = info["trajectory"]
     scores = write_artifacts(out, spec, env.features, executed)
+    human = scores["human_discrepancy"]  # the yardstick, at the executed frames' times
     summary = {
         "action": spec.name, "agent": config.agent, "seed": config.seed,
         "best_discrepancy": result.value, "evaluations": result.evaluations,

@@ -206,22 +206,19 @@ class ActionSpec:
         was generalized from (:meth:`Generalization.yardstick`), if it records
         them; else None."""
         from ..core.dtw import discrepancy
+        from .scoring import resample
 
         features = list(features or self.features)
         if self.human is None:
             return self.generalization.select(features).yardstick()
         tau = np.asarray(tau, dtype=np.float64)
-        demo = self.human.select(features)
-        resampled = np.column_stack([np.interp(tau, demo.tau, demo.values[:, d])
-                                     for d in range(demo.n_features)])
-        return discrepancy(resampled, self.generalization.select(features).g(tau))
+        return discrepancy(resample(self.human, tau, features), self.generalization.select(features).g(tau))
 
     def portable(self) -> ActionSpec:
         """A copy that carries its data instead of paths and no demonstrator:
         what worker processes (and other machines) receive, since they may
         see neither this process's registry nor its files."""
-        portable = replace(self, reference=self.generalization, held_out=self.human, demonstrator=None)
-        return self if portable == self and self.demonstrator is None else portable
+        return replace(self, reference=self.generalization, held_out=self.human, demonstrator=None)
 
     def with_options(self, **changes) -> ActionSpec:
         """A copy with some fields changed (a frozen spec is never edited)."""
