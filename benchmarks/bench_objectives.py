@@ -11,7 +11,8 @@ Objectives:
 * ``paper``: per-feature DTW, |x - y|, each / (N + M), summed (the paper's D);
 * ``paper-scaled``: the same with each feature divided by its spread;
 * ``dependent``: one warping path for all features, raw units;
-* ``dependent-scaled``: one warping path, each feature divided by its spread.
+* ``dependent-scaled``: one warping path, each feature divided by its spread;
+* ``paper+dependent``: the paper's D plus the dependent one (raw units).
 
     python benchmarks/bench_objectives.py --actions wax move rotate --seeds 0 1 2 --budget 800
 """
@@ -25,7 +26,7 @@ from multiprocessing import get_context
 
 import numpy as np
 
-OBJECTIVES = ("paper", "paper-scaled", "dependent", "dependent-scaled")
+OBJECTIVES = ("paper", "paper-scaled", "dependent", "dependent-scaled", "paper+dependent")
 
 
 def objective_of(name: str, reference, features):
@@ -42,6 +43,8 @@ def objective_of(name: str, reference, features):
         return lambda x, y: dependent_discrepancy(x, y)
     if name == "dependent-scaled":
         return lambda x, y: dependent_discrepancy(x, y, scales=scales)
+    if name == "paper+dependent":
+        return lambda x, y: discrepancy(x, y) + dependent_discrepancy(x, y)
     raise ValueError(f"unknown objective {name!r}; choose one of {OBJECTIVES}")
 
 

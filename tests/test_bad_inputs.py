@@ -92,7 +92,7 @@ CASES = [
     ("an unknown agent option", ["execute", "--agent-option", "popsize=3", "--out", "n"],
      "agent options {'popsize': 3}: TournamentGA.__init__() got an unexpected keyword"),
     ("an unknown environment option", ["execute", "--env", "colour=1", "--out", "n"],
-     "environment options {'colour': 1}: CGDAEnv.__init__() got an unexpected keyword"),
+     "'colour': 1}: CGDAEnv.__init__() got an unexpected keyword"),
     ("--env KEY without =", ["execute", "--env", "n_waypoints"], "--env 'n_waypoints': expected KEY=VALUE"),
     ("--env camera_noise=yes", ["execute", "--env", "camera_noise=yes", "--out", "n"],
      "camera_noise must be True or False, got 'yes'"),

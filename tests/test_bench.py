@@ -58,7 +58,7 @@ def test_presets_plan_the_jobs_they_describe():
         "population": 10, "init": "uniform", "crossover": "arithmetic", "mutation": "uniform",
         "mutation_probability": 0.7, "stagnation": 10}
     assert by_agent["ng:NGOpt"].agent_options == {"budget": 3000}  # the runner tells nevergrad its budget
-    assert by_agent["ga"].env == {"features": ["x", "y", "z"]}
+    assert by_agent["ga"].env == {"objective": "paper+dependent", "features": ["x", "y", "z"]}
     assert all(Path(j.config.out).name.isascii() and ":" not in Path(j.config.out).name for j in paper)
     rl = {(j.action, j.agent): j.config.max_evals for j in plan(bench.preset("rl"))}
     assert rl[("wax", "ppo")] == 200_000 // 10 and rl[("move", "sac")] == 100_000 // 10

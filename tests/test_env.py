@@ -171,6 +171,28 @@ def blow_up(env, after=1):
     return env.step(np.zeros(env.action_space.shape))
 
 
+def test_the_return_is_minus_the_objective_and_info_keeps_the_papers_d(tmp_path, monkeypatch):
+    """objective="paper+dependent" (what cgda execute optimizes): the rewards
+    sum to minus D + the dependent D of the whole episode, info["discrepancy"]
+    stays the paper's D (that of objective="paper" for the same genome), and
+    an unstable episode scores above any finite one in the objective too."""
+    from cgda_gym.core.paths import dependent_discrepancy
+
+    genome = np.random.default_rng(5).uniform(-1, 1, 4 * 3)
+    paper = CGDAEnv(action="wax", n_waypoints=4)
+    d, info_paper = rollout(paper, genome)
+    env = CGDAEnv(action="wax", n_waypoints=4, objective="paper+dependent")
+    value, info = rollout(env, genome)
+    assert info["discrepancy"] == d == info_paper["objective"] and info["objective"] == pytest.approx(value)
+    expected = d + dependent_discrepancy(info["trajectory"].values, env.reference_samples)
+    assert value == pytest.approx(expected, rel=1e-9)
+    monkeypatch.chdir(tmp_path)
+    _, _, _, _, info = blow_up(env)
+    assert info["objective"] == pytest.approx(2 * env.unstable_discrepancy.sum()) and info["objective"] > value
+    with pytest.raises(ValueError, match="objective must be one of"):
+        CGDAEnv(action="wax", objective="frechet")
+
+
 @pytest.mark.parametrize("action, features", [("wax", None), ("rotate", None), ("wax", ("area",)),
                                                ("paint", None), ("rotate", ("area", "angle"))])
 def test_an_unstable_episode_terminates_worse_than_any_finite_one(action, features, tmp_path, monkeypatch):

@@ -99,21 +99,37 @@ def test_bad_nozzles_and_bodies_are_refused(world):
         Painter(scene.model, body="easel")
 
 
+def test_paint_starts_with_the_nozzle_where_the_demonstrators_can_is():
+    """PAINT's start pose puts the nozzle SPRAY_DISTANCE from the object's
+    centre along the tilted normal (to 1 mm), aimed at the centre (to 1 degree)."""
+    from cgda_gym.task.actions import PAINT, PAINT_PLACE, SPRAY_DISTANCE, spray_axes
+    scene = Scene()
+    scene.start(PAINT.start)
+    mujoco.mj_forward(scene.model, scene.data)
+    _, out = spray_axes(scene)
+    position, axis = scene.nozzle()
+    assert np.linalg.norm(position - (np.asarray(PAINT_PLACE) + SPRAY_DISTANCE * out)) < 1e-3
+    assert np.degrees(np.arccos(np.clip(axis @ -out, -1, 1))) < 1.0
+    assert scene.data.ncon == 0 or all(  # the hand touches nothing at the start
+        scene.data.contact[i].dist > 0 for i in range(scene.data.ncon))
+
+
 def test_paint_episode_keeps_the_object_still_and_paints_it():
-    """PAINT in CGDA-v0: the object is held still; lifting the hand over it
-    (the nozzle on the back of the hand points down) paints it."""
+    """PAINT in CGDA-v0: the object is held still; holding the start pose
+    (the nozzle aimed at it) paints it; the hand pulled back paints less."""
     from cgda_gym.task.env import CGDAEnv
     from cgda_gym.task.evaluation import GenomeSpace, rollout
     env = CGDAEnv(action="paint", features=("x", "y", "z", "hue"))
-    home = GenomeSpace(env).home.reshape(env.n_waypoints, -1)
-    lift = np.clip(home + [0.15, 0.0, 0.2], -1, 1)  # shoulder pitch and elbow: the hand over the object
-    lift[0] = home[0]
+    hold = GenomeSpace(env).home
     env.reset(seed=0)
     start = env.data.xpos[env.model.body("object").id].copy()
-    _, info = rollout(env, lift.ravel())
+    _, info = rollout(env, hold)
     values = info["trajectory"].values
     assert np.linalg.norm(env.data.xpos[env.model.body("object").id] - start) < 0.002  # held still
     assert np.ptp(values[:, :3], axis=0).max() < 0.02  # what the camera sees of it: the hand hides some
     assert values[-1, 3] > values[0, 3] + 20 and env.painter.fraction > 0.2
-    rollout(env, home.ravel())                                  # holding home paints nothing
-    assert env.painter.fraction == 0.0
+    held = env.painter.fraction
+    back = hold.reshape(env.n_waypoints, -1).copy()
+    back[1:, env.joints.index("shoulder_pitch")] = -1.0     # the upper arm swung down and back
+    rollout(env, back.ravel())
+    assert env.painter.fraction < 0.5 * held

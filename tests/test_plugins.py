@@ -188,7 +188,7 @@ def test_an_installed_agent_is_found_by_cgda_execute(installed_plugin, tmp_path)
     assert done.returncode == 0, done.stderr
     result = json.loads((out / "result.json").read_text())
     assert result["agent"] == "hill-climb" and result["evaluations"] == 15
-    assert result["best_discrepancy"] == min(d for _, d in result["history"])
+    assert result["best_objective"] == min(d for _, d in result["history"])
 
 
 def test_an_installed_agent_runs_in_the_runner(installed_plugin, tmp_path):

@@ -17,6 +17,8 @@ import cgda_gym
 from cgda_gym import ActionSpec, StartState, get_action, register_action
 from cgda_gym.app.cli import main
 from cgda_gym.task.actions import BUILTIN
+from cgda_gym.task.env import CGDAEnv
+from cgda_gym.task.evaluation import GenomeSpace
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -176,3 +178,42 @@ def test_an_installed_plugin_offers_an_action(tmp_path, monkeypatch):
                          env={**os.environ, "PYTHONPATH": str(site)})
     assert out.returncode == 0, out.stderr
     assert out.stdout.split("\n")[:3] == ["True", "('x', 'y', 'z', 'angle')", "True"]
+
+
+def test_a_start_pose_of_the_arm_round_trips_and_starts_the_episode(tmp_path):
+    paint = get_action("paint")
+    pose = {"wrist_pitch": -1.0, "shoulder_yaw": 0.5}
+    spec = paint.with_options(name="aimed", start=StartState(grasped=False, fixed=True, arm=pose))
+    assert spec.start.arm == (("shoulder_yaw", 0.5), ("wrist_pitch", -1.0))
+    for suffix in (".toml", ".json"):
+        assert ActionSpec.load(spec.save(tmp_path / f"aimed{suffix}")).start == spec.start
+
+    env = CGDAEnv(action=spec, joints=("shoulder_yaw", "elbow_pitch"))
+    env.reset(seed=0)
+    for joint, angle in pose.items():
+        qpos = env.data.qpos[env.model.jnt_qposadr[env.model.joint(joint).id]]
+        assert qpos == pytest.approx(angle) and env.data.ctrl[env.model.actuator(joint).id] == angle
+    space = GenomeSpace(env)  # the first guess holds the start pose, not home's
+    low, high = env.scene.ctrl_ranges(env.joints)
+    np.testing.assert_allclose(low + (space.home[:2] + 1) / 2 * (high - low),
+                               [0.5, env.scene.home_ctrl(["elbow_pitch"])[0]])
+    env.close()
+
+
+@pytest.mark.parametrize("arm, message", [
+    ({"wrist_pitch": float("nan")}, "finite"), ({"wrist_pitch": "up"}, "angles in radians")])
+def test_a_bad_start_pose_says_what_is_wrong(arm, message):
+    with pytest.raises(ValueError, match=message):
+        StartState(grasped=False, arm=arm)
+    with pytest.raises(ValueError, match="released object"):
+        StartState(arm={"wrist_pitch": 0.1})
+
+
+def test_a_start_pose_outside_the_joints_ranges_is_refused():
+    spec = get_action("paint").with_options(
+        name="bent", start=StartState(grasped=False, arm={"elbow_pitch": 3.0, "elbow_yaw": 0.0}))
+    with pytest.raises(ValueError, match="arm's joints"):
+        CGDAEnv(action=spec)
+    spec = spec.with_options(start=StartState(grasped=False, arm={"elbow_pitch": 3.0}))
+    with pytest.raises(ValueError, match=r"elbow_pitch = 3 \(range 0 to 2.4\)"):
+        CGDAEnv(action=spec)

@@ -294,6 +294,12 @@ def cmd_execute(args) -> int:
           f"{result['wall_time_s']:.1f} s; held-out human repetition D = "
           + (f"{human:.5g} (ratio {result['ratio_to_reference']:.3g})" if human else
              "n/a (the action has no held-out repetition)"))
+    if result.get("path_error") is not None:
+        human_path = result.get("human_path_error")
+        print(f"path error {result['path_error']:.3g}"
+              + (f" (human repetition {human_path:.3g})" if human_path else "")
+              + (f"; optimized {result['objective']} = {result['best_objective']:.5g}"
+                 if "objective" in result else ""))
     if reported:
         print(f"(this run had finished: its {RESULT} reported, nothing run again; "
               "--overwrite runs it again)")

@@ -15,6 +15,8 @@ from collections.abc import Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
+from ..task.reward import EXECUTION_OBJECTIVE
+
 __all__ = ["RunConfig", "RUN_FORMAT_VERSION", "ConfigError", "WHERE_AND_HOW"]
 
 RUN_FORMAT_VERSION = 1
@@ -57,7 +59,8 @@ class RunConfig:
     out: str | None = _help("output folder (default runs/ACTION-AGENT-SEED)", default=None)
     video: bool = _help("also record a video of the best execution", default=False)
     agent_options: Mapping = _help("the agent's own options, KEY=VALUE", default_factory=dict)
-    env: Mapping = _help("CGDA-v0 options, KEY=VALUE (e.g. n_waypoints=12)", default_factory=dict)
+    env: Mapping = _help("CGDA-v0 options, KEY=VALUE (e.g. n_waypoints=12; objective defaults to "
+                         f"{EXECUTION_OBJECTIVE!r} here)", default_factory=dict)
 
     def __post_init__(self):
         def integer(name, minimum, optional=False, maximum=None):
@@ -92,6 +95,8 @@ class RunConfig:
             _check_json(value, name)
             # as run.json will hold it (tuples become lists), so a config survives the round trip
             object.__setattr__(self, name, json.loads(json.dumps(dict(value))))
+        if "objective" not in self.env:  # written out, so run.json says what was optimized
+            object.__setattr__(self, "env", {"objective": EXECUTION_OBJECTIVE, **self.env})
         owned = [k for k in self.env if k in _RUN_OWNED_ENV]
         if owned:
             raise ConfigError(f"env options {owned} are set by the run itself; give the action "

@@ -60,7 +60,7 @@ def plot_generalization(generalization: Generalization,
 
 
 def plot_convergence(history: Sequence[Sequence[float]], path: str | os.PathLike | None = None, *,
-                     human: float | None = None, title: str = ""):
+                     human: float | None = None, title: str = "", ylabel: str = "best discrepancy D"):
     """The paper's Fig. 4: the best discrepancy D found against the number of
     evaluations, as a step plot on a log scale.
 
@@ -69,6 +69,7 @@ def plot_convergence(history: Sequence[Sequence[float]], path: str | os.PathLike
         path: where to save the figure (PNG by its suffix); it is then closed.
         human: D of the held-out human repetition, drawn as a dashed line.
         title: the axes' title.
+        ylabel: what the history holds (the run's objective).
 
     Returns the matplotlib Figure.
     """
@@ -81,7 +82,7 @@ def plot_convergence(history: Sequence[Sequence[float]], path: str | os.PathLike
     if human:
         ax.axhline(human, color="0.4", ls="--", label="held-out human repetition")
         ax.legend()
-    ax.set(xlabel="evaluations", ylabel="best discrepancy D", yscale="log", title=title)
+    ax.set(xlabel="evaluations", ylabel=ylabel, yscale="log", title=title)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     _save(plt, fig, path)

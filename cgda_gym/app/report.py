@@ -3,8 +3,10 @@
 Per action and agent, over the seeds that finished: the final D and the path
 error when the results have one (median and interquartile range), the ratio
 to the held-out human repetition, the episodes to reach human level (the
-first history entry with D <= the human's D; median over the seeds that got
-there, and the fraction that did), wall time and episodes per second.
+first history entry at or below the human repetition's value of the objective
+the run optimized, its ``human_objective``: D itself for ``objective=paper``;
+median over the seeds that got there, and the fraction that did), wall time
+and episodes per second. D and the ratio are always the paper's D.
 
 Across actions (with ``rliable``, when it is installed and the bench has
 random search): the human-normalized score (D_random - D) / (D_random -
@@ -15,10 +17,11 @@ confidence intervals, seeded (``BOOTSTRAP_SEED``); performance profiles (the
 fraction of runs above each score); and the probability that one agent's
 score beats another's (the Mann-Whitney statistic averaged over actions).
 
-Plots: ``convergence.png`` (best D against episodes, median and interquartile
-band over seeds, one panel per action), ``ecdf.png`` (COCO/BBOB style: the
-fraction of (seed, target) pairs reached against episodes, targets
-``TARGETS`` times the human's D) and ``profiles.png``.
+Plots: ``convergence.png`` (the best objective against episodes, median and
+interquartile band over seeds, one panel per action, the human's value
+dashed), ``ecdf.png`` (COCO/BBOB style: the fraction of (seed, target) pairs
+reached against episodes, targets ``TARGETS`` times the human's value) and
+``profiles.png``.
 """
 
 from __future__ import annotations
@@ -63,16 +66,19 @@ def collect(jobs, outcomes: dict) -> list[dict]:
         if record["status"] == "done" and result_file.is_file():
             result = json.loads(result_file.read_text())
             human = result.get("reference_discrepancy")
+            # the history holds the objective optimized; its target is the human's value of it
+            target = result.get("human_objective") or human
             history = [(int(e), float(d)) for e, d in result.get("history", [])]
             record.update({
                 "best_discrepancy": float(result["best_discrepancy"]),
-                "human_discrepancy": human,
+                "human_discrepancy": human, "objective": result.get("objective", "paper"),
+                "human_objective": target,
                 "ratio_to_human": result.get("ratio_to_reference"),
                 "path_error": result.get("path_error"),
                 "evaluations": int(result["evaluations"]),
                 "wall_time_s": float(result["wall_time_s"]),
                 "history": history,
-                "episodes_to_human": _episodes_to(history, human) if human else None,
+                "episodes_to_human": _episodes_to(history, target) if target else None,
             })
         records.append(record)
     return records
@@ -274,17 +280,18 @@ def plot_convergence(records, path: Path) -> None:
             q25, q50, q75 = np.percentile(curves[:, keep], [25, 50, 75], axis=0)
             ax.plot(grid[keep], q50, color=colours[agent], lw=1.8, label=f"{agent} ({len(mine)})")
             ax.fill_between(grid[keep], q25, q75, color=colours[agent], alpha=0.18, lw=0)
-        humans = [r["human_discrepancy"] for r in runs if r["human_discrepancy"]]
+        humans = [r.get("human_objective") for r in runs if r.get("human_objective")]
         if humans:
             ax.axhline(np.median(humans), color="k", ls="--", lw=1.2, label="human repetition")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_title(action)
         ax.set_xlabel("episodes")
-        ax.set_ylabel("best D so far")
+        ax.set_ylabel("best objective so far" if any(r.get("objective", "paper") != "paper" for r in runs)
+                      else "best D so far")
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(fontsize=8, loc="best")
-    fig.suptitle("Convergence: median best D over seeds (band: interquartile range)")
+    fig.suptitle("Convergence: median best objective over seeds (band: interquartile range)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -298,7 +305,7 @@ def plot_ecdf(records, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    done = [r for r in records if r.get("history") and r.get("human_discrepancy")]
+    done = [r for r in records if r.get("history") and r.get("human_objective")]
     actions, agents = _labels(done, "action"), _labels(done, "agent")
     if not actions:
         return
@@ -314,7 +321,7 @@ def plot_ecdf(records, path: Path) -> None:
             if not mine:
                 continue
             hits = sorted(e for r in mine for t in TARGETS
-                          if (e := _episodes_to(r["history"], t * r["human_discrepancy"])) is not None)
+                          if (e := _episodes_to(r["history"], t * r["human_objective"])) is not None)
             trials = len(mine) * len(TARGETS)
             x = [1] + hits + [top]
             y = [0.0] + [(i + 1) / trials for i in range(len(hits))] + [len(hits) / trials]
@@ -326,7 +333,8 @@ def plot_ecdf(records, path: Path) -> None:
         ax.set_ylabel("fraction of (seed, target) pairs reached")
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(fontsize=8, loc="upper left")
-    fig.suptitle("Episodes to reach D <= " + ", ".join(f"{t:g}" for t in TARGETS) + " x the human's D")
+    fig.suptitle("Episodes to reach " + ", ".join(f"{t:g}" for t in TARGETS)
+                 + " x the human's value of the objective")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

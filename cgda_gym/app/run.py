@@ -270,19 +270,22 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
 
     result = outcome.agent.result
     env = CGDAEnv(action=spec, **config.env)
-    best_d, info = rollout(env, result.genome)
-    if abs(best_d - result.value) > 1e-9 * max(1.0, abs(best_d)):
-        raise RuntimeError(f"the best genome replays to D = {best_d}, not the {result.value} "
-                           "it was scored: the evaluation is not deterministic")
+    value, info = rollout(env, result.genome)
+    if abs(value - result.value) > 1e-9 * max(1.0, abs(value)):
+        raise RuntimeError(f"the best genome replays to {env.objective} = {value}, not the "
+                           f"{result.value} it was scored: the evaluation is not deterministic")
     executed = info["trajectory"]
     scores = write_artifacts(out, spec, env.features, executed)
+    best_d = info["discrepancy"]  # the paper's D, whatever the objective
     human = scores["human_discrepancy"]  # the yardstick, at the executed frames' times
     summary = {
         "action": spec.name, "agent": config.agent, "seed": config.seed,
-        "best_discrepancy": result.value, "evaluations": result.evaluations,
+        "best_discrepancy": best_d, "evaluations": result.evaluations,
+        "objective": env.objective, "best_objective": result.value,
+        "human_objective": _human_objective(env, spec),
         "wall_time_s": outcome.wall_time_s, "history": [list(h) for h in result.history],
         "best_genome": result.genome.tolist(), "reference_discrepancy": human,
-        "ratio_to_reference": result.value / human if human else None,
+        "ratio_to_reference": best_d / human if human else None,
         "stop": {k: str(v) for k, v in outcome.stop.items()},
         "discrepancy_per_feature": scores["discrepancy_per_feature"],
         "path_error": scores["path_error"], "path_features": scores["path_features"],
@@ -294,15 +297,36 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
         "provenance": provenance(),
     }
     title = f"{spec.name}: {config.agent}, seed {config.seed}"
-    plot_convergence(result.history, out / PLOTS[0], human=human, title=title)
+    plot_convergence(result.history, out / PLOTS[0], human=summary["human_objective"] or human,
+                     title=title, ylabel=f"best {_objective_label(env.objective)} so far")
     plot_features(env.sample_times, env.reference_samples, executed.times, executed.values,
-                  env.features, out / PLOTS[1], title=f"{spec.name}: D = {result.value:.4g}")
+                  env.features, out / PLOTS[1], title=f"{spec.name}: D = {best_d:.4g}, path error "
+                  f"{scores['path_error']:.3g}" + (f" (human {scores['human_path_error']:.3g})"
+                                                   if scores["human_path_error"] else ""))
     if config.video:
         _video(spec, config.env, result.genome, out / VIDEO)
     env.close()
     # last, so that a folder with a result.json is a finished run, plots and all
     write_atomically(out / RESULT, lambda f: f.write(json.dumps(summary, indent=2).encode("utf-8")))
     return summary
+
+
+def _objective_label(objective: str) -> str:
+    return {"paper": "D", "dependent": "dependent D"}.get(objective, "D + dependent D")
+
+
+def _human_objective(env, spec) -> float | None:
+    """The held-out human repetition's value of the run's objective (at the
+    episode's frames), the target of its convergence; None without one."""
+    from ..core.dtw import discrepancy
+    from ..task.reward import objective_value
+    from ..task.scoring import resample
+
+    if spec.human is None:
+        return None
+    human = resample(spec.human, env.sample_times / env.sample_times[-1], env.features)
+    return objective_value(env.objective, discrepancy(human, env.reference_samples), human,
+                           env.reference_samples)
 
 
 def _video(spec, env_kwargs: dict, genome, folder: Path) -> None:

@@ -12,7 +12,8 @@ below):
   the vertical plane facing the camera, orientation fixed;
 * ``paint``: the object, set down 4.6 cm from where the others start and held
   still, while a spray can sweeps over it and its colour turns from green
-  towards blue.
+  towards blue; the robot starts with the nozzle on its hand where the can
+  is (:data:`PAINT_ARM`) and drives five joints, the wrist's two to aim it.
 
 A motion receives the demonstrator's scene and returns ``pose(s, amplitude,
 offset) -> (position, quaternion, tool tip or None)`` (see
@@ -29,7 +30,7 @@ import numpy as np
 from ..resources import ASSETS
 from .spec import ActionSpec, Demonstration, StartState, register_action
 
-__all__ = ["MOVE", "ROTATE", "WAX", "PAINT", "BUILTIN"]
+__all__ = ["MOVE", "ROTATE", "WAX", "PAINT", "BUILTIN", "PAINT_ARM", "spray_axes"]
 
 MOVE_DISTANCE = 0.30        # m
 MOVE_DIRECTION = (0.0, -1.0, 0.0)
@@ -41,6 +42,14 @@ PAINT_PLACE = (0.449234, -0.249492, 1.036365)
 SPRAY_DISTANCE = 0.12      # m, the spray can from the object's centre
 SPRAY_TILT = math.radians(35.0)  # from the top's normal towards the side the camera sees
 SPRAY_SWEEP = 0.05          # m, half the sweep along the object's long edge
+#: The robot's start pose for PAINT (radians): the nozzle on the back of its
+#: hand where the demonstrator's spray can is at the middle of its sweep,
+#: SPRAY_DISTANCE from the object's centre along the tilted normal, aimed at
+#: the centre (inverse kinematics over the six arm joints; a test checks it
+#: to 1 mm and 1 degree), so that execution, like the demonstration, sprays
+#: from the first frame instead of first reaching over from home.
+PAINT_ARM = {"shoulder_pitch": 1.1054, "shoulder_roll": 0.2380, "shoulder_yaw": 0.6211,
+             "elbow_pitch": 0.8089, "wrist_yaw": -0.7662, "wrist_pitch": -1.1726}
 _REFERENCES = ASSETS / "references"
 
 
@@ -78,6 +87,15 @@ def _wax(scene):
     return pose
 
 
+def spray_axes(scene) -> tuple[np.ndarray, np.ndarray]:
+    """(the object's long edge, the tilted normal the spray comes along) in
+    the world frame, for the object in its home orientation."""
+    _, quat0 = scene.object_home_pose()
+    rot = _rotation(quat0)
+    long_edge, camera_side = rot[:, 0], -rot[:, 1]
+    return long_edge, rot[:, 2] * math.cos(SPRAY_TILT) + camera_side * math.sin(SPRAY_TILT)
+
+
 def _paint(scene):
     """The object is put down at :data:`PAINT_PLACE` (displaced by the
     repetition's start offset) in its home orientation and left there; a
@@ -85,9 +103,7 @@ def _paint(scene):
     along its long edge, so the paint lands on its top and on the side the
     camera sees."""
     _, quat0 = scene.object_home_pose()
-    rot = _rotation(quat0)
-    long_edge, camera_side = rot[:, 0], -rot[:, 1]
-    out = rot[:, 2] * math.cos(SPRAY_TILT) + camera_side * math.sin(SPRAY_TILT)
+    long_edge, out = spray_axes(scene)
     place = np.asarray(PAINT_PLACE)
     placed = [place]
 
@@ -125,9 +141,10 @@ WAX = _spec("wax", _wax, 2, ("x", "y", "z"), ("shoulder_pitch", "shoulder_roll",
             "the object's centre once around a 30 cm circle, orientation fixed",
             path_features=("x", "y", "z"))
 PAINT = _spec("paint", _paint, 3, ("hue", "saturation", "value"),
-              ("shoulder_pitch", "shoulder_roll", "elbow_pitch"),
+              ("shoulder_pitch", "shoulder_roll", "elbow_pitch", "wrist_yaw", "wrist_pitch"),
               "the object, held still, spray-painted blue by the nozzle on the robot's hand",
-              paints=True, start=StartState(grasped=False, object_position=PAINT_PLACE, fixed=True),
+              paints=True, start=StartState(grasped=False, object_position=PAINT_PLACE, fixed=True,
+                                            arm=PAINT_ARM),
               path_features=("hue", "saturation", "value"))
 BUILTIN = (MOVE, ROTATE, WAX, PAINT)
 

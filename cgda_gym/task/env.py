@@ -18,7 +18,7 @@ from ..world.camera import DepthCamera, KinectNoise
 from ..world.features import ObjectSensor
 from ..world.paint import Painter
 from ..world.scene import Scene
-from .reward import REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, reward
+from .reward import OBJECTIVES, REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, objective_bound, reward
 from .spec import ActionSpec, get_action
 
 __all__ = ["CGDAEnv", "FEATURE_BOUNDS"]
@@ -77,21 +77,27 @@ class CGDAEnv(gym.Env, EzPickle):
     reference sampled at the same normalized times (D_0 = 0): the return of an
     episode is exactly -D. With `reward_mode="sparse"` every reward is 0 but
     the last, which is -D. `info["reward_terms"]` holds the reward's parts.
+    D is the paper's per-feature discrepancy (`objective="paper"`, the
+    default); `objective="dependent"` or `"paper+dependent"` puts in its place
+    the dependent DTW (one warping path for all features) or the sum of both,
+    which `cgda execute` optimizes by default. `info["discrepancy"]` is always
+    the paper's D so far, `info["objective"]` the objective's.
 
     ## Starting State
     The `home` keyframe: arm bent, the object welded in the hand, its paint
     tiles clean; an action's `StartState` may release the object, put it
-    elsewhere and hold it still (`paint`: it is held 4.6 cm from its home place
-    while the spray nozzle on the back of the hand paints, which only actions
-    with `paints=True` do). With
-    `reset_noise_scale` > 0 the driven joints start uniformly within that many
-    radians of home.
+    elsewhere, hold it still and start the arm in its own pose (`paint`: the
+    object is held 4.6 cm from its home place, the arm starts with the spray
+    nozzle on the back of its hand aimed at it, and only actions with
+    `paints=True` paint). With `reset_noise_scale` > 0 the driven joints start
+    uniformly within that many radians of that pose.
 
     ## Episode End
     ### Termination
     After `n_waypoints` steps, or when the simulation goes unstable (a MuJoCo
     bad-state warning or a non-finite state): then `info["unstable"]` is True
-    and the episode's discrepancy is `env.unstable_discrepancy.sum()`, the sum
+    and the episode's discrepancy is `env.unstable_discrepancy.sum()` (twice
+    that for the objective `"paper+dependent"`), the sum
     over features of (high - low) of `FEATURE_BOUNDS`. Since the features that
     enter D are clipped into those bounds, that is more than any finite
     episode's D (each feature's D is at most (N + M - 1) / (N + M) of its
@@ -121,9 +127,14 @@ class CGDAEnv(gym.Env, EzPickle):
     | `tracked_body` | **str or None** | `None` | the body whose features count; None: the spec's (`object`) |
     | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres) from the `overview` camera |
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
+    | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"dependent"` or `"paper+dependent"` (see Rewards) |
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.3): the `objective` argument (its default, `"paper"`,
+      keeps 0.2's reward) and `info["objective"]`; PAINT's arm starts with
+      the nozzle aimed at the object and drives five joints (0.2: from home,
+      three).
     * v0 (cgda-gym 0.2): the action is an `ActionSpec` (a name, a spec or a
       file); an unstable simulation terminates the episode (it truncated it)
       with D = the sum of the features' ranges (it was 100, which ordinary
@@ -141,11 +152,12 @@ class CGDAEnv(gym.Env, EzPickle):
                  camera_noise: bool = False, sample_rate: float = 10.0, timestep: float = 0.01,
                  reward_mode: str = "dense", reset_noise_scale: float = 0.0,
                  ground_truth: bool = False, tracked_body: str | None = None,
-                 render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360)):
+                 render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360),
+                 objective: str = "paper"):
         EzPickle.__init__(self, action, features, joints, n_waypoints, camera_backend,
                           camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
                           reset_noise_scale, ground_truth, tracked_body, render_mode,
-                          render_resolution)
+                          render_resolution, objective)
         self.action_spec = spec = get_action(action)
         self.features = check_features(spec.features if features is None else features, "CGDAEnv")
         self.reference = spec.generalization
@@ -169,6 +181,9 @@ class CGDAEnv(gym.Env, EzPickle):
             raise ValueError(f"reset_noise_scale must be a non-negative number, got {reset_noise_scale!r}")
         if reward_mode not in REWARD_MODES:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
+        if objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        self.objective = objective
         if not (timestep > 0 and sample_rate > 0 and 1.0 / sample_rate >= timestep):
             raise ValueError(f"need timestep > 0 and sample_rate > 0 with one frame per at least "
                              f"one time step; got timestep={timestep}, sample_rate={sample_rate}")
@@ -183,6 +198,7 @@ class CGDAEnv(gym.Env, EzPickle):
 
         self.scene = scene = Scene(timestep)
         self.joints = scene.check_joints(spec.joints if joints is None else joints)
+        scene.check_start(spec.start, f"the {spec.name!r} action's start")
         self._actuators = scene.actuators(self.joints)
         self._qpos_idx = scene.qpos_indices(self.joints)
         self._low, self._high = scene.ctrl_ranges(self.joints)
@@ -221,7 +237,7 @@ class CGDAEnv(gym.Env, EzPickle):
             self.sample_times / self.sample_times[-1]), f_low, f_high)
         #: Per feature, a D above any finite episode's: an unstable episode's.
         self.unstable_discrepancy = discrepancy_bound(f_low, f_high)
-        self._running_d = EpisodeDiscrepancy(self.reference_samples)
+        self._running_d = EpisodeDiscrepancy(self.reference_samples, objective)
         j_low, j_high = self._j_bounds
         self.observation_space = spaces.Box(
             np.concatenate([f_low, f_low, j_low, [0.0]]).astype(np.float32),
@@ -268,7 +284,7 @@ class CGDAEnv(gym.Env, EzPickle):
         self._frames = 0
         self._running_d.reset()
         self._waypoint = 0
-        self._d = 0.0
+        self._d = self._value = 0.0
         self._unstable = False
         self._warnings = self._bad_state_count()
         visible = self._sample()
@@ -299,14 +315,15 @@ class CGDAEnv(gym.Env, EzPickle):
         self._went_unstable()
         self._target = target
         self._waypoint += 1
-        previous = self._d
+        previous = self._value
         if self._unstable:
             per_feature = self.unstable_discrepancy.copy()
             self._d = float(per_feature.sum())
+            self._value = objective_bound(self.objective, per_feature)
         else:
-            self._d, per_feature = self._running_d.update(self._observed, self._frames)
+            self._d, per_feature, self._value = self._running_d.update(self._observed, self._frames)
         terminated = done = self._waypoint >= self.n_waypoints or self._unstable
-        r, terms = reward(self._d, previous, self.reward_mode, done)
+        r, terms = reward(self._value, previous, self.reward_mode, done)
         info = self._info(visible, self.frames_per_waypoint * self.steps_per_frame, per_feature)
         info["reward_terms"] = terms
         if done:
@@ -380,6 +397,7 @@ class CGDAEnv(gym.Env, EzPickle):
 
     def _info(self, visible: bool, physics_steps: int, per_feature: np.ndarray) -> dict:
         info = {"discrepancy": float(self._d), "discrepancy_per_feature": per_feature,
+                "objective": float(self._value),
                 "features": self._current.copy(),
                 "object_visible": bool(visible), "physics_steps": physics_steps,
                 "unstable": self._unstable}

@@ -30,9 +30,10 @@ class GenomeSpace:
 
     Attributes:
         size: values per genome, ``n_waypoints x len(joints)``.
-        home: the genome that holds the ``home`` pose at every waypoint: a
-            natural first guess, since every reference starts where the robot
-            starts.
+        home: the genome that holds the start pose (``home``, or the
+            action's :attr:`~cgda_gym.task.spec.StartState.arm` pose) at every
+            waypoint: a natural first guess, since every reference starts
+            where the robot starts.
     """
 
     def __init__(self, env):
@@ -41,7 +42,7 @@ class GenomeSpace:
         self.n_joints = len(base.joints)
         self.size = self.n_waypoints * self.n_joints
         low, high = base.scene.ctrl_ranges(base.joints)
-        home = base.scene.home_ctrl(base.joints)
+        home = base.scene.home_ctrl(base.joints, base.action_spec.start)
         self.home = np.tile(2.0 * (home - low) / (high - low) - 1.0, self.n_waypoints)
 
     def decode(self, genome) -> np.ndarray:

@@ -6,10 +6,38 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.dtw import IncrementalDiscrepancy, discrepancy
+from ..core.paths import dependent_discrepancy
 
-__all__ = ["REWARD_MODES", "discrepancy_so_far", "discrepancy_bound", "reward", "EpisodeDiscrepancy"]
+__all__ = ["REWARD_MODES", "OBJECTIVES", "EXECUTION_OBJECTIVE", "discrepancy_so_far", "discrepancy_bound", "objective_value",
+           "objective_bound", "reward", "EpisodeDiscrepancy"]
 
 REWARD_MODES = ("dense", "sparse")
+#: What an episode's return is minus: ``paper``, the paper's per-feature D;
+#: ``dependent``, one warping path for all features (local cost summed over
+#: them, / (N + M)); ``paper+dependent``, their sum, which binds x, y and z to
+#: one clock while keeping the paper's D in the score (the execution default:
+#: ``benchmarks/bench_objectives.py`` measures why).
+OBJECTIVES = ("paper", "dependent", "paper+dependent")
+#: What ``cgda execute`` and ``cgda bench`` optimize unless told otherwise
+#: (``--env objective=paper`` for the paper's own D): at equal budget it gives
+#: executions whose path is nearest the reference's.
+EXECUTION_OBJECTIVE = "paper+dependent"
+
+
+def objective_value(objective: str, d: float, observed: np.ndarray, reference: np.ndarray) -> float:
+    """``objective`` (one of :data:`OBJECTIVES`) of ``observed`` against
+    ``reference`` (arrays of equal shape), given their paper's D ``d``."""
+    if objective == "paper":
+        return d
+    dependent = dependent_discrepancy(observed, reference)
+    return dependent if objective == "dependent" else d + dependent
+
+
+def objective_bound(objective: str, per_feature_bound: np.ndarray) -> float:
+    """An objective no episode reaches, from :func:`discrepancy_bound`: the
+    dependent D's local cost is at most the sum of the features' ranges too."""
+    total = float(np.sum(per_feature_bound))
+    return 2.0 * total if objective == "paper+dependent" else total
 
 
 def discrepancy_so_far(observed: np.ndarray, reference: np.ndarray,
@@ -28,8 +56,8 @@ def discrepancy_bound(low: np.ndarray, high: np.ndarray) -> np.ndarray:
 
 
 def reward(d: float, previous: float, mode: str, done: bool) -> tuple[float, dict]:
-    """(reward, its named terms) of a step that took the episode's D from
-    ``previous`` to ``d``: dense, the decrease of D (the return is -D);
+    """(reward, its named terms) of a step that took the episode's objective
+    (D) from ``previous`` to ``d``: dense, its decrease (the return is -D);
     sparse, -D at the episode's end and 0 before."""
     if mode == "dense":
         change = previous - d
@@ -45,10 +73,15 @@ class EpisodeDiscrepancy:
 
     Args:
         reference: (M, n) the reference sampled at the episode's frames.
+        objective: one of :data:`OBJECTIVES`; :meth:`update` also returns it.
     """
 
-    def __init__(self, reference: np.ndarray):
+    def __init__(self, reference: np.ndarray, objective: str = "paper"):
+        if objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
         self._dtw = IncrementalDiscrepancy(reference)
+        self._reference = np.ascontiguousarray(reference, dtype=np.float64)
+        self.objective = objective
 
     @property
     def frames(self) -> int:
@@ -59,10 +92,14 @@ class EpisodeDiscrepancy:
         """A new episode."""
         self._dtw.reset()
 
-    def update(self, observed: np.ndarray, frames: int) -> tuple[float, np.ndarray]:
-        """(D, D per feature) of ``observed[:frames]``, whose first
-        :attr:`frames` rows are those of the previous update."""
+    def update(self, observed: np.ndarray, frames: int) -> tuple[float, np.ndarray, float]:
+        """(D, D per feature, the objective) of ``observed[:frames]``, whose
+        first :attr:`frames` rows are those of the previous update. The
+        dependent part is recomputed over the frames so far (O(frames^2),
+        a few microseconds at an episode's 61 frames)."""
         if frames < self._dtw.n:
             raise ValueError(f"frames went back from {self._dtw.n} to {frames}: call reset() "
                              "for a new episode")
-        return self._dtw.extend(observed[self._dtw.n:frames])
+        d, per_feature = self._dtw.extend(observed[self._dtw.n:frames])
+        return d, per_feature, objective_value(self.objective, d, observed[:frames],
+                                               self._reference[:frames])

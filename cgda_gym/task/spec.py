@@ -22,7 +22,7 @@ the held-out human repetition) by a path relative to the file::
     joints = ["shoulder_pitch", "shoulder_roll", "elbow_pitch", "wrist_yaw"]
     tracked_body = "object"
     [start]
-    grasped = true
+    grasped = true                        # or false, with object_position, fixed, arm
 
 This module imports no simulator: specs resolve, load and score anywhere.
 """
@@ -69,11 +69,18 @@ class StartState:
             ``home`` has it.
         fixed: the released object is held still where it starts (the
             scene's ``fixture``), as if clamped.
+        arm: the arm's start pose where it is not ``home``'s: joint angles in
+            radians by joint name (a mapping, kept as sorted ``(name, angle)``
+            pairs), the position actuators' targets set alike; for example
+            PAINT starts with the nozzle already aimed at the object, as the
+            demonstrator's spray can is. Only with a released object (a
+            grasped one stays where ``home`` puts the hand).
     """
 
     grasped: bool = True
     object_position: tuple[float, float, float] | None = None
     fixed: bool = False
+    arm: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self):
         for name in ("grasped", "fixed"):
@@ -87,6 +94,20 @@ class StartState:
                 raise ValueError(f"StartState.object_position must be 3 finite numbers, "
                                  f"got {self.object_position!r}")
             object.__setattr__(self, "object_position", pos)
+        arm = self.arm.items() if isinstance(self.arm, Mapping) else self.arm
+        try:
+            pairs = tuple(sorted((str(name), float(angle)) for name, angle in arm))
+        except (TypeError, ValueError):
+            raise ValueError(f"StartState.arm must map joint names to angles in radians, "
+                             f"got {self.arm!r}") from None
+        if not all(np.isfinite(angle) for _, angle in pairs) or \
+                len({name for name, _ in pairs}) != len(pairs):
+            raise ValueError(f"StartState.arm must map distinct joint names to finite angles, "
+                             f"got {self.arm!r}")
+        if pairs and self.grasped:
+            raise ValueError("StartState: an arm pose other than home's needs a released object "
+                             "(grasped=False); a grasped object starts where home puts the hand")
+        object.__setattr__(self, "arm", pairs)
 
 
 @dataclass(frozen=True)
@@ -274,8 +295,9 @@ class ActionSpec:
                 kwargs[key] = str(path.parent / kwargs[key])
         if "start" in kwargs:
             start = kwargs["start"]
-            if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position", "fixed"}:
-                raise ValueError(f"{path}: start takes grasped, object_position and fixed, got {start!r}")
+            if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position", "fixed", "arm"}:
+                raise ValueError(f"{path}: start takes grasped, object_position, fixed and arm, "
+                                 f"got {start!r}")
             kwargs["start"] = StartState(**start)
         try:
             return cls(**kwargs)
@@ -307,6 +329,8 @@ class ActionSpec:
         start = {"grasped": self.start.grasped, "fixed": self.start.fixed}
         if self.start.object_position is not None:
             start["object_position"] = list(self.start.object_position)
+        if self.start.arm:
+            start["arm"] = dict(self.start.arm)
         raw["start"] = start
         path.write_text(json.dumps(raw, indent=2) + "\n" if path.suffix == ".json" else _toml(raw),
                         encoding="utf-8")
@@ -340,8 +364,11 @@ class ActionSpec:
 
 
 def _toml(raw: Mapping) -> str:
-    """A flat TOML writer for the spec's own fields (scalars, lists, one table)."""
+    """A flat TOML writer for the spec's own fields (scalars, lists, tables of
+    them, inline tables of numbers)."""
     def value(v):
+        if isinstance(v, Mapping):
+            return "{" + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + "}"
         if isinstance(v, bool):
             return "true" if v else "false"
         if isinstance(v, (list, tuple)):

@@ -77,9 +77,27 @@ class Scene:
         ids = self.actuators(joints)
         return self.model.actuator_ctrlrange[ids, 0].copy(), self.model.actuator_ctrlrange[ids, 1].copy()
 
-    def home_ctrl(self, joints: Sequence[str]) -> np.ndarray:
-        """The actuators' targets of ``joints`` in the ``home`` keyframe."""
-        return self.model.key("home").ctrl[self.actuators(joints)].copy()
+    def home_ctrl(self, joints: Sequence[str], start=None) -> np.ndarray:
+        """The actuators' targets of ``joints`` in the ``home`` keyframe, or
+        at the start of ``start`` (a :class:`~cgda_gym.task.spec.StartState`
+        whose ``arm`` pose replaces some of them)."""
+        ctrl = self.model.key("home").ctrl.copy()
+        if start is not None and start.arm:
+            names, angles = zip(*start.arm)
+            ctrl[self.actuators(names)] = angles
+        return ctrl[self.actuators(joints)]
+
+    def check_start(self, start, where: str = "start") -> None:
+        """ValueError unless ``start``'s arm pose names arm joints within their ranges."""
+        if not start.arm:
+            return
+        names, angles = zip(*start.arm)
+        self.check_joints(names, f"{where}.arm's joints")
+        low, high = self.joint_ranges(names)
+        bad = [f"{n} = {a:g} (range {lo:g} to {hi:g})"
+               for n, a, lo, hi in zip(names, angles, low, high) if not lo <= a <= hi]
+        if bad:
+            raise ValueError(f"{where}.arm outside the joints' ranges: {', '.join(bad)}")
 
     def object_home_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """(position, quaternion) of the object in the ``home`` keyframe."""
@@ -110,9 +128,13 @@ class Scene:
     def start(self, start) -> None:
         """An episode's start (a :class:`~cgda_gym.task.spec.StartState`): the
         ``home`` keyframe; the object released and put elsewhere if asked,
-        held still where it is by the fixture if asked. Kinematics are not
-        computed (the caller may change more first)."""
+        held still where it is by the fixture if asked; the arm in its start
+        pose. Kinematics are not computed (the caller may change more first)."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.home)
+        if start.arm:
+            names, angles = zip(*start.arm)
+            self.data.qpos[self.qpos_indices(names)] = angles
+            self.data.ctrl[self.actuators(names)] = angles
         if not start.grasped:
             self.data.eq_active[self.grasp] = 0
             if start.object_position is not None:  # in its home orientation
