@@ -9,8 +9,12 @@ The original lab code used the ECF library's SteadyStateTournament. One step:
 
 A generation is as many steps as the population has individuals; the run stops
 after 10 generations without improvement of the best D (the loop adds any
-evaluation budget). The first population is seeded from the first guess
-``problem.x0`` when there is one (``init="x0"``: x0 itself and the others
+evaluation budget). With ``restarts`` > 0 (default 0, the paper's rule) the
+GA instead starts a new population about its best genome so far (the best
+itself and the others N(0, ``init_sigma``) about it), that many times, before
+it stops: a run with a budget can spend it (PAINT, 3,000 episodes, 5 seeds:
+median ratio 0.966 with ``restarts=10``, 0.997 without). The first
+population is seeded from the first guess ``problem.x0`` when there is one (``init="x0"``: x0 itself and the others
 about it, N(0, ``init_sigma`` of the range) per gene, clipped; on CGDA-v0 from
 the home pose: wax 0.60 and 0.69 times the human repetition's D at 1,500
 evaluations against 2.28 and 1.74 from a uniform start), else uniform in
@@ -68,14 +72,17 @@ class TournamentGA(Agent):
         batch: independent tournaments per ask (default: ``problem.batch``, else 1).
         init: the first population: ``"x0"`` about the problem's first guess
             (the default when it has one), or ``"uniform"`` in the bounds.
-        init_sigma: with ``init="x0"``, the spread about it, in units of the range.
+        init_sigma: with ``init="x0"``, the spread about it, in units of the range
+            (and that of a restart's population about the best genome).
+        restarts: new populations about the best genome on stagnation before
+            stopping (0: stop at the first stagnation, as the paper's GA).
     """
 
     def __init__(self, problem: Problem, *, population: int = POPULATION, crossover: str = "blx",
                  alpha: float = ALPHA, mutation: str = "gauss", sigma: float = SIGMA,
                  mutation_probability: float = MUTATION_PROBABILITY,
                  stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None,
-                 init: str | None = None, init_sigma: float = INIT_SIGMA):
+                 init: str | None = None, init_sigma: float = INIT_SIGMA, restarts: int = 0):
         super().__init__(problem)
         if init is None:
             init = "uniform" if problem.x0 is None else "x0"
@@ -89,6 +96,8 @@ class TournamentGA(Agent):
         if mutation not in MUTATIONS:
             raise ValueError(f"mutation must be one of {', '.join(map(repr, MUTATIONS))}, "
                              f"got {mutation!r}")
+        if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 0:
+            raise ValueError(f"restarts must be an integer >= 0, got {restarts!r}")
         if population < TOURNAMENT:
             raise ValueError(f"population must be at least {TOURNAMENT}, got {population}")
         batch = first_given(batch, problem.batch, BATCH)
@@ -105,6 +114,8 @@ class TournamentGA(Agent):
         self.batch = int(batch)
         self.init = init
         self.init_sigma = float(init_sigma)
+        self.restarts = restarts
+        self.restarts_done = 0
         self._x0 = problem.x0
         # the operators with their parameter bound, as DEAP's toolbox registers them
         parameters = {"blx": {"alpha": self.alpha}, "gauss": {"sigma": self.sigma}}
@@ -123,11 +134,12 @@ class TournamentGA(Agent):
     def ask(self) -> np.ndarray:
         if self.genomes is None:
             self._pending = []
-            if self.init == "x0":
+            centre = self.result.genome if self.restarts_done else self._x0 if self.init == "x0" else None
+            if centre is not None:
                 low, high = self.bounds
                 spread = self.rng.normal(0.0, self.init_sigma * (high - low),
                                          (self.population - 1, self.dimension))
-                return np.clip(np.vstack([self._x0, self._x0 + spread]), low, high)
+                return np.clip(np.vstack([centre, centre + spread]), low, high)
             return self.rng.uniform(*self.bounds, (self.population, self.dimension))
         picks = self.rng.permutation(self.population)[:TOURNAMENT * self.batch]
         offspring, self._pending = [], []
@@ -158,9 +170,19 @@ class TournamentGA(Agent):
             self._pending = []
         if self.result.update(candidates, values):
             self._improved_at = self.steps
+        if self._idle() >= self.stagnation and self.restarts_done < self.restarts:
+            # in tell, not stop: a replayed checkpoint restarts at the same step
+            self.restarts_done += 1
+            self.genomes = self.values = None
+            self._improved_at = self.steps
+
+    def _idle(self) -> float:
+        """Generations since the best D last improved."""
+        return (self.steps - self._improved_at) / self.population
 
     def stop(self) -> dict:
-        idle = (self.steps - self._improved_at) / self.population
+        idle = self._idle()
         if self.genomes is not None and idle >= self.stagnation:
-            return {"stagnation": f"{idle:g} generations without improvement"}
+            restarted = f" (after {self.restarts_done} restarts)" if self.restarts_done else ""
+            return {"stagnation": f"{idle:g} generations without improvement{restarted}"}
         return {}

@@ -10,8 +10,8 @@ optimizer is ``registry[NAME](parametrization, budget=budget,
 num_workers=batch)``:
 
 * ``budget``: the evaluations the run will spend (``cgda bench`` passes its
-  budget; with ``cgda execute`` give ``--agent-option budget=N`` beside
-  ``--max-evals N``). Portfolios such as NGOpt choose their algorithm from
+  budget and ``cgda execute`` its ``--max-evals`` unless ``--agent-option
+  budget=N`` says otherwise). Portfolios such as NGOpt choose their algorithm from
   it (and refuse to run without one), so it is worth giving; when it is not
   given, nevergrad is told ``DEFAULT_BUDGET``. It is what nevergrad plans
   for, not a stop: the loop's ``max_evals`` stops the run.

@@ -14,7 +14,12 @@ Objectives:
 * ``dependent-scaled``: one warping path, each feature divided by its spread;
 * ``paper+dependent``: the paper's D plus the dependent one (raw units).
 
-    python benchmarks/bench_objectives.py --actions wax move rotate --seeds 0 1 2 --budget 800
+    python benchmarks/bench_objectives.py --actions wax move rotate --seeds 0 1 2 --budget 3000
+
+At 3,000 episodes ``paper+dependent`` gives the lowest path error on WAX,
+MOVE and ROTATE (``benchmarks/results/objectives-3000.md``), which made it
+``CGDA-v0``'s execution default (``objective="paper+dependent"`` of
+``cgda execute``; the environment's own default stays ``paper``).
 """
 
 from __future__ import annotations

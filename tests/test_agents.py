@@ -253,6 +253,40 @@ def test_ga_stops_after_ten_generations_without_improvement():
     assert ga.result.evaluations == 10 + 10 * 10
 
 
+def test_ga_restarts_about_its_best_before_it_stops():
+    """restarts=2: on each stagnation a new population about the best genome
+    (the best itself first), twice, then the paper's stop; a sphere improves
+    after a restart; bad counts are refused."""
+    ga = TournamentGA(Problem(dimension=3, seed=0), population=10, restarts=2)
+    run = optimize(ga, lambda x: np.ones(len(x)))
+    assert ga.result.evaluations == 3 * (10 + 10 * 10) and ga.restarts_done == 2
+    assert "after 2 restarts" in run.stop["stagnation"]
+
+    plain = TournamentGA(Problem(dimension=4, seed=1), population=6, stagnation=2)
+    restarted = TournamentGA(Problem(dimension=4, seed=1), population=6, stagnation=2, restarts=5)
+    optimize(plain, sphere)
+    before = restarted.result
+    optimize(restarted, sphere)
+    assert restarted.result.value <= plain.result.value and restarted.restarts_done == 5
+    assert before is restarted.result  # one result over all the restarts
+    with pytest.raises(ValueError, match="restarts must be an integer >= 0"):
+        TournamentGA(Problem(dimension=3), restarts=-1)
+
+
+def test_ga_restarts_replay_from_a_checkpoint(tmp_path):
+    """A run with restarts, killed and resumed from its checkpoint, ends as the
+    uninterrupted run does."""
+    def make():
+        return TournamentGA(Problem(dimension=3, seed=4), population=6, stagnation=2, restarts=3)
+
+    whole = optimize(make(), sphere, max_evals=150)
+    optimize(make(), sphere, max_evals=70, checkpoint=tmp_path / "ga.npz")
+    resumed = optimize(make(), sphere, max_evals=150, checkpoint=tmp_path / "ga.npz", resume=True)
+    assert resumed.agent.result.value == whole.agent.result.value
+    assert resumed.agent.restarts_done == whole.agent.restarts_done
+    np.testing.assert_array_equal(resumed.agent.result.genome, whole.agent.result.genome)
+
+
 def test_ga_batches_independent_tournaments():
     ga = TournamentGA(Problem(dimension=5, seed=0), population=12, batch=4)
     ga.tell(p := ga.ask(), sphere(p))

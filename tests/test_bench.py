@@ -145,6 +145,12 @@ def test_a_bench_interrupted_resumes_skips_what_finished_and_survives_a_failing_
     assert all((out / p).stat().st_size > 10_000 for p in summary["plots"])
     text = (out / "summary.md").read_text()
     assert "| wax | cmaes |" in text and "Failed jobs" in text and "Human-normalized score" in text
+    # the objective optimized (cgda execute's default) beside the paper's D, as a ratio to the human's
+    assert "| path error | human's | paper+dependent, ratio to human's |" in text
+    cmaes = [j for j in summary["jobs"] if j["agent"] == "cmaes"]
+    assert all(j["objective"] == "paper+dependent" and j["human_objective"] > j["human_discrepancy"]
+               for j in cmaes)
+    assert rows["cmaes"]["objective_ratio_to_human"]["median"] > 0
 
     # the same folder with other settings is refused before anything runs
     config.write_text(CONFIG.replace("budget = 30", "budget = 40"))

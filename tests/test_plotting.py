@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cgda_gym.app.plotting import plot_convergence, plot_features
+from cgda_gym.app.plotting import path_plane, plot_convergence, plot_features
 
 PNG = b"\x89PNG\r\n\x1a\n"
 HISTORY = [(10, 5.0), (20, 3.2), (40, 3.2), (60, 1.1), (100, 0.4)]
@@ -57,6 +57,30 @@ def test_features_one_panel_per_feature(tmp_path):
     assert grey.get_color() == "0.4" and red.get_color() == "C3"
     limits = {ax.get_xlim() for ax in fig.axes}
     assert len(limits) == 1  # shared x
+
+
+def test_features_with_the_human_and_the_path_in_a_plane(tmp_path):
+    """WAX-like: the path panel draws y against z for the reference, the
+    execution and the human repetition; path_plane picks the plane of the
+    reference's two widest spatial features."""
+    import matplotlib.pyplot as plt
+    names = ["x", "y", "z"]
+    t = np.linspace(0, 6, 61)
+    phi = 2 * np.pi * t / 6
+    ref = np.column_stack([0.44 + 0.001 * t, np.cos(phi) * 0.15, np.sin(phi) * 0.15])
+    assert path_plane(ref, names, names) == ("y", "z")
+    assert path_plane(ref, names, ["angle"]) is None and path_plane(ref[:, :1], ["x"], ["x"]) is None
+    fig = plot_features(t, ref, t, ref * 1.1, names, tmp_path / "f.png", human=(t, ref * 0.9),
+                        plane=("y", "z"))
+    assert len(fig.axes) == 4 and fig.axes[3].get_xlabel() == "y" and fig.axes[3].get_ylabel() == "z"
+    lines = [l for l in fig.axes[3].get_lines() if len(l.get_xdata()) > 1]
+    np.testing.assert_allclose(lines[0].get_xdata(), ref[:, 1])
+    np.testing.assert_allclose(lines[2].get_ydata(), ref[:, 2] * 0.9)
+    assert len(fig.axes[0].get_lines()) == 3 and not plt.fignum_exists(fig.number)
+    with pytest.raises(ValueError, match="plane must be two different names"):
+        plot_features(t, ref, t, ref, names, plane=("y", "angle"))
+    with pytest.raises(ValueError, match=r"human: times \(61,\) and values \(61, 2\)"):
+        plot_features(t, ref, t, ref, names, human=(t, ref[:, :2]))
 
 
 def test_features_checks_shapes():

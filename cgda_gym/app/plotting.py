@@ -16,7 +16,9 @@ import numpy as np
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
 
-__all__ = ["plot_generalization", "plot_convergence", "plot_features"]
+__all__ = ["plot_generalization", "plot_convergence", "plot_features", "path_plane"]
+
+SPATIAL = ("x", "y", "z")
 
 
 def _pyplot():
@@ -90,9 +92,12 @@ def plot_convergence(history: Sequence[Sequence[float]], path: str | os.PathLike
 
 
 def plot_features(reference_times, reference, executed_times, executed, names: Sequence[str],
-                  path: str | os.PathLike | None = None, *, title: str = ""):
+                  path: str | os.PathLike | None = None, *, title: str = "",
+                  human: tuple | None = None, plane: Sequence[str] | None = None):
     """The paper's Fig. 5: one panel per feature, the reference in grey and the
-    executed trajectory in red, against time in seconds (shared x).
+    executed trajectory in red, against time in seconds (shared x); with
+    ``plane``, beside them the path in two of the features against each other,
+    where time cannot hide the shape (WAX's circle, MOVE's line).
 
     Args:
         reference_times, reference: (M,) seconds and (M, n) features.
@@ -100,12 +105,17 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
         names: the n feature names (the panels' y labels).
         path: where to save the figure (PNG by its suffix); it is then closed.
         title: the figure's title.
+        human: (times, values) of the held-out human repetition, drawn thin
+            and dashed (its values (K, n) in ``names``), or None.
+        plane: two of ``names`` for the path panel, or None for none.
 
     Returns the matplotlib Figure.
     """
     curves = []
-    for label, times, values in (("reference", reference_times, reference),
-                                 ("executed", executed_times, executed)):
+    given = [("reference", reference_times, reference), ("executed", executed_times, executed)]
+    if human is not None:
+        given.append(("human", *human))
+    for label, times, values in given:
         times = np.asarray(times, dtype=np.float64)
         values = np.asarray(values, dtype=np.float64)
         if values.ndim == 1:
@@ -113,23 +123,54 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
         if times.ndim != 1 or values.shape != (len(times), len(names)):
             raise ValueError(f"{label}: times {times.shape} and values {values.shape} do not "
                              f"match each other or the {len(names)} names {tuple(names)}")
-        curves.append((times, values))
-    (ref_t, ref), (exe_t, exe) = curves
+        curves.append((label, times, values))
+    if plane is not None and (len(plane) != 2 or not set(plane) <= set(names) or plane[0] == plane[1]):
+        raise ValueError(f"plane must be two different names of {tuple(names)}, got {plane!r}")
+    styles = {"reference": dict(color="0.4", lw=2, label="reference (generalization)"),
+              "executed": dict(color="C3", label="executed (camera)"),
+              "human": dict(color="C0", lw=1, ls="--", label="held-out human repetition")}
     plt = _pyplot()
     n = len(names)
-    fig, axes = plt.subplots(n, 1, figsize=(6, 1.9 * n + 0.6), sharex=True, squeeze=False)
-    for d, ax in enumerate(axes[:, 0]):
-        ax.plot(ref_t, ref[:, d], color="0.4", lw=2, label="reference (generalization)")
-        ax.plot(exe_t, exe[:, d], color="C3", label="executed (camera)")
+    fig = plt.figure(figsize=(6 + (4 if plane else 0), 1.9 * n + 0.6))
+    grid = fig.add_gridspec(n, 2 if plane else 1, width_ratios=[6, 4] if plane else None)
+    axes = []
+    for d in range(n):
+        ax = fig.add_subplot(grid[d, 0], sharex=axes[0] if axes else None)
+        for label, times, values in curves:
+            ax.plot(times, values[:, d], **styles[label])
         ax.set_ylabel(names[d])
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize="small")
-    axes[-1, 0].set_xlabel("time [s]")
+        if d < n - 1:
+            ax.tick_params(labelbottom=False)
+        axes.append(ax)
+    axes[0].legend(fontsize="small")
+    axes[-1].set_xlabel("time [s]")
+    if plane:
+        i, j = (list(names).index(f) for f in plane)
+        ax = fig.add_subplot(grid[:, 1])
+        for label, _, values in curves:
+            ax.plot(values[:, i], values[:, j], **styles[label])
+            ax.plot(values[0, i], values[0, j], "o", color=styles[label]["color"], ms=4)
+        ax.set(xlabel=plane[0], ylabel=plane[1], title="path (dot: start)", aspect="equal")
+        ax.grid(alpha=0.3)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
     _save(plt, fig, path)
     return fig
+
+
+def path_plane(reference, names: Sequence[str], path_features: Sequence[str]) -> tuple[str, str] | None:
+    """The two of x, y, z among ``path_features`` along which ``reference``
+    ((M, n) in ``names``) spreads most, in x-y-z order: the plane a person
+    would look at the path in; None when fewer than two are there."""
+    spatial = [f for f in SPATIAL if f in path_features and f in names]
+    if len(spatial) < 2:
+        return None
+    reference = np.asarray(reference, dtype=np.float64).reshape(len(reference), -1)
+    spread = {f: np.ptp(reference[:, list(names).index(f)]) for f in spatial}
+    top = sorted(spatial, key=lambda f: -spread[f])[:2]
+    return tuple(f for f in SPATIAL if f in top)
 
 
 def _save(plt, fig, path) -> None:

@@ -67,7 +67,8 @@ def collect(jobs, outcomes: dict) -> list[dict]:
             result = json.loads(result_file.read_text())
             human = result.get("reference_discrepancy")
             # the history holds the objective optimized; its target is the human's value of it
-            target = result.get("human_objective") or human
+            target = result.get("human_objective") or (
+                human if result.get("objective", "paper") == "paper" else None)
             history = [(int(e), float(d)) for e, d in result.get("history", [])]
             record.update({
                 "best_discrepancy": float(result["best_discrepancy"]),
@@ -75,6 +76,8 @@ def collect(jobs, outcomes: dict) -> list[dict]:
                 "human_objective": target,
                 "ratio_to_human": result.get("ratio_to_reference"),
                 "path_error": result.get("path_error"),
+                "human_path_error": result.get("human_path_error"),
+                "best_objective": result.get("best_objective", float(result["best_discrepancy"])),
                 "evaluations": int(result["evaluations"]),
                 "wall_time_s": float(result["wall_time_s"]),
                 "history": history,
@@ -123,6 +126,11 @@ def table(records: list[dict]) -> list[dict]:
                 row.update({
                     "best_discrepancy": _median_iqr(r["best_discrepancy"] for r in done),
                     "path_error": _median_iqr(r["path_error"] for r in done),
+                    "human_path_error": _median_iqr(r.get("human_path_error") for r in done),
+                    "objective": "/".join(sorted({r.get("objective", "paper") for r in done})),
+                    "objective_ratio_to_human": _median_iqr(
+                        r["best_objective"] / r["human_objective"] for r in done
+                        if r.get("best_objective") is not None and r.get("human_objective")),
                     "ratio_to_human": _median_iqr(r["ratio_to_human"] for r in done),
                     "human_discrepancy": _median_iqr(r["human_discrepancy"] for r in done),
                     "episodes_to_human": _median_iqr(reached),
@@ -377,6 +385,10 @@ def _fmt(stat, digits=4) -> str:
     return f"{stat['median']:.{digits}g} [{stat['q25']:.{digits}g}, {stat['q75']:.{digits}g}]"
 
 
+def _median(stat, digits=3) -> str:
+    return f"{stat['median']:.{digits}g}" if stat else "-"
+
+
 def markdown(summary: dict) -> str:
     """summary.md's text."""
     lines = ["# Benchmark summary", ""]
@@ -386,7 +398,12 @@ def markdown(summary: dict) -> str:
     lines += [f"{counts['jobs']} jobs: {counts['done']} finished, {counts['failed']} failed, "
               f"{counts['other']} not run or interrupted. Medians over seeds, [interquartile range].", ""]
     has_path = any(r.get("path_error") for r in summary["table"])
-    head = ["action", "agent", "final D", "ratio to human"] + (["path error"] if has_path else []) + \
+    objectives = {r["objective"] for r in summary["table"] if r.get("objective")}
+    has_objective = bool(objectives - {"paper"})
+    one = len(objectives) == 1
+    head = ["action", "agent", "final D", "ratio to human"] + \
+        (["path error", "human's"] if has_path else []) + \
+        ([f"{next(iter(objectives)) if one else 'objective'}, ratio to human's"] if has_objective else []) + \
         ["episodes to human (reached)", "wall s", "episodes/s"]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in summary["table"]:
@@ -395,7 +412,10 @@ def markdown(summary: dict) -> str:
                 ["-"] * (len(head) - 3)
         else:
             cells = [row["action"], row["agent"], _fmt(row["best_discrepancy"]),
-                     _fmt(row["ratio_to_human"], 3)] + ([_fmt(row["path_error"], 3)] if has_path else []) + \
+                     _fmt(row["ratio_to_human"], 3)] + \
+                    ([_fmt(row["path_error"], 3), _median(row["human_path_error"])] if has_path else []) + \
+                    ([("" if one else f"{row['objective']}: ") + _fmt(row["objective_ratio_to_human"], 3)]
+                     if has_objective else []) + \
                     [f"{_fmt(row['episodes_to_human'])} ({row['reached_human']})",
                      _fmt(row["wall_time_s"], 3), _fmt(row["episodes_per_s"], 3)]
         lines.append("| " + " | ".join(cells) + " |")

@@ -126,7 +126,10 @@ def run(config: RunConfig, *, progress: bool = True, resume: bool = False,
                                  x0=evaluate.home_genome, make_env=evaluate.make_env,
                                  batch=config.batch)
         try:
-            agent = agents.make(config.agent, problem, **config.agent_options)
+            options = dict(config.agent_options)
+            if getattr(agents.factory(config.agent), "takes_budget", False) and config.max_evals is not None:
+                options.setdefault("budget", config.max_evals)  # nevergrad plans for the run's budget
+            agent = agents.make(config.agent, problem, **options)
         except TypeError as err:
             _drop_if_empty(out, made)
             raise ConfigError(f"agent options {dict(config.agent_options)}: {err}") from None
@@ -262,11 +265,14 @@ def _checkpoint_of(config: RunConfig, out: Path):
 def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
     from agents.checkpoint import write_atomically
 
+    from ..core.dtw import discrepancy
     from ..core.io import fingerprint
     from ..task.env import CGDAEnv
-    from .score import write_artifacts
     from ..task.evaluation import rollout
-    from .plotting import plot_convergence, plot_features
+    from ..task.reward import objective_value
+    from ..task.scoring import resample
+    from .plotting import path_plane, plot_convergence, plot_features
+    from .score import write_artifacts
 
     result = outcome.agent.result
     env = CGDAEnv(action=spec, **config.env)
@@ -278,11 +284,18 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
     scores = write_artifacts(out, spec, env.features, executed)
     best_d = info["discrepancy"]  # the paper's D, whatever the objective
     human = scores["human_discrepancy"]  # the yardstick, at the executed frames' times
+    human_values = human_objective = None
+    if spec.human is not None:  # the human repetition's value of the objective: its target
+        ref = env.reference_samples
+        human_values = resample(spec.human, env.sample_times / env.sample_times[-1], env.features)
+        human_objective = objective_value(env.objective, discrepancy(human_values, ref), human_values, ref)
+    elif env.objective == "paper":
+        human_objective = human  # the demonstrations' spread, a D
     summary = {
         "action": spec.name, "agent": config.agent, "seed": config.seed,
         "best_discrepancy": best_d, "evaluations": result.evaluations,
         "objective": env.objective, "best_objective": result.value,
-        "human_objective": _human_objective(env, spec),
+        "human_objective": human_objective,
         "wall_time_s": outcome.wall_time_s, "history": [list(h) for h in result.history],
         "best_genome": result.genome.tolist(), "reference_discrepancy": human,
         "ratio_to_reference": best_d / human if human else None,
@@ -297,10 +310,13 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
         "provenance": provenance(),
     }
     title = f"{spec.name}: {config.agent}, seed {config.seed}"
-    plot_convergence(result.history, out / PLOTS[0], human=summary["human_objective"] or human,
-                     title=title, ylabel=f"best {_objective_label(env.objective)} so far")
+    plot_convergence(result.history, out / PLOTS[0], human=human_objective, title=title,
+                     ylabel=f"best {_objective_label(env.objective)} so far")
     plot_features(env.sample_times, env.reference_samples, executed.times, executed.values,
-                  env.features, out / PLOTS[1], title=f"{spec.name}: D = {best_d:.4g}, path error "
+                  env.features, out / PLOTS[1],
+                  human=None if human_values is None else (env.sample_times, human_values),
+                  plane=path_plane(env.reference_samples, env.features, scores["path_features"]),
+                  title=f"{spec.name}: D = {best_d:.4g}, path error "
                   f"{scores['path_error']:.3g}" + (f" (human {scores['human_path_error']:.3g})"
                                                    if scores["human_path_error"] else ""))
     if config.video:
@@ -313,20 +329,6 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
 
 def _objective_label(objective: str) -> str:
     return {"paper": "D", "dependent": "dependent D"}.get(objective, "D + dependent D")
-
-
-def _human_objective(env, spec) -> float | None:
-    """The held-out human repetition's value of the run's objective (at the
-    episode's frames), the target of its convergence; None without one."""
-    from ..core.dtw import discrepancy
-    from ..task.reward import objective_value
-    from ..task.scoring import resample
-
-    if spec.human is None:
-        return None
-    human = resample(spec.human, env.sample_times / env.sample_times[-1], env.features)
-    return objective_value(env.objective, discrepancy(human, env.reference_samples), human,
-                           env.reference_samples)
 
 
 def _video(spec, env_kwargs: dict, genome, folder: Path) -> None:
