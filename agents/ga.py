@@ -9,17 +9,17 @@ The original lab code used the ECF library's SteadyStateTournament. One step:
 
 A generation is as many steps as the population has individuals; the run stops
 after 10 generations without improvement of the best D (the loop adds any
-evaluation budget). With ``restarts`` > 0 (default 0, the paper's rule) the
-GA instead starts a new population about its best genome so far (the best
-itself and the others N(0, ``init_sigma``) about it), that many times, before
-it stops: a run with a budget can spend it (PAINT, 3,000 episodes, 5 seeds:
-median ratio 0.966 with ``restarts=10``, 0.997 without). The first
-population is seeded from the first guess ``problem.x0`` when there is one (``init="x0"``: x0 itself and the others
-about it, N(0, ``init_sigma`` of the range) per gene, clipped; on CGDA-v0 from
-the home pose: wax 0.60 and 0.69 times the human repetition's D at 1,500
-evaluations against 2.28 and 1.74 from a uniform start), else uniform in
-``problem.bounds`` (``init="uniform"``, the paper's). Operators (:mod:`agents.operators`), chosen for
-real-valued genomes in a box:
+evaluation budget). With ``restarts`` > 0 (default 0, the paper's rule) the GA
+instead starts a new population about its best genome so far (the best itself
+and the others N(0, ``init_sigma``) about it), that many times, before it
+stops: a run with a budget can spend it (PAINT, 3,000 episodes, 5 seeds: median
+ratio 0.966 with ``restarts=10``, 0.997 without). The first population is
+seeded from the first guess ``problem.x0`` when there is one (``init="x0"``: x0
+itself and the others about it, N(0, ``init_sigma`` of the range) per gene,
+clipped; on CGDA-v0 from the home pose: wax 0.60 and 0.69 times the human
+repetition's D at 1,500 evaluations against 2.28 and 1.74 from a uniform
+start), else uniform in ``problem.bounds`` (``init="uniform"``, the paper's).
+Operators (:mod:`agents.operators`), chosen for real-valued genomes in a box:
 
 * crossover ``blx`` (default): BLX-alpha, each gene uniform in the parents'
   interval widened by alpha (0.5) of its length on both sides, clipped to the
