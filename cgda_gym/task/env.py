@@ -18,7 +18,8 @@ from ..world.camera import DepthCamera, KinectNoise
 from ..world.features import ObjectSensor
 from ..world.paint import Painter
 from ..world.scene import Scene
-from .reward import OBJECTIVES, REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, objective_bound, reward
+from .reward import (OBJECTIVES, REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, objective_bound,
+                     reward)
 from .spec import ActionSpec, get_action
 
 __all__ = ["CGDAEnv", "FEATURE_BOUNDS"]

@@ -8,8 +8,8 @@ import numpy as np
 from ..core.dtw import IncrementalDiscrepancy, discrepancy
 from ..core.paths import dependent_discrepancy
 
-__all__ = ["REWARD_MODES", "OBJECTIVES", "EXECUTION_OBJECTIVE", "discrepancy_so_far", "discrepancy_bound", "objective_value",
-           "objective_bound", "reward", "EpisodeDiscrepancy"]
+__all__ = ["REWARD_MODES", "OBJECTIVES", "EXECUTION_OBJECTIVE", "discrepancy_so_far",
+           "discrepancy_bound", "objective_value", "objective_bound", "reward", "EpisodeDiscrepancy"]
 
 REWARD_MODES = ("dense", "sparse")
 #: What an episode's return is minus: ``paper``, the paper's per-feature D;
