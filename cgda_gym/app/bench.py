@@ -239,17 +239,14 @@ def parse_agent(text: str) -> tuple[str, dict]:
     split = len(parts)
     while split > 1 and "=" in parts[split - 1]:
         split -= 1
-    name, options = ":".join(parts[:split]), {}
-    for item in ",".join(parts[split:]).split(",") if split < len(parts) else []:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise BenchError(f"--agents {text!r}: expected NAME[:KEY=VALUE[,KEY=VALUE...]]")
-        try:
-            options[key] = json.loads(value)
-        except ValueError:
-            options[key] = value
+    name = ":".join(parts[:split])
+    expected = f"--agents {text!r}: expected NAME[:KEY=VALUE[,KEY=VALUE...]]"
+    try:
+        options = key_values(",".join(parts[split:]).split(",") if split < len(parts) else [], "--agents")
+    except ValueError:
+        raise BenchError(expected) from None
     if "=" in name or not name:
-        raise BenchError(f"--agents {text!r}: expected NAME[:KEY=VALUE[,KEY=VALUE...]]")
+        raise BenchError(expected)
     table = {"agent": name, **options} if options else {}
     return (text if options else name), table
 
