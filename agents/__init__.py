@@ -24,9 +24,11 @@ to know (``needs_budget``, ``checkpointable``, ``cost``). One loop
     run.agent.result.value, run.agent.result.genome
 
 A checkpoint (:mod:`agents.checkpoint`) holds data, not code: the log of the
-batches asked and the values told. To resume, make a fresh agent as the first
-was and replay it: ``agents.optimize(agents.make("ga", problem), evaluate,
-max_evals=2000, checkpoint="ga.npz", resume=True)``.
+batches asked and the values told (and, for PPO and SAC, their state as
+arrays: :mod:`agents.snapshot`). To resume, make a fresh agent as the first
+was: ``agents.optimize(agents.make("ga", problem), evaluate, max_evals=2000,
+checkpoint="ga.npz", resume=True)`` replays the log into it (or gives it the
+saved state).
 """
 
 from .base import BOUNDS, Agent, Optimizer, Problem, Result

@@ -131,10 +131,12 @@ class Optimizer(Protocol):
     result: Result
     #: True if it never stops by itself: the loop then requires a budget.
     needs_budget: bool
-    #: True if a fresh agent made as this one was retraces its run when the
-    #: log of asks and tells is replayed (:mod:`agents.checkpoint`): then the
-    #: loop checkpoints it. Deterministic ask/tell agents are; False for one
-    #: that cannot replay (e.g. trained on an environment).
+    #: True if a fresh agent made as this one was can be brought to its state
+    #: (:mod:`agents.checkpoint`): by replaying the log of asks and tells
+    #: (deterministic ask/tell agents), or, for an agent that also offers
+    #: ``get_state()`` and ``set_state(state)`` (:mod:`agents.snapshot`; PPO
+    #: and SAC), from the state saved beside the log. Then the loop
+    #: checkpoints it; False for one that can do neither.
     checkpointable: bool
 
     def ask(self) -> np.ndarray:

@@ -27,6 +27,15 @@ and a header), written once and listed in the header's ``parts`` with their
 tells and SHA-256; the checkpoint file holds the tells after the last part.
 A run folder with its parts is the checkpoint.
 
+An agent whose state a replay cannot rebuild (one that trains a network on an
+environment) offers ``get_state()`` and ``set_state(state)`` instead
+(:mod:`agents.snapshot`). Its checkpoint also holds that state, written
+after every tell into a *state* file beside it (``checkpoint-state000012.npz``,
+named by its tell, written before the checkpoint that lists it in the
+header's ``state`` with its SHA-256, the previous one removed after), and a
+resume gives the fresh agent that state instead of replaying: its
+``result`` is rebuilt from the log, then ``set_state`` takes the rest.
+
 :func:`agents.optimize` writes it atomically after every tell (a temporary
 file in the same folder, fsync, ``os.replace``; a part before the file that
 lists it), so a process killed at any moment leaves the previous checkpoint
@@ -35,8 +44,8 @@ exactly as the first one was and replays the log: each ``ask()`` must give
 the logged candidates bit for bit (else :class:`ReplayError`, "the agent did
 not replay: is it deterministic?"), then the logged values are told. The
 agent is then in the state it had when the checkpoint was written, Generator
-included, and the run goes on as if never interrupted. An agent that cannot
-replay (one that trains on an environment, say) declares
+included, and the run goes on as if never interrupted (:meth:`Checkpoint.restore`
+replays, or sets the saved state). An agent that can do neither declares
 ``checkpointable = False``.
 """
 
@@ -57,6 +66,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import snapshot
+
 __all__ = ["Checkpoint", "CheckpointError", "ReplayError", "read_checkpoint", "write_atomically",
            "differences", "CHECKPOINT_FORMAT_VERSION"]
 
@@ -66,6 +77,7 @@ CHECKPOINT_FORMAT_VERSION = 1
 PART_BYTES = 64 * 1024
 _ARRAYS = ("header", "candidates", "values", "sizes", "evaluations")
 _PART_NAME = re.compile(r"[A-Za-z0-9_.-]+-part[0-9]{4,}\.npz")
+_STATE_NAME = re.compile(r"[A-Za-z0-9_.-]+-state[0-9]{6,}\.npz")
 #: What a damaged archive raises somewhere inside zipfile or numpy's reader.
 _UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
                struct.error, NotImplementedError, RuntimeError)
@@ -142,6 +154,8 @@ class Checkpoint:
         candidates, values: the log, one array per tell.
         evaluations_after: ``agent.result.evaluations`` after each tell.
         parts: the part files the older tells are sealed in (name, tells, sha256).
+        state: the agent's state file (name, tells, sha256), for an agent
+            checkpointed by its state (None: the log is replayed).
         path: the file it was read from (None for one not yet written).
     """
 
@@ -153,6 +167,7 @@ class Checkpoint:
     values: list = field(default_factory=list, repr=False)
     evaluations_after: list = field(default_factory=list, repr=False)
     parts: list = field(default_factory=list, repr=False)
+    state: dict | None = field(default=None, repr=False)
     path: Path | None = None
 
     @property
@@ -180,10 +195,11 @@ class Checkpoint:
         self.values.append(np.array(values, dtype=np.float64).reshape(-1))
         self.evaluations_after.append(int(evaluations))
 
-    def save(self, path: str | os.PathLike, wall_time_s: float) -> Path:
+    def save(self, path: str | os.PathLike, wall_time_s: float, state=None) -> Path:
         """Write the log to ``path`` atomically (see :func:`write_atomically`),
         first sealing its older tells into a part file when they exceed
-        :data:`PART_BYTES`."""
+        :data:`PART_BYTES`, and first writing ``state`` (the agent's
+        ``get_state()``, if it is checkpointed by its state) into a state file."""
         path = Path(path)
         self.wall_time_s = float(wall_time_s)
         first = self._sealed
@@ -198,12 +214,23 @@ class Checkpoint:
             self.parts.append({"file": name, "tells": len(tail),
                                "sha256": hashlib.sha256(data).hexdigest()})
             tail = range(self.tells, self.tells)
+        previous = self.state
+        if state is not None:
+            name = f"{path.stem}-state{self.tells:06d}.npz"
+            data = snapshot.pack(state, {"agent": self.agent, "tells": self.tells})
+            write_atomically(path.with_name(name), lambda f: f.write(data))
+            self.state = {"file": name, "tells": self.tells, "sha256": hashlib.sha256(data).hexdigest()}
         header = {"format_version": CHECKPOINT_FORMAT_VERSION, "agent": self.agent,
                   "dimension": self.dimension, "settings": self.settings,
                   "wall_time_s": self.wall_time_s, "tells": self.tells,
                   "evaluations": self.evaluations, "parts": self.parts}
+        if self.state is not None:
+            header["state"] = self.state
         data = self._archive(tail, header)
-        return write_atomically(path, lambda f: f.write(data))
+        written = write_atomically(path, lambda f: f.write(data))
+        if previous is not None and previous["file"] != self.state["file"]:
+            path.with_name(previous["file"]).unlink(missing_ok=True)  # no checkpoint lists it now
+        return written
 
     def _archive(self, tells: range, header: dict) -> bytes:
         """The .npz bytes of the log's ``tells`` under ``header``."""
@@ -223,13 +250,52 @@ class Checkpoint:
             raise CheckpointError(f"{self.name} was written for " + "; ".join(
                 f"{key} {old!r}, not {new!r}" for key, old, new in wrong))
 
+    def restore(self, agent):
+        """Bring ``agent``, a fresh one made as the logged one was, to the
+        logged state: from the saved state if the checkpoint holds one, else
+        by :meth:`replay`; returns it."""
+        if self.state is None:
+            return self.replay(agent)
+        self._check_agent(agent)
+        if not callable(getattr(agent, "set_state", None)):
+            raise CheckpointError(f"{self.name} holds an agent's state, but {agent_class(agent)} "
+                                  "has no set_state() to take it")
+        where = self.path.with_name(self.state["file"])
+        if not where.is_file():
+            raise CheckpointError(f"{self.name}: its state file {where.name} is missing (a checkpoint "
+                                  "is the run folder with every file it lists)")
+        data = where.read_bytes()
+        if hashlib.sha256(data).hexdigest() != self.state["sha256"]:
+            raise CheckpointError(f"{where}: not the state {self.name} was written with "
+                                  "(its SHA-256 differs)")
+        try:
+            header, state = snapshot.unpack(data, str(where))
+        except ValueError as err:
+            raise CheckpointError(str(err)) from None
+        if header.get("agent") != self.agent or header.get("tells") != self.tells:
+            raise CheckpointError(f"{where}: the state of {header.get('agent')} after "
+                                  f"{header.get('tells')} tells, not of {self.agent} after {self.tells}")
+        result = agent.result
+        for candidates, values, count in zip(self.candidates, self.values, self.evaluations_after):
+            result.evaluations = count - len(values)  # what the agent had counted before this tell
+            result.update(candidates, values)
+        try:
+            agent.set_state(state)
+        except (ValueError, KeyError, TypeError, IndexError, RuntimeError) as err:
+            raise CheckpointError(f"{where}: {agent_class(agent)} cannot take this state "
+                                  f"({type(err).__name__}: {err})") from None
+        return agent
+
+    def _check_agent(self, agent) -> None:
+        if agent_class(agent) != self.agent or agent.dimension != self.dimension:
+            raise ReplayError(f"{self.name} was written by {self.agent} on {self.dimension} "
+                              f"dimensions, not by {agent_class(agent)} on {agent.dimension}")
+
     def replay(self, agent):
         """Bring ``agent``, a fresh one made as the logged one was, to the logged
         state by replaying every ask and tell; returns it. ReplayError when it
         is of another class or dimension, or asks anything else."""
-        if agent_class(agent) != self.agent or agent.dimension != self.dimension:
-            raise ReplayError(f"{self.name} was written by {self.agent} on {self.dimension} "
-                              f"dimensions, not by {agent_class(agent)} on {agent.dimension}")
+        self._check_agent(agent)
         for i, (logged, values, count) in enumerate(zip(self.candidates, self.values,
                                                         self.evaluations_after)):
             asked = np.ascontiguousarray(agent.ask(), dtype=np.float64)
@@ -285,6 +351,12 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
             into.extend(got)
     for into, got in zip((candidates, values, counts), log):
         into.extend(got)
+    state = header.get("state")
+    if state is not None and not (isinstance(state, dict) and isinstance(state.get("file"), str)
+                                  and _STATE_NAME.fullmatch(state["file"])
+                                  and state.get("tells") == header["tells"]
+                                  and isinstance(state.get("sha256"), str)):
+        raise CheckpointError(f"{path}: the header's state is invalid ({state!r})")
     if len(candidates) != header["tells"] or (counts and counts[-1] != header["evaluations"]):
         raise CheckpointError(f"{path}: the header counts {header['tells']} tells and "
                               f"{header['evaluations']} evaluations, the log {len(candidates)} "
@@ -292,7 +364,7 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
     return Checkpoint(agent=header["agent"], dimension=header["dimension"],
                       settings=header["settings"], wall_time_s=header["wall_time_s"],
                       candidates=candidates, values=values, evaluations_after=counts,
-                      parts=list(parts), path=path)
+                      parts=list(parts), state=state, path=path)
 
 
 def _is_zip(path: Path) -> bool:

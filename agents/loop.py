@@ -9,9 +9,10 @@ Checkpoints (:mod:`agents.checkpoint`) hold data, not code: how the agent was
 made and the log of every batch asked and the values told, written
 atomically after every tell, so a run killed at any moment loses at most the
 evaluations in flight. ``optimize(fresh_agent, ..., checkpoint=path,
-resume=True)`` replays that log into an agent made as the first one was and
-goes on: with deterministic evaluations it reaches the same result as a run
-never interrupted.
+resume=True)`` replays that log into an agent made as the first one was (or,
+for an agent with ``get_state``/``set_state``, gives it the state saved
+beside the log) and goes on: with deterministic evaluations it reaches the
+same result as a run never interrupted.
 
 The budget is never exceeded: a batch that would take the run past
 ``max_evals`` is not evaluated, and the stop reason says so, e.g.
@@ -74,7 +75,8 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
             must equal these (CheckpointError naming the differences).
         resume: ``agent`` is fresh, made as the checkpointed one was: replay
             the log in ``checkpoint`` into it (ReplayError if it does not
-            retrace it bit for bit) and go on from there.
+            retrace it bit for bit), or give it the saved state, and go on
+            from there.
     """
     if not isinstance(agent, Optimizer):
         raise TypeError(f"{type(agent).__name__} is not an agents.base.Optimizer: it needs "
@@ -92,9 +94,10 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
             raise ValueError(f"{type(agent).__name__} is not checkpointable: its runs cannot be resumed")
         log = read_checkpoint(checkpoint)
         log.check_settings(settings)
-        log.replay(agent)
+        log.restore(agent)
         elapsed = log.wall_time_s
     path = Path(checkpoint) if log is not None else None
+    get_state = getattr(agent, "get_state", None) if log is not None else None
     start = time.perf_counter() - elapsed
     bar = None
     if progress:
@@ -119,7 +122,8 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
             agent.tell(candidates, values)
             if log is not None:
                 log.record(asked, values, agent.result.evaluations)
-                log.save(path, time.perf_counter() - start)
+                log.save(path, time.perf_counter() - start,
+                         state=get_state() if get_state is not None else None)
             if bar is not None:
                 bar.update(agent.result.evaluations - before)
                 bar.set_postfix(best_D=f"{agent.result.value:.4g}", refresh=False)

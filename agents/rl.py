@@ -13,15 +13,29 @@ reward as it is (for ``CGDA-v0``, the dense one). ``problem.x0`` and
 ``problem.batch`` are not used (an ask is always one genome).
 
 Observations (and, for PPO, rewards) are normalized by ``VecNormalize``.
-These agents are not checkpointed (``checkpointable = False``); save the
-model with :meth:`save`. They never stop by themselves (``needs_budget``).
-stable-baselines3 seeds Python's, NumPy's and torch's global generators from
-``problem.seed`` (SAC's replay buffer draws from NumPy's), and the agent sets
-torch to one thread, so a seed reproduces a run in a fresh process.
+They never stop by themselves (``needs_budget``). stable-baselines3 seeds
+Python's, NumPy's and torch's global generators from ``problem.seed`` (SAC's
+replay buffer draws from NumPy's), and the agent sets torch to one thread, so
+a seed reproduces a run in a fresh process.
+
+Checkpoints: a run is resumed from the agent's own state, as data
+(:meth:`get_state`, :meth:`set_state`, :mod:`agents.snapshot`): the
+networks' and optimizers' tensors, the normalization statistics, SAC's
+replay buffer, the training counters, the state of every generator drawn
+from (Python's, NumPy's and torch's global ones, the action space's), and
+how each training environment's current episode began (its seed, or its
+generator's state before the reset) and the actions it took since, so that
+a fresh one is brought to the same point of the same episode. A resumed run
+goes on bit for bit as one never interrupted. stable-baselines3's own
+``.zip`` (written by :meth:`save`) is not what is read back: loading it can
+unpickle objects.
 """
 
 from __future__ import annotations
 
+import random
+
+import gymnasium
 import numpy as np
 
 from .base import Agent, Problem, check_told
@@ -32,6 +46,49 @@ N_ENVS = 2
 CHUNK_EPISODES = 100
 #: the reset seed of the episode that plays the policy
 PLAY_SEED = 0
+#: the bit generators an environment's saved generator may name
+BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
+
+
+class EpisodeLog(gymnasium.Wrapper):
+    """Remembers how its current episode began (the reset's seed, or the
+    generator's state before an unseeded reset) and the actions taken since,
+    so that a restored agent can bring a fresh environment to the same point."""
+
+    def __init__(self, env: gymnasium.Env):
+        super().__init__(env)
+        self.began: dict | None = None
+        self.actions: list[np.ndarray] = []
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self.began = {"seed": int(seed)}
+        else:
+            self.began = {"generator": self.unwrapped.np_random.bit_generator.state}
+        self.actions = []
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action):
+        self.actions.append(np.array(action))
+        return super().step(action)
+
+    def state(self) -> dict:
+        shape = (0, *self.action_space.shape)
+        return {"began": self.began,
+                "actions": np.stack(self.actions) if self.actions else np.zeros(shape, np.float32)}
+
+    def begin_again(self, began: dict) -> None:
+        """Set the generator as ``began`` says, for the next reset to begin that episode."""
+        if set(began) == {"seed"}:
+            return
+        state = began.get("generator")
+        name = state.get("bit_generator") if isinstance(state, dict) else None
+        if name not in BIT_GENERATORS:
+            raise ValueError(f"an environment's episode began from {began!r}, not from a seed "
+                             f"or a generator of {', '.join(BIT_GENERATORS)}")
+        bit_generator = getattr(np.random, name)()
+        bit_generator.state = state
+        self.unwrapped.np_random = np.random.Generator(bit_generator)
 
 
 class _StableBaselinesAgent(Agent):
@@ -48,7 +105,7 @@ class _StableBaselinesAgent(Agent):
 
     algorithm = ""
     defaults: dict = {}
-    checkpointable = False
+    checkpointable = True
     needs_budget = True
 
     def __init__(self, problem: Problem, *, n_envs: int = N_ENVS,
@@ -73,7 +130,13 @@ class _StableBaselinesAgent(Agent):
                              f"problem.dimension is {problem.dimension}")
         self.seed = problem.seed
         self.chunk_episodes = int(chunk_episodes)
-        venv = make_vec_env(problem.make_env, n_envs=n_envs, seed=self.seed)
+        self.episodes: list[EpisodeLog] = []  # the training environments, in the vector's order
+
+        def make_env():
+            self.episodes.append(EpisodeLog(problem.make_env()))
+            return self.episodes[-1]
+
+        venv = make_vec_env(make_env, n_envs=n_envs, seed=self.seed)
         self.venv = VecNormalize(venv, norm_obs=normalize, norm_reward=normalize and self.algorithm == "PPO")
         algorithm = {"PPO": PPO, "SAC": SAC}[self.algorithm]
         self.model = algorithm("MlpPolicy", self.venv, seed=self.seed, device="cpu", verbose=0,
@@ -117,7 +180,146 @@ class _StableBaselinesAgent(Agent):
         self.result.update(candidates, values)
 
     def save(self, path) -> None:
+        """stable-baselines3's ``.zip`` of the model, for stable-baselines3 to load
+        (a checkpoint does not use it)."""
         self.model.save(path)
+
+    # -- checkpoints: the state as data -------------------------------------------------------
+    def get_state(self) -> dict:
+        """Everything the next ask depends on, as arrays and JSON values."""
+        import torch
+        from stable_baselines3.common.save_util import recursive_getattr
+
+        model, norm = self.model, self.venv
+        variables = model._get_torch_save_params()[1]
+        python = random.getstate()
+        state = {
+            "pending": {"episodes": self._trained, "steps": self._steps},
+            "counters": {"num_timesteps": model.num_timesteps, "episode_num": model._episode_num,
+                         "n_updates": model._n_updates},
+            "parameters": {name: _arrays(sd) for name, sd in model.get_parameters().items()},
+            "variables": {name: recursive_getattr(model, name).detach().numpy().copy()
+                          for name in variables},
+            "last": {"obs": model._last_obs, "original_obs": model._last_original_obs,
+                     "episode_starts": model._last_episode_starts},
+            "normalize": {"obs_mean": norm.obs_rms.mean, "obs_var": norm.obs_rms.var,
+                          "obs_count": float(norm.obs_rms.count), "ret_mean": norm.ret_rms.mean,
+                          "ret_var": norm.ret_rms.var, "ret_count": float(norm.ret_rms.count),
+                          "returns": norm.returns, "old_obs": norm.old_obs},
+            "generators": {"python": [python[0], list(python[1]), python[2]],
+                           "numpy": np.random.get_state(legacy=False),
+                           "torch": torch.get_rng_state().numpy(),
+                           "action_space": model.action_space.np_random.bit_generator.state},
+            "episodes": [episode.state() for episode in self.episodes],
+        }
+        buffer = getattr(model, "replay_buffer", None)
+        if buffer is not None:
+            rows = buffer.buffer_size if buffer.full else buffer.pos
+            state["replay"] = {"pos": int(buffer.pos), "full": bool(buffer.full),
+                               **{key: getattr(buffer, key)[:rows] for key in _REPLAY
+                                  if getattr(buffer, key, None) is not None}}
+        return state
+
+    def set_state(self, state: dict) -> None:
+        """Take the state :meth:`get_state` gave (ValueError if it does not fit)."""
+        import torch
+        from stable_baselines3.common.save_util import recursive_getattr
+
+        model, norm = self.model, self.venv
+        if len(state["episodes"]) != len(self.episodes):
+            raise ValueError(f"the state is of {len(state['episodes'])} environments, this "
+                             f"agent trains on {len(self.episodes)}")
+        params = {}
+        for name, saved in state["parameters"].items():
+            target = recursive_getattr(model, name)
+            if isinstance(target, torch.optim.Optimizer):  # its hyperparameters are the fresh ones
+                params[name] = {"state": {int(k): _tensors(v) for k, v in saved["state"].items()},
+                                "param_groups": target.state_dict()["param_groups"]}
+            else:
+                params[name] = _tensors(saved)
+        model.set_parameters(params, exact_match=True)
+        for name, value in state["variables"].items():
+            with torch.no_grad():
+                recursive_getattr(model, name).copy_(torch.from_numpy(np.array(value)))
+        counters = state["counters"]
+        model.num_timesteps = int(counters["num_timesteps"])
+        model._episode_num = int(counters["episode_num"])
+        model._n_updates = int(counters["n_updates"])
+        self._trained = int(state["pending"]["episodes"])
+        self._steps = int(state["pending"]["steps"])
+        stats = state["normalize"]
+        for rms, prefix in ((norm.obs_rms, "obs"), (norm.ret_rms, "ret")):
+            rms.mean = _fitting(stats[f"{prefix}_mean"], rms.mean, f"normalize.{prefix}_mean")
+            rms.var = _fitting(stats[f"{prefix}_var"], rms.var, f"normalize.{prefix}_var")
+            rms.count = float(stats[f"{prefix}_count"])
+        norm.returns = _fitting(stats["returns"], norm.returns, "normalize.returns")
+        if "replay" in state:
+            buffer, replay = model.replay_buffer, state["replay"]
+            for key in _REPLAY:
+                if key in replay:
+                    into = getattr(buffer, key)
+                    rows = _fitting(replay[key], into, f"replay.{key}", rows=True)
+                    into[:len(rows)] = rows
+            buffer.pos, buffer.full = int(replay["pos"]), bool(replay["full"])
+        last = state["last"]
+        if last["obs"] is not None:  # trained before: each environment goes where it was
+            old_obs = np.array(stats["old_obs"])
+            for i, (episode, where) in enumerate(zip(self.episodes, state["episodes"])):
+                episode.begin_again(where["began"])
+                env = self.venv.venv.envs[i]  # with its Monitor, which counts the episode's steps
+                obs, _ = env.reset(seed=where["began"].get("seed"))
+                for action in where["actions"]:
+                    obs = env.step(action)[0]
+                if not np.array_equal(np.asarray(obs, dtype=old_obs.dtype), old_obs[i]):
+                    raise ValueError(f"training environment {i} did not come back to the saved "
+                                     "observation (another environment, or not deterministic?)")
+            norm.old_obs = old_obs
+            model._last_obs = np.array(last["obs"])
+            model._last_original_obs = None if last["original_obs"] is None else np.array(last["original_obs"])
+            model._last_episode_starts = np.array(last["episode_starts"])
+        generators = state["generators"]
+        version, internal, gauss = generators["python"]
+        random.setstate((version, tuple(internal), gauss))
+        np.random.set_state(generators["numpy"])
+        torch.set_rng_state(torch.from_numpy(np.array(generators["torch"], dtype=np.uint8)))
+        model.action_space.np_random.bit_generator.state = generators["action_space"]
+
+
+#: the arrays of a stable-baselines3 ReplayBuffer that a state holds (their first rows)
+_REPLAY = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+
+
+def _arrays(state_dict) -> dict:
+    """A module's or an optimizer's state_dict as arrays and JSON values (an
+    optimizer's per-parameter ``state`` only: its hyperparameters are the agent's)."""
+    import torch
+
+    def plain(value):
+        return value.detach().cpu().numpy().copy() if isinstance(value, torch.Tensor) else value
+
+    if set(state_dict) == {"state", "param_groups"}:
+        return {"state": {str(k): {name: plain(v) for name, v in entry.items()}
+                          for k, entry in state_dict["state"].items()}}
+    return {name: plain(v) for name, v in state_dict.items()}
+
+
+def _tensors(saved: dict) -> dict:
+    import torch
+
+    return {name: torch.from_numpy(np.array(v)) if isinstance(v, np.ndarray) else v
+            for name, v in saved.items()}
+
+
+def _fitting(saved, like: np.ndarray, where: str, rows: bool = False) -> np.ndarray:
+    """A copy of ``saved`` if it has ``like``'s dtype and shape (``rows``: the
+    shape of at most its rows), else ValueError naming ``where``."""
+    saved, like = np.asarray(saved), np.asarray(like)
+    fits = (saved.shape[1:] == like.shape[1:] and len(saved) <= len(like)) if rows \
+        else saved.shape == like.shape
+    if not fits or saved.dtype != like.dtype:
+        raise ValueError(f"{where} is {saved.dtype} of shape {saved.shape}, the agent's "
+                         f"{like.dtype} of shape {like.shape}")
+    return np.array(saved)
 
 
 class PPOAgent(_StableBaselinesAgent):

@@ -91,8 +91,8 @@ def test_conformance(name, episode, tmp_path):
     evals, values = zip(*result.history)
     assert list(values) == sorted(values, reverse=True) and list(evals) == sorted(evals)
     assert path.is_file() == agent.checkpointable                                # capability honoured
-    if agent.checkpointable:  # its log replays into a fresh agent made the same way
-        replayed = read_checkpoint(path).replay(agents.make(name, problem(3))).result
+    if agent.checkpointable:  # its checkpoint restores a fresh agent made the same way
+        replayed = read_checkpoint(path).restore(agents.make(name, problem(3))).result
         assert replayed.history == result.history and replayed.evaluations == result.evaluations
         np.testing.assert_array_equal(replayed.genome, result.genome)
     again = optimize(agents.make(name, problem(3)), evaluate, max_evals=CONFORMANCE_EVALS).agent.result
@@ -363,18 +363,20 @@ def test_checkpoint_resume_reaches_the_uninterrupted_result(name, tmp_path):
     assert read_checkpoint(path).evaluations == full.agent.result.evaluations
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_cgda_execute_killed_and_resumed(workers, tmp_path):
-    """A real run killed mid-way (SIGKILL), resumed, equals one never interrupted."""
-    cmd = [sys.executable, "-m", "cgda_gym", "execute", "--action", "wax", "--agent", "ga",
-           "--seed", "1", "--max-evals", "70", "--batch", "2", "--workers", str(workers)]
+@pytest.mark.parametrize("agent, workers, after", [("ga", 1, 30), ("ga", 2, 30), ("sac", 1, 33)])
+def test_cgda_execute_killed_and_resumed(agent, workers, after, tmp_path):
+    """A real run killed mid-way (SIGKILL), resumed, equals one never interrupted
+    (SAC: killed once it learns, after 20 episodes; resumed from its saved state)."""
+    cmd = [sys.executable, "-m", "cgda_gym", "execute", "--action", "wax", "--agent", agent,
+           "--seed", "1", "--max-evals", "70", "--workers", str(workers)]
+    cmd += ["--batch", "2"] if agent == "ga" else ["--agent-option", "chunk_episodes=10"]
     subprocess.run(cmd + ["--out", str(tmp_path / "whole")], check=True, capture_output=True, timeout=300)
     out = tmp_path / "killed"
     proc = subprocess.Popen(cmd + ["--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while time.time() < deadline:
         ckpt = out / "checkpoint.npz"
-        if ckpt.is_file() and read_checkpoint(ckpt).evaluations >= 30:
+        if ckpt.is_file() and read_checkpoint(ckpt).evaluations >= after:
             break
         time.sleep(0.05)
     os.kill(proc.pid, signal.SIGKILL)
@@ -453,10 +455,48 @@ def test_a_first_guess_goes_to_agents_that_take_one():
     np.testing.assert_array_equal(with_guess, agents.make("random", Problem(dimension=4, seed=0)).ask())
 
 
-def test_resuming_an_rl_run_says_it_cannot(tmp_path):
-    from cgda_gym.app.config import RunConfig
-    from cgda_gym.app.run import resume
-    assert not agents.factory("ppo").checkpointable and agents.factory("ga").checkpointable
-    (tmp_path / "run.json").write_text(RunConfig(agent="sac", max_evals=10, out=str(tmp_path)).to_json())
-    with pytest.raises(ValueError, match="sac runs are not checkpointed"):
-        resume(tmp_path)
+@pytest.mark.parametrize("name", RL_AGENTS)
+def test_an_rl_run_resumes_from_its_saved_state_bit_for_bit(name, episode, tmp_path):
+    """Interrupted after 3 tells (SAC learning since its 50th episode; 84 steps
+    a chunk leave each environment mid-episode), resumed from the state saved
+    as data: every later ask equals the uninterrupted run's."""
+    evaluate, problem = episode
+
+    def fresh():
+        return agents.make(name, problem(1), chunk_episodes=21)
+
+    whole, resumed = [], []
+    full = optimize(fresh(), recording(evaluate, whole), max_evals=5 * 27).agent.result
+    path = tmp_path / "checkpoint.npz"
+    told = []
+    optimize(fresh(), evaluate, max_evals=5 * 27, checkpoint=path,
+             callback=lambda agent: told.append(agent) or len(told) == 3)
+    log = read_checkpoint(path)
+    assert log.tells == 3 and log.state["file"] == "checkpoint-state000003.npz"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint-state000003.npz", "checkpoint.npz"]
+    with np.load(tmp_path / log.state["file"], allow_pickle=False) as archive:  # data, no pickles
+        assert all(archive[key].dtype != object for key in archive.files)
+    run = optimize(fresh(), recording(evaluate, resumed), max_evals=5 * 27, checkpoint=path, resume=True)
+    assert len(resumed) == len(whole) - 3 >= 1
+    for later, uninterrupted in zip(resumed, whole[3:]):
+        np.testing.assert_array_equal(later, uninterrupted)
+    assert run.agent.result.history == full.history and run.agent.result.evaluations == full.evaluations
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        f"checkpoint-state{len(whole):06d}.npz", "checkpoint.npz"]  # the older state removed
+
+
+def test_an_rl_state_that_does_not_fit_is_refused_by_name(episode, tmp_path):
+    evaluate, problem = episode
+    path = tmp_path / "checkpoint.npz"
+    optimize(agents.make("sac", problem(1), chunk_episodes=10), evaluate, max_evals=11, checkpoint=path)
+    other = agents.make("sac", problem(1), chunk_episodes=10, n_envs=3)
+    with pytest.raises(agents.CheckpointError, match="checkpoint-state000001.npz: agents.rl:SACAgent "
+                       "cannot take this state .*of 2 environments, this agent trains on 3"):
+        read_checkpoint(path).restore(other)
+    state = tmp_path / "checkpoint-state000001.npz"
+    state.write_bytes(state.read_bytes()[:-10])
+    with pytest.raises(agents.CheckpointError, match="not the state checkpoint.npz was written with"):
+        read_checkpoint(path).restore(agents.make("sac", problem(1), chunk_episodes=10))
+    state.unlink()
+    with pytest.raises(agents.CheckpointError, match="its state file checkpoint-state000001.npz is missing"):
+        read_checkpoint(path).restore(agents.make("sac", problem(1), chunk_episodes=10))
