@@ -145,3 +145,32 @@ class ExternalAgent(Agent):
         for candidates, values in told:
             self.ask()
             self.tell(np.asarray(candidates, dtype=np.float64), np.asarray(values, dtype=np.float64))
+
+
+class MemberFactory:
+    """The factory of one member of a family of agents (``ng:NAME``,
+    ``optuna:NAME``): the family's agent class with the option ``option``
+    set to NAME, declaring the capabilities like an agent class.
+
+    Args:
+        agent_class: the family's agent (an :class:`ExternalAgent`).
+        prefix: the family's prefix, e.g. ``"ng:"``.
+        option: the option that names the member, e.g. ``"optimizer"``.
+        name: the member, e.g. ``"NGOpt"``.
+        takes_budget: ``cgda bench`` and ``cgda execute`` pass their budget as
+            the ``budget`` option.
+    """
+
+    def __init__(self, agent_class, prefix: str, option: str, name: str, takes_budget: bool = False):
+        self.agent_class, self.prefix, self.option, self.name = agent_class, prefix, option, name
+        self.needs_budget = agent_class.needs_budget
+        self.checkpointable = agent_class.checkpointable
+        self.takes_budget = takes_budget
+
+    def __call__(self, problem: Problem, **options):
+        if self.option in options:
+            raise ValueError(f"{self}: the {self.option} is named by the agent, not an option")
+        return self.agent_class(problem, **{self.option: self.name}, **options)
+
+    def __repr__(self) -> str:
+        return f"{self.prefix}{self.name}"

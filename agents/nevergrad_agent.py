@@ -41,7 +41,7 @@ import warnings
 import numpy as np
 
 from .base import Problem
-from .external import ExternalAgent, PrivateGlobalRandom, close_matches_message
+from .external import ExternalAgent, MemberFactory, PrivateGlobalRandom, close_matches_message
 
 __all__ = ["NevergradAgent", "factory_for", "optimizer_names"]
 
@@ -182,28 +182,8 @@ class NevergradAgent(ExternalAgent):
                 self.optimizer.tell(asked, float(value))
 
 
-class _Factory:
-    """``ng:NAME``'s factory: :class:`NevergradAgent` with ``optimizer=NAME``,
-    declaring the capabilities like an agent class."""
-
-    needs_budget = NevergradAgent.needs_budget
-    checkpointable = NevergradAgent.checkpointable
-    takes_budget = True  # cgda bench passes its budget as the ``budget`` option
-
-    def __init__(self, name: str):
-        self.name = name
-
-    def __call__(self, problem: Problem, **options) -> NevergradAgent:
-        if "optimizer" in options:
-            raise ValueError(f"ng:{self.name}: the optimizer is named by the agent, not an option")
-        return NevergradAgent(problem, optimizer=self.name, **options)
-
-    def __repr__(self) -> str:
-        return f"{PREFIX}{self.name}"
-
-
-def factory_for(name: str) -> _Factory:
+def factory_for(name: str) -> MemberFactory:
     """The factory of ``ng:NAME`` (KeyError listing close matches if nevergrad
     has no optimizer ``name``)."""
     _optimizer_class(name or DEFAULT_OPTIMIZER)
-    return _Factory(name or DEFAULT_OPTIMIZER)
+    return MemberFactory(NevergradAgent, PREFIX, "optimizer", name or DEFAULT_OPTIMIZER, takes_budget=True)

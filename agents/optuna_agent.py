@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Problem
-from .external import ExternalAgent, close_matches_message
+from .external import ExternalAgent, MemberFactory, close_matches_message
 
 __all__ = ["OptunaAgent", "factory_for", "SAMPLERS"]
 
@@ -106,25 +106,7 @@ class OptunaAgent(ExternalAgent):
                 params=dict(zip(names, x.tolist())), distributions=self.distributions, value=float(value)))
 
 
-class _Factory:
-    """``optuna:NAME``'s factory: :class:`OptunaAgent` with ``sampler=NAME``."""
-
-    needs_budget = OptunaAgent.needs_budget
-    checkpointable = OptunaAgent.checkpointable
-
-    def __init__(self, name: str):
-        self.name = name
-
-    def __call__(self, problem: Problem, **options) -> OptunaAgent:
-        if "sampler" in options:
-            raise ValueError(f"optuna:{self.name}: the sampler is named by the agent, not an option")
-        return OptunaAgent(problem, sampler=self.name, **options)
-
-    def __repr__(self) -> str:
-        return f"{PREFIX}{self.name}"
-
-
-def factory_for(name: str) -> _Factory:
+def factory_for(name: str) -> MemberFactory:
     """The factory of ``optuna:NAME`` (KeyError listing close matches if unknown)."""
     _check_name(name)
-    return _Factory(name)
+    return MemberFactory(OptunaAgent, PREFIX, "sampler", name)
