@@ -264,10 +264,10 @@ def test_render_modes(mode, shape, dtype):
 def test_record_video(tmp_path):
     from gymnasium.wrappers import RecordVideo
     env = RecordVideo(gym.make("CGDA-v0", render_mode="rgb_array", render_resolution=(160, 120)),
-                      str(tmp_path), episode_trigger=lambda e: True, disable_logger=True)
+                      str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
     play(env, random_actions(env))
     env.close()
-    videos = list(tmp_path.glob("*.mp4"))
+    videos = list((tmp_path / "videos").glob("*.mp4"))
     assert videos and videos[0].stat().st_size > 1000
 
 
