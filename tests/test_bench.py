@@ -183,7 +183,7 @@ def test_the_shipped_rl_zoo_hyperparameters_train_with_tensorboard_logs(tmp_path
 
     for algorithm in ALGORITHMS:
         entries = yaml.safe_load(conf_file(algorithm).read_text())
-        assert {"CGDA-Wax-v0", "CGDA-Move-v0"} <= set(entries)
+        assert {"CGDA-Wax-v0", "CGDA-Move-v0", "CGDA-Rotate-v0", "CGDA-Paint-v0"} <= set(entries)
         assert all({"n_envs", "n_timesteps", "policy", "normalize"} <= set(e) for e in entries.values())
     done = subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "CGDA-Wax-v0",
                            "--gym-packages", "cgda_gym", "--conf-file", str(conf_file("ppo")), "-n", "200",

@@ -1,6 +1,7 @@
 """Hyperparameters of RL Baselines3 Zoo (``rl_zoo3``) for cgda-gym's
 environments, shipped with the package: ``ppo.yml``, ``sac.yml``, ``td3.yml``,
-each with entries for ``CGDA-Wax-v0`` and ``CGDA-Move-v0``::
+each with entries for the four actions (``CGDA-Wax-v0``, ``CGDA-Move-v0``,
+``CGDA-Rotate-v0``, ``CGDA-Paint-v0``)::
 
     python -m rl_zoo3.train --algo ppo --env CGDA-Wax-v0 --gym-packages cgda_gym \\
         --conf-file "$(python -c 'import cgda_gym.app.rl_zoo as z; print(z.conf_file("ppo"))')" \\

@@ -22,3 +22,9 @@ CGDA-Wax-v0: &cgda
 
 CGDA-Move-v0:
   <<: *cgda
+
+CGDA-Rotate-v0:
+  <<: *cgda
+
+CGDA-Paint-v0:
+  <<: *cgda
