@@ -6,10 +6,12 @@ at home and ramping the yaw turns the block where it is. This script sweeps
 the yaw's last waypoint (a linear ramp from home, 41 values), keeps the best
 by the execution objective, and prints its objective, its paper's D, each
 feature's D and how far the block's centre strays from its start, beside the
-same figures of the held-out human repetition. Compare them with the
-``paper`` preset's ROTATE runs (``best_objective`` in their result.json):
-an objective that agents lower further by carrying the block about is one
-that does not see the block leave its place.
+same figures of the held-out human repetition, and the paper's D taken in
+units of each feature's spread (the path error's scales, 1 cm for the
+centroid). Compare them with the ``paper`` preset's ROTATE runs
+(``best_objective`` and ``discrepancy_per_feature`` in their result.json): an
+objective that agents lower further by carrying the block about is one that
+does not see the block leave its place.
 
     python benchmarks/rotate_in_place.py
 """
@@ -22,6 +24,7 @@ import numpy as np
 def main() -> None:
     from cgda_gym import get_action
     from cgda_gym.core.dtw import discrepancy
+    from cgda_gym.core.paths import feature_scales
     from cgda_gym.task.env import CGDAEnv
     from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
     from cgda_gym.task.reward import EXECUTION_OBJECTIVE
@@ -58,6 +61,10 @@ def main() -> None:
                                        zip(env.features, info["discrepancy_per_feature"],
                                            human_per_feature)))
     print(f"human repetition: centre strays {100 * strays(human):.1f} cm")
+    scales = feature_scales(spec.generalization, env.features)  # the path error's units
+    print("D in units of each feature's spread (sum of D_f / scale_f): in place "
+          f"{np.sum(info['discrepancy_per_feature'] / scales):.3f}, human repetition "
+          f"{np.sum(human_per_feature / scales):.3f}")
     env.close()
 
 
