@@ -193,6 +193,35 @@ def test_the_return_is_minus_the_objective_and_info_keeps_the_papers_d(tmp_path,
         CGDAEnv(action="wax", objective="frechet")
 
 
+def test_the_human_units_objective_prefers_rotate_in_place_to_the_block_carried_about():
+    """objective="human-units": each feature in units of the held-out human
+    repetition's D on it. On ROTATE, the wrist's yaw alone (the block turned
+    where it is) scores far better than the same turn with the shoulder and
+    elbow swinging (the block carried about), by far more than the paper's D
+    says; the units are the human's per-feature D, sampled as an episode is."""
+    from cgda_gym.core.dtw import discrepancy
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
+    from cgda_gym.task.scoring import resample
+
+    with TrajectoryEvaluator({"action": "rotate"}) as evaluate:
+        home = evaluate.home_genome.reshape(10, 3)
+    in_place = home.copy()
+    in_place[:, 2] = home[0, 2] + (0.9 - home[0, 2]) * np.linspace(0.1, 1.0, 10)
+    carried = in_place.copy()
+    carried[:, :2] += 0.5 * np.sin(np.linspace(0, 2 * np.pi, 10))[:, None]
+    values = {}
+    for objective in ("paper", "human-units"):
+        env = CGDAEnv(action="rotate", objective=objective)
+        values[objective] = [rollout(env, np.clip(g, -1, 1).reshape(-1))[0] for g in (in_place, carried)]
+    paper, human = (values[o][1] / values[o][0] for o in ("paper", "human-units"))
+    assert human > 3 * paper and human > 4
+    spec = cgda_gym.get_action("rotate")
+    repetition = resample(spec.human, env.sample_times / env.sample_times[-1], env.features)
+    expected = discrepancy(repetition, env.reference_samples, per_feature=True)[1]
+    np.testing.assert_allclose(env.human_units, expected, rtol=1e-12)
+    assert CGDAEnv(action="rotate").human_units is None
+
+
 @pytest.mark.parametrize("action, features", [("wax", None), ("rotate", None), ("wax", ("area",)),
                                                ("paint", None), ("rotate", ("area", "angle"))])
 def test_an_unstable_episode_terminates_worse_than_any_finite_one(action, features, tmp_path, monkeypatch):

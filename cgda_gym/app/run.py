@@ -288,7 +288,9 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
     if spec.human is not None:  # the human repetition's value of the objective: its target
         ref = env.reference_samples
         human_values = resample(spec.human, env.sample_times / env.sample_times[-1], env.features)
-        human_objective = objective_value(env.objective, discrepancy(human_values, ref), human_values, ref)
+        human_d, human_per_feature = discrepancy(human_values, ref, per_feature=True)
+        human_objective = objective_value(env.objective, human_d, human_values, ref, human_per_feature,
+                                          env.human_units)
     elif env.objective == "paper":
         human_objective = human  # the demonstrations' spread, a D
     summary = {
@@ -328,7 +330,8 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
 
 
 def _objective_label(objective: str) -> str:
-    return {"paper": "D", "dependent": "dependent D"}.get(objective, "D + dependent D")
+    return {"paper": "D", "dependent": "dependent D",
+            "human-units": "D + dependent D, in human units"}.get(objective, "D + dependent D")
 
 
 def _video(spec, env_kwargs: dict, genome, folder: Path) -> None:

@@ -81,8 +81,11 @@ class CGDAEnv(gym.Env, EzPickle):
     D is the paper's per-feature discrepancy (`objective="paper"`, the
     default); `objective="dependent"` or `"paper+dependent"` puts in its place
     the dependent DTW (one warping path for all features) or the sum of both,
-    which `cgda execute` optimizes by default. `info["discrepancy"]` is always
-    the paper's D so far, `info["objective"]` the objective's.
+    which `cgda execute` optimizes by default; `objective="human-units"` is
+    that sum with every feature in units of the held-out human repetition's D
+    on it (`env.human_units`), so that metres and degrees count as a
+    person manages them. `info["discrepancy"]` is always the paper's D so
+    far, `info["objective"]` the objective's.
 
     ## Starting State
     The `home` keyframe: arm bent, the object welded in the hand, its paint
@@ -98,7 +101,8 @@ class CGDAEnv(gym.Env, EzPickle):
     After `n_waypoints` steps, or when the simulation goes unstable (a MuJoCo
     bad-state warning or a non-finite state): then `info["unstable"]` is True
     and the episode's discrepancy is `env.unstable_discrepancy.sum()` (twice
-    that for the objective `"paper+dependent"`), the sum
+    that for the objective `"paper+dependent"`, and twice its sum in human
+    units for `"human-units"`), the sum
     over features of (high - low) of `FEATURE_BOUNDS`. Since the features that
     enter D are clipped into those bounds, that is more than any finite
     episode's D (each feature's D is at most (N + M - 1) / (N + M) of its
@@ -128,10 +132,12 @@ class CGDAEnv(gym.Env, EzPickle):
     | `tracked_body` | **str or None** | `None` | the body whose features count; None: the spec's (`object`) |
     | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres) from the `overview` camera |
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
-    | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"dependent"` or `"paper+dependent"` (see Rewards) |
+    | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"dependent"`, `"paper+dependent"` or `"human-units"` (see Rewards) |
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.4): `objective="human-units"` and `env.human_units`
+      (nothing else changes).
     * v0 (cgda-gym 0.3): the `objective` argument (its default, `"paper"`,
       keeps 0.2's reward) and `info["objective"]`; PAINT's arm starts with
       the nozzle aimed at the object and drives five joints (0.2: from home,
@@ -238,7 +244,15 @@ class CGDAEnv(gym.Env, EzPickle):
             self.sample_times / self.sample_times[-1]), f_low, f_high)
         #: Per feature, a D above any finite episode's: an unstable episode's.
         self.unstable_discrepancy = discrepancy_bound(f_low, f_high)
-        self._running_d = EpisodeDiscrepancy(self.reference_samples, objective)
+        #: Per feature, the held-out human repetition's D on it: the units of
+        #: the objective ``"human-units"`` (None for the other objectives).
+        self.human_units = None
+        if objective == "human-units":
+            if spec.human is None:
+                raise ValueError(f"objective 'human-units' needs a held-out human repetition, and "
+                                 f"{spec.name!r} has none")
+            self.human_units = self._human_units(spec)
+        self._running_d = EpisodeDiscrepancy(self.reference_samples, objective, self.human_units)
         j_low, j_high = self._j_bounds
         self.observation_space = spaces.Box(
             np.concatenate([f_low, f_low, j_low, [0.0]]).astype(np.float32),
@@ -264,6 +278,17 @@ class CGDAEnv(gym.Env, EzPickle):
     @property
     def action_name(self) -> str:
         return self.action_spec.name
+
+    def _human_units(self, spec) -> np.ndarray:
+        """Per feature, the human repetition's D against the reference, sampled
+        as an episode's frames are (at least 1e-9 of the feature's range)."""
+        from ..core.dtw import discrepancy
+        from .scoring import resample
+
+        human = np.clip(resample(spec.human, self.sample_times / self.sample_times[-1], self.features),
+                        *self._f_bounds)
+        per_feature = discrepancy(human, self.reference_samples, per_feature=True)[1]
+        return np.maximum(per_feature, 1e-9 * (self._f_bounds[1] - self._f_bounds[0]))
 
     # ------------------------------------------------------------ gymnasium
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -320,7 +345,7 @@ class CGDAEnv(gym.Env, EzPickle):
         if self._unstable:
             per_feature = self.unstable_discrepancy.copy()
             self._d = float(per_feature.sum())
-            self._value = objective_bound(self.objective, per_feature)
+            self._value = objective_bound(self.objective, per_feature, self.human_units)
         else:
             self._d, per_feature, self._value = self._running_d.update(self._observed, self._frames)
         terminated = done = self._waypoint >= self.n_waypoints or self._unstable

@@ -16,26 +16,41 @@ REWARD_MODES = ("dense", "sparse")
 #: ``dependent``, one warping path for all features (local cost summed over
 #: them, / (N + M)); ``paper+dependent``, their sum, which binds x, y and z to
 #: one clock while keeping the paper's D in the score (the execution default:
-#: ``benchmarks/bench_objectives.py`` measures why).
-OBJECTIVES = ("paper", "dependent", "paper+dependent")
+#: ``benchmarks/bench_objectives.py`` measures why); ``human-units``, the same
+#: sum with every feature in units of the held-out human repetition's D on it
+#: (each feature's D divided by that scale, and the dependent D's local cost
+#: too), so that metres and degrees count as a person manages them
+#: (``benchmarks/rotate_in_place.py`` measures why).
+OBJECTIVES = ("paper", "dependent", "paper+dependent", "human-units")
 #: What ``cgda execute`` and ``cgda bench`` optimize unless told otherwise
 #: (``--env objective=paper`` for the paper's own D): at equal budget it gives
 #: executions whose path is nearest the reference's.
 EXECUTION_OBJECTIVE = "paper+dependent"
 
 
-def objective_value(objective: str, d: float, observed: np.ndarray, reference: np.ndarray) -> float:
+def objective_value(objective: str, d: float, observed: np.ndarray, reference: np.ndarray,
+                    per_feature: np.ndarray | None = None, scales: np.ndarray | None = None) -> float:
     """``objective`` (one of :data:`OBJECTIVES`) of ``observed`` against
-    ``reference`` (arrays of equal shape), given their paper's D ``d``."""
+    ``reference`` (arrays of equal shape), given their paper's D ``d`` (and,
+    for ``human-units``, its ``per_feature`` terms and the features' ``scales``)."""
     if objective == "paper":
         return d
+    if objective == "human-units":
+        if per_feature is None or scales is None:
+            raise ValueError("the objective 'human-units' needs per_feature and scales")
+        return float(np.sum(np.asarray(per_feature) / scales)) + \
+            dependent_discrepancy(observed, reference, scales=scales)
     dependent = dependent_discrepancy(observed, reference)
     return dependent if objective == "dependent" else d + dependent
 
 
-def objective_bound(objective: str, per_feature_bound: np.ndarray) -> float:
+def objective_bound(objective: str, per_feature_bound: np.ndarray,
+                    scales: np.ndarray | None = None) -> float:
     """An objective no episode reaches, from :func:`discrepancy_bound`: the
-    dependent D's local cost is at most the sum of the features' ranges too."""
+    dependent D's local cost is at most the sum of the features' ranges too
+    (in units of their ``scales`` for ``human-units``)."""
+    if objective == "human-units":
+        return 2.0 * float(np.sum(np.asarray(per_feature_bound) / scales))
     total = float(np.sum(per_feature_bound))
     return 2.0 * total if objective == "paper+dependent" else total
 
@@ -74,11 +89,16 @@ class EpisodeDiscrepancy:
     Args:
         reference: (M, n) the reference sampled at the episode's frames.
         objective: one of :data:`OBJECTIVES`; :meth:`update` also returns it.
+        scales: the features' scales (required for ``human-units``).
     """
 
-    def __init__(self, reference: np.ndarray, objective: str = "paper"):
+    def __init__(self, reference: np.ndarray, objective: str = "paper",
+                 scales: np.ndarray | None = None):
         if objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        if objective == "human-units" and scales is None:
+            raise ValueError("the objective 'human-units' needs the features' scales")
+        self.scales = None if scales is None else np.asarray(scales, dtype=np.float64)
         self._dtw = IncrementalDiscrepancy(reference)
         self._reference = np.ascontiguousarray(reference, dtype=np.float64)
         self.objective = objective
@@ -102,4 +122,4 @@ class EpisodeDiscrepancy:
                              "for a new episode")
         d, per_feature = self._dtw.extend(observed[self._dtw.n:frames])
         return d, per_feature, objective_value(self.objective, d, observed[:frames],
-                                               self._reference[:frames])
+                                               self._reference[:frames], per_feature, self.scales)
