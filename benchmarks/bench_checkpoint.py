@@ -62,10 +62,9 @@ def main(argv=None) -> None:
             log.record(genome, [0.0], agent.result.evaluations)
             rows = [None]
             if name == "sac":
-                buffer = agent.model.replay_buffer
                 rows += [25_000 // args.n_envs * k for k in (1, 2, 4)]  # steps / n_envs rows
             for fill in rows:
-                label = f"{name}"
+                label = name
                 if fill is not None:
                     buffer = agent.model.replay_buffer
                     for key in ("observations", "next_observations", "actions", "rewards", "dones",

@@ -22,13 +22,11 @@ import numpy as np
 
 
 def main() -> None:
-    from cgda_gym import get_action
     from cgda_gym.core.dtw import discrepancy
     from cgda_gym.core.paths import feature_scales
     from cgda_gym.task.env import CGDAEnv
     from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
     from cgda_gym.task.reward import EXECUTION_OBJECTIVE
-    from cgda_gym.task.scoring import resample
 
     options = {"action": "rotate", "objective": EXECUTION_OBJECTIVE}
     env = CGDAEnv(**options)
@@ -45,8 +43,7 @@ def main() -> None:
     best = int(np.argmin(values))
     value, info = rollout(env, genomes[best])
     executed = info["trajectory"]
-    spec = get_action("rotate")
-    human = resample(spec.human, env.sample_times / env.sample_times[-1], env.features)
+    human = env.human_samples()
     _, human_per_feature = discrepancy(human, env.reference_samples, per_feature=True)
     centre = [executed.names.index(k) for k in ("x", "y", "z")]
 
@@ -61,7 +58,7 @@ def main() -> None:
                                        zip(env.features, info["discrepancy_per_feature"],
                                            human_per_feature)))
     print(f"human repetition: centre strays {100 * strays(human):.1f} cm")
-    scales = feature_scales(spec.generalization, env.features)  # the path error's units
+    scales = feature_scales(env.reference, env.features)  # the path error's units
     print("D in units of each feature's spread (sum of D_f / scale_f): in place "
           f"{np.sum(info['discrepancy_per_feature'] / scales):.3f}, human repetition "
           f"{np.sum(human_per_feature / scales):.3f}")

@@ -270,7 +270,6 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
     from ..task.env import CGDAEnv
     from ..task.evaluation import rollout
     from ..task.reward import objective_value
-    from ..task.scoring import resample
     from .plotting import path_plane, plot_convergence, plot_features
     from .score import write_artifacts
 
@@ -284,10 +283,10 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
     scores = write_artifacts(out, spec, env.features, executed)
     best_d = info["discrepancy"]  # the paper's D, whatever the objective
     human = scores["human_discrepancy"]  # the yardstick, at the executed frames' times
-    human_values = human_objective = None
-    if spec.human is not None:  # the human repetition's value of the objective: its target
+    human_objective = None
+    human_values = env.human_samples()
+    if human_values is not None:  # the human repetition's value of the objective: its target
         ref = env.reference_samples
-        human_values = resample(spec.human, env.sample_times / env.sample_times[-1], env.features)
         human_d, human_per_feature = discrepancy(human_values, ref, per_feature=True)
         human_objective = objective_value(env.objective, human_d, human_values, ref, human_per_feature,
                                           env.human_units)

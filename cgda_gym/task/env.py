@@ -251,7 +251,7 @@ class CGDAEnv(gym.Env, EzPickle):
             if spec.human is None:
                 raise ValueError(f"objective 'human-units' needs a held-out human repetition, and "
                                  f"{spec.name!r} has none")
-            self.human_units = self._human_units(spec)
+            self.human_units = self._human_units()
         self._running_d = EpisodeDiscrepancy(self.reference_samples, objective, self.human_units)
         j_low, j_high = self._j_bounds
         self.observation_space = spaces.Box(
@@ -279,15 +279,23 @@ class CGDAEnv(gym.Env, EzPickle):
     def action_name(self) -> str:
         return self.action_spec.name
 
-    def _human_units(self, spec) -> np.ndarray:
+    def human_samples(self) -> np.ndarray | None:
+        """The action's held-out human repetition at the episode's frames'
+        normalized times, (frames, features), as D compares an episode with
+        :attr:`reference_samples` (None for an action without one)."""
+        from .scoring import resample
+
+        human = self.action_spec.human
+        if human is None:
+            return None
+        return resample(human, self.sample_times / self.sample_times[-1], self.features)
+
+    def _human_units(self) -> np.ndarray:
         """Per feature, the human repetition's D against the reference, sampled
         as an episode's frames are (at least 1e-9 of the feature's range)."""
         from ..core.dtw import discrepancy
-        from .scoring import resample
 
-        human = np.clip(resample(spec.human, self.sample_times / self.sample_times[-1], self.features),
-                        *self._f_bounds)
-        per_feature = discrepancy(human, self.reference_samples, per_feature=True)[1]
+        per_feature = discrepancy(self.human_samples(), self.reference_samples, per_feature=True)[1]
         return np.maximum(per_feature, 1e-9 * (self._f_bounds[1] - self._f_bounds[0]))
 
     # ------------------------------------------------------------ gymnasium
