@@ -126,7 +126,10 @@ def test_genome_agents_respect_other_bounds_and_leave_global_randomness_alone(na
 
 #: (agent, options, function, best D, evaluations, improvements): the implementation before
 #: the operators became functions of agents.operators, Problem(dimension, seed=3), 600
-#: evaluations. CMA-ES's figures also depend on pycma (4.x).
+#: evaluations. CMA-ES's figures also depend on pycma (4.x). The best value is compared
+#: within a relative 1e-6: these figures were recorded on one machine, and another's BLAS
+#: (CMA-ES's eigendecomposition) rounds differently in the last digits; determinism on one
+#: machine is test_conformance's to check, bit for bit.
 PINNED = [
     ("ga", {}, sphere, 4, 0.0001235266415685219, 600, 27),
     ("ga", {}, rosenbrock, 6, 4.58613735564956, 600, 33),
@@ -146,7 +149,8 @@ def test_results_are_those_of_the_previous_implementation(name, options, fn, dim
                                                           evaluations, improvements):
     result = optimize(agents.make(name, Problem(dimension=dimension, seed=3), **options), fn,
                       max_evals=600).agent.result
-    assert (result.value, result.evaluations, len(result.history)) == (value, evaluations, improvements)
+    assert result.value == pytest.approx(value, rel=1e-6)
+    assert (result.evaluations, len(result.history)) == (evaluations, improvements)
 
 
 @pytest.mark.parametrize("kwargs, match", [

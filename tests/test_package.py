@@ -9,32 +9,32 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_import_is_cheap_and_lazy(tmp_path):
-    code = ("import sys, time, json; t = time.perf_counter(); import cgda_gym; "
-            "dt = time.perf_counter() - t; "
-            "print(json.dumps([dt, sorted(m for m in ('tslearn', 'torch', 'matplotlib', 'numba', "
-            "'mujoco', 'stable_baselines3') if m in sys.modules)]))")
-    best = None
-    for _ in range(3):  # the best of three: the machine is shared
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                             cwd=tmp_path, check=True).stdout
-        seconds, heavy = json.loads(out)
-        assert heavy == [], f"import cgda_gym imported {heavy}"
-        best = seconds if best is None else min(best, seconds)
-    assert best < 1.0
+def test_import_is_lazy(tmp_path):
+    """``import cgda_gym`` pulls in none of the heavy libraries (what that
+    costs in seconds is benchmarks/bench_dtw.py's to measure, not a test's)."""
+    code = ("import sys, json; import cgda_gym; "
+            "print(json.dumps(sorted(m for m in ('tslearn', 'torch', 'matplotlib', 'numba', "
+            "'mujoco', 'stable_baselines3') if m in sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=tmp_path, check=True).stdout
+    heavy = json.loads(out)
+    assert heavy == [], f"import cgda_gym imported {heavy}"
 
 
-def test_first_discrepancy_in_a_fresh_process_uses_the_cache(tmp_path):
-    code = ("import time, numpy as np, cgda_gym; x = np.zeros((5, 2)); "
-            "cgda_gym.discrepancy(x, x); t = time.perf_counter(); cgda_gym.discrepancy_batch([x], x); "
-            "cgda_gym.dtw_cost(x[:, 0], x[:, 0]); t0 = time.perf_counter(); "
-            "cgda_gym.discrepancy(x, x); print(time.perf_counter() - t0)")
-    subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path, capture_output=True)
-    # second process: kernels come from numba's on-disk cache
-    import time
-    start = time.perf_counter()
-    subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path, capture_output=True)
-    assert time.perf_counter() - start < 10.0  # generous: compiling all three takes longer
+def test_a_fresh_process_loads_the_kernels_from_the_disk_cache(tmp_path):
+    """numba compiles the kernels once per machine: a second process loads
+    them from the on-disk cache (hits, no misses) instead of compiling again.
+    What that saves in seconds is benchmarks/bench_dtw.py's to measure."""
+    code = ("import json, numpy as np, cgda_gym; from cgda_gym.core import _dtw_kernels as k; "
+            "x = np.zeros((5, 2)); cgda_gym.discrepancy(x, x); cgda_gym.discrepancy_batch([x], x); "
+            "cgda_gym.dtw_cost(x[:, 0], x[:, 0]); "
+            "d = [getattr(k, n) for n in dir(k) if hasattr(getattr(k, n), 'stats')]; "
+            "print(json.dumps([sum(sum(f.stats.cache_hits.values()) for f in d), "
+            "sum(sum(f.stats.cache_misses.values()) for f in d)]))")
+    runs = [json.loads(subprocess.run([sys.executable, "-c", code], check=True, cwd=tmp_path,
+                                      capture_output=True, text=True).stdout) for _ in range(2)]
+    hits, misses = runs[1]
+    assert hits > 0 and misses == 0, f"second process: {hits} cache hits, {misses} misses"
 
 
 def test_wheel_ships_the_assets(tmp_path):
