@@ -39,8 +39,8 @@ class CMAES(Agent):
 
     Args:
         problem: dimension, bounds, seed (it seeds the sampler) and x0 (the
-            initial mean; ``cgda execute`` passes the genome that holds the
-            robot's home pose).
+            initial mean, and the first candidate asked; ``cgda execute``
+            passes the genome that holds the robot's home pose).
         population: pycma's ``popsize`` (default: ``problem.batch``, else pycma's).
         sigma0: initial step size, in genome units (the default box is 2 wide).
         options: further pycma options.
@@ -60,6 +60,8 @@ class CMAES(Agent):
         centre = np.full(self.dimension, sum(self.bounds) / 2)
         x0 = centre if problem.x0 is None else np.array(problem.x0)
         self.es = cma.CMAEvolutionStrategy(x0, sigma0, opts)
+        if problem.x0 is not None:  # the first guess is evaluated first, as it is
+            self.es.inject([x0], force=True)
         self.population = self.es.popsize
 
     def ask(self) -> np.ndarray:

@@ -9,11 +9,13 @@ The original lab code used the ECF library's SteadyStateTournament. One step:
 
 A generation is as many steps as the population has individuals; the run stops
 after 10 generations without improvement of the best D (the loop adds any
-evaluation budget). With ``restarts`` > 0 (default 0, the paper's rule) the GA
-instead starts a new population about its best genome so far (the best itself
-and the others N(0, ``init_sigma``) about it), that many times, before it
-stops: a run with a budget can spend it (PAINT, 3,000 episodes, 5 seeds: median
-ratio 0.966 with ``restarts=10``, 0.997 without). The first population is
+evaluation budget). Given a ``budget`` (``cgda execute`` and ``cgda bench``
+pass their ``--max-evals``), the GA spends it: on stagnation it starts a new
+population about its best genome so far (the best itself and the others
+N(0, ``init_sigma``) about it), as often as the budget allows (cgda-gym 0.4's
+GA stopped at PAINT's first stagnation after 761 of 3,000 evaluations).
+``restarts=0`` asks for the paper's stop at the first stagnation (``ga-lab``
+keeps it); without a budget that is the default. The first population is
 seeded from the first guess ``problem.x0`` when there is one (``init="x0"``: x0
 itself and the others about it, N(0, ``init_sigma`` of the range) per gene,
 clipped; on CGDA-v0 from the home pose: wax 0.60 and 0.69 times the human
@@ -75,14 +77,21 @@ class TournamentGA(Agent):
         init_sigma: with ``init="x0"``, the spread about it, in units of the range
             (and that of a restart's population about the best genome).
         restarts: new populations about the best genome on stagnation before
-            stopping (0: stop at the first stagnation, as the paper's GA).
+            stopping (0: stop at the first stagnation, as the paper's GA);
+            None (the default): as many as ``budget`` allows, or 0 without one.
+        budget: the evaluations the run may spend (None: not known); the GA
+            stops when it has spent them.
     """
+
+    #: ``cgda execute`` and ``cgda bench`` pass their budget as ``budget``.
+    takes_budget = True
 
     def __init__(self, problem: Problem, *, population: int = POPULATION, crossover: str = "blx",
                  alpha: float = ALPHA, mutation: str = "gauss", sigma: float = SIGMA,
                  mutation_probability: float = MUTATION_PROBABILITY,
                  stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None,
-                 init: str | None = None, init_sigma: float = INIT_SIGMA, restarts: int = 0):
+                 init: str | None = None, init_sigma: float = INIT_SIGMA, restarts: int | None = None,
+                 budget: int | None = None):
         super().__init__(problem)
         if init is None:
             init = "uniform" if problem.x0 is None else "x0"
@@ -96,8 +105,13 @@ class TournamentGA(Agent):
         if mutation not in MUTATIONS:
             raise ValueError(f"mutation must be one of {', '.join(map(repr, MUTATIONS))}, "
                              f"got {mutation!r}")
-        if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 0:
-            raise ValueError(f"restarts must be an integer >= 0, got {restarts!r}")
+        if restarts is not None and (isinstance(restarts, bool) or not isinstance(restarts, int)
+                                     or restarts < 0):
+            raise ValueError(f"restarts must be None or an integer >= 0, got {restarts!r}")
+        if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int) or budget < 1):
+            raise ValueError(f"budget must be None or an integer >= 1, got {budget!r}")
+        if restarts is None:
+            restarts = 0 if budget is None else -1  # -1: as many as the budget allows
         if population < TOURNAMENT:
             raise ValueError(f"population must be at least {TOURNAMENT}, got {population}")
         batch = first_given(batch, problem.batch, BATCH)
@@ -115,6 +129,7 @@ class TournamentGA(Agent):
         self.init = init
         self.init_sigma = float(init_sigma)
         self.restarts = restarts
+        self.budget = budget
         self.restarts_done = 0
         self._x0 = problem.x0
         # the operators with their parameter bound, as DEAP's toolbox registers them
@@ -170,7 +185,7 @@ class TournamentGA(Agent):
             self._pending = []
         if self.result.update(candidates, values):
             self._improved_at = self.steps
-        if self._idle() >= self.stagnation and self.restarts_done < self.restarts:
+        if self._idle() >= self.stagnation and (self.restarts < 0 or self.restarts_done < self.restarts):
             # in tell, not stop: a replayed checkpoint restarts at the same step
             self.restarts_done += 1
             self.genomes = self.values = None
@@ -181,6 +196,8 @@ class TournamentGA(Agent):
         return (self.steps - self._improved_at) / self.population
 
     def stop(self) -> dict:
+        if self.budget is not None and self.result.evaluations >= self.budget:
+            return {"budget": f"{self.result.evaluations} evaluations of a budget of {self.budget}"}
         idle = self._idle()
         if self.genomes is not None and idle >= self.stagnation:
             restarted = f" (after {self.restarts_done} restarts)" if self.restarts_done else ""

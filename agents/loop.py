@@ -126,7 +126,7 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
                          state=get_state() if get_state is not None else None)
             if bar is not None:
                 bar.update(agent.result.evaluations - before)
-                bar.set_postfix(best_D=f"{agent.result.value:.4g}", refresh=False)
+                bar.set_postfix(best_objective=f"{agent.result.value:.4g}", refresh=False)
             if callback is not None and callback(agent):
                 reasons["callback"] = True
                 break

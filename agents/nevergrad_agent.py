@@ -164,6 +164,8 @@ class NevergradAgent(ExternalAgent):
                 f"{self.budget}, {self.num_workers} worker(s)): a nevergrad recast optimizer, which "
                 "runs a sequential library in a thread, cannot be reproduced or resumed and keeps "
                 "the process from exiting; choose another optimizer (e.g. ng:CMA, ng:TwoPointsDE)")
+        if x0 is not None:  # the first guess is the first candidate asked
+            self.optimizer.suggest(init)
         self._pending: list = []
 
     def _ask(self) -> np.ndarray:

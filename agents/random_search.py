@@ -13,11 +13,11 @@ POPULATION = 20
 
 class RandomSearch(Agent):
     """Candidates uniform in ``problem.bounds``, ``population`` at a time
-    (``problem.x0`` is not used); it never stops by itself (the loop's budget
-    does).
+    (the first guess ``problem.x0``, when there is one, is the first
+    candidate asked); it never stops by itself (the loop's budget does).
 
     Args:
-        problem: dimension, bounds and seed.
+        problem: dimension, bounds, seed and x0.
         population: candidates per ask (default: ``problem.batch``, else 20).
     """
 
@@ -29,9 +29,13 @@ class RandomSearch(Agent):
         if population < 1:
             raise ValueError(f"population must be at least 1, got {population}")
         self.population = int(population)
+        self._x0 = problem.x0
 
     def ask(self) -> np.ndarray:
-        return self.rng.uniform(*self.bounds, (self.population, self.dimension))
+        candidates = self.rng.uniform(*self.bounds, (self.population, self.dimension))
+        if self._x0 is not None and self.result.evaluations == 0:
+            candidates[0] = self._x0
+        return candidates
 
     def tell(self, candidates, values) -> None:
         self.result.update(*check_told(self, candidates, values))

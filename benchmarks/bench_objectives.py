@@ -1,25 +1,17 @@
-"""Which objective gives executions that look right: the paper's per-feature D
-against objectives that bind the features together, at equal budget.
+"""Which execution objective gives executions that look right, at equal budget.
 
-For each (action, objective, seed): CMA-ES from the home pose minimizes the
-objective of the camera's trajectory against the reference; the best genome
-is then scored in the paper's D, its ratio to the held-out human repetition's
-D, and the path error (discrete Fréchet distance in the action's path
-features, in units of their spread; the human repetition's beside it).
-Objectives:
+For each (objective, action, seed), ``cgda execute --agent cmaes --max-evals
+BUDGET --env objective=OBJECTIVE`` runs into ``OUT/OBJECTIVE-ACTION-cmaes-SEED``
+(a finished folder is reported, not run again); then every measure of the
+score (:class:`cgda_gym.task.judge.Score`) over the held-out human
+repetition's is tabulated, median over the seeds, with how far ROTATE's block
+strays and how many runs are at human level on every measure.
 
-* ``paper``: per-feature DTW, |x - y|, each / (N + M), summed (the paper's D);
-* ``paper-scaled``: the same with each feature divided by its spread;
-* ``dependent``: one warping path for all features, raw units;
-* ``dependent-scaled``: one warping path, each feature divided by its spread;
-* ``paper+dependent``: the paper's D plus the dependent one (raw units).
+    python benchmarks/bench_objectives.py --out runs/objectives --seeds 0 1 \\
+        --objectives human-level human-units paper+dependent --actions rotate wax move paint
 
-    python benchmarks/bench_objectives.py --actions wax move rotate --seeds 0 1 2 --budget 3000
-
-At 3,000 episodes ``paper+dependent`` gives the lowest path error on WAX,
-MOVE and ROTATE (``benchmarks/results/objectives-3000.md``), which made it
-``CGDA-v0``'s execution default (``objective="paper+dependent"`` of
-``cgda execute``; the environment's own default stays ``paper``).
+``benchmarks/results/objectives-0.5.md`` holds the table that made
+``human-level`` the execution default.
 """
 
 from __future__ import annotations
@@ -28,85 +20,80 @@ import argparse
 import json
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
+from pathlib import Path
 
 import numpy as np
 
-OBJECTIVES = ("paper", "paper-scaled", "dependent", "dependent-scaled", "paper+dependent")
-
-
-def objective_of(name: str, reference, features):
-    """(observed (N, n), reference samples (N, n)) -> the objective's value."""
-    from cgda_gym import discrepancy
-    from cgda_gym.core.paths import dependent_discrepancy, feature_scales
-
-    scales = feature_scales(reference, features)
-    if name == "paper":
-        return lambda x, y: discrepancy(x, y)
-    if name == "paper-scaled":
-        return lambda x, y: discrepancy(x / scales, y / scales)
-    if name == "dependent":
-        return lambda x, y: dependent_discrepancy(x, y)
-    if name == "dependent-scaled":
-        return lambda x, y: dependent_discrepancy(x, y, scales=scales)
-    if name == "paper+dependent":
-        return lambda x, y: discrepancy(x, y) + dependent_discrepancy(x, y)
-    raise ValueError(f"unknown objective {name!r}; choose one of {OBJECTIVES}")
+MEASURES = ("D", "worst D[f]", "time error", "path error", "stray")
 
 
 def one_run(job: dict) -> dict:
-    import agents
-    import cgda_gym
-    from cgda_gym.task.env import CGDAEnv
-    from cgda_gym.task.evaluation import GenomeSpace, rollout
-    from cgda_gym.task.scoring import score
+    from cgda_gym.app.run import execute
 
-    spec = cgda_gym.get_action(job["action"])
-    env = CGDAEnv(action=spec)
-    space = GenomeSpace(env)
-    f = objective_of(job["objective"], spec.generalization, env.features)
-
-    def evaluate(genomes):
-        out = []
-        for g in genomes:
-            _, info = rollout(env, g)
-            out.append(f(info["trajectory"].values, env.reference_samples))
-        return np.array(out)
-
-    problem = agents.Problem(dimension=space.size, seed=job["seed"], x0=space.home)
-    run = agents.optimize(agents.make("cmaes", problem), evaluate, max_evals=job["budget"])
-    _, info = rollout(env, run.agent.result.genome)
-    s = score(info["trajectory"], spec.generalization, human=spec.human, path_features=spec.path_features)
-    return {**job, "objective_value": run.agent.result.value, **s}
+    execute(action=job["action"], agent="cmaes", seed=job["seed"], max_evals=job["budget"],
+            out=job["out"], progress=False, env_kwargs={"objective": job["objective"]})
+    return job
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--actions", nargs="+", default=["wax", "move", "rotate"])
-    parser.add_argument("--objectives", nargs="+", default=list(OBJECTIVES))
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--budget", type=int, default=800)
+def folder_measures(folder: Path) -> dict | None:
+    """The measures of a finished run folder (None when it has not finished)."""
+    path = folder / "result.json"
+    if not path.is_file():
+        return None
+    result = json.loads(path.read_text())
+    score = result["score"]
+    ratios = score["ratios"]
+    per_feature = [v for k, v in ratios.items() if k.startswith("D[")]
+    return {"D": ratios.get("D"), "worst D[f]": max(per_feature) if per_feature else None,
+            "time error": ratios.get("time error"), "path error": ratios.get("path error"),
+            "stray": ratios.get("stray"), "stray_cm": None if score.get("stray_m") is None
+            else 100 * score["stray_m"], "at": bool(score["at_human_level"])}
+
+
+def table(root: Path, objectives, actions, seeds, agent: str = "cmaes") -> str:
+    """The markdown table of the runs under ``root``."""
+    head = ["action", "objective", "runs"] + list(MEASURES) + ["strays (cm)", "at human level"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for action in actions:
+        for objective in objectives:
+            runs = [m for s in seeds
+                    if (m := folder_measures(root / f"{objective}-{action}-{agent}-{s}")) is not None]
+            if not runs:
+                continue
+
+            def med(key, digits=3):
+                values = [r[key] for r in runs if r[key] is not None]
+                return f"{np.median(values):.{digits}g}" if values else "-"
+            lines.append("| " + " | ".join([action, objective, str(len(runs))]
+                                          + [med(m) for m in MEASURES]
+                                          + [med("stray_cm", 2), f"{sum(r['at'] for r in runs)}/{len(runs)}"])
+                         + " |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", required=True, help="the folder of the runs")
+    parser.add_argument("--objectives", nargs="+", default=["human-level", "human-units", "paper+dependent"])
+    parser.add_argument("--actions", nargs="+", default=["rotate", "wax", "move", "paint"])
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
+    parser.add_argument("--budget", type=int, default=3000)
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--json", help="also write every run's result here")
-    args = parser.parse_args(argv)
-    jobs = [{"action": a, "objective": o, "seed": s, "budget": args.budget}
-            for a in args.actions for o in args.objectives for s in args.seeds]
-    with ProcessPoolExecutor(args.jobs, mp_context=get_context("spawn")) as pool:
-        results = list(pool.map(one_run, jobs))
-    print(f"CMA-ES from home, {args.budget} evaluations, seeds {args.seeds}: medians over seeds")
-    print("| action | objective | D (paper) | ratio to human | path error | human path error | path ratio |")
-    print("|---|---|---|---|---|---|---|")
-    for a in args.actions:
-        for o in args.objectives:
-            rows = [r for r in results if r["action"] == a and r["objective"] == o]
-            med = lambda k: float(np.median([r[k] for r in rows]))  # noqa: E731
-            print(f"| {a} | {o} | {med('discrepancy'):.4g} | {med('ratio_to_human'):.3g} | "
-                  f"{med('path_error'):.3g} | {rows[0]['human_path_error']:.3g} | "
-                  f"{med('path_ratio_to_human'):.3g} |")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(results, fh, indent=1)
-    return 0
+    parser.add_argument("--report-only", action="store_true", help="tabulate the finished runs only")
+    parser.add_argument("--agents", nargs="+", default=["cmaes"], help="with --report-only: the agents "
+                        "whose folders (OBJECTIVE-ACTION-AGENT-SEED) to tabulate")
+    args = parser.parse_args()
+    root = Path(args.out)
+    if not args.report_only:
+        jobs = [{"objective": o, "action": a, "seed": s, "budget": args.budget,
+                 "out": str(root / f"{o}-{a}-cmaes-{s}")}
+                for a in args.actions for o in args.objectives for s in args.seeds]
+        with ProcessPoolExecutor(args.jobs, mp_context=get_context("spawn")) as pool:
+            for job in pool.map(one_run, jobs):
+                print(f"done: {job['out']}", flush=True)
+    for agent in args.agents if args.report_only else ["cmaes"]:
+        print(f"\n{agent}:\n" + table(root, args.objectives, args.actions, args.seeds, agent))
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    main()

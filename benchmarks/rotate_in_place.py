@@ -26,7 +26,7 @@ def main() -> None:
     from cgda_gym.core.paths import feature_scales
     from cgda_gym.task.env import CGDAEnv
     from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
-    from cgda_gym.task.reward import EXECUTION_OBJECTIVE
+    from cgda_gym.task.judge import EXECUTION_OBJECTIVE
 
     options = {"action": "rotate", "objective": EXECUTION_OBJECTIVE}
     env = CGDAEnv(**options)
@@ -43,7 +43,7 @@ def main() -> None:
     best = int(np.argmin(values))
     value, info = rollout(env, genomes[best])
     executed = info["trajectory"]
-    human = env.human_samples()
+    human = env.judge.human_samples
     _, human_per_feature = discrepancy(human, env.reference_samples, per_feature=True)
     centre = [executed.names.index(k) for k in ("x", "y", "z")]
 

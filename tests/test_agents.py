@@ -113,6 +113,18 @@ def test_genome_agents_improve_on_a_sphere(name):
     assert result.value == pytest.approx(sphere(result.genome[None])[0])
 
 
+@pytest.mark.parametrize("name", GENOME_AGENTS + FAMILY_AGENTS + MORE_FAMILY_AGENTS)
+def test_an_agent_given_a_first_guess_evaluates_it_first(name):
+    """So that no execution ends worse than its first guess (on CGDA-v0, the
+    arm held still)."""
+    x0 = np.linspace(-0.5, 0.5, 4)
+    asked = []
+    run = optimize(agents.make(name, Problem(dimension=4, seed=2, x0=x0)), recording(sphere, asked),
+                   max_evals=60)
+    assert any((batch == x0).all(axis=1).any() for batch in asked[:1]), f"{name} did not ask x0 first"
+    assert run.agent.result.value <= sphere(x0[None])[0]
+
+
 @pytest.mark.parametrize("name", GENOME_AGENTS)
 def test_genome_agents_respect_other_bounds_and_leave_global_randomness_alone(name):
     state = np.random.get_state()[1].copy()
@@ -273,8 +285,24 @@ def test_ga_restarts_about_its_best_before_it_stops():
     optimize(restarted, sphere)
     assert restarted.result.value <= plain.result.value and restarted.restarts_done == 5
     assert before is restarted.result  # one result over all the restarts
-    with pytest.raises(ValueError, match="restarts must be an integer >= 0"):
+    with pytest.raises(ValueError, match="restarts must be None or an integer >= 0"):
         TournamentGA(Problem(dimension=3), restarts=-1)
+
+
+def test_ga_spends_the_budget_it_is_given_unless_asked_for_the_papers_stop():
+    """Given a budget, the GA restarts on stagnation until it has spent it;
+    restarts=0 stops at the first stagnation, as the paper's GA (ga-lab)."""
+    def make(**options):
+        return TournamentGA(Problem(dimension=3, seed=0), population=6, stagnation=2, **options)
+    spent = optimize(make(budget=500), sphere, max_evals=500)
+    assert spent.agent.result.evaluations == 500 and spent.agent.restarts_done >= 2
+    assert "budget" in spent.stop or "max_evaluations" in spent.stop
+    paper = optimize(make(budget=500, restarts=0), sphere, max_evals=500)
+    assert paper.agent.result.evaluations < 500 and "stagnation" in paper.stop
+    assert optimize(make(), sphere).agent.restarts_done == 0  # no budget: the paper's stop
+    assert agents.factory("ga").takes_budget  # cgda execute and cgda bench pass theirs
+    with pytest.raises(ValueError, match="budget must be None or an integer >= 1"):
+        make(budget=0)
 
 
 def test_ga_restarts_replay_from_a_checkpoint(tmp_path):
@@ -454,9 +482,11 @@ def test_a_first_guess_goes_to_agents_that_take_one():
     np.testing.assert_array_equal(uniform, agents.make("ga", Problem(dimension=4, seed=0)).ask())
     with pytest.raises(ValueError, match="init='x0' needs a problem with a first guess"):
         agents.make("ga", Problem(dimension=4), init="x0")
-    # random search starts uniform in the box, ignoring x0
+    # random search asks x0 first, then uniform in the box
     with_guess = agents.make("random", Problem(dimension=4, seed=0, x0=x0)).ask()
-    np.testing.assert_array_equal(with_guess, agents.make("random", Problem(dimension=4, seed=0)).ask())
+    without = agents.make("random", Problem(dimension=4, seed=0)).ask()
+    np.testing.assert_array_equal(with_guess[0], x0)
+    np.testing.assert_array_equal(with_guess[1:], without[1:])
 
 
 @pytest.mark.parametrize("name", RL_AGENTS)

@@ -56,9 +56,9 @@ def test_presets_plan_the_jobs_they_describe():
     by_agent = {j.agent: j.config for j in paper if j.action == "wax"}
     assert by_agent["ga-lab"].agent == "ga" and by_agent["ga-lab"].agent_options == {
         "population": 10, "init": "uniform", "crossover": "arithmetic", "mutation": "uniform",
-        "mutation_probability": 0.7, "stagnation": 10}
+        "mutation_probability": 0.7, "stagnation": 10, "restarts": 0}
     assert by_agent["ng:NGOpt"].agent_options == {"budget": 3000}  # the runner tells nevergrad its budget
-    assert by_agent["ga"].env == {"objective": "paper+dependent", "features": ["x", "y", "z"]}
+    assert by_agent["ga"].env == {"objective": "human-level", "features": ["x", "y", "z"]}
     assert all(Path(j.config.out).name.isascii() and ":" not in Path(j.config.out).name for j in paper)
     rl = {(j.action, j.agent): j.config.max_evals for j in plan(bench.preset("rl"))}
     assert rl[("wax", "ppo")] == 200_000 // 10 and rl[("move", "sac")] == 100_000 // 10
@@ -146,9 +146,10 @@ def test_a_bench_interrupted_resumes_skips_what_finished_and_survives_a_failing_
     text = (out / "summary.md").read_text()
     assert "| wax | cmaes |" in text and "Failed jobs" in text and "Human-normalized score" in text
     # the objective optimized (cgda execute's default) beside the paper's D, as a ratio to the human's
-    assert "| path error | human's | paper+dependent, ratio to human's |" in text
+    assert "| path error | human's | human-level, ratio to human's |" in text
+    assert "## The score, measure by measure" in text and "| wax | cmaes |" in text
     cmaes = [j for j in summary["jobs"] if j["agent"] == "cmaes"]
-    assert all(j["objective"] == "paper+dependent" and j["human_objective"] > j["human_discrepancy"]
+    assert all(j["objective"] == "human-level" and j["human_objective"] > 0
                for j in cmaes)
     assert rows["cmaes"]["objective_ratio_to_human"]["median"] > 0
 

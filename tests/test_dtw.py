@@ -186,49 +186,13 @@ def test_episode_discrepancy_is_discrepancy_so_far():
         observed[:] = 0.0
         for frames in range(1, 62, 6):
             observed[frames - (6 if frames > 1 else 1):frames] = rng.normal(size=(6 if frames > 1 else 1, 3))
-            d, per_feature, value = running.update(observed, frames)
+            d, per_feature = running.update(observed, frames)
             d_full, per_full = discrepancy_so_far(observed, reference, frames)
-            assert d == d_full and value == d  # the objective "paper" is D
+            assert d == d_full
             np.testing.assert_array_equal(per_feature, per_full)
         assert running.frames == 61
     with pytest.raises(ValueError, match="reset"):
         running.update(observed, 10)
-
-
-@pytest.mark.parametrize("objective", ["dependent", "paper+dependent", "human-units"])
-def test_episode_objectives_bind_the_features_to_one_warping_path(objective):
-    """The running objective is the dependent DTW (one path, costs summed over
-    features) of the frames so far, against a plain reference, plus D for
-    paper+dependent; for human-units, both with every feature divided by its
-    scale; an unknown objective is refused."""
-    from cgda_gym.task.reward import EpisodeDiscrepancy, discrepancy_so_far
-
-    rng = np.random.default_rng(4)
-    reference = rng.normal(size=(13, 2))
-    observed = rng.normal(size=(13, 2))
-    scales = np.array([0.01, 30.0]) if objective == "human-units" else np.ones(2)
-    running = EpisodeDiscrepancy(reference, objective, scales if objective == "human-units" else None)
-
-    def plain_dependent(x, y):
-        acc = np.full((len(x) + 1, len(y) + 1), np.inf)
-        acc[0, 0] = 0.0
-        for i in range(len(x)):
-            for j in range(len(y)):
-                acc[i + 1, j + 1] = (np.abs(x[i] - y[j]) / scales).sum() + \
-                    min(acc[i, j], acc[i, j + 1], acc[i + 1, j])
-        return acc[-1, -1] / (len(x) + len(y))
-
-    for frames in (1, 5, 13):
-        d, _, value = running.update(observed, frames)
-        expected = plain_dependent(observed[:frames], reference[:frames])
-        if objective != "dependent":
-            per_feature = discrepancy_so_far(observed, reference, frames)[1]
-            expected += (per_feature / scales).sum()
-        assert value == pytest.approx(expected, rel=1e-12)
-    with pytest.raises(ValueError, match="objective must be one of"):
-        EpisodeDiscrepancy(reference, "frechet")
-    with pytest.raises(ValueError, match="the objective 'human-units' needs the features' scales"):
-        EpisodeDiscrepancy(reference, "human-units")
 
 
 def test_incremental_errors_are_clear():

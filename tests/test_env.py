@@ -193,15 +193,18 @@ def test_the_return_is_minus_the_objective_and_info_keeps_the_papers_d(tmp_path,
         CGDAEnv(action="wax", objective="frechet")
 
 
-def test_the_human_units_objective_prefers_rotate_in_place_to_the_block_carried_about():
-    """objective="human-units": each feature in units of the held-out human
-    repetition's D on it. On ROTATE, the wrist's yaw alone (the block turned
-    where it is) scores far better than the same turn with the shoulder and
-    elbow swinging (the block carried about), by far more than the paper's D
-    says; the units are the human's per-feature D, sampled as an episode is."""
+@pytest.mark.parametrize("objective", ["human-units", "human-level"])
+def test_the_human_objectives_prefer_rotate_in_place_to_the_block_carried_about(objective):
+    """The objectives in units of the held-out human repetition: on ROTATE,
+    the wrist's yaw alone (the block turned where it is) scores far better
+    than the same turn with the shoulder and elbow swinging (the block
+    carried about), by far more than the paper's D says; the units are the
+    human's per-feature D, sampled as an episode is (floored at a tenth of the
+    feature's sensor floor)."""
     from cgda_gym.core.dtw import discrepancy
+    from cgda_gym.core.feature_space import FEATURE_FLOORS
     from cgda_gym.task.evaluation import TrajectoryEvaluator
-    from cgda_gym.task.scoring import resample
+    from cgda_gym.task.judge import UNIT_FLOOR, resample
 
     with TrajectoryEvaluator({"action": "rotate"}) as evaluate:
         home = evaluate.home_genome.reshape(10, 3)
@@ -210,16 +213,16 @@ def test_the_human_units_objective_prefers_rotate_in_place_to_the_block_carried_
     carried = in_place.copy()
     carried[:, :2] += 0.5 * np.sin(np.linspace(0, 2 * np.pi, 10))[:, None]
     values = {}
-    for objective in ("paper", "human-units"):
-        env = CGDAEnv(action="rotate", objective=objective)
-        values[objective] = [rollout(env, np.clip(g, -1, 1).reshape(-1))[0] for g in (in_place, carried)]
-    paper, human = (values[o][1] / values[o][0] for o in ("paper", "human-units"))
+    for name in ("paper", objective):
+        env = CGDAEnv(action="rotate", objective=name)
+        values[name] = [rollout(env, np.clip(g, -1, 1).reshape(-1))[0] for g in (in_place, carried)]
+    paper, human = (values[o][1] / values[o][0] for o in ("paper", objective))
     assert human > 3 * paper and human > 4
     spec = cgda_gym.get_action("rotate")
     repetition = resample(spec.human, env.sample_times / env.sample_times[-1], env.features)
     expected = discrepancy(repetition, env.reference_samples, per_feature=True)[1]
-    np.testing.assert_allclose(env.human_units, expected, rtol=1e-12)
-    assert CGDAEnv(action="rotate").human_units is None
+    floors = UNIT_FLOOR * np.array([FEATURE_FLOORS[f] for f in env.features])
+    np.testing.assert_allclose(env.judge.units, np.maximum(expected, floors), rtol=1e-12)
 
 
 @pytest.mark.parametrize("action, features", [("wax", None), ("rotate", None), ("wax", ("area",)),

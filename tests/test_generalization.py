@@ -165,3 +165,41 @@ def test_generalize_records_the_demonstrations_spread_as_a_yardstick(tmp_path):
     back = Generalization.load(gen.save(tmp_path / "g.npz"))
     np.testing.assert_array_equal(back.demo_discrepancies, gen.demo_discrepancies)
     assert Generalization(gen.points, gen.times, gen.duration, gen.names).yardstick() is None
+
+
+def test_anchored_ends_start_and_end_where_the_demonstrations_do():
+    """anchor_ends adds the demonstrations' mean first and last frames at tau
+    0 and 1 to the paper's interval averages (which it keeps); the paper's
+    clamped form holds the first interval's average instead."""
+    rng = np.random.default_rng(3)
+    demos = []
+    for k in range(4):
+        t = np.linspace(0, 5 + 0.2 * k, 60)
+        values = np.column_stack([t ** 2 + rng.normal(0, 0.1, 60), np.sin(t) + 0.05 * k])
+        demos.append(FeatureTrajectory(t, values, ["x", "y"]))
+    plain = generalize(demos)
+    anchored = generalize(demos, anchor_ends=True)
+    first = np.mean([d.values[0] for d in demos], axis=0)
+    last = np.mean([d.values[-1] for d in demos], axis=0)
+    np.testing.assert_allclose(anchored.g(0.0)[0], first, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(anchored.g(1.0)[0], last, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(anchored.points[1:-1], plain.points, rtol=1e-12)
+    np.testing.assert_allclose(anchored.times[1:-1], plain.times, rtol=1e-12)
+    np.testing.assert_allclose(plain.g(0.0)[0], plain.points[0])  # clamped: the first average
+    assert abs(plain.g(0.0)[0, 0] - first[0]) > 0.1
+    inside = np.linspace(anchored.times[1], anchored.times[-2], 50)
+    np.testing.assert_allclose(anchored.g(inside), plain.g(inside), rtol=1e-9, atol=1e-12)
+
+
+def test_cgda_generalize_anchors_the_ends_when_asked(tmp_path):
+    from cgda_gym.app.cli import main
+
+    for k in range(3):
+        t = np.linspace(0, 4, 40)
+        FeatureTrajectory(t, np.column_stack([t + 0.1 * k, 0 * t]), ["x", "y"]).save(tmp_path / f"d{k}.csv")
+    files = [str(tmp_path / f"d{k}.csv") for k in range(3)]
+    assert main(["generalize", *files, "-o", str(tmp_path / "plain.npz")]) == 0
+    assert main(["generalize", *files, "--anchor-ends", "-o", str(tmp_path / "anchored.npz")]) == 0
+    plain, anchored = (Generalization.load(tmp_path / f"{n}.npz") for n in ("plain", "anchored"))
+    assert anchored.g(0.0)[0, 0] == pytest.approx(0.1) and plain.g(0.0)[0, 0] > 0.2
+    assert len(anchored.points) == len(plain.points) + 2

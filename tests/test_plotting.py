@@ -1,6 +1,8 @@
 """The figures of cgda_gym.app.plotting (Figs. 4 and 5 of an execution)."""
 
 import numpy as np
+
+from cgda_gym.core.feature_space import UNITS
 import pytest
 
 from cgda_gym.app.plotting import path_plane, plot_convergence, plot_features
@@ -22,6 +24,15 @@ def test_convergence_writes_a_png_and_closes_it(tmp_path):
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["held-out human repetition"]
     dashed = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
     assert len(dashed) == 1 and dashed[0].get_ydata()[0] == 0.8
+
+
+def test_convergence_is_drawn_to_the_last_evaluation():
+    import matplotlib.pyplot as plt
+    fig = plot_convergence(HISTORY, last=5000)
+    (curve,) = fig.axes[0].get_lines()
+    assert curve.get_xdata()[-1] == 5000 and curve.get_ydata()[-1] == HISTORY[-1][1]
+    assert len(curve.get_xdata()) == len(HISTORY) + 1
+    plt.close(fig)
 
 
 def test_convergence_without_human_has_no_legend():
@@ -46,7 +57,9 @@ def test_features_one_panel_per_feature(tmp_path):
     assert path.read_bytes().startswith(PNG) and path.stat().st_size > 5000
     assert not plt.fignum_exists(fig.number)
     assert len(fig.axes) == len(names)
-    assert [ax.get_ylabel() for ax in fig.axes] == names
+    # each axis carries its feature's unit
+    assert [ax.get_ylabel() for ax in fig.axes] == [f"{n} [{UNITS[n]}]" if UNITS[n] != "1" else n
+                                                     for n in names]
     assert fig.axes[-1].get_xlabel() == "time [s]"
     assert fig.get_suptitle() == "wax: D = 0.4"
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == [
@@ -72,7 +85,7 @@ def test_features_with_the_human_and_the_path_in_a_plane(tmp_path):
     assert path_plane(ref, names, ["angle"]) is None and path_plane(ref[:, :1], ["x"], ["x"]) is None
     fig = plot_features(t, ref, t, ref * 1.1, names, tmp_path / "f.png", human=(t, ref * 0.9),
                         plane=("y", "z"))
-    assert len(fig.axes) == 4 and fig.axes[3].get_xlabel() == "y" and fig.axes[3].get_ylabel() == "z"
+    assert len(fig.axes) == 4 and fig.axes[3].get_xlabel() == "y [m]" and fig.axes[3].get_ylabel() == "z [m]"
     lines = [l for l in fig.axes[3].get_lines() if len(l.get_xdata()) > 1]
     np.testing.assert_allclose(lines[0].get_xdata(), ref[:, 1])
     np.testing.assert_allclose(lines[2].get_ydata(), ref[:, 2] * 0.9)

@@ -135,7 +135,9 @@ def test_a_bare_generalization_is_an_anonymous_spec_with_its_own_yardstick(tmp_p
     assert spec.human is None
     # no held-out repetition: the spread of the demonstrations it was generalized from
     tau = np.linspace(0, 1, 61)
-    assert spec.human_discrepancy(tau) == pytest.approx(gen.yardstick()) and gen.yardstick() > 0
+    judge = spec.judge(tau)
+    assert judge.yardstick.source == "demonstrations' spread"
+    assert judge.yardstick.discrepancy == pytest.approx(gen.yardstick()) and gen.yardstick() > 0
 
 
 @pytest.mark.parametrize("text, message", [

@@ -406,7 +406,7 @@ def _line(job: Job, outcome: dict, seconds: float) -> str:
         ratio, total = result.get("ratio_to_reference"), result["wall_time_s"]
         return (f"{head}: D = {result['best_discrepancy']:.4g}"
                 + (f" (ratio to human {ratio:.3g})" if ratio is not None else "")
-                + f", {result['evaluations']} episodes, {total:.0f} s"
+                + f", {result['evaluations']} episodes, {total:.0f} s; {result['score']['verdict']}"
                 # a resumed run's wall time counts its earlier sittings; its process, this one
                 + (f" (resumed: {seconds:.0f} s of it in this sitting)" if seconds < total else ""))
     return f"{head}: {outcome['status'].upper()}" + (f": {outcome['error']}" if "error" in outcome else "")

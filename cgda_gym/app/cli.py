@@ -65,6 +65,9 @@ def _add_generalize_options(p: argparse.ArgumentParser) -> None:
                    help="seconds per interval; K = mean duration / interval (default 1)")
     g.add_argument("--n-intervals", type=int, help="the number of intervals K itself")
     g.add_argument("--kernel", default="linear", help="radial basis function (default linear)")
+    g.add_argument("--anchor-ends", action="store_true",
+                   help="start and end at the demonstrations' mean first and last frames (beyond "
+                        "the paper; the shipped references do; default: the paper's clamped ends)")
 
 
 def _load(paths, args):
@@ -94,7 +97,7 @@ def _generalize(demos, args):
     if k > samples:
         raise ValueError(f"{option}: more intervals than the {samples} samples of the "
                          f"demonstrations; K must be at most {samples}")
-    return generalize(demos, n_intervals=k, kernel=args.kernel)
+    return generalize(demos, n_intervals=k, kernel=args.kernel, anchor_ends=args.anchor_ends)
 
 
 def cmd_generalize(args) -> int:
@@ -289,17 +292,15 @@ def cmd_execute(args) -> int:
     budget = result.get("stop", {}).get("max_evaluations", "")  # "40 (the next batch ... ; 28 run)"
     short = f" of {budget[:budget.index(' (')]} ({budget[budget.index('(') + 1:budget.index(';')]})" \
         if "(" in budget else ""
-    print(f"{result['action']} by {result['agent']} (seed {result['seed']}): best D = "
-          f"{result['best_discrepancy']:.5g} after {result['evaluations']} evaluations{short}, "
-          f"{result['wall_time_s']:.1f} s; held-out human repetition D = "
-          + (f"{human:.5g} (ratio {result['ratio_to_reference']:.3g})" if human else
-             "n/a (the action has no held-out repetition)"))
-    if result.get("path_error") is not None:
-        human_path = result.get("human_path_error")
-        print(f"path error {result['path_error']:.3g}"
-              + (f" (human repetition {human_path:.3g})" if human_path else "")
-              + (f"; optimized {result['objective']} = {result['best_objective']:.5g}"
-                 if "objective" in result else ""))
+    score = result["score"]
+    source = (score["human"] or {}).get("source", "held-out repetition")
+    print(f"{result['action']} by {result['agent']} (seed {result['seed']}): "
+          f"{result['objective']} objective {result['best_objective']:.5g} after {result['evaluations']} "
+          f"evaluations{short}, {result['wall_time_s']:.1f} s; D = {result['best_discrepancy']:.5g}"
+          + (f", the human's ({source}) {human:.5g}" if human else
+             " (the action has no held-out repetition and no recorded spread)"))
+    print(_measures(score))
+    print(score["verdict"] + ("" if score["at_human_level"] in (True, None) else _advice(result)))
     if reported:
         print(f"(this run had finished: its {RESULT} reported, nothing run again; "
               "--overwrite runs it again)")
@@ -356,6 +357,70 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env", action=_GivenAppend, metavar="KEY=VALUE", help=helps["env"])
 
 
+def _measures(score: dict) -> str:
+    """One line of a score's measures, each beside the human's where known."""
+    ratios = score["ratios"]
+
+    def beside(name, text):
+        return text + (f" ({ratios[name]:.2f}x the human's)" if name in ratios else "")
+
+    parts = [beside("time error", f"time error {score['time_error']:.3g}"),
+             beside("path error", f"path error {score['path_error']:.3g}")]
+    if score.get("stray_m") is not None:
+        parts.append(beside("stray", f"strays {100 * score['stray_m']:.2g} cm"))
+    line = "; ".join(parts) + f" (in {', '.join(score['path_features'])})"
+    feature = ", ".join(f"{f} {ratios[f'D[{f}]']:.2f}x" for f in score["discrepancy_per_feature"]
+                        if f"D[{f}]" in ratios)
+    return line + (f"; D per feature over the human's: {feature}" if feature else "")
+
+
+class _AgentOptionsHelp(argparse.Action):
+    """``cgda execute --help-agents``: the built-in agents' options, from
+    their docstrings' Args sections."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(self.text())
+        parser.exit()
+
+    @staticmethod
+    def text() -> str:
+        import inspect
+
+        import agents
+
+        lines = ["agent options (--agent-option KEY=VALUE), from each agent's docstring:"]
+        for name in ("ga", "cmaes", "random", "ppo", "sac"):
+            made = agents.factory(name)
+            doc = inspect.getdoc(made) or ""
+            args = doc.split("Args:", 1)[1] if "Args:" in doc else ""
+            entries, current = [], None
+            for line in args.splitlines()[1:]:
+                indent = len(line) - len(line.lstrip())
+                if not line.strip() or indent < 4:  # the end of the Args section
+                    break
+                if indent == 4 and ":" in line:
+                    key, _, text = line.strip().partition(":")
+                    current = [key, text.strip()]
+                    entries.append(current)
+                elif current:
+                    current[1] += " " + line.strip()
+            defaults = {k: v.default for k, v in inspect.signature(made).parameters.items()
+                        if v.default is not inspect.Parameter.empty and v.default is not None}
+            lines.append(f"  {name}:" + ("" if entries else " see its docstring (python -c "
+                                          f"\"import agents; help(agents.factory('{name}'))\")"))
+            lines += [f"    {key}" + (f" (default {defaults[key]!r})" if key in defaults else "")
+                      + f": {text}" for key, text in entries if key != "problem"]
+        return "\n".join(lines)
+
+
+def _advice(result: dict) -> str:
+    """What to try when a run is not at human level."""
+    budget = result.get("budget")
+    more = f"--max-evals {2 * budget}" if budget else "a larger --max-evals"
+    return (f". To try: {more}; another --agent (cmaes, ga); or the agent's options "
+            "(--agent-option KEY=VALUE, e.g. cmaes sigma0=0.3; cgda execute --help-agents lists them)")
+
+
 def cmd_score(args) -> int:
     import json
 
@@ -364,16 +429,13 @@ def cmd_score(args) -> int:
     for folder in args.folders:
         result = score_folder(folder)
         if args.json:
-            print(json.dumps({"folder": folder, **result}))
+            print(json.dumps({"folder": folder, **result.to_dict()}))
             continue
-        human = result["human_discrepancy"]
-        per_feature = ", ".join(f"{k} {v:.4g}" for k, v in result["discrepancy_per_feature"].items())
-        print(f"{folder}: D = {result['discrepancy']:.5g} ({per_feature}); path error "
-              f"{result['path_error']:.3g} in {', '.join(result['path_features'])}"
-              + (f"; human repetition D = {human:.5g} (ratio {result['ratio_to_human']:.3g})"
-                 if human else "; no yardstick")
-              + (f", path error {result['human_path_error']:.3g} (ratio "
-                 f"{result['path_ratio_to_human']:.3g})" if result["human_path_error"] else ""))
+        human = result.yardstick.discrepancy if result.yardstick is not None else None
+        summary = result.to_dict()
+        print(f"{folder}: D = {result.discrepancy:.5g}" + (f", the human's {human:.5g}" if human else ""))
+        print("  " + _measures(summary))
+        print("  " + summary["verdict"])
     return 0
 
 
@@ -434,6 +496,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_score)
 
     p = sub.add_parser("execute", help="execute an action: optimize the robot's joint trajectory")
+    p.add_argument("--help-agents", action=_AgentOptionsHelp, nargs=0,
+                   help="print the built-in agents' options (for --agent-option) and exit")
     _add_run_options(p)
     p.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its folder "
                    "(with its run.json's settings: no other run options)")

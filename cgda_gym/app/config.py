@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
-from ..task.reward import EXECUTION_OBJECTIVE
+from ..task.judge import EXECUTION_OBJECTIVE
 
 __all__ = ["RunConfig", "RUN_FORMAT_VERSION", "ConfigError", "WHERE_AND_HOW"]
 

@@ -14,12 +14,13 @@ __all__ = ["paper_recognition"]
 
 
 def paper_recognition(seed: int, n: int = 7, scale: bool = False, spatial: str = "world-m",
-                      **kwargs) -> tuple[ConfusionTable, ConfusionTable]:
+                      anchor_ends: bool = False, **kwargs) -> tuple[ConfusionTable, ConfusionTable]:
     """``n`` repetitions per built-in action, the first ``n - 1`` generalized,
     the last the test query. With ``scale``, every feature is standardized with
     statistics of the training repetitions (beyond the paper); ``spatial`` is
     one of :data:`~cgda_gym.core.feature_space.SPATIAL_FRAMES` (``camera-mm``:
-    x, y, z as the paper's sensor gave them). Returns the Table II (all
+    x, y, z as the paper's sensor gave them); ``anchor_ends`` as in
+    :func:`~cgda_gym.generalize`. Returns the Table II (all
     features) and Table III (x, y, z) :class:`~cgda_gym.ConfusionTable`;
     ``kwargs`` go to the camera (:class:`~cgda_gym.task.demos.Demonstrator`)."""
     if spatial not in SPATIAL_FRAMES:
@@ -34,7 +35,7 @@ def paper_recognition(seed: int, n: int = 7, scale: bool = False, spatial: str =
         if scale:
             scaler = FeatureScaler().fit([t for d in chosen.values() for t in d[:-1]])
             chosen = {a: [scaler.transform(t) for t in d] for a, d in chosen.items()}
-        refs = {a: generalize(d[:-1]) for a, d in chosen.items()}
+        refs = {a: generalize(d[:-1], anchor_ends=anchor_ends) for a, d in chosen.items()}
         tests = [(a, d[-1]) for a, d in chosen.items()]
         title = f"{name}, {'standardized' if scale else 'raw'} features, {spatial}, seed {seed}"
         tables.append(confusion_table(tests, refs, title=title))

@@ -49,7 +49,7 @@ def plot_generalization(generalization: Generalization,
         ax.plot(tau, curve[:, d], color="C3", lw=2, label="generalization")
         ax.plot(generalization.times, generalization.points[:, d], "o", color="C3", ms=3.5,
                 label="interval averages")
-        ax.set_ylabel(generalization.names[d])
+        ax.set_ylabel(_label(generalization.names[d]))
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("rescaled time τ")
@@ -62,7 +62,8 @@ def plot_generalization(generalization: Generalization,
 
 
 def plot_convergence(history: Sequence[Sequence[float]], path: str | os.PathLike | None = None, *,
-                     human: float | None = None, title: str = "", ylabel: str = "best discrepancy D"):
+                     human: float | None = None, title: str = "", ylabel: str = "best discrepancy D",
+                     last: int | None = None):
     """The paper's Fig. 4: the best discrepancy D found against the number of
     evaluations, as a step plot on a log scale.
 
@@ -72,12 +73,17 @@ def plot_convergence(history: Sequence[Sequence[float]], path: str | os.PathLike
         human: D of the held-out human repetition, drawn as a dashed line.
         title: the axes' title.
         ylabel: what the history holds (the run's objective).
+        last: the run's last evaluation: the curve is drawn on to it (the
+            best stays flat after the last improvement), so a run does not
+            look as if it ended early.
 
     Returns the matplotlib Figure.
     """
     history = np.asarray(history, dtype=np.float64)
     if history.ndim != 2 or history.shape[1] != 2 or len(history) == 0:
         raise ValueError(f"history must be (evaluations, best D) pairs, got shape {history.shape}")
+    if last is not None and last > history[-1, 0]:
+        history = np.vstack([history, [last, history[-1, 1]]])
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.step(history[:, 0], history[:, 1], where="post", color="C3")
@@ -138,7 +144,7 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
         ax = fig.add_subplot(grid[d, 0], sharex=axes[0] if axes else None)
         for label, times, values in curves:
             ax.plot(times, values[:, d], **styles[label])
-        ax.set_ylabel(names[d])
+        ax.set_ylabel(_label(names[d]))
         ax.grid(alpha=0.3)
         if d < n - 1:
             ax.tick_params(labelbottom=False)
@@ -151,7 +157,7 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
         for label, _, values in curves:
             ax.plot(values[:, i], values[:, j], **styles[label])
             ax.plot(values[0, i], values[0, j], "o", color=styles[label]["color"], ms=4)
-        ax.set(xlabel=plane[0], ylabel=plane[1], title="path (dot: start)", aspect="equal")
+        ax.set(xlabel=_label(plane[0]), ylabel=_label(plane[1]), title="path (dot: start)", aspect="equal")
         ax.grid(alpha=0.3)
     if title:
         fig.suptitle(title)
@@ -171,6 +177,14 @@ def path_plane(reference, names: Sequence[str], path_features: Sequence[str]) ->
     spread = {f: np.ptp(reference[:, list(names).index(f)]) for f in spatial}
     top = sorted(spatial, key=lambda f: -spread[f])[:2]
     return tuple(f for f in SPATIAL if f in top)
+
+
+def _label(feature: str) -> str:
+    """An axis label: the feature and its unit (``x [m]``)."""
+    from ..core.feature_space import UNITS
+
+    unit = UNITS.get(feature)
+    return f"{feature} [{unit}]" if unit and unit != "1" else feature
 
 
 def _save(plt, fig, path) -> None:

@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .results import ResultError, RunResult
+
 __all__ = ["write_report", "collect", "table", "aggregates", "REPORT_FORMAT_VERSION"]
 
 REPORT_FORMAT_VERSION = 1
@@ -64,22 +66,28 @@ def collect(jobs, outcomes: dict) -> list[dict]:
             record["error"] = outcome["error"]
         result_file = job.folder / "result.json"
         if record["status"] == "done" and result_file.is_file():
-            result = json.loads(result_file.read_text())
-            human = result.get("reference_discrepancy")
+            try:
+                result = RunResult.read(result_file)
+            except ResultError as err:
+                record.update(status="failed", error=str(err))
+                records.append(record)
+                continue
+            score = result.score
             # the history holds the objective optimized; its target is the human's value of it
-            target = result.get("human_objective") or (
-                human if result.get("objective", "paper") == "paper" else None)
-            history = [(int(e), float(d)) for e, d in result.get("history", [])]
+            target = result.human_objective
+            history = [(int(e), float(d)) for e, d in result.history]
             record.update({
-                "best_discrepancy": float(result["best_discrepancy"]),
-                "human_discrepancy": human, "objective": result.get("objective", "paper"),
+                "best_discrepancy": result.best_discrepancy,
+                "human_discrepancy": result.reference_discrepancy, "objective": result.objective,
                 "human_objective": target,
-                "ratio_to_human": result.get("ratio_to_reference"),
-                "path_error": result.get("path_error"),
-                "human_path_error": result.get("human_path_error"),
-                "best_objective": result.get("best_objective", float(result["best_discrepancy"])),
-                "evaluations": int(result["evaluations"]),
-                "wall_time_s": float(result["wall_time_s"]),
+                "ratio_to_human": result.ratio_to_reference,
+                "path_error": score["path_error"],
+                "human_path_error": (score["human"] or {}).get("path_error"),
+                "ratios": score["ratios"], "above_human": score["above_human"],
+                "at_human_level": score["at_human_level"], "stray_m": score["stray_m"],
+                "best_objective": result.best_objective,
+                "evaluations": result.evaluations,
+                "wall_time_s": result.wall_time_s,
                 "history": history,
                 "episodes_to_human": _episodes_to(history, target) if target else None,
             })
@@ -139,9 +147,43 @@ def table(records: list[dict]) -> list[dict]:
                     "wall_time_s": _median_iqr(r["wall_time_s"] for r in done),
                     "episodes_per_s": _median_iqr(r["evaluations"] / r["wall_time_s"]
                                                   for r in done if r["wall_time_s"] > 0),
+                    **_measures(done),
                 })
             rows.append(row)
     return rows
+
+
+#: The score's measures in the report's order (Judge's ratios; "worst D[f]"
+#: is the largest per-feature ratio of each run).
+MEASURES = ("D", "worst D[f]", "time error", "path error", "stray")
+
+
+def _measures(done: list[dict]) -> dict:
+    """Per measure, the median ratio to the human's over the finished runs;
+    the runs at human level on every measure; the measures whose median is
+    above the human's; and the median stray in metres."""
+    scored = [r for r in done if r.get("ratios") is not None]
+    if not scored:
+        return {}
+    ratios = {}
+    for measure in MEASURES:
+        if measure == "worst D[f]":
+            values = [max((v for k, v in r["ratios"].items() if k.startswith("D[")), default=None)
+                      for r in scored]
+        else:
+            values = [r["ratios"].get(measure) for r in scored]
+        ratios[measure] = _median_iqr(values)
+    worst = {}
+    for r in scored:
+        per_feature = {k: v for k, v in r["ratios"].items() if k.startswith("D[")}
+        if per_feature:
+            name = max(per_feature, key=per_feature.get)
+            worst[name] = worst.get(name, 0) + 1
+    at = sum(bool(r.get("at_human_level")) for r in scored)
+    return {"measure_ratios": ratios, "worst_feature": max(worst, key=worst.get) if worst else None,
+            "at_human_level": f"{at}/{len(scored)}",
+            "above_human": [m for m, stat in ratios.items() if stat and stat["median"] > 1.0],
+            "stray_m": _median_iqr(r.get("stray_m") for r in scored)}
 
 
 def normalized_scores(records: list[dict]) -> tuple[dict, list[str], list[str]]:
@@ -419,6 +461,23 @@ def markdown(summary: dict) -> str:
                     [f"{_fmt(row['episodes_to_human'])} ({row['reached_human']})",
                      _fmt(row["wall_time_s"], 3), _fmt(row["episodes_per_s"], 3)]
         lines.append("| " + " | ".join(cells) + " |")
+    scored = [row for row in summary["table"] if row.get("measure_ratios")]
+    if scored:
+        lines += ["", "## The score, measure by measure", "",
+                  "Each measure over the held-out human repetition's (<= 1: at or below the human's), "
+                  "median [IQR] over seeds; \"at human level\" counts the runs at or below the human's "
+                  "on every measure.", ""]
+        head = ["action", "agent"] + list(MEASURES) + ["strays (cm)", "at human level", "above the human's"]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for row in scored:
+            ratios = row["measure_ratios"]
+            worst = _fmt(ratios["worst D[f]"], 3) + (f" ({row['worst_feature']})" if row["worst_feature"] else "")
+            stray = row["stray_m"]
+            cells = [row["action"], row["agent"], _fmt(ratios["D"], 3), worst] + \
+                [_fmt(ratios[m], 3) for m in MEASURES[2:]] + \
+                [f"{100 * stray['median']:.2g}" if stray else "-", row["at_human_level"],
+                 ", ".join(row["above_human"]) or "none"]
+            lines.append("| " + " | ".join(cells) + " |")
     agg = summary["aggregate"]
     if agg.get("iqm"):
         lines += ["", f"## Human-normalized score across {', '.join(agg['actions'])}", "",

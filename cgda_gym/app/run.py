@@ -8,19 +8,19 @@ trajectory, from a :class:`~cgda_gym.app.config.RunConfig`.
   the run's settings and the log of every batch asked and the values told,
   after every tell (:mod:`agents.checkpoint`: data, never code; resuming
   replays the log into a fresh agent);
-* ``result.json``: action, agent, seed, best_discrepancy, evaluations,
-  wall_time_s, history, best_genome, reference_discrepancy (the held-out human
-  repetition's D) and their ratio, D per feature, the path error (discrete
-  Fréchet distance in the action's path features, in units of their spread)
-  beside the human repetition's, why the run stopped, the config, and the
-  provenance: package and library versions, the git commit when there is one,
-  the sha256 of the reference;
+* ``result.json``: the :class:`~cgda_gym.app.results.RunResult`: the best
+  genome, its objective and the human's, the paper's D, the score (every
+  measure of :class:`~cgda_gym.task.judge.Score` over the human's, the
+  verdict), why the run stopped, the config and the provenance (package and
+  library versions, the git commit when there is one, the reference's sha256);
 * ``reference.npz``, ``human.npz`` (when the action has one), ``executed.npz``
   and ``score.json``: what the execution was scored against, loadable with
   the public loaders; ``cgda score DIR`` re-scores the folder from them
   (:mod:`cgda_gym.app.score`);
-* ``convergence.png`` (the paper's Fig. 4: best D against evaluations) and
-  ``features.png`` (Fig. 5: per feature, reference against executed);
+* ``convergence.png`` (the paper's Fig. 4: the best objective against
+  evaluations, drawn to the last one) and ``features.png`` (Fig. 5: per
+  feature, with units, reference, execution and human repetition against time);
+* ``index.md``: the verdict and what each of these files is (:data:`FILES`);
 * with ``video``, ``video/`` holds an episode of the best genome.
 
 ``run.json``, the checkpoints and ``result.json`` are written atomically. A
@@ -51,6 +51,22 @@ RESULT = "result.json"
 LEGACY_CHECKPOINT = "checkpoint.pkl"
 PLOTS = ("convergence.png", "features.png")
 VIDEO = "video"
+INDEX = "index.md"
+#: What each file of a run folder is (the folder's index.md).
+FILES = {
+    SETTINGS: "the run's settings (RunConfig); `cgda execute --resume FOLDER` needs nothing else",
+    CHECKPOINT: "every batch asked and the values told, after every tell (data, never code); "
+                "`--resume` continues from it",
+    RESULT: "the result (RunResult, format 2): the best genome, its objective, the paper's D, the score "
+            "with every measure over the human's and the verdict, why it stopped, provenance",
+    "reference.npz": "the reference it was scored against (a Generalization, in the run's features)",
+    "human.npz": "the held-out human repetition, the yardstick (a FeatureTrajectory), if the action has one",
+    "executed.npz": "what the camera saw of the best genome's execution (a FeatureTrajectory)",
+    "score.json": "how the score was set (path features, in place); `cgda score FOLDER` recomputes it",
+    PLOTS[0]: "the best objective against evaluations, to the last evaluation (the paper's Fig. 4)",
+    PLOTS[1]: "each feature against time: reference, execution, human repetition (the paper's Fig. 5)",
+    VIDEO: "with --video: an episode of the best genome",
+}
 
 
 def execute(action: str = "wax", agent: str = "ga", seed: int = 0, max_evals: int | None = None,
@@ -210,7 +226,7 @@ def _start(config: RunConfig, out: Path, overwrite: bool) -> None:
 
     try:
         if overwrite:
-            for name in (SETTINGS, CHECKPOINT, LEGACY_CHECKPOINT, RESULT, *PLOTS):
+            for name in (SETTINGS, CHECKPOINT, LEGACY_CHECKPOINT, RESULT, INDEX, *PLOTS):
                 (out / name).unlink(missing_ok=True)
             for part in out.glob(f"{Path(CHECKPOINT).stem}-part*.npz"):
                 part.unlink()
@@ -227,14 +243,14 @@ def _finished(config: RunConfig, out: Path) -> dict | None:
     path = out / RESULT
     if not path.is_file():
         return None
+    from .results import ResultError, RunResult
+
     again = "add --overwrite to run it again, or give another --out"
     try:
-        result = json.loads(_read_text(path))
-    except ValueError as err:
-        raise ConfigError(f"{path}: not valid JSON ({err}): {again}") from None
-    recorded = result.get("config") if isinstance(result, dict) else None
-    if not isinstance(recorded, dict):
-        raise ConfigError(f"{path} records no settings (written by cgda-gym 0.1): {again}")
+        result = RunResult.read(path).to_dict()
+    except ResultError as err:
+        raise ConfigError(f"{err}: {again}") from None
+    recorded = result["config"]
     wrong = config.differences(recorded)
     if wrong:
         raise ConfigError(f"{path} was written for " + "; ".join(
@@ -265,12 +281,11 @@ def _checkpoint_of(config: RunConfig, out: Path):
 def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
     from agents.checkpoint import write_atomically
 
-    from ..core.dtw import discrepancy
     from ..core.io import fingerprint
     from ..task.env import CGDAEnv
     from ..task.evaluation import rollout
-    from ..task.reward import objective_value
     from .plotting import path_plane, plot_convergence, plot_features
+    from .results import RunResult
     from .score import write_artifacts
 
     result = outcome.agent.result
@@ -280,57 +295,45 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
         raise RuntimeError(f"the best genome replays to {env.objective} = {value}, not the "
                            f"{result.value} it was scored: the evaluation is not deterministic")
     executed = info["trajectory"]
-    scores = write_artifacts(out, spec, env.features, executed)
-    best_d = info["discrepancy"]  # the paper's D, whatever the objective
-    human = scores["human_discrepancy"]  # the yardstick, at the executed frames' times
-    human_objective = None
-    human_values = env.human_samples()
-    if human_values is not None:  # the human repetition's value of the objective: its target
-        ref = env.reference_samples
-        human_d, human_per_feature = discrepancy(human_values, ref, per_feature=True)
-        human_objective = objective_value(env.objective, human_d, human_values, ref, human_per_feature,
-                                          env.human_units)
-    elif env.objective == "paper":
-        human_objective = human  # the demonstrations' spread, a D
-    summary = {
-        "action": spec.name, "agent": config.agent, "seed": config.seed,
-        "best_discrepancy": best_d, "evaluations": result.evaluations,
-        "objective": env.objective, "best_objective": result.value,
-        "human_objective": human_objective,
-        "wall_time_s": outcome.wall_time_s, "history": [list(h) for h in result.history],
-        "best_genome": result.genome.tolist(), "reference_discrepancy": human,
-        "ratio_to_reference": best_d / human if human else None,
-        "stop": {k: str(v) for k, v in outcome.stop.items()},
-        "discrepancy_per_feature": scores["discrepancy_per_feature"],
-        "path_error": scores["path_error"], "path_features": scores["path_features"],
-        "human_path_error": scores["human_path_error"],
-        "path_ratio_to_human": scores["path_ratio_to_human"],
-        "features": list(env.features), "joints": list(env.joints),
-        "reference_sha256": fingerprint(env.reference.select(list(env.features))),
-        "config": json.loads(config.to_json()),
-        "provenance": provenance(),
-    }
+    judge = env.judge
+    score = write_artifacts(out, spec, judge, executed)
+    yardstick = score.yardstick
+    human_d = None if yardstick is None else yardstick.discrepancy
+    human_objective = judge.human_objective()
+    summary = RunResult(
+        action=spec.name, agent=config.agent, seed=config.seed, objective=env.objective,
+        best_objective=result.value, human_objective=human_objective,
+        best_discrepancy=score.discrepancy, reference_discrepancy=human_d,
+        ratio_to_reference=score.ratios.get("D"), evaluations=result.evaluations,
+        budget=config.max_evals, wall_time_s=outcome.wall_time_s,
+        history=[list(h) for h in result.history], best_genome=result.genome.tolist(),
+        stop={k: str(v) for k, v in outcome.stop.items()}, score=score.to_dict(),
+        features=list(env.features), joints=list(env.joints),
+        reference_sha256=fingerprint(env.reference.select(list(env.features))),
+        config=json.loads(config.to_json()), provenance=provenance())
     title = f"{spec.name}: {config.agent}, seed {config.seed}"
     plot_convergence(result.history, out / PLOTS[0], human=human_objective, title=title,
-                     ylabel=f"best {_objective_label(env.objective)} so far")
+                     ylabel=f"best {_objective_label(env.objective)} so far", last=result.evaluations)
+    human = judge.human_samples
     plot_features(env.sample_times, env.reference_samples, executed.times, executed.values,
                   env.features, out / PLOTS[1],
-                  human=None if human_values is None else (env.sample_times, human_values),
-                  plane=path_plane(env.reference_samples, env.features, scores["path_features"]),
-                  title=f"{spec.name}: D = {best_d:.4g}, path error "
-                  f"{scores['path_error']:.3g}" + (f" (human {scores['human_path_error']:.3g})"
-                                                   if scores["human_path_error"] else ""))
+                  human=None if human is None else (env.sample_times, human),
+                  plane=path_plane(env.reference_samples, env.features, score.path_features),
+                  title=f"{spec.name}: D = {score.discrepancy:.4g}; {score.verdict()}")
     if config.video:
         _video(spec, config.env, result.genome, out / VIDEO)
     env.close()
+    (out / INDEX).write_text(f"# {title}\n\n{score.verdict()}\n\n" + "".join(
+        f"- `{name}`: {what}\n" for name, what in FILES.items() if (out / name).exists() or name == RESULT),
+        encoding="utf-8")
     # last, so that a folder with a result.json is a finished run, plots and all
-    write_atomically(out / RESULT, lambda f: f.write(json.dumps(summary, indent=2).encode("utf-8")))
-    return summary
+    write_atomically(out / RESULT, lambda f: f.write(summary.to_json().encode("utf-8")))
+    return summary.to_dict()
 
 
 def _objective_label(objective: str) -> str:
-    return {"paper": "D", "dependent": "dependent D",
-            "human-units": "D + dependent D, in human units"}.get(objective, "D + dependent D")
+    return {"paper": "D", "dependent": "dependent D", "human-units": "D + dependent D, in human units",
+            "human-level": "human-level objective"}.get(objective, "D + dependent D")
 
 
 def _video(spec, env_kwargs: dict, genome, folder: Path) -> None:

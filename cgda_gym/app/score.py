@@ -7,8 +7,10 @@ which re-scores a folder from those files alone.
 * ``human.npz``: the held-out human repetition (a
   :class:`~cgda_gym.FeatureTrajectory`), when the action has one;
 * ``executed.npz``: the executed feature trajectory (a FeatureTrajectory);
-* ``score.json``: the path features and the yardstick used when there is no
-  human repetition (text; the score itself is recomputed).
+* ``score.json``: how the judge was set (the path features, whether the
+  action keeps the object in place, the objective optimized); the score
+  itself is recomputed. Without a human repetition, the yardstick is the
+  demonstrations' spread that ``reference.npz`` records.
 """
 
 from __future__ import annotations
@@ -19,47 +21,61 @@ from pathlib import Path
 
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
-from ..task.scoring import score
+from ..task.judge import Judge, Score
 
-__all__ = ["write_artifacts", "score_folder", "REFERENCE", "HUMAN", "EXECUTED", "SCORE"]
+__all__ = ["write_artifacts", "score_folder", "REFERENCE", "HUMAN", "EXECUTED", "SCORE",
+           "SCORE_FORMAT_VERSION"]
 
 REFERENCE, HUMAN, EXECUTED, SCORE = "reference.npz", "human.npz", "executed.npz", "score.json"
+#: score.json's format: 2 adds in_place and the objective, and drops the
+#: yardstick figure (the reference's recorded spread is the yardstick).
+SCORE_FORMAT_VERSION = 2
 
 
-def write_artifacts(out: str | os.PathLike, spec, features, executed: FeatureTrajectory) -> dict:
-    """Write the folder's scoring files for an execution of ``spec`` observed
-    in ``features``; returns its :func:`~cgda_gym.task.scoring.score`."""
+def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: FeatureTrajectory) -> Score:
+    """Write the folder's scoring files for an execution of ``spec`` judged by
+    ``judge``; returns its :class:`~cgda_gym.task.judge.Score`."""
     out = Path(out)
-    features = list(features)
-    reference = spec.generalization.select(features)
-    reference.save(out / REFERENCE)
-    human = spec.human.select(features) if spec.human is not None else None
-    if human is not None:
-        human.save(out / HUMAN)
+    features = list(judge.features)
+    spec.generalization.select(features).save(out / REFERENCE)
+    if judge.human is not None:
+        judge.human.select(features).save(out / HUMAN)
     elif (out / HUMAN).exists():
         (out / HUMAN).unlink()
     executed.save(out / EXECUTED)
-    path = [f for f in (spec.path_features or features) if f in features] or features
-    yardstick = None if human is not None else reference.yardstick()
-    (out / SCORE).write_text(json.dumps({"format_version": 1, "path_features": path,
-                                         "yardstick": yardstick}, indent=2) + "\n")
-    return score(executed, reference, human=human, path_features=path, yardstick=yardstick)
+    (out / SCORE).write_text(json.dumps({"format_version": SCORE_FORMAT_VERSION,
+                                         "path_features": list(judge.path_features),
+                                         "in_place": judge.in_place, "objective": judge.objective},
+                                        indent=2) + "\n")
+    return judge.score(executed)
 
 
-def score_folder(out: str | os.PathLike) -> dict:
+def score_folder(out: str | os.PathLike) -> Score:
     """Re-score a run folder from its files alone (see the module docstring)."""
     out = Path(out)
     for name in (REFERENCE, EXECUTED, SCORE):
         if not (out / name).is_file():
             raise FileNotFoundError(f"{out}: no {name} here; is this a cgda execute output folder "
-                                    "(of cgda-gym 0.2 or later)?")
+                                    "(of cgda-gym 0.5 or later)?")
     try:
         settings = json.loads((out / SCORE).read_text())
     except ValueError as err:
         raise ValueError(f"{out / SCORE}: not valid JSON: {err}") from None
-    if not isinstance(settings, dict) or settings.get("format_version") != 1:
-        raise ValueError(f"{out / SCORE}: expected a JSON object with format_version 1")
+    if not isinstance(settings, dict) or settings.get("format_version") != SCORE_FORMAT_VERSION:
+        raise ValueError(f"{out / SCORE}: expected a JSON object with format_version "
+                         f"{SCORE_FORMAT_VERSION} (a folder of cgda-gym 0.5 or later; run it again "
+                         "with --overwrite)")
+    path_features, in_place = settings.get("path_features"), settings.get("in_place")
+    if not (isinstance(path_features, list) and all(isinstance(f, str) for f in path_features)) \
+            or not isinstance(in_place, bool):
+        raise ValueError(f"{out / SCORE}: path_features must be a list of feature names and "
+                         "in_place true or false")
     human = FeatureTrajectory.load(out / HUMAN) if (out / HUMAN).is_file() else None
-    return score(FeatureTrajectory.load(out / EXECUTED), Generalization.load(out / REFERENCE),
-                 human=human, path_features=settings.get("path_features"),
-                 yardstick=settings.get("yardstick"))
+    executed = FeatureTrajectory.load(out / EXECUTED)
+    reference = Generalization.load(out / REFERENCE)
+    try:
+        judge = Judge(reference, executed.names, executed.tau, human=human, path_features=path_features,
+                      in_place=in_place)
+    except ValueError as err:
+        raise ValueError(f"{out}: {err}") from None
+    return judge.score(executed)

@@ -26,7 +26,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from .._checks import check_int
-from .generalization import Generalization
 from .trajectory import FeatureTrajectory
 
 __all__ = ["discrepancy", "discrepancy_batch", "dtw_cost", "IncrementalDiscrepancy"]
@@ -75,11 +74,17 @@ def _non_finite(result, *named_arrays) -> None:
     raise OverflowError(f"the discrepancy overflowed to {result} on finite inputs")
 
 
+def _is_generalization(obj) -> bool:
+    """A :class:`~cgda_gym.Generalization` (told by what it has, so that this
+    module need not import the one that imports it to record a spread)."""
+    return hasattr(obj, "g") and hasattr(obj, "times") and hasattr(obj, "names")
+
+
 def _resolve(query, reference):
     """Arrays (N, n) and (M, n) for a query and a reference, which may be arrays,
     FeatureTrajectory objects, or (the reference) a Generalization sampled at
     the query's rescaled times."""
-    if isinstance(query, Generalization):
+    if _is_generalization(query):
         raise TypeError("the query must be a trajectory or an array; "
                         "a Generalization can only be the reference")
     if isinstance(query, FeatureTrajectory):
@@ -87,7 +92,7 @@ def _resolve(query, reference):
     else:
         x = _as_series(query, "query")
         tau, q_names = None, None
-    if isinstance(reference, Generalization):
+    if _is_generalization(reference):
         if tau is None:
             tau = np.linspace(0.0, 1.0, len(x))
         y, r_names = reference.g(tau), reference.names
@@ -171,7 +176,7 @@ def discrepancy_batch(queries, reference, *, window: int | None = None,
                         f"got {type(queries).__name__}")
     if not series:
         raise ValueError("queries is empty")
-    if isinstance(reference, Generalization):
+    if _is_generalization(reference):
         y = reference.g(np.linspace(0.0, 1.0, len(series[0])))
     elif isinstance(reference, FeatureTrajectory):
         y = reference.values

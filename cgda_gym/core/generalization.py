@@ -203,9 +203,19 @@ def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
     return points, times
 
 
+def _anchored(demos, points, times):
+    """The interval points with the demonstrations' mean first and last
+    frames added at tau = 0 and 1 (replacing an interval point already at 0 or 1)."""
+    first = np.mean([d.values[0] for d in demos], axis=0)
+    last = np.mean([d.values[-1] for d in demos], axis=0)
+    inner = (times > 0.0) & (times < 1.0)
+    return (np.vstack([first, points[inner], last]),
+            np.concatenate([[0.0], times[inner], [1.0]]))
+
+
 def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
                n_intervals: int | None = None, kernel: str = "linear",
-               extrapolation: str = "clamp") -> Generalization:
+               extrapolation: str = "clamp", anchor_ends: bool = False) -> Generalization:
     """Generalize demonstrations of one action into a :class:`Generalization`.
 
     Args:
@@ -216,6 +226,13 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
         kernel: the radial basis function; ``"linear"`` is the paper's.
         extrapolation: ``"clamp"`` holds the first and last points before and
             after them; ``"rbf"`` is the paper's formula everywhere.
+        anchor_ends: beyond the paper: add the demonstrations' mean first
+            frame at tau = 0 and their mean last frame at tau = 1, so that f
+            starts and ends where the demonstrations do instead of at the
+            first and last intervals' averages (which, for a feature that
+            moves from the start, lie half an interval into the motion: PAINT's
+            hue starts 13 degrees past every demonstration's). Nothing is then
+            extrapolated.
     """
     if isinstance(demos, FeatureTrajectory):
         demos = [demos]
@@ -236,6 +253,8 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
     from .dtw import discrepancy
 
     points, times = interval_averages(demos, k)
+    if anchor_ends:
+        points, times = _anchored(demos, points, times)
     gen = Generalization(points, times, float(np.mean(durations)), demos[0].names,
                          kernel, n_demos=len(demos), extrapolation=extrapolation)
     spread = [discrepancy(demo, gen, per_feature=True)[1] for demo in demos]

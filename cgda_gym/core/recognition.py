@@ -173,7 +173,7 @@ def leave_one_out(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
                   interval: float | Mapping[str, float] = 1.0,
                   n_intervals: int | Mapping[str, int] | None = None,
                   kernel: str = "linear", window: int | None = None,
-                  title: str = "") -> ConfusionTable:
+                  title: str = "", anchor_ends: bool = False) -> ConfusionTable:
     """Leave-one-out recognition: each demonstration in turn is the query; its
     own action is generalized from the others, every other action from all
     of its demonstrations.
@@ -185,6 +185,7 @@ def leave_one_out(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
             on that round's training demonstrations (never on the query).
         interval, n_intervals: as in :func:`generalize`, for all actions or
             per action (a mapping).
+        anchor_ends: as in :func:`generalize`.
     """
     for action, trajs in demos.items():
         if len(trajs) < 2:
@@ -203,7 +204,8 @@ def leave_one_out(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
                 training = {a: [scaler.transform(d) for d in ds] for a, ds in training.items()}
                 query = scaler.transform(query)
             refs = {a: generalize(ds, interval=per_action(interval, a) or 1.0,
-                                  n_intervals=per_action(n_intervals, a), kernel=kernel)
+                                  n_intervals=per_action(n_intervals, a), kernel=kernel,
+                                  anchor_ends=anchor_ends)
                     for a, ds in training.items()}
             _, s = recognize(query, refs, window=window)
             rows.append(_row_name(action, trajs[k], k))

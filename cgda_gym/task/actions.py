@@ -136,7 +136,7 @@ MOVE = _spec("move", _move, 0, ("x", "y", "z"), ("shoulder_pitch", "shoulder_rol
              "the object 30 cm in a straight line, to the robot's right", path_features=("x", "y", "z"))
 ROTATE = _spec("rotate", _rotate, 1, ("x", "y", "z", "angle"),
                ("shoulder_roll", "elbow_pitch", "wrist_yaw"), "the object turned 90 degrees",
-               path_features=("angle",))
+               path_features=("x", "y", "z", "angle"), in_place=True)
 WAX = _spec("wax", _wax, 2, ("x", "y", "z"), ("shoulder_pitch", "shoulder_roll", "elbow_pitch"),
             "the object's centre once around a 30 cm circle, orientation fixed",
             path_features=("x", "y", "z"))
@@ -145,7 +145,7 @@ PAINT = _spec("paint", _paint, 3, ("hue", "saturation", "value"),
               "the object, held still, spray-painted blue by the nozzle on the robot's hand",
               paints=True, start=StartState(grasped=False, object_position=PAINT_PLACE, fixed=True,
                                             arm=PAINT_ARM),
-              path_features=("hue", "saturation", "value"))
+              path_features=("hue", "saturation", "value"), in_place=True)
 BUILTIN = (MOVE, ROTATE, WAX, PAINT)
 
 for _spec_ in BUILTIN:

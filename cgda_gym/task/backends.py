@@ -88,7 +88,7 @@ def _chunks(n: int, parts: int) -> list[slice]:
 
 def play(env, genomes: np.ndarray, seed) -> np.ndarray:
     """D of each genome of ``genomes``, played one after another through ``env``."""
-    from .evaluation import rollout  # evaluation re-exports this module's names
+    from .rollout import rollout
     return np.array([rollout(env, g, seed)[0] for g in genomes], dtype=np.float64)
 
 

@@ -18,8 +18,8 @@ from ..world.camera import DepthCamera, KinectNoise
 from ..world.features import ObjectSensor
 from ..world.paint import Painter
 from ..world.scene import Scene
-from .reward import (OBJECTIVES, REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, objective_bound,
-                     reward)
+from .judge import OBJECTIVES
+from .reward import REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, reward
 from .spec import ActionSpec, get_action
 
 __all__ = ["CGDAEnv", "FEATURE_BOUNDS"]
@@ -79,13 +79,21 @@ class CGDAEnv(gym.Env, EzPickle):
     episode is exactly -D. With `reward_mode="sparse"` every reward is 0 but
     the last, which is -D. `info["reward_terms"]` holds the reward's parts.
     D is the paper's per-feature discrepancy (`objective="paper"`, the
-    default); `objective="dependent"` or `"paper+dependent"` puts in its place
-    the dependent DTW (one warping path for all features) or the sum of both,
-    which `cgda execute` optimizes by default; `objective="human-units"` is
-    that sum with every feature in units of the held-out human repetition's D
-    on it (`env.human_units`), so that metres and degrees count as a
-    person manages them. `info["discrepancy"]` is always the paper's D so
-    far, `info["objective"]` the objective's.
+    default: the registered id keeps the paper's reward, so that results on
+    `CGDA-v0` stay comparable). `objective="human-level"` puts in its place
+    what `cgda execute` optimizes: the mean over features of D on the feature
+    in units of the held-out human repetition's D on it, plus the mean over
+    features of the time-aligned error of the displacement (no warping) in
+    units of the human's (`env.judge`, `cgda_gym.task.judge`). It scores the
+    human repetition at most 2, rewards an execution that keeps the
+    reference's time over one that runs ahead and waits, and holds a feature
+    that should stay put (ROTATE's centroid) to how little the person moved
+    it: the paper's D alone lets optimizers carry ROTATE's block 20 cm while
+    it turns. Also: `"dependent"` (one warping path for all features),
+    `"paper+dependent"` (cgda-gym 0.3's execution default) and `"human-units"`
+    (0.4's option). `info["discrepancy"]` is always the paper's D so far,
+    `info["objective"]` the objective's; `env.judge.score(info["trajectory"])`
+    gives every measure of the score at the episode's end.
 
     ## Starting State
     The `home` keyframe: arm bent, the object welded in the hand, its paint
@@ -132,10 +140,17 @@ class CGDAEnv(gym.Env, EzPickle):
     | `tracked_body` | **str or None** | `None` | the body whose features count; None: the spec's (`object`) |
     | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres) from the `overview` camera |
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
-    | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"dependent"`, `"paper+dependent"` or `"human-units"` (see Rewards) |
+    | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"human-level"` (what `cgda execute` optimizes), `"dependent"`, `"paper+dependent"` or `"human-units"` (see Rewards) |
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.5): `objective="human-level"`; `env.judge` (the
+      reference and the yardstick at the frames, the objective, the score)
+      replaces `env.human_units` and `env.human_samples()`; the shipped
+      references are anchored at the demonstrations' mean first and last
+      frames (every reward changes a little; PAINT's most); the human
+      objectives' units are floored at a tenth of each feature's sensor
+      floor (were 1e-9 of its range).
     * v0 (cgda-gym 0.4): `objective="human-units"` and `env.human_units`
       (nothing else changes).
     * v0 (cgda-gym 0.3): the `objective` argument (its default, `"paper"`,
@@ -238,21 +253,18 @@ class CGDAEnv(gym.Env, EzPickle):
         f_low = np.array([FEATURE_BOUNDS[f][0] for f in self.features])
         f_high = np.array([FEATURE_BOUNDS[f][1] for f in self.features])
         self._f_bounds = (f_low, f_high)
+        #: What an episode is judged by (:class:`~cgda_gym.task.judge.Judge`):
+        #: the reference and the yardstick at the frames, the objective, the score.
+        try:
+            self.judge = spec.judge(self.sample_times / self.sample_times[-1], self.features, objective)
+        except ValueError as err:
+            raise ValueError(f"CGDAEnv(action={spec.name!r}, objective={objective!r}): {err}") from None
         #: The reference sampled at the frames' normalized times, within the
         #: features' bounds: what D compares against.
-        self.reference_samples = np.clip(self.reference.select(list(self.features)).g(
-            self.sample_times / self.sample_times[-1]), f_low, f_high)
+        self.reference_samples = self.judge.reference_samples
         #: Per feature, a D above any finite episode's: an unstable episode's.
         self.unstable_discrepancy = discrepancy_bound(f_low, f_high)
-        #: Per feature, the held-out human repetition's D on it: the units of
-        #: the objective ``"human-units"`` (None for the other objectives).
-        self.human_units = None
-        if objective == "human-units":
-            if spec.human is None:
-                raise ValueError(f"objective 'human-units' needs a held-out human repetition, and "
-                                 f"{spec.name!r} has none")
-            self.human_units = self._human_units()
-        self._running_d = EpisodeDiscrepancy(self.reference_samples, objective, self.human_units)
+        self._running_d = EpisodeDiscrepancy(self.reference_samples)
         j_low, j_high = self._j_bounds
         self.observation_space = spaces.Box(
             np.concatenate([f_low, f_low, j_low, [0.0]]).astype(np.float32),
@@ -278,25 +290,6 @@ class CGDAEnv(gym.Env, EzPickle):
     @property
     def action_name(self) -> str:
         return self.action_spec.name
-
-    def human_samples(self) -> np.ndarray | None:
-        """The action's held-out human repetition at the episode's frames'
-        normalized times, (frames, features), as D compares an episode with
-        :attr:`reference_samples` (None for an action without one)."""
-        from .scoring import resample
-
-        human = self.action_spec.human
-        if human is None:
-            return None
-        return resample(human, self.sample_times / self.sample_times[-1], self.features)
-
-    def _human_units(self) -> np.ndarray:
-        """Per feature, the human repetition's D against the reference, sampled
-        as an episode's frames are (at least 1e-9 of the feature's range)."""
-        from ..core.dtw import discrepancy
-
-        per_feature = discrepancy(self.human_samples(), self.reference_samples, per_feature=True)[1]
-        return np.maximum(per_feature, 1e-9 * (self._f_bounds[1] - self._f_bounds[0]))
 
     # ------------------------------------------------------------ gymnasium
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -353,9 +346,10 @@ class CGDAEnv(gym.Env, EzPickle):
         if self._unstable:
             per_feature = self.unstable_discrepancy.copy()
             self._d = float(per_feature.sum())
-            self._value = objective_bound(self.objective, per_feature, self.human_units)
+            self._value = self.judge.objective_bound(per_feature)
         else:
-            self._d, per_feature, self._value = self._running_d.update(self._observed, self._frames)
+            self._d, per_feature = self._running_d.update(self._observed, self._frames)
+            self._value = self.judge.objective_value(self._observed[:self._frames], self._d, per_feature)
         terminated = done = self._waypoint >= self.n_waypoints or self._unstable
         r, terms = reward(self._value, previous, self.reward_mode, done)
         info = self._info(visible, self.frames_per_waypoint * self.steps_per_frame, per_feature)

@@ -19,6 +19,7 @@ import numpy as np
 
 from .._checks import check_int
 from .backends import BACKENDS, ProcessBackend, RayBackend, SerialBackend, ThreadBackend
+from .rollout import rollout
 from .spec import get_action
 
 __all__ = ["GenomeSpace", "TrajectoryEvaluator", "rollout", "BACKENDS", "SerialBackend",
@@ -48,23 +49,6 @@ class GenomeSpace:
     def decode(self, genome) -> np.ndarray:
         """The genome as (n_waypoints, len(joints)) actions."""
         return np.asarray(genome, dtype=np.float64).reshape(self.n_waypoints, self.n_joints)
-
-
-def rollout(env, genome: np.ndarray, seed: int | None = 0) -> tuple[float, dict]:
-    """Play one genome through ``env`` (a :class:`~cgda_gym.task.env.CGDAEnv`, or a
-    wrapper of one, such as RecordVideo); returns (D, the last step's info).
-    D is minus the episode's return."""
-    base = env.unwrapped
-    waypoints = np.asarray(genome, dtype=np.float64).reshape(base.n_waypoints, len(base.joints))
-    env.reset(seed=seed)
-    total = 0.0
-    info = {}
-    for action in waypoints:
-        _, reward, terminated, truncated, info = env.step(action)
-        total += reward
-        if terminated or truncated:
-            break
-    return -total, info
 
 
 def make_env(**env_kwargs):

@@ -2,7 +2,11 @@
 
 Each built-in action's reference is generalized from :data:`N_DEMOS` - 1
 scripted demonstrations (:mod:`cgda_gym.task.demos`, seed
-:data:`REFERENCE_SEED`, all eight features, the default camera); the last
+:data:`REFERENCE_SEED`, all eight features, the default camera), its ends
+anchored at the demonstrations' mean first and last frames (``anchor_ends``,
+beyond the paper: recognition keeps its accuracy with margins as large or
+larger, ``benchmarks/results/anchored-ends.md``, and PAINT's reference
+starts at the hue every demonstration starts at); the last
 demonstration is kept aside as the *held-out human repetition*, the yardstick
 of how close a repetition of the action comes to its generalization. Both are
 stored in ``assets/references/`` (the paths the specs of
@@ -32,7 +36,7 @@ def build_reference(action: ActionSpec | str) -> tuple[Generalization, FeatureTr
     from .demos import record_demos
 
     demos = record_demos(action, N_DEMOS, REFERENCE_SEED)
-    return generalize(demos[:-1]), demos[-1]
+    return generalize(demos[:-1], anchor_ends=True), demos[-1]
 
 
 def main(argv=None) -> int:

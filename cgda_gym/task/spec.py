@@ -155,8 +155,11 @@ class ActionSpec:
         paints: the spray nozzle on the back of the robot's hand paints the
             tracked body's paint tiles where its spray lands.
         path_features: the features whose path shows whether an execution
-            looks right (the path error, :func:`cgda_gym.core.paths.path_error`,
-            is measured in them); None: ``features``.
+            looks right (the time and path errors of
+            :class:`~cgda_gym.task.judge.Judge` are measured in them); None:
+            ``features``.
+        in_place: the action keeps the object where it is (ROTATE, PAINT):
+            how far its centroid strays is then a measure of the score.
         demonstrator: a scripted :class:`Demonstration`, or None.
         description: one line for listings.
     """
@@ -170,6 +173,7 @@ class ActionSpec:
     held_out: FeatureTrajectory | str | os.PathLike | None = None
     paints: bool = False
     path_features: tuple[str, ...] | None = None
+    in_place: bool = False
     demonstrator: Demonstration | None = field(default=None, compare=False)
     description: str = ""
 
@@ -192,6 +196,9 @@ class ActionSpec:
         if not isinstance(self.reference, (Generalization, str, os.PathLike)):
             raise TypeError(f"{where}: reference must be a Generalization or the path of one, "
                             f"got {type(self.reference).__name__}")
+        for flag in ("paints", "in_place"):
+            if not isinstance(getattr(self, flag), bool):
+                raise TypeError(f"{where}: {flag} must be true or false, got {getattr(self, flag)!r}")
         if not isinstance(self.start, StartState):
             raise TypeError(f"{where}: start must be a StartState, got {self.start!r}")
 
@@ -219,21 +226,14 @@ class ActionSpec:
         """The Gymnasium id registered for it: ``CGDA-<Name>-v0``."""
         return "CGDA-" + "-".join(p.capitalize() for p in re.split(r"[-_]", self.name) if p) + "-v0"
 
-    def human_discrepancy(self, tau, features=None) -> float | None:
-        """The yardstick: D of the held-out human repetition against the
-        reference, both sampled at the normalized times ``tau`` (as an episode
-        samples them), in ``features`` (default: the spec's). Without a
-        held-out repetition, the spread of the demonstrations the reference
-        was generalized from (:meth:`Generalization.yardstick`), if it records
-        them; else None."""
-        from ..core.dtw import discrepancy
-        from .scoring import resample
+    def judge(self, tau, features=None, objective: str = "paper"):
+        """The :class:`~cgda_gym.task.judge.Judge` of this action's episodes
+        whose frames are at the normalized times ``tau``, in ``features``
+        (default: the spec's): the reference and the yardstick sampled there,
+        the objective, the score."""
+        from .judge import Judge
 
-        features = list(features or self.features)
-        if self.human is None:
-            return self.generalization.select(features).yardstick()
-        tau = np.asarray(tau, dtype=np.float64)
-        return discrepancy(resample(self.human, tau, features), self.generalization.select(features).g(tau))
+        return Judge.for_action(self, list(features or self.features), tau, objective)
 
     def portable(self) -> ActionSpec:
         """A copy that carries its data instead of paths and no demonstrator:
@@ -325,7 +325,8 @@ class ActionSpec:
         if self.path_features is not None:
             raw["path_features"] = list(self.path_features)
         raw.update(features=list(self.features), joints=list(self.joints),
-                   tracked_body=self.tracked_body, paints=self.paints, description=self.description)
+                   tracked_body=self.tracked_body, paints=self.paints, in_place=self.in_place,
+                   description=self.description)
         start = {"grasped": self.start.grasped, "fixed": self.start.fixed}
         if self.start.object_position is not None:
             start["object_position"] = list(self.start.object_position)

@@ -1,0 +1,157 @@
+"""``result.json`` as a typed, versioned record: :class:`RunResult`, beside
+:class:`~cgda_gym.app.config.RunConfig`.
+
+The runner writes it, and ``cgda execute``, ``cgda bench`` and the benchmark
+report read it through :meth:`RunResult.read`, which checks every field's
+type, finiteness and range: a hand-edited file is data to check, not to
+trust, and a wrong one is refused with the file and the field named.
+
+Format 2 (cgda-gym 0.5) holds the :class:`~cgda_gym.task.judge.Score` under
+``score`` (every measure, its ratio to the human's, the verdict); format 1
+(0.2 to 0.4) is recognised and refused with what to do.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+__all__ = ["RunResult", "RESULT_FORMAT_VERSION", "RESULT_FILE", "ResultError"]
+
+RESULT_FORMAT_VERSION = 2
+RESULT_FILE = "result.json"
+
+
+class ResultError(ValueError):
+    """A result.json that is not one this version reads."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What an execution ended with (see the fields' comments)."""
+
+    action: str
+    agent: str
+    seed: int
+    objective: str                    # what the agent optimized (CGDA-v0's objective)
+    best_objective: float             # its best value
+    human_objective: float | None     # the yardstick's value of it (its target)
+    best_discrepancy: float           # the paper's D of the best genome's execution
+    reference_discrepancy: float | None  # the yardstick's D
+    ratio_to_reference: float | None  # their ratio
+    evaluations: int
+    budget: int | None                # the run's --max-evals
+    wall_time_s: float
+    history: list                     # (evaluations, best objective) after each improvement
+    best_genome: list
+    stop: dict                        # why it stopped: reason -> detail
+    score: dict                       # Score.to_dict(): every measure, ratios, verdict
+    features: list
+    joints: list
+    reference_sha256: str
+    config: dict                      # the RunConfig's settings
+    provenance: dict
+    format_version: int = RESULT_FORMAT_VERSION
+
+    @property
+    def at_human_level(self) -> bool | None:
+        return self.score.get("at_human_level")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+    @classmethod
+    def read(cls, path: str | os.PathLike) -> RunResult:
+        """The result in ``path`` (a file, or a run folder holding result.json), checked."""
+        path = Path(path)
+        if path.is_dir():
+            path = path / RESULT_FILE
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise ResultError(f"{path}: no such result file") from None
+        except UnicodeDecodeError as err:
+            raise ResultError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+        try:
+            raw = json.loads(text)
+        except ValueError as err:
+            raise ResultError(f"{path}: not valid JSON ({err})") from None
+        return cls.from_dict(raw, where=str(path))
+
+    @classmethod
+    def from_dict(cls, raw, where: str = "result.json") -> RunResult:
+        """A result from its dictionary, every field checked (errors name ``where``)."""
+        if not isinstance(raw, dict):
+            raise ResultError(f"{where}: expected a JSON object")
+        version = raw.get("format_version", 1)
+        if type(version) is not int or version != RESULT_FORMAT_VERSION:
+            raise ResultError(f"{where}: format_version {version!r}; this cgda-gym reads "
+                              f"{RESULT_FORMAT_VERSION} (a run of cgda-gym 0.4 or earlier: run it "
+                              "again with --overwrite)")
+        names = {f.name for f in fields(cls)}
+        missing = sorted(names - set(raw) - {"format_version"})
+        if missing:
+            raise ResultError(f"{where}: missing {missing}")
+        unknown = sorted(set(raw) - names)
+        if unknown:
+            raise ResultError(f"{where}: unknown fields {unknown}")
+        for name, kind in _SCHEMA.items():
+            _check(raw[name], kind, f"{where}: {name}")
+        for name in ("best_objective", "best_discrepancy", "wall_time_s"):
+            if raw[name] < 0:
+                raise ResultError(f"{where}: {name} is {raw[name]!r}, below 0")
+        for name in ("human_objective", "reference_discrepancy", "ratio_to_reference"):
+            if raw[name] is not None and raw[name] <= 0:
+                raise ResultError(f"{where}: {name} is {raw[name]!r}; it must be above 0 or null")
+        if raw["evaluations"] < 1:
+            raise ResultError(f"{where}: evaluations is {raw['evaluations']}, below 1")
+        for i, entry in enumerate(raw["history"]):
+            if not (isinstance(entry, list) and len(entry) == 2):
+                raise ResultError(f"{where}: history[{i}] must be [evaluations, best objective]")
+            _check(entry[0], "int", f"{where}: history[{i}][0]")
+            _check(entry[1], "float", f"{where}: history[{i}][1]")
+        for i, gene in enumerate(raw["best_genome"]):
+            _check(gene, "float", f"{where}: best_genome[{i}]")
+        score = raw["score"]
+        for key in ("discrepancy", "time_error", "path_error"):
+            _check(score.get(key), "float", f"{where}: score.{key}")
+        if not isinstance(score.get("ratios"), dict):
+            raise ResultError(f"{where}: score.ratios must be an object")
+        for key, value in score["ratios"].items():
+            _check(value, "float", f"{where}: score.ratios[{key!r}]")
+            if value < 0:
+                raise ResultError(f"{where}: score.ratios[{key!r}] is {value!r}, below 0")
+        if score.get("at_human_level") not in (True, False, None) or not isinstance(score.get("verdict"), str):
+            raise ResultError(f"{where}: score.at_human_level must be true, false or null and "
+                              "score.verdict a string")
+        return cls(**raw)
+
+
+#: Field -> its kind: int, float (finite), str, list, dict, or "X|None".
+_SCHEMA = {"action": "str", "agent": "str", "seed": "int", "objective": "str",
+           "best_objective": "float", "human_objective": "float|None", "best_discrepancy": "float",
+           "reference_discrepancy": "float|None", "ratio_to_reference": "float|None",
+           "evaluations": "int", "budget": "int|None", "wall_time_s": "float", "history": "list",
+           "best_genome": "list", "stop": "dict", "score": "dict", "features": "list",
+           "joints": "list", "reference_sha256": "str", "config": "dict", "provenance": "dict"}
+
+
+def _check(value, kind: str, where: str) -> None:
+    if kind.endswith("|None"):
+        if value is None:
+            return
+        kind = kind[:-5]
+    ok = {"int": type(value) is int,
+          "float": type(value) in (int, float) and math.isfinite(value),
+          "str": isinstance(value, str), "list": isinstance(value, list),
+          "dict": isinstance(value, dict)}[kind]
+    if not ok:
+        what = {"int": "an integer", "float": "a finite number", "str": "a string",
+                "list": "a list", "dict": "an object"}[kind]
+        raise ResultError(f"{where} must be {what}, got {value!r}"[:300])

@@ -1,0 +1,359 @@
+"""What an episode is judged by, in one place (dm_control's ``Task`` beside
+its ``Physics``): the reference at the episode's frames, the yardstick, the
+bounds, the objective an agent optimizes, and the score a person reads.
+
+A :class:`Judge` is made for an action's reference (and held-out human
+repetition, if any) in some features, at the normalized times of an
+episode's camera frames. ``CGDA-v0``, ``cgda execute``'s report, ``cgda
+score`` and the benchmark report all use one, so a fix to the score is made
+once.
+
+The score (:meth:`Judge.score`) gives, beside the paper's D:
+
+* ``D[f]``: per feature, the paper's D on that feature;
+* ``time error``: the mean over frames of the distance between executed and
+  reference at the same time (no warping), in the path features, each in
+  units of its spread (:func:`~cgda_gym.core.paths.feature_scales`): an
+  execution that runs ahead and waits is late or early at every frame in
+  between, which DTW forgives and this does not;
+* ``path error``: the discrete Fréchet distance in the same units (the shape
+  of the path, whatever the timing);
+* ``stray``: for an action that keeps the object in place (``in_place``),
+  the centroid's largest distance from where it started, metres.
+
+Each measure has its ratio to the yardstick's (the held-out human
+repetition scored the same way; without one, the demonstrations' spread,
+for D only), and the execution is *at human level* when every ratio is at
+most 1: :attr:`Score.above_human` names those that are not.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.dtw import discrepancy
+from ..core.feature_space import FEATURE_BOUNDS, FEATURE_FLOORS
+from ..core.generalization import Generalization
+from ..core.paths import SPATIAL, dependent_discrepancy, feature_scales, path_error
+from ..core.trajectory import FeatureTrajectory
+
+__all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "UNIT_FLOOR",
+           "resample", "time_error", "stray", "aligned_error"]
+
+#: What an episode's return is minus (``CGDA-v0``'s ``objective``):
+#:
+#: * ``paper``: the paper's per-feature D (the environment's default);
+#: * ``dependent``: one warping path for all features (local cost summed over
+#:   them, / (N + M));
+#: * ``paper+dependent``: their sum (cgda-gym 0.3's execution default);
+#: * ``human-units``: that sum with every feature in units of the human
+#:   repetition's D on it (0.4);
+#: * ``human-level``: what ``cgda execute`` optimizes, three terms, each
+#:   about 1 for the human repetition: the mean over features of D on the
+#:   feature in units of the human's D on it; the dependent D (one warping
+#:   path for all features, each in those units) over the number of
+#:   features, which binds the features to one clock; and the mean over
+#:   features of the time-aligned error of the displacement
+#:   (:func:`aligned_error`: no warping) in units of the human's, which
+#:   bounds the warping and holds a feature that should stay put to how
+#:   little the person moved it. ``benchmarks/results/objectives-0.5.md``
+#:   measures why it is the default.
+OBJECTIVES = ("paper", "dependent", "paper+dependent", "human-units", "human-level")
+#: What ``cgda execute`` and ``cgda bench`` optimize unless told otherwise
+#: (``--env objective=paper`` for the paper's own D).
+EXECUTION_OBJECTIVE = "human-level"
+#: The smallest unit a feature's yardstick takes, as a fraction of its
+#: sensor-error floor (:data:`~cgda_gym.core.feature_space.FEATURE_FLOORS`):
+#: a feature the human matched almost exactly is not blown up.
+UNIT_FLOOR = 0.1
+_HUMAN_OBJECTIVES = ("human-units", "human-level")
+
+
+def resample(trajectory: FeatureTrajectory, tau: np.ndarray, features: Sequence[str]) -> np.ndarray:
+    """``trajectory``'s ``features`` at the normalized times ``tau`` (linear
+    interpolation), as an episode's frames sample them."""
+    demo = trajectory.select(list(features))
+    return np.column_stack([np.interp(tau, demo.tau, demo.values[:, d]) for d in range(demo.n_features)])
+
+
+def aligned_error(observed: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Per feature, the mean over frames of the gap between the displacements
+    from the first frame, frame by frame (arrays (N, n) of equal shape):
+    mean_t |(x(t) - x(0)) - (r(t) - r(0))|. No warping can hide an
+    execution that runs ahead and waits; and a feature that should stay put
+    (ROTATE's centroid) is held to how little the person moved it, not to
+    where the person's repetition happened to be (the paper's D sees that
+    offset)."""
+    observed, reference = np.asarray(observed), np.asarray(reference)
+    return np.abs((observed - observed[0]) - (reference - reference[0])).mean(axis=0)
+
+
+def time_error(observed: np.ndarray, reference: np.ndarray, scales: np.ndarray) -> float:
+    """The mean over frames of the Euclidean distance between ``observed``
+    and ``reference`` at the same frame (arrays (N, n) of equal shape), each
+    feature divided by its scale."""
+    gap = (np.asarray(observed) - np.asarray(reference)) / np.asarray(scales)
+    return float(np.sqrt((gap ** 2).sum(axis=1)).mean())
+
+
+def stray(observed: np.ndarray, names: Sequence[str]) -> float | None:
+    """The centroid's largest distance from its first frame, metres (None
+    without all of x, y and z among ``names``)."""
+    names = list(names)
+    if not set(SPATIAL) <= set(names):
+        return None
+    centroid = np.asarray(observed)[:, [names.index(f) for f in SPATIAL]]
+    return float(np.linalg.norm(centroid - centroid[0], axis=1).max())
+
+
+@dataclass(frozen=True)
+class Yardstick:
+    """What the yardstick scores on every measure.
+
+    Attributes:
+        source: ``"held-out repetition"`` or ``"demonstrations' spread"``
+            (then only the D measures are known).
+        discrepancy: its paper's D.
+        per_feature: its D per feature, (n,).
+        aligned: its time-aligned error per feature, (n,) (the spread's:
+            twice its D, the aligned error of a D on the diagonal).
+        time_error, path_error, stray: its measures (None when not known).
+    """
+
+    source: str
+    discrepancy: float
+    per_feature: np.ndarray
+    aligned: np.ndarray
+    time_error: float | None = None
+    path_error: float | None = None
+    stray: float | None = None
+
+
+@dataclass(frozen=True)
+class Score:
+    """An execution's score (see the module docstring). ``ratios`` maps each
+    measure (``D``, ``D[f]`` per feature, ``time error``, ``path error``,
+    ``stray``) to the execution's value over the yardstick's, for those the
+    yardstick has."""
+
+    discrepancy: float
+    per_feature: dict[str, float]
+    time_error: float
+    path_error: float
+    path_features: tuple[str, ...]
+    stray: float | None
+    yardstick: Yardstick | None
+    ratios: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def above_human(self) -> list[str]:
+        """The measures at which the execution does worse than the yardstick."""
+        return [name for name, ratio in self.ratios.items() if ratio > 1.0]
+
+    @property
+    def at_human_level(self) -> bool | None:
+        """Every measure at or below the yardstick's (None without one)."""
+        return None if self.yardstick is None else not self.above_human
+
+    @property
+    def worst(self) -> tuple[str, float] | None:
+        """The measure with the largest ratio, and the ratio."""
+        if not self.ratios:
+            return None
+        name = max(self.ratios, key=self.ratios.get)
+        return name, self.ratios[name]
+
+    def verdict(self) -> str:
+        """One line: at human level, or which measures are above the human's
+        and by how much."""
+        if self.yardstick is None:
+            return "no yardstick: the action has no held-out repetition and no recorded spread"
+        above = self.above_human
+        if not above:
+            name, ratio = self.worst
+            return f"at human level on every measure (worst: {name} at {ratio:.2f}x the human's)"
+        return "not at human level: " + ", ".join(f"{name} {self.ratios[name]:.2f}x" for name in above) \
+            + " the human's"
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dictionary (the keys of ``result.json`` and ``cgda score --json``)."""
+        y = self.yardstick
+        human = None if y is None else {
+            "source": y.source, "discrepancy": y.discrepancy,
+            "per_feature": dict(zip(self.per_feature, map(float, y.per_feature))),
+            "time_error": y.time_error, "path_error": y.path_error, "stray": y.stray}
+        return {"discrepancy": self.discrepancy, "discrepancy_per_feature": dict(self.per_feature),
+                "time_error": self.time_error, "path_error": self.path_error,
+                "path_features": list(self.path_features), "stray_m": self.stray, "human": human,
+                "ratios": dict(self.ratios), "above_human": self.above_human,
+                "at_human_level": self.at_human_level, "verdict": self.verdict()}
+
+
+class Judge:
+    """The judge of one action's episodes at given frame times.
+
+    Args:
+        reference: the action's generalization (it must have ``features``).
+        features: the features observed and compared.
+        tau: the normalized times (0 to 1) of an episode's frames.
+        human: the held-out human repetition, or None (then the yardstick is
+            the demonstrations' spread the reference records, if any).
+        path_features: the features of the time and path errors (default:
+            ``features``).
+        in_place: the action keeps the object where it is (its stray is
+            measured when x, y and z are among the features).
+        objective: one of :data:`OBJECTIVES`.
+        bounds: per feature (low, high); default
+            :data:`~cgda_gym.core.feature_space.FEATURE_BOUNDS`'. The
+            reference samples are clipped into them, as the environment clips
+            what it observes.
+
+    Attributes:
+        reference_samples: (frames, n) the reference at ``tau``.
+        human_samples: (frames, n) the human repetition at ``tau``, or None.
+        yardstick: a :class:`Yardstick`, or None.
+        units: per feature, the yardstick's D (at least :data:`UNIT_FLOOR` of
+            the feature's floor): the units of the human objectives.
+        aligned_units: per feature, the yardstick's time-aligned error, floored alike.
+        scales: per path feature, the reference's spread (the units of the
+            time and path errors).
+    """
+
+    def __init__(self, reference: Generalization, features: Sequence[str], tau, *,
+                 human: FeatureTrajectory | None = None, path_features: Sequence[str] | None = None,
+                 in_place: bool = False, objective: str = "paper", bounds=None):
+        if objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        self.features = tuple(features)
+        self.objective = objective
+        self.reference = reference.select(list(self.features))
+        self.tau = np.asarray(tau, dtype=np.float64)
+        self.path_features = tuple(path_features or self.features)
+        missing = sorted(set(self.path_features) - set(self.features))
+        if missing:
+            raise ValueError(f"path features {missing} are not among the features {list(self.features)}")
+        self._path = [self.features.index(f) for f in self.path_features]
+        self.in_place = bool(in_place)
+        if bounds is None:
+            bounds = (np.array([FEATURE_BOUNDS[f][0] for f in self.features]),
+                      np.array([FEATURE_BOUNDS[f][1] for f in self.features]))
+        self.bounds = tuple(np.asarray(b, dtype=np.float64) for b in bounds)
+        self.reference_samples = np.clip(self.reference.g(self.tau), *self.bounds)
+        self.scales = feature_scales(self.reference, self.path_features)
+        self.human = human
+        self.human_samples = None if human is None else resample(human, self.tau, self.features)
+        self.yardstick = self._yardstick()
+        floors = UNIT_FLOOR * np.array([FEATURE_FLOORS[f] for f in self.features])
+        if self.yardstick is not None:
+            self.units = np.maximum(self.yardstick.per_feature, floors)
+            self.aligned_units = np.maximum(self.yardstick.aligned, 2.0 * floors)
+        else:
+            self.units = self.aligned_units = None
+            if objective in _HUMAN_OBJECTIVES:
+                raise ValueError(f"the objective {objective!r} needs a yardstick: a held-out human "
+                                 "repetition, or a reference that records its demonstrations' spread")
+
+    @classmethod
+    def for_action(cls, spec, features: Sequence[str], tau, objective: str = "paper", bounds=None) -> Judge:
+        """The judge of an :class:`~cgda_gym.task.spec.ActionSpec` in ``features``."""
+        path = [f for f in (spec.path_features or features) if f in features] or list(features)
+        return cls(spec.generalization, features, tau, human=spec.human, path_features=path,
+                   in_place=spec.in_place, objective=objective, bounds=bounds)
+
+    def at(self, tau) -> Judge:
+        """The same judge at other frame times (an execution cut short)."""
+        return Judge(self.reference, self.features, tau, human=self.human,
+                     path_features=self.path_features, in_place=self.in_place,
+                     objective=self.objective, bounds=self.bounds)
+
+    # ------------------------------------------------------------ the yardstick
+    def _yardstick(self) -> Yardstick | None:
+        if self.human_samples is not None:
+            h, ref = self.human_samples, self.reference_samples
+            d, per_feature = discrepancy(h, ref, per_feature=True)
+            return Yardstick("held-out repetition", float(d), per_feature, aligned_error(h, ref),
+                             time_error(h[:, self._path], ref[:, self._path], self.scales),
+                             path_error(h[:, self._path], ref[:, self._path], scales=self.scales),
+                             stray(h, self.features) if self.in_place else None)
+        spread = self.reference.demo_discrepancies
+        if spread is None or not len(spread):
+            return None
+        per_feature = np.median(spread, axis=0)
+        return Yardstick("demonstrations' spread", float(np.median(spread.sum(axis=1))), per_feature,
+                         2.0 * per_feature)
+
+    # ------------------------------------------------------------ the objective
+    def objective_value(self, observed: np.ndarray, d: float, per_feature: np.ndarray) -> float:
+        """The objective of ``observed`` (the first k frames of an episode)
+        against the reference's first k samples, given their paper's D ``d``
+        and its ``per_feature`` terms."""
+        objective = self.objective
+        if objective == "paper":
+            return float(d)
+        reference = self.reference_samples[:len(observed)]
+        if objective == "human-level":
+            return float(np.mean(np.asarray(per_feature) / self.units)
+                         + np.mean(aligned_error(observed, reference) / self.aligned_units)
+                         + dependent_discrepancy(observed, reference, scales=self.units) / len(self.units))
+        if objective == "human-units":
+            return float(np.sum(np.asarray(per_feature) / self.units)) + \
+                dependent_discrepancy(observed, reference, scales=self.units)
+        dependent = dependent_discrepancy(observed, reference)
+        return dependent if objective == "dependent" else float(d) + dependent
+
+    def objective_bound(self, per_feature_bound: np.ndarray) -> float:
+        """An objective no episode reaches, from per-feature bounds of D (the
+        features' ranges): every local cost and every aligned error is at most
+        the range too."""
+        bound = np.asarray(per_feature_bound, dtype=np.float64)
+        if self.objective == "human-level":
+            return float(2.0 * np.mean(bound / self.units) + np.mean(bound / self.aligned_units))
+        if self.objective == "human-units":
+            return 2.0 * float(np.sum(bound / self.units))
+        total = float(bound.sum())
+        return 2.0 * total if self.objective == "paper+dependent" else total
+
+    def human_objective(self) -> float | None:
+        """The yardstick's value of the objective (its target; None when not known)."""
+        if self.human_samples is not None:
+            d, per_feature = discrepancy(self.human_samples, self.reference_samples, per_feature=True)
+            return self.objective_value(self.human_samples, d, per_feature)
+        if self.yardstick is not None and self.objective == "paper":
+            return self.yardstick.discrepancy  # the demonstrations' spread, a D
+        return None
+
+    # ------------------------------------------------------------ the score
+    def score(self, executed: FeatureTrajectory | np.ndarray) -> Score:
+        """Every measure of an execution (a trajectory in :attr:`features`,
+        or its values at this judge's frames) and its ratio to the yardstick's."""
+        if isinstance(executed, FeatureTrajectory):
+            if tuple(executed.names) != self.features:
+                executed = executed.select(list(self.features))
+            if len(executed.tau) != len(self.tau) or not np.allclose(executed.tau, self.tau):
+                return self.at(executed.tau).score(executed.values)
+            executed = executed.values
+        values = np.asarray(executed, dtype=np.float64)
+        if values.shape != self.reference_samples.shape:
+            raise ValueError(f"the execution has shape {values.shape}; this judge's frames and "
+                             f"features are {self.reference_samples.shape}")
+        ref, cols = self.reference_samples, self._path
+        d, per_feature = discrepancy(values, ref, per_feature=True)
+        measures = {"time error": time_error(values[:, cols], ref[:, cols], self.scales),
+                    "path error": path_error(values[:, cols], ref[:, cols], scales=self.scales),
+                    "stray": stray(values, self.features) if self.in_place else None}
+        y = self.yardstick
+        ratios = {}
+        if y is not None:
+            ratios["D"] = float(d) / y.discrepancy if y.discrepancy > 0 else float("inf")
+            for f, value, unit in zip(self.features, per_feature, self.units):
+                ratios[f"D[{f}]"] = float(value) / unit
+            for name, human in (("time error", y.time_error), ("path error", y.path_error),
+                                ("stray", y.stray)):
+                if human is not None and measures[name] is not None:
+                    ratios[name] = measures[name] / max(human, 1e-12)
+        return Score(float(d), dict(zip(self.features, map(float, per_feature))),
+                     measures["time error"], measures["path error"], self.path_features,
+                     measures["stray"], y, ratios)
