@@ -158,6 +158,8 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
             ax.plot(values[:, i], values[:, j], **styles[label])
             ax.plot(values[0, i], values[0, j], "o", color=styles[label]["color"], ms=4)
         ax.set(xlabel=_label(plane[0]), ylabel=_label(plane[1]), title="path (dot: start)", aspect="equal")
+        ax.locator_params(axis="x", nbins=2)  # a narrow path (a lift's) keeps its tick labels apart
+        ax.tick_params(axis="x", labelrotation=30)
         ax.grid(alpha=0.3)
     if title:
         fig.suptitle(title)

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .results import ResultError, RunResult
+from .results import RESULT_FILE, ResultError, RunResult
 
 __all__ = ["write_report", "collect", "table", "aggregates", "REPORT_FORMAT_VERSION"]
 
@@ -64,7 +64,7 @@ def collect(jobs, outcomes: dict) -> list[dict]:
                   "folder": str(job.folder), "status": outcome["status"]}
         if "error" in outcome:
             record["error"] = outcome["error"]
-        result_file = job.folder / "result.json"
+        result_file = job.folder / RESULT_FILE
         if record["status"] == "done" and result_file.is_file():
             try:
                 result = RunResult.read(result_file)
@@ -96,7 +96,7 @@ def collect(jobs, outcomes: dict) -> list[dict]:
 
 
 def _outcome_from_files(job) -> dict:
-    if (job.folder / "result.json").is_file():
+    if (job.folder / RESULT_FILE).is_file():
         return {"status": "done"}
     error = job.folder / "error.txt"
     if error.is_file():

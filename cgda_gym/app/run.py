@@ -41,12 +41,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from .config import ConfigError, RunConfig
+from .results import RESULT_FILE
 
 __all__ = ["run", "execute", "resume", "provenance", "CHECKPOINT", "RESULT", "SETTINGS"]
 
 SETTINGS = "run.json"
 CHECKPOINT = "checkpoint.npz"
-RESULT = "result.json"
+RESULT = RESULT_FILE
 #: The pickled checkpoint of cgda-gym 0.1: recognised, never loaded.
 LEGACY_CHECKPOINT = "checkpoint.pkl"
 PLOTS = ("convergence.png", "features.png")

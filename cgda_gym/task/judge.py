@@ -23,8 +23,9 @@ The score (:meth:`Judge.score`) gives, beside the paper's D:
 
 Each measure has its ratio to the yardstick's (the held-out human
 repetition scored the same way; without one, the demonstrations' spread,
-for D only), and the execution is *at human level* when every ratio is at
-most 1: :attr:`Score.above_human` names those that are not.
+for D only; per feature, the human's D floored at :data:`UNIT_FLOOR` of the
+feature's sensor floor), and the execution is *at human level* when every
+ratio is at most 1: :attr:`Score.above_human` names those that are not.
 """
 
 from __future__ import annotations
@@ -66,9 +67,13 @@ OBJECTIVES = ("paper", "dependent", "paper+dependent", "human-units", "human-lev
 #: (``--env objective=paper`` for the paper's own D).
 EXECUTION_OBJECTIVE = "human-level"
 #: The smallest unit a feature's yardstick takes, as a fraction of its
-#: sensor-error floor (:data:`~cgda_gym.core.feature_space.FEATURE_FLOORS`):
-#: a feature the human matched almost exactly is not blown up.
-UNIT_FLOOR = 0.1
+#: sensor-error floor (:data:`~cgda_gym.core.feature_space.FEATURE_FLOORS`:
+#: 5 mm for the centroid, 1 degree for the angle and hue): a feature the
+#: human held almost still does not outweigh the motion itself. At a tenth
+#: of the floor, CMA-ES kept MOVE's block still for 4 s (z then weighed
+#: millimetres the camera barely resolves) and moved it in the last second;
+#: at a half it moves it on time (``benchmarks/results/objectives-0.5.md``).
+UNIT_FLOOR = 0.5
 _HUMAN_OBJECTIVES = ("human-units", "human-level")
 
 
@@ -207,7 +212,7 @@ class Judge:
             measured when x, y and z are among the features).
         objective: one of :data:`OBJECTIVES`.
         bounds: per feature (low, high); default
-            :data:`~cgda_gym.core.feature_space.FEATURE_BOUNDS`'. The
+            :data:`~cgda_gym.core.feature_space.FEATURE_BOUNDS`. The
             reference samples are clipped into them, as the environment clips
             what it observes.
 
