@@ -19,12 +19,13 @@ their defaults and draws every random number from
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
+
+from cgda_gym.validation import check_int
 
 if TYPE_CHECKING:
     import gymnasium
@@ -32,12 +33,6 @@ if TYPE_CHECKING:
 __all__ = ["Problem", "Optimizer", "Agent", "Result", "BOUNDS", "check_told", "first_given"]
 
 BOUNDS = (-1.0, 1.0)
-
-
-def _integer(value, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
-        raise ValueError(f"Problem.{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,8 +63,8 @@ class Problem:
 
     def __post_init__(self):
         put = object.__setattr__  # the dataclass is frozen
-        put(self, "dimension", _integer(self.dimension, "dimension", 1))
-        put(self, "seed", _integer(self.seed, "seed", 0))
+        put(self, "dimension", check_int(self.dimension, "Problem.dimension", 1))
+        put(self, "seed", check_int(self.seed, "Problem.seed", 0))
         try:
             low, high = (float(b) for b in self.bounds)
         except (TypeError, ValueError):
@@ -92,7 +87,7 @@ class Problem:
             raise ValueError(f"Problem.make_env must be None or a callable making an environment, "
                              f"got {self.make_env!r}")
         if self.batch is not None:
-            put(self, "batch", _integer(self.batch, "batch", 1))
+            put(self, "batch", check_int(self.batch, "Problem.batch", 1))
 
 
 @dataclass

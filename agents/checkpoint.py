@@ -57,14 +57,14 @@ import json
 import math
 import os
 import re
-import struct
-import zipfile
-import zlib
+import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from cgda_gym.validation import check_format_version, differences, read_npz
 
 from . import snapshot
 
@@ -78,9 +78,6 @@ PART_BYTES = 64 * 1024
 _ARRAYS = ("header", "candidates", "values", "sizes", "evaluations")
 _PART_NAME = re.compile(r"[A-Za-z0-9_.-]+-part[0-9]{4,}\.npz")
 _STATE_NAME = re.compile(r"[A-Za-z0-9_.-]+-state[0-9]{6,}\.npz")
-#: What a damaged archive raises somewhere inside zipfile or numpy's reader.
-_UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
-               struct.error, NotImplementedError, RuntimeError)
 
 
 class CheckpointError(ValueError):
@@ -106,25 +103,23 @@ def canonical_settings(settings: Mapping | None, where: str) -> dict:
                               f"bools, lists, mappings): {err}") from None
 
 
-def differences(recorded: Mapping, expected: Mapping) -> list[tuple[str, object, object]]:
-    """(name, recorded value, expected value) for every top-level key on
-    which two settings mappings disagree (a missing key counts as None)."""
-    keys = list(recorded) + [k for k in expected if k not in recorded]
-    return [(k, recorded.get(k), expected.get(k)) for k in keys if recorded.get(k) != expected.get(k)]
-
-
 def write_atomically(path: str | os.PathLike, write: Callable) -> Path:
     """Write a file so that a reader (or a process killed meanwhile) never sees
     it half written: ``write(f)`` fills a temporary file in the same folder,
     which is flushed, fsync'ed and renamed over ``path`` (``os.replace``), and
-    the folder is fsync'ed so the rename itself survives a crash."""
+    the folder is fsync'ed so the rename itself survives a crash. The
+    temporary file's name is unique (``tempfile.mkstemp``), so writers of the
+    same file never trip over each other's."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
+    # a name of its own (mkstemp), so that two writers never share a temporary file
+    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    tmp = Path(tmp)
     try:
-        with open(tmp, "wb") as f:
+        with os.fdopen(handle, "wb") as f:
             write(f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would make results private
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -140,6 +135,12 @@ def write_atomically(path: str | os.PathLike, write: Callable) -> Path:
     finally:
         os.close(folder)
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 @dataclass
@@ -377,20 +378,10 @@ def _read_log(path: Path, data: bytes | None, dimension: int | None = None):
     if data is None or data[:2] != b"PK":
         raise CheckpointError(f"{path}: not a checkpoint archive (.npz); a pickled checkpoint of "
                               "cgda-gym 0.1 is not read, since loading it could run code")
-    arrays = {}
-    try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
-            missing = [k for k in _ARRAYS if k not in archive.files]
-            if missing:
-                raise CheckpointError(f"{path}: not a checkpoint (missing {missing})")
-            for key in _ARRAYS:
-                arrays[key] = archive[key]
-    except CheckpointError:
-        raise
-    except _UNREADABLE as err:
-        what = "it holds Python objects, which are refused" if "allow_pickle" in str(err) \
-            else f"{type(err).__name__}: {err}"
-        raise CheckpointError(f"{path}: not a readable checkpoint ({what})") from None
+    arrays = read_npz(data, str(path), error=CheckpointError, what="checkpoint")
+    missing = [k for k in _ARRAYS if k not in arrays]
+    if missing:
+        raise CheckpointError(f"{path}: not a checkpoint (missing {missing})")
     header = _header(arrays["header"], path, part=dimension is not None)
     dimension = header["dimension"] if dimension is None else dimension
     candidates, values = arrays["candidates"], arrays["values"]
@@ -425,10 +416,8 @@ def _header(array: np.ndarray, path: Path, part: bool = False) -> dict:
         raise CheckpointError(f"{path}: the header is not valid JSON ({err})") from None
     if not isinstance(header, dict):
         raise CheckpointError(f"{path}: the header is not a JSON object")
-    version = header.get("format_version")
-    if version != CHECKPOINT_FORMAT_VERSION:
-        raise CheckpointError(f"{path}: format_version {version!r}; this cgda-gym reads "
-                              f"checkpoints of version {CHECKPOINT_FORMAT_VERSION}")
+    check_format_version(header.get("format_version"), str(path), (CHECKPOINT_FORMAT_VERSION,),
+                         what="checkpoints", error=CheckpointError)
     if part:
         return header
     checks = {"agent": lambda v: isinstance(v, str) and v,

@@ -28,6 +28,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from cgda_gym.validation import check_format_version, read_npz
+
 __all__ = ["pack", "unpack", "SNAPSHOT_FORMAT_VERSION"]
 
 #: The ``format_version`` written into, and understood in, a state file's header.
@@ -53,13 +55,7 @@ def unpack(data: bytes, where: str) -> tuple[dict, object]:
     hold Python objects."""
     if data[:2] != b"PK":
         raise ValueError(f"{where}: not a state archive (.npz)")
-    try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
-            arrays = {key: archive[key] for key in archive.files}
-    except Exception as err:  # zipfile's, zlib's and numpy's many ways to fail on a damaged file
-        what = "it holds Python objects, which are refused" if "allow_pickle" in str(err) \
-            else f"{type(err).__name__}: {err}"
-        raise ValueError(f"{where}: not a readable state archive ({what})") from None
+    arrays = read_npz(data, where, what="state archive")
     text = arrays.pop("header", None)
     if text is None or text.dtype.kind != "U" or text.ndim != 0:
         raise ValueError(f"{where}: no JSON 'header' in the archive")
@@ -67,10 +63,8 @@ def unpack(data: bytes, where: str) -> tuple[dict, object]:
         header = json.loads(str(text))
     except ValueError as err:
         raise ValueError(f"{where}: the header is not valid JSON ({err})") from None
-    if not isinstance(header, dict) or header.get("format_version") != SNAPSHOT_FORMAT_VERSION:
-        version = header.get("format_version") if isinstance(header, dict) else None
-        raise ValueError(f"{where}: format_version {version!r}; this cgda-gym reads state files "
-                         f"of version {SNAPSHOT_FORMAT_VERSION}")
+    check_format_version(header.get("format_version") if isinstance(header, dict) else None, where,
+                         (SNAPSHOT_FORMAT_VERSION,), what="state files")
     used: set[str] = set()
     state = _unflatten(header.pop("state", None), arrays, used, where, "state")
     if used != set(arrays):

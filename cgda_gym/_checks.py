@@ -1,13 +1,6 @@
-"""Argument checks shared by the public functions: one wording everywhere."""
+"""Kept for the modules that import ``check_int`` from here: the checks live in
+:mod:`cgda_gym.validation`."""
 
-from __future__ import annotations
+from .validation import check_int
 
-import numbers
-
-
-def check_int(value, name: str, minimum: int) -> int:
-    """``value`` as an int, or ValueError naming ``name`` unless it is an
-    integer (not a bool) of at least ``minimum``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+__all__ = ["check_int"]

@@ -147,7 +147,7 @@ def test_headerless_csv_with_a_bad_first_cell(tmp_path):
     """Used to become a header: the first sample lost and the features renamed."""
     path = tmp_path / "bad.csv"
     path.write_text("0,1,oops\n1,2,3\n2,3,4\n")
-    with pytest.raises(TrajectoryError, match=r"bad.csv, line 1, column 2: 'oops' is not a "
+    with pytest.raises(TrajectoryError, match=r"bad.csv, line 1, column 2: not a "
                                               r"number \(the first line mixes numbers and text"):
         io.load_trajectory(path)
 

@@ -125,7 +125,7 @@ def test_a_crafted_checkpoint_cannot_run_code(finished, capsys, tmp_path, how):
         np.savez(finished / "checkpoint.npz", header=np.array([_Payload(marker)], dtype=object),
                  candidates=np.zeros((0, 9)), values=np.zeros(0), sizes=np.zeros(0, int),
                  evaluations=np.zeros(0, int))
-        message = "not a readable checkpoint (it holds Python objects, which are refused)"
+        message = "array 'header' holds Python objects (dtype object), which are refused"
     code, _, err = cgda(capsys, "execute", "--resume", finished)
     assert code == 2 and message in err and "Traceback" not in err
     assert not marker.exists()

@@ -50,7 +50,7 @@ def test_a_damaged_or_foreign_archive_is_refused_by_name():
         unpack(b"\x80\x04pickle", "s.npz")
     with pytest.raises(ValueError, match="s.npz: not a readable state archive"):
         unpack(data[: len(data) // 2], "s.npz")
-    with pytest.raises(ValueError, match="holds Python objects, which are refused"):
+    with pytest.raises(ValueError, match=r"holds Python objects \(dtype object\), which are refused"):
         unpack(_archive(header=np.array("{}"), a0=np.array([{"x": 1}], dtype=object)), "s.npz")
     with pytest.raises(ValueError, match="format_version 7; this cgda-gym reads state files of version 1"):
         unpack(_archive(header=np.array(json.dumps({"format_version": 7}))), "s.npz")

@@ -58,6 +58,8 @@ import traceback
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
+from .. import limits
+from ..validation import check_int, check_unknown_keys
 from .config import ConfigError, RunConfig
 from .options import key_values
 
@@ -130,27 +132,31 @@ class BenchConfig:
     description: str = ""
 
     def __post_init__(self):
-        def positive(value, what, optional=False):
-            if value is None and optional:
-                return
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise BenchError(f"{what} must be an integer >= 1{' or absent' if optional else ''}, "
-                                 f"got {value!r}")
         if not self.actions:
             raise BenchError("a bench needs at least one action")
         if not self.agents:
             raise BenchError("a bench needs at least one agent")
-        if not self.seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
-                                     for s in self.seeds):
-            raise BenchError(f"seeds must be a non-empty list of integers >= 0, got {list(self.seeds)!r}")
+        if isinstance(self.seeds, (str, bytes)) or not isinstance(self.seeds, (list, tuple)) \
+                or not self.seeds:
+            raise BenchError(f"seeds must be a non-empty list of integers >= 0 (e.g. seeds = [0, 1, "
+                             f"2]), got {self.seeds!r}")
+        for seed in self.seeds:
+            check_int(seed, "each seed", 0, error=BenchError)
         if len(set(self.seeds)) != len(self.seeds):
             raise BenchError(f"seeds are repeated: {list(self.seeds)}")
-        positive(self.budget, "budget", optional=True)
-        positive(self.workers, "workers")
-        positive(self.jobs, "jobs")
+        check_int(self.budget, "budget", 1, limits.MAX_BUDGET, optional=True, error=BenchError)
+        check_int(self.workers, "workers", 1, error=BenchError)
+        check_int(self.jobs, "jobs", 1, limits.MAX_CONCURRENT_JOBS, error=BenchError)
+        planned = len(self.actions) * len(self.agents) * len(self.seeds)
+        if planned > limits.MAX_BENCH_JOBS:
+            raise BenchError(f"{len(self.actions)} actions x {len(self.agents)} agents x "
+                             f"{len(self.seeds)} seeds make {planned:,} jobs, more than the "
+                             f"{limits.MAX_BENCH_JOBS:,} of a bench (cgda_gym.limits.MAX_BENCH_JOBS)")
         for label, agent in self.agents.items():
-            positive(agent.get("episodes"), f"agent {label!r}: episodes", optional=True)
-            positive(agent.get("steps"), f"agent {label!r}: steps", optional=True)
+            check_int(agent.get("episodes"), f"agent {label!r}: episodes", 1, limits.MAX_BUDGET,
+                      optional=True, error=BenchError)
+            check_int(agent.get("steps"), f"agent {label!r}: steps", 1, limits.MAX_BUDGET,
+                      optional=True, error=BenchError)
             if agent.get("episodes") is not None and agent.get("steps") is not None:
                 raise BenchError(f"agent {label!r}: give episodes or steps, not both")
 
@@ -188,10 +194,7 @@ def agent_variants() -> dict:
 
 def config_from_dict(raw: dict, where: str = "the bench config") -> BenchConfig:
     """A BenchConfig from a TOML file's tables; errors name ``where``."""
-    known = {f.name for f in fields(BenchConfig)}
-    unknown = sorted(set(raw) - known)
-    if unknown:
-        raise BenchError(f"{where}: unknown settings {unknown} (known: {', '.join(sorted(known))})")
+    check_unknown_keys(raw, [f.name for f in fields(BenchConfig)], where, error=BenchError)
     variants = agent_variants()
     actions = raw.get("actions", {})
     agents = raw.get("agents", {})
@@ -208,7 +211,9 @@ def config_from_dict(raw: dict, where: str = "the bench config") -> BenchConfig:
     tables = {"actions": {label: _action_table(label, t, where) for label, t in actions.items()},
               "agents": {label: _agent_table(label, t, variants, where) for label, t in agents.items()}}
     try:
-        return BenchConfig(**tables, seeds=tuple(raw.get("seeds", (0,))), env=dict(env), **settings)
+        seeds = raw.get("seeds", (0,))
+        return BenchConfig(**tables, seeds=tuple(seeds) if isinstance(seeds, list) else seeds,
+                           env=dict(env), **settings)
     except BenchError as err:
         raise BenchError(f"{where}: {err}") from None
 

@@ -20,6 +20,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..validation import check_int
+
 __all__ = ["main"]
 
 #: The most repetitions ``cgda demos`` and ``cgda demo-recognition`` record per action.
@@ -35,10 +37,7 @@ def _integer(minimum: int, maximum: int | None = None):
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < minimum or (maximum is not None and value > maximum):
-            bounds = f">= {minimum}" if maximum is None else f"from {minimum} to {maximum}"
-            raise argparse.ArgumentTypeError(f"must be an integer {bounds}, got {value}")
-        return value
+        return check_int(value, "", minimum, maximum, error=argparse.ArgumentTypeError)
     return parse
 
 

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import json
 import math
-import numbers
 import os
 from collections.abc import Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
+from .. import limits
 from ..task.reward import EXECUTION_OBJECTIVE
+from ..validation import check_bool, check_format_version, check_int, check_unknown_keys, differences
 
 __all__ = ["RunConfig", "RUN_FORMAT_VERSION", "ConfigError", "WHERE_AND_HOW"]
 
@@ -63,31 +64,21 @@ class RunConfig:
                          f"{EXECUTION_OBJECTIVE!r} here)", default_factory=dict)
 
     def __post_init__(self):
-        def integer(name, minimum, optional=False, maximum=None):
-            value = getattr(self, name)
-            if value is None and optional:
-                return
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum \
-                    or (maximum is not None and value > maximum):
-                bounds = f">= {minimum}" if maximum is None else f"from {minimum} to {maximum}"
-                raise ConfigError(f"{name} must be an integer {bounds}"
-                                  f"{' or None' if optional else ''}, got {value!r}")
         for name in ("action", "agent"):
             value = getattr(self, name)
             if not isinstance(value, str) or not value:
                 raise ConfigError(f"{name} must be a non-empty string, got {value!r}")
-        integer("seed", 0)
-        integer("max_evals", 1, optional=True)
-        integer("batch", 1, optional=True, maximum=MAX_BATCH)
-        integer("workers", 1)
+        check_int(self.seed, "seed", 0, error=ConfigError)
+        check_int(self.max_evals, "max_evals", 1, limits.MAX_BUDGET, optional=True, error=ConfigError)
+        check_int(self.batch, "batch", 1, MAX_BATCH, optional=True, error=ConfigError)
+        check_int(self.workers, "workers", 1, error=ConfigError)
         for name in ("backend", "ray_address"):
             value = getattr(self, name)
             if value is not None and (not isinstance(value, str) or not value):
                 raise ConfigError(f"{name} must be a non-empty string or None, got {value!r}")
         if self.out is not None and (not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out)):
             raise ConfigError(f"out must be a folder's path, got {self.out!r}")
-        if not isinstance(self.video, bool):
-            raise ConfigError(f"video must be True or False, got {self.video!r}")
+        check_bool(self.video, "video", error=ConfigError)
         for name in ("agent_options", "env"):
             value = getattr(self, name)
             if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
@@ -120,10 +111,8 @@ class RunConfig:
     def differences(self, recorded: Mapping) -> list[tuple[str, object, object]]:
         """(name, recorded value, this config's value) for each of :meth:`settings`
         on which ``recorded`` (another config's settings) disagrees."""
-        mine = self.settings()
-        return [(k, recorded.get(k), v) for k, v in mine.items() if recorded.get(k) != v] + \
-            [(k, recorded[k], None) for k in recorded
-             if k not in mine and k not in WHERE_AND_HOW and k != "format_version"]
+        ignored = (*WHERE_AND_HOW, "format_version")
+        return differences({k: v for k, v in recorded.items() if k not in ignored}, self.settings())
 
     def to_json(self) -> str:
         """``run.json``'s text: the fields and the format version."""
@@ -138,15 +127,10 @@ class RunConfig:
             raise ConfigError(f"{where}: not valid JSON: {err}") from None
         if not isinstance(raw, dict):
             raise ConfigError(f"{where}: expected a JSON object")
-        version = raw.pop("format_version", None)
-        if version != RUN_FORMAT_VERSION:
-            raise ConfigError(f"{where}: format_version {version!r}; this cgda-gym reads "
-                              f"{RUN_FORMAT_VERSION} (a run.json of cgda-gym 0.1 has none: start "
-                              "that run again)")
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(raw) - names)
-        if unknown:
-            raise ConfigError(f"{where}: unknown settings {unknown}")
+        check_format_version(raw.pop("format_version", None), where, (RUN_FORMAT_VERSION,),
+                             hint=" (a run.json of cgda-gym 0.1 has none: start that run again)",
+                             error=ConfigError)
+        check_unknown_keys(raw, [f.name for f in fields(cls)], where, error=ConfigError)
         try:
             return cls(**raw)
         except ConfigError as err:

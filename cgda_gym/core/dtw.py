@@ -25,7 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .._checks import check_int
+from ..validation import check_int
 from .generalization import Generalization
 from .trajectory import FeatureTrajectory
 

@@ -23,13 +23,13 @@ import hashlib
 import math
 import os
 import struct
-import zipfile
-import zlib
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from .. import limits
+from ..validation import read_npz
 from .generalization import Generalization
 from .trajectory import FeatureTrajectory, TrajectoryError, feature_indices
 
@@ -43,9 +43,6 @@ READABLE_VERSIONS = (0, 1)
 #: Header names recognised as the time column when ``time_column`` is not given.
 TIME_NAMES = ("time", "t", "timestamp")
 _GENERALIZATION_KEYS = ("points", "times", "duration", "names", "kernel")
-# Errors a damaged archive raises somewhere inside zipfile or numpy's reader.
-_UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
-               struct.error, NotImplementedError, RuntimeError)
 
 
 # ----------------------------------------------------------------- trajectories
@@ -120,6 +117,9 @@ def _load_trajectory_npz(path: Path, columns, names) -> FeatureTrajectory:
     values = _numbers(arrays, "values", path, TrajectoryError)
     if values.ndim == 1:
         values = values[:, None]
+    _check_extent(path, "samples", len(times), limits.MAX_TRAJECTORY_SAMPLES, "MAX_TRAJECTORY_SAMPLES",
+                  TrajectoryError)
+    _check_extent(path, "features", values.shape[-1], limits.MAX_FEATURES, "MAX_FEATURES", TrajectoryError)
     if "names" in arrays:
         stored = _strings(arrays, "names", path, TrajectoryError, ndim=1)
     else:
@@ -146,15 +146,17 @@ def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) ->
         fields = [s.strip() for s in (text.split(delimiter) if delimiter else text.split())]
         if width is None:
             width = len(fields)
+            _check_extent(path, "columns", width, limits.MAX_FEATURES + 1, "MAX_FEATURES (+ 1 for time)",
+                          TrajectoryError)
             numeric = [_is_number(s) for s in fields]
             if not any(numeric):
                 header = fields
                 continue
             if not all(numeric):
                 col = numeric.index(False)
-                raise TrajectoryError(f"{path}, line {lineno}, column {col}: {fields[col]!r} is "
-                                      "not a number (the first line mixes numbers and text, so it "
-                                      "is neither a header of names nor a row of data)")
+                raise TrajectoryError(f"{path}, line {lineno}, column {col}: not a number (the "
+                                      "first line mixes numbers and text, so it is neither a "
+                                      "header of names nor a row of data)")
         if len(fields) != width:
             raise TrajectoryError(f"{path}, line {lineno}: {len(fields)} fields, "
                                   f"expected {width} like the first line")
@@ -162,14 +164,16 @@ def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) ->
             row = [float(s) for s in fields]
         except ValueError:
             col = next(i for i, s in enumerate(fields) if not _is_number(s))
-            raise TrajectoryError(f"{path}, line {lineno}, column {col}: "
-                                  f"{fields[col]!r} is not a number") from None
+            raise TrajectoryError(f"{path}, line {lineno}, column {col}: not a number") from None
         if not all(map(math.isfinite, row)):
             for col, v in enumerate(row):
                 if not math.isfinite(v) and col not in odd:
                     odd[col] = (len(rows), fields[col])
         rows.append(row)
         lines.append(lineno)
+        if len(rows) > limits.MAX_TRAJECTORY_SAMPLES:
+            _check_extent(path, "samples", len(rows), limits.MAX_TRAJECTORY_SAMPLES,
+                          "MAX_TRAJECTORY_SAMPLES", TrajectoryError)
     if width is None:
         raise TrajectoryError(f"{path}: the file holds no data")
     table = np.array(rows, dtype=np.float64).reshape(len(rows), width)
@@ -184,6 +188,8 @@ def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) ->
 def _text_lines(path: Path) -> list[str]:
     """The file's lines, decoded as UTF-8 (a leading byte-order mark is
     dropped), or TrajectoryError saying where it is not UTF-8 text."""
+    _check_extent(path, "bytes", path.stat().st_size, limits.MAX_TEXT_FILE_BYTES, "MAX_TEXT_FILE_BYTES",
+                  TrajectoryError)
     data = path.read_bytes()
     nul = data.find(b"\x00")
     if nul >= 0:
@@ -254,6 +260,13 @@ def _refuse_non_finite(path: Path, odd: dict, lines: list[int], t_col: int, cols
     raise TrajectoryError(f"{where}: value of feature {cols.index(col)} is {value} (column {col})")
 
 
+def _check_extent(path: Path, what: str, count: int, limit: int, name: str, error) -> None:
+    """``error`` naming the file when it holds more ``what`` than ``limit``."""
+    if count > limit:
+        raise error(f"{path}: {count:,} {what}, more than the {limit:,} cgda-gym reads "
+                    f"(cgda_gym.limits.{name})")
+
+
 def _is_number(text: str) -> bool:
     try:
         float(text)
@@ -296,6 +309,11 @@ def load_generalization(path: str | os.PathLike) -> Generalization:
         raise ValueError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
     points = _numbers(arrays, "points", path, ValueError)
     times = _numbers(arrays, "times", path, ValueError)
+    # loading refits the interpolant: a dense K x K solve, so K is bounded first
+    _check_extent(path, "points K", len(points) if points.ndim else 1, limits.MAX_REFERENCE_POINTS,
+                  "MAX_REFERENCE_POINTS", ValueError)
+    _check_extent(path, "features", points.shape[-1] if points.ndim == 2 else 1, limits.MAX_FEATURES,
+                  "MAX_FEATURES", ValueError)
     duration = float(_scalar(arrays, "duration", path))
     names = _strings(arrays, "names", path, ValueError, ndim=1)
     kernel = _strings(arrays, "kernel", path, ValueError, ndim=0)
@@ -338,29 +356,9 @@ def fingerprint(gen: Generalization) -> str:
 
 # ------------------------------------------------------------------ archives
 def _read_npz(path: Path, error: type[ValueError]) -> dict[str, np.ndarray]:
-    """Every array of the archive at ``path``, its format version checked;
-    ``error`` naming the file when it is not a readable archive or holds
-    object arrays (which are never unpickled)."""
-    with open(path, "rb") as f:
-        start = f.read(4)
-    if start[:2] != b"PK":  # zip files, empty or not, begin with PK
-        raise error(f"{path}: not a readable .npz archive (it does not begin like a zip file)")
-    arrays, objects = {}, None
-    try:
-        with np.load(path, allow_pickle=False) as archive:
-            for key in archive.files:
-                try:
-                    arrays[key] = archive[key]
-                except ValueError as err:
-                    if "allow_pickle" not in str(err):
-                        raise
-                    objects = key
-                    break
-    except _UNREADABLE as err:
-        raise error(f"{path}: not a readable .npz archive ({type(err).__name__}: {err})") from None
-    if objects is not None:
-        raise error(f"{path}: array {objects!r} holds Python objects (dtype object), which are "
-                    "refused (loading them would unpickle code); store numbers and strings")
+    """Every array of the archive at ``path`` (:func:`cgda_gym.validation.read_npz`:
+    sizes bounded, nothing unpickled), its format version checked."""
+    arrays = read_npz(path, str(path), error=error)
     if "format_version" in arrays:
         version = _scalar(arrays, "format_version", path, error, kinds="iu")
     else:

@@ -39,7 +39,8 @@ from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
-from .._checks import check_int
+from ..limits import usable_cores
+from ..validation import check_int
 
 __all__ = ["BACKENDS", "SerialBackend", "ThreadBackend", "ProcessBackend", "RayBackend",
            "usable_cores", "play"]
@@ -63,14 +64,6 @@ RAY_LOCAL_OBJECT_STORE_BYTES = 128 * 2 ** 20
 #: Linux) keeps a run's own Ray off the network. Elsewhere Ray itself uses
 #: 127.0.0.1 for a single machine.
 RAY_LOCAL_NODE_IP = "127.0.0.2" if sys.platform.startswith("linux") else None
-
-
-def usable_cores() -> int:
-    """The cores this process may run on (its CPU affinity, e.g. a container's
-    or ``taskset``'s share), not the machine's count."""
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1
 
 
 def _check_workers(workers, limit: int, what: str) -> int:

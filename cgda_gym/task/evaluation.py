@@ -17,7 +17,7 @@ import functools
 
 import numpy as np
 
-from .._checks import check_int
+from ..validation import check_int
 from .backends import BACKENDS, ProcessBackend, RayBackend, SerialBackend, ThreadBackend
 from .spec import get_action
 

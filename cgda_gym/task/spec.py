@@ -32,6 +32,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import zlib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, fields, replace
@@ -41,9 +42,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import limits
 from ..core.feature_space import check_features
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
+from ..validation import check_bool, check_format_version, check_path_within, check_unknown_keys
 
 __all__ = ["ActionSpec", "StartState", "Demonstration", "register_action", "get_action",
            "action_names", "action_references", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
@@ -194,6 +197,12 @@ class ActionSpec:
                             f"got {type(self.reference).__name__}")
         if not isinstance(self.start, StartState):
             raise TypeError(f"{where}: start must be a StartState, got {self.start!r}")
+        object.__setattr__(self, "paints", check_bool(self.paints, f"{where}: paints"))
+        if not isinstance(self.tracked_body, str) or not self.tracked_body or self.tracked_body == "world":
+            raise ValueError(f"{where}: tracked_body must name a body of the scene that the camera "
+                             f"tracks (such as 'object'; not the fixed 'world'), got {self.tracked_body!r}")
+        if not isinstance(self.description, str):
+            raise ValueError(f"{where}: description must be text, got {self.description!r}")
 
     # ------------------------------------------------------------ contents
     @cached_property
@@ -247,12 +256,21 @@ class ActionSpec:
 
     # ------------------------------------------------------------ files
     @classmethod
-    def load(cls, path: str | os.PathLike) -> ActionSpec:
-        """A spec from its TOML or JSON file; relative paths inside it are
-        relative to the file's folder."""
+    def load(cls, path: str | os.PathLike, *, confined: bool = True) -> ActionSpec:
+        """A spec from its TOML or JSON file; the paths inside it are relative
+        to the file's folder and, unless ``confined=False``, must stay in it
+        (or below): a spec travels (a download, a colleague's folder, an
+        entry point), so it reaches no file its user did not put beside it.
+        The files it names must exist."""
         path = Path(path)
         if path.suffix not in (".toml", ".json"):
             raise ValueError(f"{path}: an action spec file ends in .toml or .json")
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no such action spec file")
+        if path.stat().st_size > limits.MAX_SPEC_FILE_BYTES:
+            raise ValueError(f"{path}: {path.stat().st_size:,} bytes, more than the "
+                             f"{limits.MAX_SPEC_FILE_BYTES:,} of a spec file "
+                             "(cgda_gym.limits.MAX_SPEC_FILE_BYTES)")
         try:
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
@@ -270,29 +288,30 @@ class ActionSpec:
                 raw = json.loads(text)
         except ValueError as err:  # tomllib.TOMLDecodeError and JSONDecodeError both are
             raise ValueError(f"{path}: not valid {path.suffix[1:].upper()}: {err}") from None
-        return cls._from_mapping(raw, path)
+        return cls._from_mapping(raw, path, confined)
 
     @classmethod
-    def _from_mapping(cls, raw: Mapping, path: Path) -> ActionSpec:
+    def _from_mapping(cls, raw: Mapping, path: Path, confined: bool = True) -> ActionSpec:
         if not isinstance(raw, Mapping):
             raise ValueError(f"{path}: expected a table of fields")
-        version = raw.get("format_version")
-        if version != SPEC_FORMAT_VERSION:
-            raise ValueError(f"{path}: format_version {version!r}; this cgda-gym reads "
-                             f"{SPEC_FORMAT_VERSION}")
+        check_format_version(raw.get("format_version"), str(path), (SPEC_FORMAT_VERSION,))
         allowed = {f.name for f in fields(cls)} - {"demonstrator"} | {"format_version"}
-        unknown = sorted(set(raw) - allowed)
-        if unknown:
-            raise ValueError(f"{path}: unknown fields {unknown}; a spec has {sorted(allowed)}")
+        check_unknown_keys(raw, allowed, str(path), what="fields")
         for key in ("name", "reference", "features"):
             if key not in raw:
                 raise ValueError(f"{path}: the field {key!r} is missing")
         kwargs = {k: v for k, v in raw.items() if k != "format_version"}
+        named = {}
         for key in ("reference", "held_out"):
             if kwargs.get(key) is not None:
-                if not isinstance(kwargs[key], str):
+                if not isinstance(kwargs[key], str) or not kwargs[key]:
                     raise ValueError(f"{path}: {key} must be a path (a string)")
-                kwargs[key] = str(path.parent / kwargs[key])
+                if confined:
+                    target = check_path_within(kwargs[key], path.parent, f"{path}: {key}")
+                else:
+                    target = path.parent / kwargs[key]
+                named[key] = (kwargs[key], target)
+                kwargs[key] = str(target)
         if "start" in kwargs:
             start = kwargs["start"]
             if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position", "fixed", "arm"}:
@@ -300,9 +319,14 @@ class ActionSpec:
                                  f"got {start!r}")
             kwargs["start"] = StartState(**start)
         try:
-            return cls(**kwargs)
+            spec = cls(**kwargs)
         except (TypeError, ValueError) as err:
             raise ValueError(f"{path}: {err}") from None
+        for key, (given, target) in named.items():
+            if not target.is_file():
+                raise FileNotFoundError(f"{path}: {key} {given!r}: no such file (looked for "
+                                        f"{target}); paths in a spec are relative to its folder")
+        return spec
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the spec as TOML or JSON (by the suffix) and, beside it, its
@@ -311,14 +335,26 @@ class ActionSpec:
         path = Path(path)
         if path.suffix not in (".toml", ".json"):
             raise ValueError(f"{path}: an action spec file ends in .toml or .json")
+        for key in ("reference", "held_out"):
+            value = getattr(self, key)
+            if isinstance(value, (str, os.PathLike)) and not Path(value).is_file():
+                raise FileNotFoundError(f"action {self.name!r}: its {key} {os.fspath(value)!r} is "
+                                        "no file; a spec file can name only files that exist")
         path.parent.mkdir(parents=True, exist_ok=True)
+        folder = path.parent.resolve()
         raw = {"format_version": SPEC_FORMAT_VERSION, "name": self.name}
         for key, value, suffix in (("reference", self.reference, "reference"),
                                    ("held_out", self.held_out, "held-out")):
             if value is None:
                 continue
             if isinstance(value, (str, os.PathLike)):
-                raw[key] = os.path.relpath(Path(value).resolve(), path.parent.resolve())
+                source = Path(value).resolve()
+                if folder not in source.parents:  # a spec reaches only its folder: copy it there
+                    target = folder / f"{self.name}-{suffix}{source.suffix}"
+                    if target != source:
+                        shutil.copyfile(source, target)
+                    source = target
+                raw[key] = source.relative_to(folder).as_posix()
             else:
                 target = value.save(path.parent / f"{self.name}-{suffix}.npz")
                 raw[key] = target.name

@@ -27,7 +27,6 @@ of Gymnasium 1.x's autoreset modes (:class:`gymnasium.vector.AutoresetMode`):
 
 from __future__ import annotations
 
-import os
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
@@ -35,17 +34,10 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .._checks import check_int
+from ..limits import usable_cores
+from ..validation import check_int
 
 __all__ = ["CGDAVectorEnv"]
-
-
-def _usable_cores() -> int:
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
 
 
 class CGDAVectorEnv(VectorEnv):
@@ -74,7 +66,7 @@ class CGDAVectorEnv(VectorEnv):
         except ValueError:
             raise ValueError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
                              f"got {autoreset_mode!r}") from None
-        threads = min(self.num_envs, _usable_cores()) if threads is None else threads
+        threads = min(self.num_envs, usable_cores()) if threads is None else threads
         self.threads = min(check_int(threads, "threads", 1), self.num_envs)
         self.copy = bool(copy)
         # world i belongs to thread k for good (made there too: an OpenGL camera's context

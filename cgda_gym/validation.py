@@ -1,0 +1,259 @@
+"""Input checks shared by the command line, the configs, the agents, the spec
+files, the file readers and the checkpoints: one wording everywhere
+(scikit-learn's ``utils/validation.py`` as the model).
+
+Each ``check_*`` returns the value converted (``check_int`` an ``int``,
+``check_float`` a ``float``, ...) or raises ``error`` (ValueError unless the
+caller passes its own subclass, such as ``ConfigError``) with a message that
+names the input (``name`` or ``where``), what it must be, and what it got.
+The values a user types are never taken loosely: ``True`` is no integer and no
+format version, ``"no"`` and ``1`` are no booleans, ``nan`` and ``inf`` are no
+numbers unless asked for.
+
+:func:`read_npz` is the one reader of ``.npz`` archives: the declared size of
+every member and the shape in every array's header are checked against
+:mod:`cgda_gym.limits` before anything is inflated, and nothing is ever
+unpickled.
+
+This module imports numpy only; it is cheap to import.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import numbers
+import os
+import struct
+import zipfile
+import zlib
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import numpy as np
+
+from . import limits
+
+__all__ = ["check_int", "check_float", "check_bool", "check_choice", "check_path_within",
+           "check_format_version", "check_unknown_keys", "read_npz", "differences",
+           "no_content"]
+
+#: What a damaged archive raises somewhere inside zipfile or numpy's reader.
+UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
+              struct.error, NotImplementedError, RuntimeError)
+
+
+def _bounds(minimum, maximum) -> str:
+    if minimum is not None and maximum is not None:
+        return f"from {minimum} to {maximum}"
+    if minimum is not None:
+        return f">= {minimum}"
+    if maximum is not None:
+        return f"<= {maximum}"
+    return ""
+
+
+def check_int(value, name: str, minimum: int | None = None, maximum: int | None = None, *,
+              optional: bool = False, error: type[Exception] = ValueError) -> int | None:
+    """``value`` as an int, or ``error`` naming ``name`` unless it is an integer
+    (not a bool, not a float such as 2.0) within [minimum, maximum]; None is
+    accepted (and returned) with ``optional``."""
+    if value is None and optional:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) \
+            or (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
+        bounds = _bounds(minimum, maximum)
+        raise error(f"{name + ' ' if name else ''}must be an integer{' ' + bounds if bounds else ''}"
+                    f"{' or None' if optional else ''}, got {value!r}")
+    return int(value)
+
+
+def check_float(value, name: str, minimum: float | None = None, maximum: float | None = None, *,
+                above: float | None = None, optional: bool = False, finite: bool = True,
+                error: type[Exception] = ValueError) -> float | None:
+    """``value`` as a float, or ``error`` naming ``name`` unless it is a real
+    number (an int or float, not a bool, not complex, not a string), finite
+    (unless ``finite=False``), within [minimum, maximum] and greater than
+    ``above``; None is accepted with ``optional``."""
+    if value is None and optional:
+        return None
+    ok = not isinstance(value, bool) and isinstance(value, numbers.Real)
+    if ok:
+        number = float(value)  # an int too large for a float raises OverflowError
+        ok = (not finite or math.isfinite(number)) and not math.isnan(number) \
+            and (minimum is None or number >= minimum) and (maximum is None or number <= maximum) \
+            and (above is None or number > above)
+    if not ok:
+        parts = ["a finite number" if finite else "a number"]
+        if above is not None:
+            parts.append(f"> {above:g}")
+        bounds = _bounds(*(None if b is None else f"{b:g}" for b in (minimum, maximum)))
+        if bounds:
+            parts.append(bounds)
+        raise error(f"{name} must be {' '.join(parts)}{' or None' if optional else ''}, "
+                    f"got {value!r}")
+    return number
+
+
+def check_bool(value, name: str, *, error: type[Exception] = ValueError) -> bool:
+    """``value`` unless it is neither True nor False (numpy's bools count):
+    ``"no"``, ``0`` and ``1`` are refused, since ``bool("no")`` is True."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise error(f"{name} must be True or False (true or false in TOML and JSON), got {value!r}")
+    return bool(value)
+
+
+def check_choice(value, name: str, choices: Iterable, *, error: type[Exception] = ValueError):
+    """``value`` unless it is not one of ``choices``."""
+    choices = tuple(choices)
+    if isinstance(value, bool) or not any(value == c and type(value) is type(c) for c in choices):
+        raise error(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return value
+
+
+def check_path_within(path: str | os.PathLike, folder: str | os.PathLike, name: str, *,
+                      error: type[Exception] = ValueError) -> Path:
+    """``folder / path`` resolved, unless ``path`` is absolute or reaches
+    outside ``folder`` (by ``..`` or by a symbolic link, both resolved): a
+    file that names others (a spec file) reaches only its own folder and
+    below. The message never shows the file's content."""
+    if not isinstance(path, (str, os.PathLike)) or not os.fspath(path):
+        raise error(f"{name} must be a path (a non-empty string), got {type(path).__name__}")
+    given = Path(path)
+    root = Path(folder).resolve()
+    how = "give the file on the command line instead, or copy it into that folder"
+    if given.is_absolute():
+        raise error(f"{name} {os.fspath(path)!r} is an absolute path; a file named here must lie "
+                    f"in {root} or below: {how}")
+    target = (root / given).resolve()
+    if target != root and root not in target.parents:
+        raise error(f"{name} {os.fspath(path)!r} reaches outside {root} (to {target}); a file named "
+                    f"here must lie in that folder or below: {how}")
+    return target
+
+
+def check_format_version(value, where: str, readable: Iterable[int], *, what: str = "",
+                         hint: str = "", error: type[Exception] = ValueError) -> int:
+    """``value`` unless it is not an integer of ``readable`` (``true`` is no
+    version: ``True == 1`` in Python)."""
+    readable = tuple(readable)
+    if type(value) is not int or value not in readable:
+        versions = " or ".join(map(str, readable))
+        raise error(f"{where}: format_version {value!r}; this cgda-gym reads "
+                    f"{what + ' of ' if what else ''}version {versions}{hint}")
+    return value
+
+
+def check_unknown_keys(mapping: Mapping, known: Iterable[str], where: str, *, what: str = "settings",
+                       error: type[Exception] = ValueError) -> None:
+    """``error`` naming the keys of ``mapping`` that are not ``known``, and the known ones."""
+    known = set(known)
+    unknown = sorted(map(str, set(mapping) - known))
+    if unknown:
+        raise error(f"{where}: unknown {what} {unknown} (known: {', '.join(sorted(known))})")
+
+
+def differences(recorded: Mapping, expected: Mapping) -> list[tuple[str, object, object]]:
+    """(name, recorded value, expected value) for every top-level key on
+    which two settings mappings disagree (a missing key counts as None)."""
+    keys = list(recorded) + [k for k in expected if k not in recorded]
+    return [(k, recorded.get(k), expected.get(k)) for k in keys if recorded.get(k) != expected.get(k)]
+
+
+def no_content(err: BaseException) -> str:
+    """An exception's message for a user, unless it may quote a file's content
+    (a parser's message often does): then only its kind and position."""
+    for attribute in ("lineno", "colno"):
+        if hasattr(err, attribute):
+            line, column = getattr(err, "lineno", None), getattr(err, "colno", None)
+            return f"{type(err).__name__} at line {line}, column {column}"
+    return f"{type(err).__name__}"
+
+
+# ------------------------------------------------------------------ .npz files
+def _array_header(member):
+    """(shape, dtype) from the ``.npy`` header of an archive member, read
+    without reading its data; None if the member is no ``.npy``."""
+    from numpy.lib import format as npy
+
+    if member.read(6) != npy.MAGIC_PREFIX:
+        return None
+    version = tuple(member.read(2))
+    reader = {(1, 0): npy.read_array_header_1_0, (2, 0): npy.read_array_header_2_0,
+              (3, 0): npy.read_array_header_2_0}.get(version)
+    if reader is None:
+        return None
+    shape, _fortran, dtype = reader(member)
+    return shape, dtype
+
+
+def read_npz(source: str | os.PathLike | bytes, where: str | None = None, *,
+             error: type[Exception] = ValueError, what: str = ".npz archive",
+             max_array_bytes: int = limits.MAX_ARRAY_BYTES,
+             max_total_bytes: int = limits.MAX_NPZ_BYTES) -> dict[str, np.ndarray]:
+    """Every array of a ``.npz`` archive (a path or its bytes), read safely.
+
+    Before anything is inflated, the archive's members are checked: their
+    declared uncompressed sizes together at most ``max_total_bytes``, each
+    array's header (shape, dtype) at most ``max_array_bytes`` and no more than
+    its member holds, no object arrays (they would be unpickled; numpy loads
+    with ``allow_pickle=False`` anyway). ``error`` names ``where`` (default:
+    the path) and ``what`` the archive is meant to be; the message gives the
+    kind of damage, never the file's bytes."""
+    where = where if where is not None else os.fspath(source)
+    if isinstance(source, (bytes, bytearray)):
+        data, opened = bytes(source), None
+        start = data[:4]
+    else:
+        opened = Path(source)
+        with open(opened, "rb") as f:
+            start = f.read(4)
+    if start[:2] != b"PK":  # zip files, empty or not, begin with PK
+        raise error(f"{where}: not a readable {what} (it does not begin like a zip file)")
+    handle = io.BytesIO(data) if opened is None else opened
+    arrays: dict[str, np.ndarray] = {}
+    try:
+        with zipfile.ZipFile(handle) as archive:
+            refused = _refuse_members(archive, where, what, error, max_array_bytes, max_total_bytes)
+            if refused is None:
+                if opened is None:
+                    handle.seek(0)
+                with np.load(handle, allow_pickle=False) as loaded:
+                    for key in loaded.files:
+                        arrays[key] = loaded[key]
+    except UNREADABLE as err:
+        raise error(f"{where}: not a readable {what} ({type(err).__name__}: {err})") from None
+    if refused is not None:
+        raise error(refused)
+    return arrays
+
+
+def _refuse_members(archive: zipfile.ZipFile, where: str, what: str, error, max_array_bytes: int,
+                    max_total_bytes: int) -> str | None:
+    """Why the archive's members are refused (None: they are not), from their
+    declared sizes and their arrays' headers alone."""
+    infos = archive.infolist()
+    total = sum(info.file_size for info in infos)
+    if total > max_total_bytes:
+        return (f"{where}: its members declare {total:,} bytes uncompressed, more than the "
+                f"{max_total_bytes:,} a {what} may hold (cgda_gym.limits.MAX_NPZ_BYTES)")
+    for info in infos:
+        name = info.filename.removesuffix(".npy")
+        with archive.open(info) as member:
+            header = _array_header(member)
+        if header is None:
+            return (f"{where}: {name!r} is not a NumPy array (the archive holds other data under "
+                    "that name)")
+        shape, dtype = header
+        if dtype.hasobject:
+            return (f"{where}: array {name!r} holds Python objects (dtype object), which are "
+                    "refused (loading them would unpickle code); store numbers and strings")
+        nbytes = math.prod(shape) * dtype.itemsize
+        if nbytes > max_array_bytes:
+            return (f"{where}: array {name!r} of shape {shape} ({dtype}) would take {nbytes:,} "
+                    f"bytes, more than the {max_array_bytes:,} one array may take "
+                    "(cgda_gym.limits.MAX_ARRAY_BYTES)")
+        if nbytes > info.file_size:
+            return (f"{where}: array {name!r} declares shape {shape} ({dtype}), more data than its "
+                    "member holds: the file is damaged")
+    return None
