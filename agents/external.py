@@ -24,6 +24,9 @@ import random
 
 import numpy as np
 
+from cgda_gym import limits
+from cgda_gym.validation import check_int
+
 from .base import Agent, Problem, check_told, first_given
 
 __all__ = ["ExternalAgent", "PrivateGlobalRandom", "close_matches_message"]
@@ -92,9 +95,8 @@ class ExternalAgent(Agent):
 
     def __init__(self, problem: Problem, *, batch: int | None = None, **options):
         super().__init__(problem)
-        self.batch = int(first_given(batch, problem.batch, BATCH))
-        if self.batch < 1:
-            raise ValueError(f"{type(self).__name__}: batch must be at least 1, got {self.batch}")
+        self.batch = check_int(first_given(batch, problem.batch, BATCH), f"{type(self).__name__}: batch",
+                               1, limits.MAX_POPULATION)
         self.problem = Problem(dimension=problem.dimension, seed=problem.seed, bounds=problem.bounds,
                                x0=problem.x0, batch=problem.batch)
         self.options = {"batch": batch, **options}

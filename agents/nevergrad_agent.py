@@ -40,6 +40,9 @@ import warnings
 
 import numpy as np
 
+from cgda_gym import limits
+from cgda_gym.validation import check_float, check_int
+
 from .base import Problem
 from .external import ExternalAgent, MemberFactory, PrivateGlobalRandom, close_matches_message
 
@@ -126,10 +129,8 @@ class NevergradAgent(ExternalAgent):
 
     def __init__(self, problem: Problem, *, optimizer: str = DEFAULT_OPTIMIZER,
                  budget: int | None = None, batch: int | None = None, sigma: float = SIGMA):
-        if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int) or budget < 1):
-            raise ValueError(f"ng:{optimizer}: budget must be an integer >= 1 or None, got {budget!r}")
-        if isinstance(sigma, bool) or not (isinstance(sigma, (int, float)) and sigma > 0):
-            raise ValueError(f"ng:{optimizer}: sigma must be a positive number, got {sigma!r}")
+        check_int(budget, f"ng:{optimizer}: budget", 1, limits.MAX_BUDGET, optional=True)
+        check_float(sigma, f"ng:{optimizer}: sigma", above=0)
         _optimizer_class(optimizer)  # a clear error before anything is built
         super().__init__(problem, batch=batch, optimizer=optimizer, budget=budget, sigma=sigma)
 

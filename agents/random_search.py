@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from cgda_gym import limits
+from cgda_gym.validation import check_int
+
 from .base import Agent, Problem, check_told, first_given
 
 __all__ = ["RandomSearch"]
@@ -25,10 +28,8 @@ class RandomSearch(Agent):
 
     def __init__(self, problem: Problem, *, population: int | None = None):
         super().__init__(problem)
-        population = first_given(population, problem.batch, POPULATION)
-        if population < 1:
-            raise ValueError(f"population must be at least 1, got {population}")
-        self.population = int(population)
+        self.population = check_int(first_given(population, problem.batch, POPULATION),
+                                    "random: population", 1, limits.MAX_POPULATION)
 
     def ask(self) -> np.ndarray:
         return self.rng.uniform(*self.bounds, (self.population, self.dimension))

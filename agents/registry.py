@@ -20,6 +20,9 @@ from collections.abc import Callable
 from importlib import import_module
 from importlib.metadata import entry_points
 
+from cgda_gym import limits
+from cgda_gym.validation import check_int
+
 from .base import Problem
 
 __all__ = ["make", "register", "names", "factory", "ENTRY_POINT_GROUP"]
@@ -93,10 +96,23 @@ def factory(name: str) -> Callable:
     return made
 
 
+#: options of the same meaning for every agent, bounded before any agent is
+#: made (so that no agent allocates a population of 10**8 or plans for 10**20
+#: evaluations): option -> (minimum, maximum)
+SHARED_OPTIONS = {"population": (1, limits.MAX_POPULATION), "batch": (1, limits.MAX_POPULATION),
+                  "budget": (1, limits.MAX_BUDGET)}
+
+
 def make(name: str, problem: Problem, **options):
     """A new agent ``name`` for ``problem``, with the agent's keyword ``options``
-    (an option of the same meaning as ``problem.batch`` overrides it)."""
+    (an option of the same meaning as ``problem.batch`` overrides it). The
+    options of :data:`SHARED_OPTIONS` are checked first, whatever the agent;
+    each agent checks the rest of its own."""
     if not isinstance(problem, Problem):
         raise TypeError(f"make({name!r}, problem): problem must be an agents.Problem, "
                         f"got {type(problem).__name__}")
-    return factory(name)(problem, **options)
+    made = factory(name)
+    for key, (low, high) in SHARED_OPTIONS.items():
+        if options.get(key) is not None:
+            check_int(options[key], f"agent {name!r}: {key}", low, high)
+    return made(problem, **options)

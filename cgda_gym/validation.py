@@ -84,13 +84,14 @@ def check_float(value, name: str, minimum: float | None = None, maximum: float |
             and (minimum is None or number >= minimum) and (maximum is None or number <= maximum) \
             and (above is None or number > above)
     if not ok:
-        parts = ["a finite number" if finite else "a number"]
-        if above is not None:
-            parts.append(f"> {above:g}")
-        bounds = _bounds(*(None if b is None else f"{b:g}" for b in (minimum, maximum)))
-        if bounds:
-            parts.append(bounds)
-        raise error(f"{name} must be {' '.join(parts)}{' or None' if optional else ''}, "
+        shown = [None if b is None else f"{b:g}" for b in (minimum, maximum)]
+        if above is None:
+            conditions = [_bounds(*shown)]
+        else:
+            conditions = [f"> {above:g}", _bounds(None, shown[1])]
+        condition = " and ".join(c for c in conditions if c)
+        raise error(f"{name} must be {'a finite number' if finite else 'a number'}"
+                    f"{' ' + condition if condition else ''}{' or None' if optional else ''}, "
                     f"got {value!r}")
     return number
 

@@ -153,6 +153,9 @@ def cmd_recognize(args) -> int:
         refs[name] = reference
     queries = _load(args.queries, args)
     features = args.features.split(",") if args.features else None
+    for query in queries:
+        for name, reference in refs.items():
+            _check_same_features(query, name, reference, features)
     table = confusion_table([(None, q) for q in queries], refs,
                             features=features, window=args.window)
     for row, label in zip(table.rows, table.predicted):
@@ -160,6 +163,20 @@ def cmd_recognize(args) -> int:
     print()
     print(table.format())
     return 0
+
+
+def _check_same_features(query, name: str, reference, features) -> None:
+    """ValueError naming the query's file unless it and the reference have the
+    features compared (all of them, in order, without ``--features``)."""
+    wanted = list(features) if features else list(reference.names)
+    missing = [f for f in wanted if f not in query.names]
+    if not features and list(query.names) != wanted or missing:
+        shared = [f for f in query.names if f in reference.names]
+        hint = (f"compare the ones they share with --features {','.join(shared)}" if shared else
+                "they share none: is it a recording of the same sensor?")
+        raise ValueError(f"{query.source}: its features {list(query.names)} are not the "
+                         f"{'features ' + str(wanted) + ' of' if features else 'features of'} the "
+                         f"reference {name!r} ({list(reference.names)}): {hint}")
 
 
 def cmd_loo(args) -> int:

@@ -8,6 +8,7 @@ from ..core.generalization import generalize
 from ..core.recognition import ConfusionTable, FeatureScaler, confusion_table
 from ..task.actions import BUILTIN
 from ..task.demos import record_demos
+from ..validation import check_choice
 from ..world.scene import Scene
 
 __all__ = ["paper_recognition"]
@@ -22,8 +23,7 @@ def paper_recognition(seed: int, n: int = 7, scale: bool = False, spatial: str =
     x, y, z as the paper's sensor gave them). Returns the Table II (all
     features) and Table III (x, y, z) :class:`~cgda_gym.ConfusionTable`;
     ``kwargs`` go to the camera (:class:`~cgda_gym.task.demos.Demonstrator`)."""
-    if spatial not in SPATIAL_FRAMES:
-        raise ValueError(f"spatial must be one of {SPATIAL_FRAMES}, got {spatial!r}")
+    check_choice(spatial, "spatial", SPATIAL_FRAMES)
     demos = {spec.name: record_demos(spec, n, seed, **kwargs) for spec in BUILTIN}
     if spatial == "camera-mm":
         camera = Scene().camera_pose("kinect")

@@ -30,12 +30,15 @@ import logging
 import multiprocessing
 import multiprocessing.context
 import os
+import shutil
 import signal
 import sys
+import tempfile
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
 
 import numpy as np
 
@@ -182,6 +185,23 @@ def _worker_batch(genomes: np.ndarray, seed) -> np.ndarray:
     return play(_WORKER_ENV, genomes, seed)
 
 
+#: Why a script's process backend cannot start its workers, and the fix.
+UNGUARDED = ("the process backend's workers are spawned, and each imports the script that "
+             "started them: a script must start its runs under  if __name__ == \"__main__\":  "
+             "(or use backend='serial' or 'thread')")
+
+
+def _importing_the_script() -> bool:
+    """True in a spawned worker while it imports the script of its parent."""
+    # multiprocessing's own test for "started before bootstrapping finished"
+    return bool(getattr(multiprocessing.current_process(), "_inheriting", False))
+
+
+def _run_from_a_script() -> bool:
+    main = sys.modules.get("__main__")
+    return bool(getattr(main, "__file__", None)) and not hasattr(sys, "ps1")
+
+
 class ProcessBackend:
     """Evaluates in ``workers`` spawned processes, each keeping one
     environment; a batch is split into contiguous chunks, one per worker. A
@@ -189,10 +209,13 @@ class ProcessBackend:
     pool is started and the chunks not finished run again on it."""
 
     def __init__(self, env_factory, workers: int = 2):
+        if _importing_the_script():
+            raise RuntimeError(UNGUARDED)
         self.workers = _check_workers(workers, usable_cores(),
                                       f"the {usable_cores()} usable cores of this machine")
         self._env_factory = env_factory
         self._pool = self._new_pool()
+        self._batches = 0  # finished: a pool that never finished one may never have started
 
     def _new_pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(self.workers, mp_context=_QuietSpawnContext(),
@@ -227,11 +250,15 @@ class ProcessBackend:
         except KeyboardInterrupt:
             self._terminate()  # the workers ignore Ctrl-C: stop them now, not after their chunk
             raise
+        self._batches += 1
         return np.concatenate(results)
 
     def _restart(self, genomes, parts, todo, deaths) -> None:
         n = sum(len(genomes[parts[i]]) for i in todo)
         if deaths > MAX_WORKER_DEATHS:
+            if self._batches == 0 and _run_from_a_script():
+                raise RuntimeError(f"the worker processes died {deaths} times before finishing a "
+                                   f"first batch: {UNGUARDED} (else see their own error above)")
             raise RuntimeError(f"worker processes died {deaths} times during one batch; the last "
                                f"time {n} of its {len(genomes)} genomes were unfinished: the "
                                "environment may crash on them, or the workers cannot start "
@@ -251,10 +278,47 @@ class ProcessBackend:
 
 
 # ------------------------------------------------------------------ ray
-class _EnvWorker:
-    """A Ray actor's state: one environment kept between batches."""
+#: The session folders of local Rays (in the temporary folder): PREFIX<pid>-<random>.
+RAY_TEMP_PREFIX = "cgda-ray-"
 
-    def __init__(self, env_factory):
+
+def _sweep_ray_folders() -> None:
+    """Remove the session folders of local Rays whose run is gone (killed
+    before it could remove its own)."""
+    for folder in Path(tempfile.gettempdir()).glob(f"{RAY_TEMP_PREFIX}*-*"):
+        pid = folder.name[len(RAY_TEMP_PREFIX):].split("-", 1)[0]
+        if not pid.isdigit():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(folder, ignore_errors=True)
+        except OSError:
+            pass
+
+
+def _exit_with_driver(driver_pid: int) -> None:
+    """End this process as soon as the process ``driver_pid`` (on this machine)
+    is gone: a local Ray's actors do not outlive a run killed with kill -9."""
+    def watch():
+        while True:
+            try:
+                os.kill(driver_pid, 0)
+            except ProcessLookupError:
+                os._exit(ORPHAN_EXIT_STATUS)
+            except OSError:  # it exists, under another user: keep watching
+                pass
+            time.sleep(PARENT_POLL_S)
+    threading.Thread(target=watch, name="cgda-driver-watch", daemon=True).start()
+
+
+class _EnvWorker:
+    """A Ray actor's state: one environment kept between batches; on a local
+    Ray (``driver_pid`` given), it ends with the process that started the run."""
+
+    def __init__(self, env_factory, driver_pid: int | None = None):
+        if driver_pid is not None:
+            _exit_with_driver(driver_pid)
         self.env = env_factory()
 
     def pid(self) -> int:
@@ -271,6 +335,28 @@ def _import_ray():
         raise ImportError("the ray backend needs Ray: pip install 'cgda-gym[ray]' "
                           "(or pip install ray)") from err
     return ray
+
+
+def _check_reachable(address: str) -> None:
+    """ConnectionError naming ``address`` unless a TCP connection to it (a
+    ``host:port``, ``ray://`` or not) opens within :func:`cgda_gym.limits.ray_connect_timeout_s`
+    (Ray itself retries an unreachable address for minutes). Addresses of
+    other forms (``auto``) are left to Ray."""
+    import socket
+
+    from ..limits import ray_connect_timeout_s
+
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        return
+    timeout = ray_connect_timeout_s()
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except OSError as err:
+        raise ConnectionError(f"cannot reach the Ray cluster at {address} (tried for at most "
+                              f"{timeout:g} s: {err.strerror or err}); check --ray-address or "
+                              "$RAY_ADDRESS, or leave both unset for a local Ray") from None
 
 
 class RayBackend:
@@ -296,11 +382,14 @@ class RayBackend:
         self._actors: list = []
         self._pids: list[int] = []
         self._connected = False
+        self._temp_dir: str | None = None
+        self._driver_pid: int | None = None
         address = address or os.environ.get("RAY_ADDRESS") or None
         if ray.is_initialized():
             self.address = "the Ray this process is connected to"
         elif address is not None:
             self.address = f"the Ray cluster at {address}"
+            _check_reachable(address)
             ray.init(address=address, log_to_driver=False)
             self._connected = True
         else:
@@ -309,15 +398,20 @@ class RayBackend:
                            f"the {usable_cores()} usable cores of this machine (a local Ray; "
                            "give an address to use a cluster)")
             os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # a run's own Ray reports nothing
+            # its session files in a folder of its own, removed at close (not left in /tmp/ray)
+            _sweep_ray_folders()
+            self._temp_dir = tempfile.mkdtemp(prefix=f"{RAY_TEMP_PREFIX}{os.getpid()}-")
+            self._driver_pid = os.getpid()
             ray.init(address="local", num_cpus=self.workers, include_dashboard=False,
                      log_to_driver=False, object_store_memory=RAY_LOCAL_OBJECT_STORE_BYTES,
-                     _node_ip_address=RAY_LOCAL_NODE_IP)
+                     _node_ip_address=RAY_LOCAL_NODE_IP, _temp_dir=self._temp_dir)
             self._connected = True
         try:
             cpus = int(ray.cluster_resources().get("CPU", 0))
             _check_workers(workers, cpus, f"the {cpus} CPUs of {self.address}")
             self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(_EnvWorker)
-            self._actors = [self._actor_class.remote(env_factory) for _ in range(self.workers)]
+            self._actors = [self._actor_class.remote(env_factory, self._driver_pid)
+                            for _ in range(self.workers)]
             self._pids = self._started(self._actors)
         except BaseException:
             self.close()
@@ -365,7 +459,7 @@ class RayBackend:
             ray.kill(self._actors[i], no_restart=True)
         except Exception:  # noqa: BLE001 - it is dead already; nothing to release
             pass
-        self._actors[i] = self._actor_class.remote(self._env_factory)
+        self._actors[i] = self._actor_class.remote(self._env_factory, self._driver_pid)
         self._pids[i] = self._started([self._actors[i]])[0]
 
     def close(self) -> None:
@@ -379,6 +473,9 @@ class RayBackend:
         if self._connected:
             ray.shutdown()  # disconnects from a cluster; stops a local Ray
             self._connected = False
+        if self._temp_dir is not None:
+            shutil.rmtree(self._temp_dir, ignore_errors=True)
+            self._temp_dir = None
 
 
 #: name -> backend class ``(env_factory, workers)`` with ``evaluate(genomes,

@@ -12,6 +12,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from .._checks import check_int
+from ..validation import check_float
 from ..core.feature_space import FEATURE_BOUNDS, check_features
 from ..core.trajectory import FeatureTrajectory
 from ..world.camera import DepthCamera, KinectNoise
@@ -184,8 +185,7 @@ class CGDAEnv(gym.Env, EzPickle):
             if isinstance(size, (str, bytes)) or not isinstance(size, Sequence) or len(size) != 2 \
                     or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size):
                 raise ValueError(f"{name} must be (width, height), two integers, got {size!r}")
-        if not (math.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
-            raise ValueError(f"reset_noise_scale must be a non-negative number, got {reset_noise_scale!r}")
+        check_float(reset_noise_scale, "reset_noise_scale (radians)", 0, math.pi)
         if reward_mode not in REWARD_MODES:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
         if objective not in OBJECTIVES:
@@ -322,17 +322,28 @@ class CGDAEnv(gym.Env, EzPickle):
         self._unstable = False
         self._warnings = self._bad_state_count()
         visible = self._sample()
+        if not visible:  # the features of an object the camera cannot see are no score
+            body = self.model.body(self.model.geom_bodyid[self.sensor.geoms[0]])
+            where = ", ".join(f"{v:.3g}" for v in self.data.xpos[body.id])
+            raise ValueError(f"the tracked body {body.name!r} is not visible to the camera at the "
+                             f"start of the {self.action_spec.name!r} action: it is at ({where}) m "
+                             "in the world frame, out of the camera's view or hidden; put it where "
+                             "the camera sees it (the spec's start.object_position)")
         return self._obs(), self._info(visible, 0, np.zeros(len(self.features)))
 
     def step(self, action):
         if self._waypoint >= self.n_waypoints or self._unstable:
             raise RuntimeError("step() before reset() or after the episode ended: call reset()")
         # float32 like the action space, so every path (genome, policy, vector env) gives the same D
-        action = np.asarray(action, dtype=np.float32).astype(np.float64)
+        action = np.asarray(action)
+        if action.dtype.kind not in "biuf":  # complex: its imaginary part would be dropped
+            raise ValueError(f"action must hold real numbers, got dtype {action.dtype}")
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
         if not np.isfinite(action).all():
             raise ValueError(f"action holds a non-finite value: {action}")
+        # clipped first, so that a finite action beyond float32's range is not taken for inf
+        action = np.clip(action, -1.0, 1.0).astype(np.float32).astype(np.float64)
         # min(max()): np.clip's values for finite actions, without its dispatch
         target = self._low + (np.minimum(np.maximum(action, -1.0), 1.0) + 1.0) / 2.0 * (self._high - self._low)
         start = self._target

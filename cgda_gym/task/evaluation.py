@@ -17,7 +17,7 @@ import functools
 
 import numpy as np
 
-from ..validation import check_int
+from ..validation import check_choice, check_int
 from .backends import BACKENDS, ProcessBackend, RayBackend, SerialBackend, ThreadBackend
 from .spec import get_action
 
@@ -103,8 +103,7 @@ class TrajectoryEvaluator:
             raise ValueError(f"ray_address must be a cluster's host:port or None, got {ray_address!r}")
         self.workers = check_int(workers, "workers", 1)
         self.backend_name = backend or ("ray" if ray_address else "serial" if workers == 1 else "process")
-        if self.backend_name not in BACKENDS:
-            raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
+        check_choice(self.backend_name, "backend", BACKENDS)
         if self.backend_name == "serial" and self.workers != 1:
             raise ValueError(f"the serial backend evaluates with 1 worker, not {workers}: "
                              "choose backend='thread', 'process' or 'ray' for more")
