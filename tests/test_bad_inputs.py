@@ -3,10 +3,12 @@ line answers with exit status 2, no traceback, and one message naming the
 file (line, column) or the argument at fault; the library raises a clear
 error. One table: input -> a fragment of what the user sees."""
 
+import io
 import json
 import os
 import pickle
 import stat
+import zipfile
 
 import numpy as np
 import pytest
@@ -15,6 +17,7 @@ from agents.checkpoint import Checkpoint
 from cgda_gym.app.cli import main
 from cgda_gym.app.config import RunConfig
 from cgda_gym.core.generalization import Generalization
+from cgda_gym.validation import read_npz
 
 
 def _env(**kwargs):
@@ -32,6 +35,19 @@ def _step_after_the_end():
     env.reset(seed=0)
     env.step(np.zeros(env.action_space.shape))
     env.step(np.zeros(env.action_space.shape))
+
+
+def _complex_action():
+    env = _env(n_waypoints=1)
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape) * 1j)
+
+
+def _far_object():
+    from cgda_gym.task.spec import StartState, get_action
+    far = get_action("move").with_options(name="far", start=StartState(grasped=False,
+                                                                       object_position=(1e6, 0, 0)))
+    _env(action=far).reset(seed=0)
 
 
 #: (case, input, fragment of the message). A list is a command line (run
@@ -160,6 +176,76 @@ CASES = [
     ("CGDAEnv(timestep=1e-9)", lambda: _env(timestep=1e-9), "the limits are 10000 frames and 1000000 steps"),
     ("step() before reset()", _step_before_reset, "step() before reset() or after the episode ended"),
     ("step() after the episode ended", _step_after_the_end, "call reset()"),
+    # --- issue 20: spec files reach only their own folder, and say what is wrong
+    ("a spec naming an absolute path", ["execute", "--action", "specs/abs.toml", "--out", "n"],
+     "reference '/etc/passwd' is an absolute path; a file named here must lie in"),
+    ("a spec's held_out naming an absolute path", ["execute", "--action", "specs/abs-held.toml",
+                                                   "--out", "n"],
+     "held_out '/etc/passwd' is an absolute path"),
+    ("a spec reaching up with ..", ["execute", "--action", "specs/up.toml", "--out", "n"],
+     "reference '../day.npz' reaches outside"),
+    ("a spec reaching out by a symbolic link", ["execute", "--action", "specs/link.toml", "--out", "n"],
+     "reference 'link.npz' reaches outside"),
+    ("a spec naming a missing reference", ["execute", "--action", "specs/missing.toml", "--out", "n"],
+     "reference 'nope.npz': no such file"),
+    ("a spec with format_version = true", ["execute", "--action", "specs/true.toml", "--out", "n"],
+     "format_version True; this cgda-gym reads version 1"),
+    ('a spec with paints = "no"', ["execute", "--action", "specs/paints.toml", "--out", "n"],
+     "paints must be True or False (true or false in TOML and JSON), got 'no'"),
+    ('a spec with tracked_body = "world"', ["execute", "--action", "specs/world.toml", "--out", "n"],
+     "tracked_body must name a body of the scene that the camera tracks"),
+    ("a spec file of 2 MiB", ["execute", "--action", "specs/huge.toml", "--out", "n"],
+     "more than the 1,048,576 of a spec file (cgda_gym.limits.MAX_SPEC_FILE_BYTES)"),
+    ("a run.json with format_version true", ["execute", "--resume", "run-true"],
+     "run-true/run.json: format_version True; this cgda-gym reads version 1"),
+    # --- issue 20: bounded inputs, checked before anything large is allocated or solved
+    ("a reference of K = 2000 points", ["execute", "--action", "bigk.npz", "--out", "n"],
+     "bigk.npz: 2,000 points K, more than the 1,000 cgda-gym reads (cgda_gym.limits.MAX_REFERENCE_POINTS)"),
+    ("an .npz array header claiming 10**12 values", ["generalize", "bomb.npz", "-o", "g.npz"],
+     "bomb.npz: array 'values' of shape (1000000000000,) (float64) would take 8,000,000,000,000 bytes"),
+    ("a trajectory of 300,000 samples", ["generalize", "long.npz", "-o", "g.npz"],
+     "long.npz: 300,000 samples, more than the 200,000 cgda-gym reads"),
+    ("read_npz: members declaring more than the limit",
+     lambda: read_npz("good.npz", max_total_bytes=10), "its members declare"),
+    # --- issue 20: agent options, checked by the agent before anything runs
+    ("cmaes sigma0=-1", ["execute", "--agent", "cmaes", "--agent-option", "sigma0=-1", "--out", "n"],
+     "cmaes: sigma0 (the initial step size) must be a finite number > 0 and <= 2, got -1"),
+    ("cmaes sigma0=nan", ["execute", "--agent", "cmaes", "--agent-option", "sigma0=NaN", "--out", "n"],
+     "agent_options.sigma0 must be a finite number, got nan"),
+    ("ng:NGOpt budget=10**20", ["execute", "--agent", "ng:NGOpt", "--agent-option",
+                                "budget=100000000000000000000", "--out", "n"],
+     "agent 'ng:NGOpt': budget must be an integer from 1 to 1000000000, got 100000000000000000000"),
+    ("ga population=10**8", ["execute", "--agent", "ga", "--agent-option", "population=100000000",
+                             "--out", "n"],
+     "agent 'ga': population must be an integer from 1 to 100000, got 100000000"),
+    ("random population=0", ["execute", "--agent", "random", "--max-evals", "5", "--agent-option",
+                             "population=0", "--out", "n"],
+     "agent 'random': population must be an integer from 1 to 100000, got 0"),
+    ("--env reset_noise_scale=1e308", ["execute", "--env", "reset_noise_scale=1e308", "--out", "n"],
+     "reset_noise_scale (radians) must be a finite number from 0 to 3.14159, got 1e+308"),
+    # --- issue 20: a bench is checked as a whole before its first job
+    ("a bench config with seeds = 5", ["bench", "--config", "seeds5.toml", "--out", "b"],
+     "seeds must be a non-empty list of integers >= 0 (e.g. seeds = [0, 1, 2]), got 5"),
+    ("cgda bench --jobs 1000", ["bench", "--actions", "wax", "--agents", "random", "--budget", "20",
+                                "--jobs", "1000", "--out", "b"],
+     "jobs must be an integer from 1 to 64, got 1000"),
+    ("a bench with an unknown action", ["bench", "--actions", "nope", "--agents", "random",
+                                        "--budget", "20", "--out", "b"],
+     "job nope-random-0 (nope / random): action must be one of"),
+    ("a bench with a bad agent option", ["bench", "--actions", "wax", "--agents", "cmaes:sigma0=-1",
+                                         "--budget", "20", "--out", "b"],
+     "(wax / cmaes:sigma0=-1): cmaes: sigma0 (the initial step size) must be a finite number > 0"),
+    ("a bench with more workers than cores", ["bench", "--actions", "wax", "--agents", "random",
+                                              "--budget", "20", "--workers", "1000", "--out", "b"],
+     "workers=1000 per job is more than the"),
+    # --- issue 20 (and 19's item 6): what a user gets wrong says how to fix it
+    ("recognize a query of other features", ["recognize", "--reference", "x=good.csv", "two.csv"],
+     "two.csv: its features ['x', 'y'] are not the features of the reference 'x' (['x']): compare "
+     "the ones they share with --features x"),
+    ("a complex action", _complex_action, "action must hold real numbers, got dtype complex128"),
+    ("an object the camera never sees", _far_object,
+     "the tracked body 'object' is not visible to the camera at the start of the 'far' action: it "
+     "is at (1e+06, 0, 0) m"),
 ]
 
 
@@ -193,6 +279,7 @@ def workdir(tmp_path, monkeypatch):
         (tmp_path / name / file).write_bytes(pickle.dumps({"agent": None, "wall_time_s": 0.0}))
     (tmp_path / "run-badjson").mkdir()
     (tmp_path / "run-badjson" / "run.json").write_text('{"action": "wax",')
+    _issue_20_files(tmp_path)
     if os.geteuid() == 0:  # root writes anywhere chmod allows: take a file system that refuses
         readonly = "/sys/cgda-gym-test-run"
     else:
@@ -203,6 +290,49 @@ def workdir(tmp_path, monkeypatch):
     yield {"readonly": readonly}
     if (tmp_path / "ro").exists():
         (tmp_path / "ro").chmod(stat.S_IRWXU)
+
+
+def _issue_20_files(tmp_path):
+    """Spec files that reach out of their folder or say something wrong, and
+    archives that are too large to read."""
+    specs = tmp_path / "specs"
+    specs.mkdir()
+    (specs / "ref.npz").write_bytes((tmp_path / "day.npz").read_bytes())
+    (specs / "link.npz").symlink_to(tmp_path / "day.npz")
+    head = 'format_version = 1\nname = "a"\nfeatures = ["x", "y", "z"]\n'
+    for name, text in [("abs", 'reference = "/etc/passwd"\n'),
+                       ("abs-held", 'reference = "ref.npz"\nheld_out = "/etc/passwd"\n'),
+                       ("up", 'reference = "../day.npz"\n'), ("link", 'reference = "link.npz"\n'),
+                       ("missing", 'reference = "nope.npz"\n'),
+                       ("paints", 'reference = "ref.npz"\npaints = "no"\n'),
+                       ("world", 'reference = "ref.npz"\ntracked_body = "world"\n')]:
+        (specs / f"{name}.toml").write_text(head + text)
+    (specs / "true.toml").write_text(head.replace("= 1", "= true") + 'reference = "ref.npz"\n')
+    (specs / "huge.toml").write_text(head + 'reference = "ref.npz"\n' + "# padding\n" * 2 ** 18)
+    (tmp_path / "run-true").mkdir()
+    (tmp_path / "run-true" / "run.json").write_text(
+        RunConfig().to_json().replace('"format_version": 1', '"format_version": true'))
+    k = 2000
+    np.savez(tmp_path / "bigk.npz", format_version=np.array(1), points=np.zeros((k, 3)),
+             times=np.linspace(0, 1, k), duration=np.array(1.0), names=np.array(["x", "y", "z"]),
+             kernel=np.array("linear"))
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False,
+                                                  "shape": (10 ** 12,)})
+    with zipfile.ZipFile(tmp_path / "bomb.npz", "w") as archive:
+        archive.writestr("times.npy", _npy(np.arange(3.0)))
+        archive.writestr("values.npy", header.getvalue() + b"\0" * 64)
+    n = 300_000
+    np.savez(tmp_path / "long.npz", times=np.arange(n, dtype=float), values=np.zeros((n, 1)))
+    np.savez(tmp_path / "good.npz", times=np.arange(3.0), values=np.ones((3, 1)))
+    (tmp_path / "two.csv").write_text("time,x,y\n0,1,2\n1,2,3\n2,3,4\n")
+    (tmp_path / "seeds5.toml").write_text('seeds = 5\n[actions]\nwax = {}\n[agents]\nrandom = {}\n')
+
+
+def _npy(array) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, array)
+    return buffer.getvalue()
 
 
 @pytest.mark.parametrize("case, given, fragment", CASES, ids=[c[0] for c in CASES])

@@ -32,7 +32,7 @@ wax = {}
 [agents]
 random = {}
 cmaes = { population = 6 }
-broken = { agent = "ga", no_such_option = 1 }
+broken = { agent = "ga", episodes = 5 }   # fails at run time: 5 < its first batch of 20
 """
 
 
@@ -126,8 +126,8 @@ def test_a_bench_interrupted_resumes_skips_what_finished_and_survives_a_failing_
     assert status == {("random", 0): "done", ("random", 1): "done", ("cmaes", 0): "done",
                       ("cmaes", 1): "done", ("broken", 0): "failed", ("broken", 1): "failed"}
     broken = [j for j in summary["jobs"] if j["agent"] == "broken"]
-    assert all("no_such_option" in j["error"] for j in broken)
-    assert "no_such_option" in (out / "jobs" / "wax-broken-0" / "error.txt").read_text()
+    assert all("smaller than ga's first batch" in j["error"] for j in broken)
+    assert "smaller than ga's first batch" in (out / "jobs" / "wax-broken-0" / "error.txt").read_text()
     rows = {r["agent"]: r for r in summary["table"]}
     assert rows["broken"]["finished"] == 0
     for key in ("best_discrepancy", "ratio_to_human", "episodes_to_human", "reached_human",

@@ -16,19 +16,7 @@ import pytest
 import agents
 import agents.checkpoint as checkpoint_module
 from agents.checkpoint import CheckpointError, read_checkpoint, write_atomically
-from cgda_gym.app.cli import main
-
-#: a short run: random search, two batches of 10 short episodes
-SMALL = ["--agent", "random", "--max-evals", "20", "--batch", "10", "--env", "n_waypoints=3"]
-
-
-def cgda(capsys, *argv):
-    """(exit status, stdout, stderr) of ``cgda ARGV`` run in this process."""
-    capsys.readouterr()
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
+from small_runs import SMALL, cgda
 
 @pytest.fixture
 def finished(tmp_path, capsys):

@@ -422,13 +422,33 @@ def run_bench(bench: BenchConfig, out: str | os.PathLike | None = None, *, jobs:
     """Run every job of ``bench`` not finished yet, ``jobs`` at once (default
     ``bench.jobs``), then write the report; returns the summary (also in
     ``OUT/summary.json``). KeyboardInterrupt stops the jobs (they keep their
-    checkpoints), writes the report of what is finished and is raised again."""
-    import multiprocessing
+    checkpoints), writes the report of what is finished and is raised again.
+
+    The folder is the bench's alone while it runs (a second bench on it is
+    refused at once, naming this one), and the whole config is checked
+    (:func:`check_jobs`) before its first job starts."""
+    from .folders import FolderLock
 
     root = Path(out if out is not None else bench.out)
     all_jobs = plan(bench, root)
+    check_jobs(all_jobs)  # the whole bench, before anything is written
+    if root.exists() and not root.is_dir():
+        raise BenchError(f"--out {root}: exists and is not a folder; give a folder's path")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise BenchError(f"--out {root}: cannot create the folder ({err.strerror or err})") from None
+    with FolderLock(root, "cgda bench"):  # one bench at a time in a folder
+        return _run_held(bench, root, all_jobs, jobs, report, log)
+
+
+def _run_held(bench: BenchConfig, root: Path, all_jobs: list[Job], jobs: int | None, report: bool,
+              log) -> dict:
+    """:func:`run_bench` once its folder is held."""
+    import multiprocessing
+
     _check_unchanged(all_jobs)
-    root.mkdir(parents=True, exist_ok=True)
+    at_once = _at_once(jobs or bench.jobs, bench.workers, log)
     (root / "bench.json").write_text(json.dumps(_bench_record(bench), indent=2) + "\n")
     outcomes = {}
     todo = []
@@ -438,7 +458,7 @@ def run_bench(bench: BenchConfig, out: str | os.PathLike | None = None, *, jobs:
         else:
             todo.append(job)
     log(f"cgda bench: {len(all_jobs)} jobs, {len(all_jobs) - len(todo)} finished before, "
-        f"{len(todo)} to run, {jobs or bench.jobs} at once -> {root}")
+        f"{len(todo)} to run, {at_once} at once -> {root}")
     context = multiprocessing.get_context("spawn")
     running: dict = {}
     started: dict = {}
@@ -446,7 +466,7 @@ def run_bench(bench: BenchConfig, out: str | os.PathLike | None = None, *, jobs:
     interrupted = False
     try:
         while todo or running:
-            while todo and len(running) < (jobs or bench.jobs):
+            while todo and len(running) < at_once:
                 job = todo.pop(0)
                 running[job.name] = (job, _start(job, context))
                 started[job.name] = time.perf_counter()
@@ -475,6 +495,68 @@ def run_bench(bench: BenchConfig, out: str | os.PathLike | None = None, *, jobs:
             "jobs finished)")
         raise KeyboardInterrupt
     return summary
+
+
+def check_jobs(jobs: list[Job]) -> None:
+    """Check a bench as a whole before its first job starts: every action
+    (its spec, reference and environment options), every agent with its
+    options on each action, and the workers per job against this machine's
+    cores; BenchError naming the job at fault."""
+    import agents
+
+    from ..task.evaluation import TrajectoryEvaluator
+    from ..task.spec import get_action
+
+    if jobs and jobs[0].config.workers > limits.usable_cores() and jobs[0].config.backend != "ray":
+        raise BenchError(f"workers={jobs[0].config.workers} per job is more than the "
+                         f"{limits.usable_cores()} usable cores of this machine: give at most "
+                         f"workers = {limits.usable_cores()}")
+    problems: dict = {}
+    checked: set = set()
+    for job in jobs:
+        config = job.config
+        where = f"job {job.name} ({job.action} / {job.agent})"
+        key = (config.action, json.dumps(config.env, sort_keys=True))
+        if key not in problems:
+            try:
+                spec = get_action(config.action)
+                with TrajectoryEvaluator({"action": spec, **config.env}, workers=1) as evaluate:
+                    problems[key] = (evaluate.genome_size, evaluate.home_genome, evaluate.make_env)
+            except TypeError as err:
+                raise BenchError(f"{where}: environment options {dict(config.env)}: {err}") from None
+            except (ValueError, KeyError, OSError) as err:
+                raise BenchError(f"{where}: {err.args[0] if isinstance(err, KeyError) else err}") from None
+        agent_key = (key, config.agent, json.dumps(config.agent_options, sort_keys=True), config.batch)
+        if agent_key in checked:
+            continue
+        checked.add(agent_key)
+        dimension, x0, make_env = problems[key]
+        problem = agents.Problem(dimension=dimension, seed=config.seed, x0=x0, make_env=make_env,
+                                 batch=config.batch)
+        try:
+            agent = agents.make(config.agent, problem, **config.agent_options)
+        except TypeError as err:
+            raise BenchError(f"{where}: agent options {dict(config.agent_options)}: {err}") from None
+        except (ValueError, KeyError, ImportError) as err:
+            raise BenchError(f"{where}: {err.args[0] if isinstance(err, KeyError) else err}") from None
+        except MemoryError:
+            raise BenchError(f"{where}: agent options {dict(config.agent_options)}: the agent "
+                             "would not fit in memory") from None
+        close = getattr(agent, "close", None)
+        if callable(close):
+            close()
+
+
+def _at_once(wanted: int, workers: int, log) -> int:
+    """How many jobs run at once: ``wanted``, at most the usable cores //
+    ``workers`` (one job at least)."""
+
+    fits = max(1, limits.usable_cores() // workers)
+    if wanted > fits:
+        log(f"cgda bench: {wanted} jobs at once asked for, but {limits.usable_cores()} usable cores run "
+            f"{fits} of {workers} worker(s) each: {fits} at once")
+        return fits
+    return wanted
 
 
 def _stop(running: dict) -> None:

@@ -27,6 +27,9 @@ MAX_BATCH = 10_000
 #: Fields that say where and how a run is evaluated, never what it computes:
 #: they may differ between a run and its checkpoint or a later look at its folder.
 WHERE_AND_HOW = ("out", "workers", "backend", "ray_address")
+#: The key of run.json that records a run's inputs (:mod:`cgda_gym.app.run`):
+#: not a setting, so a RunConfig read from run.json leaves it out.
+INPUTS = "inputs"
 #: Environment options a run may not set: the run sets them itself.
 _RUN_OWNED_ENV = ("action", "ground_truth", "render_mode")
 
@@ -130,6 +133,7 @@ class RunConfig:
         check_format_version(raw.pop("format_version", None), where, (RUN_FORMAT_VERSION,),
                              hint=" (a run.json of cgda-gym 0.1 has none: start that run again)",
                              error=ConfigError)
+        raw.pop(INPUTS, None)
         check_unknown_keys(raw, [f.name for f in fields(cls)], where, error=ConfigError)
         try:
             return cls(**raw)

@@ -23,10 +23,27 @@ trajectory, from a :class:`~cgda_gym.app.config.RunConfig`.
   ``features.png`` (Fig. 5: per feature, reference against executed);
 * with ``video``, ``video/`` holds an episode of the best genome.
 
-``run.json``, the checkpoints and ``result.json`` are written atomically. A
-folder belongs to one run: a fresh run into a folder that holds one with
-other settings is refused (``overwrite=True`` replaces it), the same settings
-finished just report the stored result, and unfinished ask for ``--resume``.
+* ``inputs/``: for an action given as a file, a copy of its spec (with its
+  reference and held-out repetition) or of its saved generalization; run.json
+  records, under ``inputs``, the action as given, its absolute path, that
+  copy and the sha256 of the reference and of the held-out repetition.
+
+``run.json``, the checkpoints and ``result.json`` are written atomically
+(temporary files of unique names). A folder belongs to one run:
+
+* while a run writes there it holds the folder's lock (``.cgda-lock``,
+  :mod:`cgda_gym.app.folders`): a second run (or bench) asking for it is
+  refused at once, the message naming the holder;
+* a fresh run takes a new or empty folder; a folder holding other files and
+  no run is refused (``overwrite=True`` runs beside them), and one holding
+  files of the names above but no run.json is always refused: no file a run
+  did not write is ever removed or written over;
+* a fresh run into a folder that holds one with other settings is refused
+  (``overwrite=True`` replaces the run's own files), the same settings
+  finished just report the stored result unless the reference or held-out
+  repetition changed since (named; ``overwrite=True`` runs again), and
+  unfinished ask for ``--resume``, which runs on the folder's copies of the
+  inputs from whatever directory it is started.
 """
 
 from __future__ import annotations
@@ -40,7 +57,8 @@ import subprocess
 from dataclasses import replace
 from pathlib import Path
 
-from .config import ConfigError, RunConfig
+from .config import INPUTS, ConfigError, RunConfig
+from .folders import LOCK
 
 __all__ = ["run", "execute", "resume", "provenance", "CHECKPOINT", "RESULT", "SETTINGS"]
 
@@ -51,6 +69,15 @@ RESULT = "result.json"
 LEGACY_CHECKPOINT = "checkpoint.pkl"
 PLOTS = ("convergence.png", "features.png")
 VIDEO = "video"
+#: INPUTS: the folder of a run's copies of its inputs (spec, reference, held-out
+#: repetition), and the key of run.json's record of them (config.INPUTS).
+#: What a run writes into its folder (besides checkpoint-part*.npz and
+#: checkpoint-state*.npz): a fresh run never writes into a folder holding any of
+#: these without a run.json, and --overwrite removes only these.
+OUTPUTS = (SETTINGS, CHECKPOINT, LEGACY_CHECKPOINT, RESULT, "reference.npz", "human.npz",
+           "executed.npz", "score.json", *PLOTS, VIDEO, INPUTS, "error.txt")
+#: What cgda bench writes into a job's folder when the job fails.
+BENCH_ERROR = "error.txt"
 
 
 def execute(action: str = "wax", agent: str = "ga", seed: int = 0, max_evals: int | None = None,
@@ -65,7 +92,9 @@ def execute(action: str = "wax", agent: str = "ga", seed: int = 0, max_evals: in
 
 
 def resume(out: str | os.PathLike, progress: bool = True) -> dict:
-    """Continue the run in ``out`` from its checkpoint (its result, if it finished)."""
+    """Continue the run in ``out`` from its checkpoint (its result, if it
+    finished), on the folder's own copies of its inputs: the folder it is
+    started from does not matter."""
     if not isinstance(out, (str, os.PathLike)) or not os.fspath(out):
         raise ConfigError(f"resume needs a run's folder, got {out!r}")
     out = Path(out)
@@ -83,44 +112,65 @@ def run(config: RunConfig, *, progress: bool = True, resume: bool = False,
     """Run ``config``: optimize, then report into its folder; returns the
     result dictionary (also in ``result.json``).
 
+    The folder is the run's alone while it runs (:class:`~cgda_gym.app.folders.FolderLock`:
+    another process asking for it is refused at once, naming this one). A
+    fresh run takes an empty or new folder, or one holding this run; a folder
+    holding other files is refused, and even with ``overwrite`` no file the
+    run did not write is ever removed or written over.
+
     Args:
         config: the run's settings.
         progress: show a progress bar.
         resume: ``config`` is the folder's run.json: continue from the
             folder's checkpoint (a fresh start if there is none yet), after
-            checking that it was written for these settings.
+            checking that it was written for these settings, on the folder's
+            copies of the spec, reference and held-out repetition.
         overwrite: replace a run with other settings (or this one, finished or
             not) that the folder holds; without it such a folder is refused,
-            unless it holds this run finished: then its result is returned as
-            stored, nothing recomputed.
+            unless it holds this run finished with the same inputs: then its
+            result is returned as stored, nothing recomputed.
     """
-    import agents
-
-    from ..task.spec import get_action
+    from .folders import FolderLock
 
     out = config.out_dir
-    existed = True
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder; give a folder's path")
+    made = False
+    if not resume:
+        made = not out.exists()
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise ConfigError(f"--out {out}: cannot create the folder ({err.strerror or err})") from None
+    try:
+        with FolderLock(out, "cgda execute"):
+            return _run_held(config, out, progress, resume, overwrite)
+    finally:
+        _drop_if_empty(out, made)  # a run that could not start leaves no folder behind
+
+
+def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwrite: bool) -> dict:
+    """:func:`run` once the folder is held."""
+    import agents
+
     if resume:
         if not agents.factory(config.agent).checkpointable:
             raise ConfigError(f"{out}: {config.agent} runs are not checkpointed and cannot be "
                               "resumed; start the run again")
+        spec = _recorded_spec(config, out)
         finished = _finished(config, out)
         if finished is not None:
             return finished
         checkpoint = _checkpoint_of(config, out)
     else:
-        existed = out.exists()
         finished = _claim(config, out, overwrite)
         if finished is not None:
             return finished
         checkpoint = None
-    made = not resume and not existed  # the folder is this run's: removed if it cannot start
-    try:  # everything that checks the settings, before anything is written
-        spec = get_action(config.action)
-        evaluate = _evaluator(config, spec)
-    except BaseException:
-        _drop_if_empty(out, made)
-        raise
+    # everything that checks the settings, before anything is written
+    if not resume:
+        spec = _spec_of(config)
+    evaluate = _evaluator(config, spec)
     with evaluate:
         problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
                                  x0=evaluate.home_genome, make_env=evaluate.make_env,
@@ -131,13 +181,12 @@ def run(config: RunConfig, *, progress: bool = True, resume: bool = False,
                 options.setdefault("budget", config.max_evals)  # nevergrad plans for the run's budget
             agent = agents.make(config.agent, problem, **options)
         except TypeError as err:
-            _drop_if_empty(out, made)
             raise ConfigError(f"agent options {dict(config.agent_options)}: {err}") from None
-        except BaseException:
-            _drop_if_empty(out, made)
-            raise
+        except MemoryError:
+            raise ConfigError(f"agent options {dict(config.agent_options)}: {config.agent} would "
+                              "not fit in memory; give a smaller population or batch") from None
         if not resume:
-            _start(config, out, overwrite)
+            _start(config, spec, out, overwrite)
         outcome = agents.optimize(agent, evaluate, max_evals=config.max_evals, progress=progress,
                                   checkpoint=out / CHECKPOINT if agent.checkpointable else None,
                                   settings=config.settings(), resume=checkpoint is not None)
@@ -145,6 +194,14 @@ def run(config: RunConfig, *, progress: bool = True, resume: bool = False,
         raise ConfigError(f"the budget of {config.max_evals} evaluations is smaller than "
                           f"{config.agent}'s first batch of candidates: give more --max-evals")
     return _report(config, spec, outcome, out)
+
+
+def _spec_of(config: RunConfig):
+    """The action's spec as this command names it (ConfigError-like messages
+    from the spec loader pass through)."""
+    from ..task.spec import get_action
+
+    return get_action(config.action)
 
 
 def _evaluator(config: RunConfig, spec):
@@ -168,34 +225,65 @@ def _read_text(path: Path) -> str:
         raise ConfigError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
 
 
+def _ours(out: Path) -> list[str]:
+    """The names in ``out`` that a run writes (and may remove with --overwrite)."""
+    stem = Path(CHECKPOINT).stem
+    return sorted(p.name for p in out.iterdir()
+                  if p.name in OUTPUTS or (p.name.startswith(f"{stem}-") and p.suffix == ".npz"))
+
+
 def _claim(config: RunConfig, out: Path, overwrite: bool) -> dict | None:
-    """Check that ``out`` can take a fresh run of ``config`` (and create it);
-    the stored result when it holds this run finished."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out}: exists and is not a folder; give a folder's path")
-    held = [name for name in (SETTINGS, CHECKPOINT, LEGACY_CHECKPOINT, RESULT) if (out / name).exists()]
-    if held and not overwrite:
-        again = "add --overwrite to replace it, or give another --out"
-        if SETTINGS not in held:
-            raise ConfigError(f"{out} holds {', '.join(held)} of a run but no {SETTINGS}: {again}")
-        try:
-            existing = RunConfig.from_json(_read_text(out / SETTINGS), where=str(out / SETTINGS))
-        except ConfigError as err:
-            raise ConfigError(f"{err}; {again}") from None
-        wrong = config.differences(existing.settings())
-        if wrong:
-            raise ConfigError(f"{out} holds a run with other settings (" + "; ".join(
-                f"{key} {old!r} there, {new!r} here" for key, old, new in wrong) + f"): {again}")
-        finished = _finished(config, out)
-        if finished is not None:
-            return finished
-        raise ConfigError(f"{out} holds this run, unfinished: continue it with "
-                          f"cgda execute --resume {out} (or add --overwrite to start it again)")
+    """Check that ``out`` (held) can take a fresh run of ``config``; the
+    stored result when it holds this run finished."""
+    again = "add --overwrite to replace it, or give another --out"
+    if not (out / SETTINGS).is_file():
+        # not a run's folder: a fresh run writes only into one without files of its own
+        theirs = sorted(p.name for p in out.iterdir() if p.name not in (LOCK, BENCH_ERROR))
+        clash = [name for name in _ours(out) if name != BENCH_ERROR]
+        if clash:
+            raise ConfigError(f"{out} holds {', '.join(clash)}, which a run writes, but no "
+                              f"{SETTINGS}: not a run's files, so they are never written over "
+                              "(not even with --overwrite): give another --out")
+        if theirs and not overwrite:
+            shown = ", ".join(theirs[:5]) + (f" and {len(theirs) - 5} more" if len(theirs) > 5 else "")
+            raise ConfigError(f"{out} is not empty ({shown}) and holds no run: give an empty or new "
+                              "--out, or add --overwrite to run there beside those files (which "
+                              "are kept)")
+        return None
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ConfigError(f"--out {out}: cannot create the folder ({err.strerror or err})") from None
-    return None
+        existing = RunConfig.from_json(_read_text(out / SETTINGS), where=str(out / SETTINGS))
+    except ConfigError as err:
+        if not _a_run_json(out / SETTINGS):  # marks no run of ours: nothing there is ours to replace
+            raise ConfigError(f"{err}; it is not a cgda run's {SETTINGS}, so the folder is never "
+                              "written over: give another --out") from None
+        if overwrite:
+            return None  # a run of ours that this version cannot read
+        raise ConfigError(f"{err}; {again}") from None
+    if overwrite:
+        return None
+    wrong = config.differences(existing.settings())
+    if wrong:
+        raise ConfigError(f"{out} holds a run with other settings (" + "; ".join(
+            f"{key} {old!r} there, {new!r} here" for key, old, new in wrong) + f"): {again}")
+    changed = _changed_inputs(config, out, _spec_of(config))
+    if changed:
+        raise ConfigError(f"{out} holds this run, but since it ran {changed}: add --overwrite to "
+                          "run it again on what is there now, or give another --out")
+    finished = _finished(config, out)
+    if finished is not None:
+        return finished
+    raise ConfigError(f"{out} holds this run, unfinished: continue it with "
+                      f"cgda execute --resume {out} (or add --overwrite to start it again)")
+
+
+def _a_run_json(path: Path) -> bool:
+    """Whether ``path`` looks like a run.json of some cgda-gym version: a JSON
+    object naming an action and an agent."""
+    try:
+        raw = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(raw, dict) and {"action", "agent"} <= set(raw)
 
 
 def _drop_if_empty(out: Path, made: bool) -> None:
@@ -204,21 +292,118 @@ def _drop_if_empty(out: Path, made: bool) -> None:
         out.rmdir()
 
 
-def _start(config: RunConfig, out: Path, overwrite: bool) -> None:
-    """Clear what an earlier run left (with ``overwrite``), then write run.json."""
+def _start(config: RunConfig, spec, out: Path, overwrite: bool) -> None:
+    """Clear what an earlier run left (with ``overwrite``: only the run's own
+    files), copy the inputs, then write run.json."""
     from agents.checkpoint import write_atomically
 
     try:
-        if overwrite:
-            for name in (SETTINGS, CHECKPOINT, LEGACY_CHECKPOINT, RESULT, *PLOTS):
-                (out / name).unlink(missing_ok=True)
-            for part in out.glob(f"{Path(CHECKPOINT).stem}-part*.npz"):
-                part.unlink()
-            if (out / VIDEO).is_dir():
-                shutil.rmtree(out / VIDEO)
-        write_atomically(out / SETTINGS, lambda f: f.write(config.to_json().encode("utf-8")))
+        if overwrite and (out / SETTINGS).is_file():
+            for name in _ours(out):
+                if (out / name).is_dir():
+                    shutil.rmtree(out / name)
+                else:
+                    (out / name).unlink()
+        inputs = _copy_inputs(config, spec, out)
+        text = json.dumps({**json.loads(config.to_json()), INPUTS: inputs}, indent=2) + "\n"
+        write_atomically(out / SETTINGS, lambda f: f.write(text.encode("utf-8")))
     except OSError as err:
         raise ConfigError(f"--out {out}: cannot write there ({err.strerror or err})") from None
+
+
+# ------------------------------------------------------------------ the inputs a run saw
+def _digest(value) -> str | None:
+    """The sha256 of a file's bytes, or of a loaded reference or trajectory."""
+    import hashlib
+
+    from ..core.generalization import Generalization
+    from ..core.io import fingerprint
+
+    if value is None:
+        return None
+    if isinstance(value, (str, os.PathLike)):
+        digest = hashlib.sha256()
+        with open(value, "rb") as f:
+            for block in iter(lambda: f.read(2 ** 20), b""):
+                digest.update(block)
+        return digest.hexdigest()
+    if isinstance(value, Generalization):
+        return fingerprint(value)
+    digest = hashlib.sha256()  # a FeatureTrajectory
+    for part in (value.times, value.values, "\0".join(value.names).encode("utf-8")):
+        digest.update(part if isinstance(part, bytes) else part.astype("<f8").tobytes())
+    return digest.hexdigest()
+
+
+def _digests(spec) -> dict:
+    return {"reference_sha256": _digest(spec.reference), "held_out_sha256": _digest(spec.held_out)}
+
+
+def _copy_inputs(config: RunConfig, spec, out: Path) -> dict:
+    """Copy the action's spec (with its reference and held-out repetition)
+    into ``out/inputs/`` when it came from a file; what run.json records."""
+    inputs = {"action": config.action, **_digests(spec)}
+    given = Path(config.action)
+    if given.suffix in (".toml", ".json", ".npz") and given.is_file():
+        inputs["action_path"] = os.fspath(given.resolve())
+        folder = out / INPUTS
+        if folder.exists():
+            shutil.rmtree(folder)
+        folder.mkdir()
+        if given.suffix == ".npz":
+            shutil.copyfile(given, folder / given.name)
+            inputs["copy"] = f"{INPUTS}/{given.name}"
+        else:
+            copy = spec.with_options(demonstrator=None).save(folder / f"{spec.name}{given.suffix}")
+            inputs["copy"] = f"{INPUTS}/{copy.name}"
+    return inputs
+
+
+def _recorded_inputs(out: Path) -> dict | None:
+    try:
+        raw = json.loads(_read_text(out / SETTINGS))
+    except (OSError, ValueError):
+        return None
+    inputs = raw.get(INPUTS) if isinstance(raw, dict) else None
+    return inputs if isinstance(inputs, dict) else None
+
+
+def _changed_inputs(config: RunConfig, out: Path, spec) -> str | None:
+    """What changed in the inputs (as ``spec`` has them now) since the run in
+    ``out`` recorded them; None if nothing did (or the run recorded none)."""
+    recorded = _recorded_inputs(out)
+    if recorded is None:
+        return None
+    now = _digests(spec)
+    changed = [key.removesuffix("_sha256").replace("_", "-") for key in now
+               if recorded.get(key) != now[key]]
+    if not changed:
+        return None
+    where = {"reference": spec.reference, "held-out": spec.held_out}
+    return " and ".join(
+        f"the {name}" + (f" {os.fspath(where[name])}" if isinstance(where[name], (str, os.PathLike)) else "")
+        + " changed (its sha256 is not the one run.json records)" for name in changed)
+
+
+def _recorded_spec(config: RunConfig, out: Path):
+    """The spec of the run in ``out``, from the folder's own copy when it
+    made one (a spec file, a saved generalization), else by name."""
+    from ..task.spec import get_action
+
+    recorded = _recorded_inputs(out) or {}
+    copy = recorded.get("copy")
+    if not isinstance(copy, str):
+        return get_action(config.action)
+    path = out / copy
+    if not path.is_file() or Path(copy).parts[0] != INPUTS or ".." in Path(copy).parts:
+        raise ConfigError(f"{out}: run.json names the copy {copy!r} of its action, which is not in "
+                          f"{out / INPUTS}: start the run again with --overwrite")
+    spec = get_action(path)
+    changed = _changed_inputs(config, out, spec)
+    if changed:
+        raise ConfigError(f"{out}: in the folder's copy of its inputs, {changed}: start the run "
+                          "again with --overwrite")
+    return spec
 
 
 def _finished(config: RunConfig, out: Path) -> dict | None:

@@ -1,0 +1,250 @@
+"""A run folder belongs to one run (issue 20): a folder holding files that are
+not a run's is refused, no file the run did not write is ever removed or
+written over, one process at a time holds a folder (a second is refused at
+once, naming the holder), temporary files have names of their own, and a run
+knows its inputs (a changed reference is named; --resume runs on the folder's
+copies, from any directory)."""
+
+import json
+import os
+import socket
+
+import numpy as np
+import pytest
+
+from agents.checkpoint import write_atomically
+from cgda_gym.app.folders import LOCK, FolderLock
+from cgda_gym.core.generalization import Generalization
+from cgda_gym.task.spec import get_action
+from small_runs import SMALL, cgda
+
+@pytest.fixture
+def spec_folder(tmp_path, monkeypatch):
+    """d/act.toml beside its own d/reference.npz (the issue's reproduction), the
+    working folder being tmp_path."""
+    folder = tmp_path / "d"
+    folder.mkdir()
+    wax = get_action("wax")
+    wax.generalization.save(folder / "reference.npz")
+    wax.with_options(name="act", reference=str(folder / "reference.npz"), held_out=None,
+                     demonstrator=None).save(folder / "act.toml")
+    monkeypatch.chdir(tmp_path)
+    return folder
+
+
+def _edit_reference(path):
+    g = Generalization.load(path)
+    Generalization(g.points * 1.1, g.times, g.duration, g.names, g.kernel, g.n_demos,
+                   g.extrapolation, g.demo_discrepancies).save(path)
+
+
+def test_a_users_files_of_our_names_are_never_written_over(spec_folder, capsys):
+    before = {p.name: p.read_bytes() for p in spec_folder.iterdir()}
+    for extra in ([], ["--overwrite"]):
+        code, _, err = cgda(capsys, "execute", "--action", "d/act.toml", *SMALL, "--out", "d", *extra)
+        assert code == 2 and "Traceback" not in err
+        assert "d holds reference.npz, which a run writes, but no run.json" in err
+        assert "never written over (not even with --overwrite)" in err
+    assert {p.name: p.read_bytes() for p in spec_folder.iterdir()} == before
+
+
+def test_a_folder_of_other_files_is_refused_and_overwrite_keeps_them(tmp_path, capsys):
+    out = tmp_path / "notes"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    code, _, err = cgda(capsys, "execute", *SMALL, "--out", out)
+    assert code == 2 and "is not empty (notes.txt) and holds no run" in err
+    assert sorted(os.listdir(out)) == ["notes.txt"]
+    code, _, err = cgda(capsys, "execute", *SMALL, "--out", out, "--overwrite")
+    assert code == 0, err
+    assert (out / "notes.txt").read_text() == "mine" and (out / "result.json").is_file()
+    # --overwrite of the run replaces the run's files only
+    code, _, err = cgda(capsys, "execute", *SMALL, "--seed", "1", "--out", out, "--overwrite")
+    assert code == 0, err
+    assert (out / "notes.txt").read_text() == "mine"
+    assert json.loads((out / "result.json").read_text())["seed"] == 1
+    assert not (out / LOCK).exists()  # the lock goes with the run
+
+
+def test_a_run_json_that_is_not_ours_marks_no_run_to_replace(tmp_path, capsys):
+    out = tmp_path / "theirs"
+    out.mkdir()
+    (out / "run.json").write_text('{"my": "own settings"}')
+    code, _, err = cgda(capsys, "execute", *SMALL, "--out", out, "--overwrite")
+    assert code == 2 and "it is not a cgda run's run.json, so the folder is never written over" in err
+    assert (out / "run.json").read_text() == '{"my": "own settings"}'
+
+
+def test_a_held_folder_is_refused_at_once_naming_the_holder(tmp_path, capsys):
+    out = tmp_path / "busy"
+    out.mkdir()
+    with FolderLock(out, "cgda execute"):
+        code, _, err = cgda(capsys, "execute", *SMALL, "--out", out)
+        assert code == 2 and "Traceback" not in err
+        assert f"--out {out} is in use by process {os.getpid()} on {socket.gethostname()} " \
+               "(cgda execute, since " in err
+        code, _, err = cgda(capsys, "bench", "--actions", "wax", "--agents", "random", "--budget", "20",
+                            "--out", out)
+        assert code == 2 and f"is in use by process {os.getpid()}" in err
+    assert sorted(os.listdir(out)) == []  # nothing written by the refused ones, the lock file gone
+
+
+def test_a_held_job_folder_is_refused_by_the_job(tmp_path):
+    from cgda_gym.app.config import RunConfig
+    from cgda_gym.app.folders import FolderBusy
+    from cgda_gym.app.run import run
+
+    out = tmp_path / "job"
+    out.mkdir()
+    with FolderLock(out, "cgda bench"), pytest.raises(FolderBusy, match="is in use by process"):
+        run(RunConfig(agent="random", max_evals=20, out=str(out), env={"n_waypoints": 3}),
+            progress=False)
+
+
+def test_a_lock_is_released_by_a_process_that_dies(tmp_path):
+    """The kernel's lock goes with its process: a lock file left by a killed
+    run blocks nothing."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "crashed"
+    out.mkdir()
+    code = (f"import os; from cgda_gym.app.folders import FolderLock; "
+            f"FolderLock({str(out)!r}, 'cgda execute').acquire(); os._exit(9)")
+    subprocess.run([sys.executable, "-c", code], check=False)
+    assert (out / LOCK).exists()  # left behind by os._exit
+    with FolderLock(out, "cgda execute"):
+        pass
+    assert not (out / LOCK).exists()
+
+
+def test_two_writers_of_one_file_have_temporary_files_of_their_own(tmp_path):
+    """One fixed temporary name (.NAME.tmp) let a second writer's rename take
+    the first one's file away: [Errno 2] ... .checkpoint.npz.tmp."""
+    path = tmp_path / "checkpoint.npz"
+
+    def outer(f):
+        f.write(b"outer")
+        write_atomically(path, lambda g: g.write(b"inner"))  # another writer, meanwhile
+
+    write_atomically(path, outer)
+    assert path.read_bytes() == b"outer"
+    assert sorted(os.listdir(tmp_path)) == ["checkpoint.npz"]
+
+
+def test_a_changed_reference_is_named_and_resume_runs_on_the_folders_copies(spec_folder, tmp_path,
+                                                                           capsys, monkeypatch):
+    code, _, err = cgda(capsys, "execute", "--action", "d/act.toml", *SMALL, "--out", "r")
+    assert code == 0, err
+    recorded = json.loads((tmp_path / "r" / "run.json").read_text())["inputs"]
+    assert recorded["action_path"] == str(spec_folder / "act.toml")
+    assert recorded["copy"] == "inputs/act.toml" and (tmp_path / "r" / "inputs" / "act.toml").is_file()
+    assert len(recorded["reference_sha256"]) == 64
+    result = json.loads((tmp_path / "r" / "result.json").read_text())
+    _edit_reference(spec_folder / "reference.npz")
+    code, _, err = cgda(capsys, "execute", "--action", "d/act.toml", *SMALL, "--out", "r")
+    assert code == 2 and "Traceback" not in err
+    assert f"holds this run, but since it ran the reference {spec_folder / 'reference.npz'} changed" in err
+    # --resume (unfinished, from another folder) evaluates on the copies, not the edited file
+    (tmp_path / "r" / "result.json").unlink()
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r")
+    assert code == 0, err
+    again = json.loads((tmp_path / "r" / "result.json").read_text())
+    assert again["best_discrepancy"] == result["best_discrepancy"]
+    # a changed copy is named too
+    _edit_reference(tmp_path / "r" / "inputs" / "act-reference.npz")
+    (tmp_path / "r" / "result.json").unlink()
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r")
+    assert code == 2 and "in the folder's copy of its inputs, the reference" in err
+
+
+def test_a_run_that_fails_its_checks_leaves_no_folder(tmp_path, capsys):
+    out = tmp_path / "never"
+    for options in (["--agent", "cmaes", "--agent-option", "sigma0=-1"],
+                    ["--agent", "ga", "--agent-option", "population=100000000"],
+                    ["--agent", "ng:NGOpt", "--agent-option", "budget=100000000000000000000"]):
+        code, _, err = cgda(capsys, "execute", *options, "--max-evals", "20", "--env", "n_waypoints=3",
+                            "--out", out)
+        assert code == 2 and "Traceback" not in err, err
+        assert not out.exists()
+
+
+def test_two_benches_on_one_folder_do_not_run_a_job_twice(tmp_path):
+    """The second is refused at once (the first holds --out), before any job starts."""
+    from cgda_gym.app.bench import BenchConfig, run_bench
+    from cgda_gym.app.folders import FolderBusy
+
+    bench = BenchConfig(actions={"wax": {"action": "wax", "env": {"n_waypoints": 3}}},
+                        agents={"random": {"agent": "random", "options": {}, "episodes": None,
+                                           "steps": None}}, budget=20)
+    root = tmp_path / "bench"
+    root.mkdir()
+    with FolderLock(root, "cgda bench"), pytest.raises(FolderBusy, match="is in use by process"):
+        run_bench(bench, root, report=False, log=lambda *_: None)
+    assert not (root / "jobs").exists()
+
+
+def test_limits_are_documented():
+    from cgda_gym import limits
+
+    for name in limits.__all__:
+        if name.isupper():
+            assert f"``{name}``" in limits.__doc__, name
+    assert np.isfinite(limits.RAY_CONNECT_TIMEOUT_S)
+
+
+def test_an_unreachable_ray_address_fails_at_once_naming_it(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("ray")
+    monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:1")
+    monkeypatch.setenv("CGDA_RAY_CONNECT_TIMEOUT_S", "2")
+    out = tmp_path / "ray"
+    code, _, err = cgda(capsys, "execute", "--backend", "ray", "--workers", "2", *SMALL, "--out", out)
+    assert code == 2 and "Traceback" not in err
+    assert "cannot reach the Ray cluster at 127.0.0.1:1 (tried for at most 2 s" in err
+    assert not out.exists()
+
+
+def test_a_local_ray_leaves_no_session_folder_and_its_actors_end_with_the_run(tmp_path):
+    """Its session files go to a folder of its own, removed at close (not
+    /tmp/ray); after a kill -9 of the run, its actors end."""
+    pytest.importorskip("ray")
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = ("import os, sys, time\n"
+            "from cgda_gym.task.evaluation import TrajectoryEvaluator\n"
+            "if __name__ == '__main__':\n"
+            "    with TrajectoryEvaluator({'action': 'wax', 'n_waypoints': 2}, workers=1,\n"
+            "                             backend='ray') as evaluate:\n"
+            "        backend = evaluate.backend\n"
+            "        temp = backend._temp_dir\n"
+            "        print(temp, *backend.worker_pids(), flush=True)\n"
+            "        if sys.argv[1] == 'wait':\n"
+            "            time.sleep(600)\n"
+            "    print(os.path.exists(temp), flush=True)\n")
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    done = subprocess.run([sys.executable, "-c", code, "close"], capture_output=True, text=True,
+                          env=env, timeout=300)
+    lines = done.stdout.split()
+    assert lines[-1] == "False", done.stdout + done.stderr  # the session folder is gone
+    assert os.path.basename(lines[0]).startswith("cgda-ray-")
+    killed = subprocess.Popen([sys.executable, "-c", code, "wait"], stdout=subprocess.PIPE, text=True,
+                              env=env)
+    temp, actor = killed.stdout.readline().split()
+    killed.send_signal(signal.SIGKILL)
+    killed.wait()
+    for _ in range(600):  # the actor notices within a poll or two
+        try:
+            os.kill(int(actor), 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail(f"the actor {actor} outlived its run")
+    assert os.path.isdir(temp)  # a killed run cannot remove its session folder: the next one does
+    subprocess.run([sys.executable, "-c", code, "close"], capture_output=True, env=env, timeout=300)
+    assert not os.path.exists(temp)
