@@ -375,3 +375,30 @@ def test_the_resume_refusal_leaves_the_checkpoint_untouched(workdir, capsys):
     assert main(["execute", "--resume", "run-mixed"]) == 2
     assert open("run-mixed/checkpoint.npz", "rb").read() == before
     assert json.loads(open("run-mixed/run.json").read())["action"] == "rotate"
+
+
+def test_a_finite_action_beyond_float32_steps_as_the_bound_does_not_as_inf():
+    """1e308 is finite: it was cast to float32's inf and refused as non-finite."""
+    env = _env(n_waypoints=2)
+    env.reset(seed=0)
+    far = env.step(np.full(env.action_space.shape, 1e308))
+    env.reset(seed=0)
+    bound = env.step(np.ones(env.action_space.shape))
+    np.testing.assert_array_equal(far[0], bound[0])
+    assert far[1] == bound[1]
+
+
+def test_an_unguarded_script_is_told_to_guard_its_entry_point(tmp_path):
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text("import numpy as np\nfrom cgda_gym.task.evaluation import TrajectoryEvaluator\n"
+                      "evaluate = TrajectoryEvaluator({'action': 'wax', 'n_waypoints': 2}, workers=1, "
+                      "backend='process')\nevaluate(np.zeros((2, evaluate.genome_size)))\n")
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600,
+                          cwd=tmp_path)
+    assert done.returncode != 0
+    last = done.stderr.strip().splitlines()[-1]
+    assert "before finishing a first batch" in last and 'if __name__ == "__main__":' in last
+    assert "the environment may crash" not in last
