@@ -196,6 +196,15 @@ CASES = [
      "tracked_body must name a body of the scene that the camera tracks"),
     ("a spec file of 2 MiB", ["execute", "--action", "specs/huge.toml", "--out", "n"],
      "more than the 1,048,576 of a spec file (cgda_gym.limits.MAX_SPEC_FILE_BYTES)"),
+    ('a spec with start.grasped = "yes"', ["execute", "--action", "specs/grasp.toml", "--out", "n"],
+     "specs/grasp.toml: StartState.grasped must be True or False, got 'yes'"),
+    ("a spec whose object the camera never sees", ["execute", "--action", "specs/far.toml", "--agent",
+                                                   "random", "--max-evals", "5", "--out", "n"],
+     "the tracked body 'object' is not visible to the camera at the start of the 'a' action"),
+    ("--env tracked_body=world", ["execute", "--env", "tracked_body=world", "--out", "n"],
+     "the body 'world' is the fixed world, not an object the camera can track"),
+    ("a bench config with out = 5", ["bench", "--config", "out5.toml"],
+     "out5.toml: out must be a folder's path (a string), got 5"),
     ("a run.json with format_version true", ["execute", "--resume", "run-true"],
      "run-true/run.json: format_version True; this cgda-gym reads version 1"),
     # --- issue 20: bounded inputs, checked before anything large is allocated or solved
@@ -299,13 +308,18 @@ def _issue_20_files(tmp_path):
     specs.mkdir()
     (specs / "ref.npz").write_bytes((tmp_path / "day.npz").read_bytes())
     (specs / "link.npz").symlink_to(tmp_path / "day.npz")
+    Generalization(np.array([[0.4, 0.0, 0.9], [0.45, 0.05, 0.95], [0.4, 0.1, 0.9]]),
+                   np.array([0.1, 0.5, 0.9]), 4.0, ["x", "y", "z"]).save(specs / "wax.npz")
     head = 'format_version = 1\nname = "a"\nfeatures = ["x", "y", "z"]\n'
     for name, text in [("abs", 'reference = "/etc/passwd"\n'),
                        ("abs-held", 'reference = "ref.npz"\nheld_out = "/etc/passwd"\n'),
                        ("up", 'reference = "../day.npz"\n'), ("link", 'reference = "link.npz"\n'),
                        ("missing", 'reference = "nope.npz"\n'),
                        ("paints", 'reference = "ref.npz"\npaints = "no"\n'),
-                       ("world", 'reference = "ref.npz"\ntracked_body = "world"\n')]:
+                       ("world", 'reference = "ref.npz"\ntracked_body = "world"\n'),
+                       ("grasp", 'reference = "ref.npz"\n[start]\ngrasped = "yes"\n'),
+                       ("far", 'reference = "wax.npz"\n[start]\ngrasped = false\n'
+                               'object_position = [1000000.0, 0.0, 0.0]\n')]:
         (specs / f"{name}.toml").write_text(head + text)
     (specs / "true.toml").write_text(head.replace("= 1", "= true") + 'reference = "ref.npz"\n')
     (specs / "huge.toml").write_text(head + 'reference = "ref.npz"\n' + "# padding\n" * 2 ** 18)
@@ -326,6 +340,7 @@ def _issue_20_files(tmp_path):
     np.savez(tmp_path / "long.npz", times=np.arange(n, dtype=float), values=np.zeros((n, 1)))
     np.savez(tmp_path / "good.npz", times=np.arange(3.0), values=np.ones((3, 1)))
     (tmp_path / "two.csv").write_text("time,x,y\n0,1,2\n1,2,3\n2,3,4\n")
+    (tmp_path / "out5.toml").write_text('out = 5\n[actions]\nwax = {}\n[agents]\nrandom = {}\n')
     (tmp_path / "seeds5.toml").write_text('seeds = 5\n[actions]\nwax = {}\n[agents]\nrandom = {}\n')
 
 

@@ -144,6 +144,10 @@ class BenchConfig:
             check_int(seed, "each seed", 0, error=BenchError)
         if len(set(self.seeds)) != len(self.seeds):
             raise BenchError(f"seeds are repeated: {list(self.seeds)}")
+        if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
+            raise BenchError(f"out must be a folder's path (a string), got {self.out!r}")
+        if not isinstance(self.description, str):
+            raise BenchError(f"description must be text, got {self.description!r}")
         check_int(self.budget, "budget", 1, limits.MAX_BUDGET, optional=True, error=BenchError)
         check_int(self.workers, "workers", 1, error=BenchError)
         check_int(self.jobs, "jobs", 1, limits.MAX_CONCURRENT_JOBS, error=BenchError)

@@ -172,6 +172,7 @@ def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwr
         spec = _spec_of(config)
     evaluate = _evaluator(config, spec)
     with evaluate:
+        evaluate.env.reset(seed=0)  # an episode can start (the camera sees the object)
         problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
                                  x0=evaluate.home_genome, make_env=evaluate.make_env,
                                  batch=config.batch)

@@ -317,7 +317,10 @@ class ActionSpec:
             if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position", "fixed", "arm"}:
                 raise ValueError(f"{path}: start takes grasped, object_position, fixed and arm, "
                                  f"got {start!r}")
-            kwargs["start"] = StartState(**start)
+            try:
+                kwargs["start"] = StartState(**start)
+            except (TypeError, ValueError) as err:
+                raise ValueError(f"{path}: {err}") from None
         try:
             spec = cls(**kwargs)
         except (TypeError, ValueError) as err:
