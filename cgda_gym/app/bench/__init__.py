@@ -1,0 +1,151 @@
+"""``cgda bench``: many runs (action x agent x seed), resumable, and a report.
+
+    cgda bench --preset smoke                      # or paper, rl (cgda_gym/app/presets/*.toml)
+    cgda bench --config mine.toml --out runs/mine
+    cgda bench --actions wax move --agents ga cmaes ga:population=10 ng:NGOpt \\
+               --seeds 0 1 2 --budget 1000 --jobs 2
+    cgda bench --preset paper --dry-run            # the jobs and an estimate of their time
+
+The package's modules: :mod:`~cgda_gym.app.bench.config` (the TOML schema,
+presets, ``--agents``), :mod:`~cgda_gym.app.bench.plan` (jobs, their folders'
+state, the whole bench checked before its first job),
+:mod:`~cgda_gym.app.bench.runner` (the process scheduler) and
+:mod:`~cgda_gym.app.bench.estimate` (``--dry-run``); every public name is
+importable from here.
+
+Each job is one :func:`cgda_gym.app.run.run` of a
+:class:`~cgda_gym.app.config.RunConfig`, in its own folder ``OUT/jobs/<action>-<agent>-<seed>``
+(characters other than letters, digits, ``.``, ``_`` and ``-`` become ``_``:
+``ng:NGOpt`` is ``ng_NGOpt``), run in its own process, ``--jobs`` at once. A
+rerun with the same settings skips the jobs whose folder holds a
+``result.json`` and a ``run.json`` with the job's settings
+(``RunConfig.settings()``: where and how a run is evaluated, such as ``out``
+and ``workers``, aside), resumes the interrupted ones from their checkpoint
+(starts those of agents that are not checkpointed again), and refuses, before running anything,
+a job whose folder holds other settings. A job that fails is recorded (its
+traceback in the job's ``error.txt``, its message in ``summary.json``) and the
+others go on. The report (:mod:`cgda_gym.app.report`) is written at the end:
+``summary.md``, ``summary.json`` and the plots.
+
+A bench config (TOML; the presets are examples)::
+
+    description = "..."
+    out = "runs/bench-mine"          # default output folder (--out overrides)
+    seeds = [0, 1, 2]
+    budget = 1000                    # episodes per run (an agent's own `episodes` or
+                                     # `steps` overrides it)
+    workers = 1                      # evaluation workers per run
+    jobs = 2                         # runs at once
+    [env]                            # CGDA-v0 options of every run
+    n_waypoints = 4
+    [actions]                        # label = {action = NAME-or-spec-file, env = {...}}
+    wax = { env = { features = ["x", "y", "z"] } }
+    [agents]                         # label = {agent = NAME, episodes = N, steps = N, options...}
+    ga = {}
+    ga-small = { agent = "ga", population = 10 }
+    ppo = { steps = 200_000, n_envs = 4 }
+
+An agent label found in ``presets/agents.toml`` (e.g. ``ga-lab``) takes the
+agent and options written there. An agent whose factory declares
+``takes_budget`` (the ``ng:`` family) is given the run's budget as its
+``budget`` option unless one is set.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from ..options import key_values
+from .config import (AGENT_KEYS, AGENT_VARIANTS, PRESETS, BenchConfig, BenchError, _agent_table,
+                     agent_variants, config_from_dict, load_config, parse_agent, preset, preset_names,
+                     safe_name)
+from .estimate import PROBE_EPISODES, dry_run, estimate
+from .plan import JOBS_FOLDER, Job, check_jobs, job_state, plan
+from .runner import GRACE_S, POLL_S, run_bench
+
+__all__ = ["BenchConfig", "Job", "BenchError", "load_config", "preset", "preset_names", "plan",
+           "job_state", "check_jobs", "run_bench", "estimate", "dry_run", "add_arguments",
+           "cmd_bench", "parse_agent", "safe_name", "config_from_dict", "agent_variants", "PRESETS",
+           "AGENT_VARIANTS", "AGENT_KEYS", "JOBS_FOLDER", "PROBE_EPISODES", "POLL_S", "GRACE_S"]
+
+
+def add_arguments(p) -> None:
+    """``cgda bench``'s options (on an argparse parser)."""
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--preset", help=f"a shipped bench: {', '.join(preset_names())}")
+    source.add_argument("--config", metavar="FILE.toml", help="a bench config file")
+    p.add_argument("--out", help="output folder (default: the config's `out`, else runs/bench)")
+    p.add_argument("--actions", nargs="+", metavar="ACTION", help="actions: built-in, registered or spec files")
+    p.add_argument("--agents", nargs="+", metavar="NAME[:KEY=VALUE,...]",
+                   help="agents, each with its options, e.g. ga ga:population=10 ng:NGOpt ga-lab")
+    p.add_argument("--seeds", nargs="+", type=int, metavar="SEED")
+    p.add_argument("--budget", type=int, help="episodes per run")
+    p.add_argument("--workers", type=int, help="evaluation workers per run")
+    p.add_argument("--jobs", type=int, help="runs at once")
+    p.add_argument("--env", action="append", metavar="KEY=VALUE", help="CGDA-v0 options of every run")
+    p.add_argument("--dry-run", action="store_true", help="print the jobs and an estimate of their time")
+    p.set_defaults(run=cmd_bench)
+
+
+def config_from_args(args) -> BenchConfig:
+    """The bench that ``cgda bench``'s arguments describe: a preset or config
+    file, with the flags given on top of it."""
+    if args.preset:
+        bench = preset(args.preset)
+    elif args.config:
+        bench = load_config(args.config)
+    else:
+        if not args.actions or not args.agents:
+            raise BenchError("give --preset NAME, --config FILE.toml, or at least --actions and --agents")
+        # a placeholder of the flags' own first action and agent: both are replaced below
+        first, agent = args.actions[0], args.agents[0]
+        bench = BenchConfig(actions={"a": {"action": first, "env": {}}},
+                            agents={"a": {"agent": agent, "options": {}, "episodes": None, "steps": None}})
+    changes = {}
+    if args.actions:
+        changes["actions"] = {safe_name(Path(a).stem) if a.endswith((".toml", ".json", ".npz")) else a:
+                              {"action": a, "env": {}} for a in args.actions}
+    if args.agents:
+        variants = agent_variants()
+        parsed = [parse_agent(a) for a in args.agents]
+        changes["agents"] = {label: _agent_table(label, table, variants, "--agents")
+                             for label, table in parsed}
+    for name in ("budget", "workers", "jobs"):
+        if getattr(args, name) is not None:
+            changes[name] = getattr(args, name)
+    if args.seeds:
+        changes["seeds"] = tuple(args.seeds)
+    if args.env:
+        changes["env"] = {**bench.env, **key_values(args.env, "--env", BenchError)}
+    return replace(bench, **changes) if changes else bench
+
+
+def cmd_bench(args) -> int:
+    bench = config_from_args(args)
+    if args.dry_run:
+        dry_run(bench, args.out)
+        return 0
+    try:
+        summary = run_bench(bench, args.out)
+    except KeyboardInterrupt:
+        return 130
+    failed = [j for j in summary["jobs"] if j["status"] != "done"]
+    return 1 if failed else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m cgda_gym.app.bench`` = ``cgda bench``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="cgda bench", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (ValueError, KeyError, FileNotFoundError) as err:
+        message = err.args[0] if isinstance(err, KeyError) and err.args else err
+        print(f"cgda bench: error: {message}", file=sys.stderr)
+        return 2
+

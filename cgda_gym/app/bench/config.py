@@ -1,0 +1,202 @@
+"""A bench's config: :class:`BenchConfig` from a TOML file, a preset or the
+command line's agents; every setting checked when it is made."""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+from ... import limits
+from ...validation import check_int, check_unknown_keys
+from ..options import key_values
+
+__all__ = ["BenchConfig", "BenchError", "load_config", "preset", "preset_names", "parse_agent",
+           "config_from_dict", "agent_variants", "safe_name", "PRESETS", "AGENT_VARIANTS", "AGENT_KEYS"]
+
+PRESETS = Path(__file__).parents[1] / "presets"
+#: named agent variants (label -> agent and options) shared by every config
+AGENT_VARIANTS = PRESETS / "agents.toml"
+#: keys of an agent's table that are not the agent's options
+AGENT_KEYS = ("agent", "episodes", "steps")
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
+
+
+class BenchError(ValueError):
+    """A bench config is invalid, or a job's folder holds other settings."""
+
+
+def _toml(path: Path) -> dict:
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise BenchError(f"{path}: no such bench config") from None
+    except tomllib.TOMLDecodeError as err:
+        raise BenchError(f"{path}: not valid TOML: {err}") from None
+
+
+def safe_name(text: str) -> str:
+    """``text`` as a file name that is valid on every file system."""
+    return _UNSAFE.sub("_", text).strip(".") or "_"  # Windows refuses names ending in a dot
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """What a bench runs: actions x agents x seeds, with a budget in episodes.
+
+    Attributes:
+        actions: label -> {"action": name or spec file, "env": CGDA-v0 options}.
+        agents: label -> {"agent": registered name, "options": {...},
+            "episodes": int or None, "steps": int or None}.
+        seeds: the agents' seeds.
+        budget: episodes per run (None: each agent's own stop, or its table's).
+        workers: evaluation workers per run.
+        jobs: runs at once.
+        env: CGDA-v0 options of every run (an action's own win).
+        out: the output folder.
+        description: one line saying what it is.
+    """
+
+    actions: dict
+    agents: dict
+    seeds: tuple = (0,)
+    budget: int | None = None
+    workers: int = 1
+    jobs: int = 1
+    env: dict = field(default_factory=dict)
+    out: str = "runs/bench"
+    description: str = ""
+
+    def __post_init__(self):
+        if not self.actions:
+            raise BenchError("a bench needs at least one action")
+        if not self.agents:
+            raise BenchError("a bench needs at least one agent")
+        if isinstance(self.seeds, (str, bytes)) or not isinstance(self.seeds, (list, tuple)) \
+                or not self.seeds:
+            raise BenchError(f"seeds must be a non-empty list of integers >= 0 (e.g. seeds = [0, 1, "
+                             f"2]), got {self.seeds!r}")
+        for seed in self.seeds:
+            check_int(seed, "each seed", 0, error=BenchError)
+        if len(set(self.seeds)) != len(self.seeds):
+            raise BenchError(f"seeds are repeated: {list(self.seeds)}")
+        if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
+            raise BenchError(f"out must be a folder's path (a string), got {self.out!r}")
+        if not isinstance(self.description, str):
+            raise BenchError(f"description must be text, got {self.description!r}")
+        check_int(self.budget, "budget", 1, limits.MAX_BUDGET, optional=True, error=BenchError)
+        check_int(self.workers, "workers", 1, error=BenchError)
+        check_int(self.jobs, "jobs", 1, limits.MAX_CONCURRENT_JOBS, error=BenchError)
+        planned = len(self.actions) * len(self.agents) * len(self.seeds)
+        if planned > limits.MAX_BENCH_JOBS:
+            raise BenchError(f"{len(self.actions)} actions x {len(self.agents)} agents x "
+                             f"{len(self.seeds)} seeds make {planned:,} jobs, more than the "
+                             f"{limits.MAX_BENCH_JOBS:,} of a bench (cgda_gym.limits.MAX_BENCH_JOBS)")
+        for label, agent in self.agents.items():
+            check_int(agent.get("episodes"), f"agent {label!r}: episodes", 1, limits.MAX_BUDGET,
+                      optional=True, error=BenchError)
+            check_int(agent.get("steps"), f"agent {label!r}: steps", 1, limits.MAX_BUDGET,
+                      optional=True, error=BenchError)
+            if agent.get("episodes") is not None and agent.get("steps") is not None:
+                raise BenchError(f"agent {label!r}: give episodes or steps, not both")
+
+
+def _agent_table(label: str, table, variants: dict, where: str) -> dict:
+    if not isinstance(table, dict):
+        raise BenchError(f"{where}: agent {label!r} must be a table of options, got {table!r}")
+    base = dict(variants.get(label, {})) if "agent" not in table else {}
+    merged = {**base, **table}
+    name = merged.pop("agent", label)
+    entry = {"agent": name, "episodes": merged.pop("episodes", None), "steps": merged.pop("steps", None),
+             "options": merged}
+    if not isinstance(name, str) or not name:
+        raise BenchError(f"{where}: agent {label!r}: `agent` must be a registered agent's name")
+    return entry
+
+
+def _action_table(label: str, table, where: str) -> dict:
+    if not isinstance(table, dict):
+        raise BenchError(f"{where}: action {label!r} must be a table (e.g. {{}} or "
+                         f"{{env = {{...}}}}), got {table!r}")
+    unknown = sorted(set(table) - {"action", "env"})
+    if unknown:
+        raise BenchError(f"{where}: action {label!r}: unknown keys {unknown} (known: action, env)")
+    env = table.get("env", {})
+    if not isinstance(env, dict):
+        raise BenchError(f"{where}: action {label!r}: env must be a table of CGDA-v0 options")
+    return {"action": table.get("action", label), "env": dict(env)}
+
+
+def agent_variants() -> dict:
+    """The named agent variants of ``presets/agents.toml`` (label -> table)."""
+    return _toml(AGENT_VARIANTS)
+
+
+def config_from_dict(raw: dict, where: str = "the bench config") -> BenchConfig:
+    """A BenchConfig from a TOML file's tables; errors name ``where``."""
+    check_unknown_keys(raw, [f.name for f in fields(BenchConfig)], where, error=BenchError)
+    variants = agent_variants()
+    actions = raw.get("actions", {})
+    agents = raw.get("agents", {})
+    if isinstance(actions, list):
+        actions = {a: {} for a in actions}
+    if isinstance(agents, list):
+        agents = {a: {} for a in agents}
+    if not isinstance(actions, dict) or not isinstance(agents, dict):
+        raise BenchError(f"{where}: actions and agents must be tables (or lists of names)")
+    env = raw.get("env", {})
+    if not isinstance(env, dict):
+        raise BenchError(f"{where}: env must be a table of CGDA-v0 options")
+    settings = {k: raw[k] for k in ("budget", "workers", "jobs", "out", "description") if k in raw}
+    tables = {"actions": {label: _action_table(label, t, where) for label, t in actions.items()},
+              "agents": {label: _agent_table(label, t, variants, where) for label, t in agents.items()}}
+    try:
+        seeds = raw.get("seeds", (0,))
+        return BenchConfig(**tables, seeds=tuple(seeds) if isinstance(seeds, list) else seeds,
+                           env=dict(env), **settings)
+    except BenchError as err:
+        raise BenchError(f"{where}: {err}") from None
+
+
+def load_config(path: str | os.PathLike) -> BenchConfig:
+    """The bench config in a TOML file."""
+    return config_from_dict(_toml(Path(path)), where=str(path))
+
+
+def preset_names() -> list[str]:
+    """The shipped presets (``smoke``, ``paper``, ``rl``)."""
+    return sorted(p.stem for p in PRESETS.glob("*.toml") if p != AGENT_VARIANTS)
+
+
+def preset(name: str) -> BenchConfig:
+    """A shipped preset by name."""
+    if name not in preset_names():
+        raise BenchError(f"no bench preset named {name!r}; available: {', '.join(preset_names())}")
+    return load_config(PRESETS / f"{name}.toml")
+
+
+def parse_agent(text: str) -> tuple[str, dict]:
+    """``ga:population=10,mutation=uniform`` -> label and agent table; the
+    trailing ``:``-separated parts holding ``=`` are options (``ng:NGOpt`` is a
+    name, ``ng:PSO:budget=500`` a name with an option). A label of
+    ``presets/agents.toml`` (``ga-lab``) stands for its variant."""
+    parts = text.split(":")
+    split = len(parts)
+    while split > 1 and "=" in parts[split - 1]:
+        split -= 1
+    name = ":".join(parts[:split])
+    expected = f"--agents {text!r}: expected NAME[:KEY=VALUE[,KEY=VALUE...]]"
+    try:
+        options = key_values(",".join(parts[split:]).split(",") if split < len(parts) else [], "--agents")
+    except ValueError:
+        raise BenchError(expected) from None
+    if "=" in name or not name:
+        raise BenchError(expected)
+    table = {"agent": name, **options} if options else {}
+    return (text if options else name), table

@@ -1,0 +1,92 @@
+"""``cgda bench --dry-run``: the jobs and an estimate of their time, from a
+few real episodes of each action and agent."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from .config import BenchConfig
+from .plan import Job, job_state, plan
+
+__all__ = ["estimate", "dry_run", "PROBE_EPISODES"]
+
+#: episodes (at least: an agent's first ask may cost more) timed per action and agent by --dry-run
+PROBE_EPISODES = 40
+
+
+def _probe(job: Job) -> tuple[float, float]:
+    """(seconds of set-up, seconds per episode) of ``job``'s action and agent,
+    timed on at least PROBE_EPISODES real episodes (a whole first ask)."""
+    import agents
+
+    from ...task.evaluation import TrajectoryEvaluator
+    from ...task.spec import get_action
+
+    config = job.config
+    start = time.perf_counter()
+    with TrajectoryEvaluator({"action": get_action(config.action), **config.env}, workers=1) as evaluate:
+        problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
+                                 x0=evaluate.home_genome, make_env=evaluate.make_env, batch=config.batch)
+        evaluate(evaluate.home_genome[None])  # warm-up: compiled kernels, caches
+        agent = agents.make(config.agent, problem, **config.agent_options)
+        setup = time.perf_counter() - start
+        start = time.perf_counter()
+        while agent.result.evaluations < PROBE_EPISODES and not agent.stop():
+            candidates = agent.ask()
+            agent.tell(candidates, evaluate(candidates))
+        per_episode = (time.perf_counter() - start) / max(1, agent.result.evaluations)
+    return setup, per_episode
+
+
+def estimate(jobs: list[Job], n_jobs: int, log=print) -> dict:
+    """Time each (action, agent) pair on a few real episodes, then estimate
+    every job's time (its budget x the measured cost per episode + set-up) and
+    the wall time with ``n_jobs`` at once. Returns the figures."""
+    probes, rows = {}, []
+    for job in jobs:
+        key = (job.action, job.agent)
+        if key not in probes:
+            log(f"timing {job.action} / {job.agent} ...")
+            probes[key] = _probe(replace(job, config=replace(job.config, seed=0)))
+        setup, per_episode = probes[key]
+        episodes = job.config.max_evals
+        seconds = setup + per_episode * episodes if episodes is not None else math.nan
+        rows.append({"job": job.name, "episodes": episodes, "seconds": seconds,
+                     "state": job_state(job)[0]})
+    remaining = [r["seconds"] for r in rows if r["state"] != "done"]
+    total = sum(remaining)
+    workers = jobs[0].config.workers if jobs else 1
+    usable = max(1, (os.cpu_count() or 1) // workers)
+    wall = total / max(1, min(n_jobs, usable, len(remaining) or 1))
+    return {"jobs": rows, "probes": {f"{a} / {b}": {"setup_s": s, "per_episode_s": e}
+                                     for (a, b), (s, e) in probes.items()},
+            "total_s": total, "wall_s": wall, "n_jobs": n_jobs}
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "unknown (no budget: the agent's own stop)"
+    hours, rest = divmod(int(round(seconds)), 3600)
+    return f"{hours} h {rest // 60:02d} min" if hours else f"{rest // 60} min {rest % 60:02d} s"
+
+
+def dry_run(bench: BenchConfig, out: str | os.PathLike | None = None, *, jobs: int | None = None,
+            log=print) -> dict:
+    """Print the jobs and an estimate of their time; runs nothing but the timing probes."""
+    all_jobs = plan(bench, out)
+    n_jobs = jobs or bench.jobs
+    figures = estimate(all_jobs, n_jobs, log=log)
+    log(f"{len(all_jobs)} jobs -> {Path(out if out is not None else bench.out)}")
+    for row, job in zip(figures["jobs"], all_jobs):
+        log(f"  {job.name:<40} {job.config.agent:<16} {str(row['episodes']):>7} episodes  "
+            f"~{_duration(row['seconds'])}  [{row['state']}]")
+    log("measured cost per episode (set-up): " + "; ".join(
+        f"{k} {v['per_episode_s'] * 1e3:.1f} ms ({v['setup_s']:.1f} s)" for k, v in figures["probes"].items()))
+    log(f"estimate: {_duration(figures['total_s'])} of run time for the jobs not finished, about "
+        f"{_duration(figures['wall_s'])} of wall time with {n_jobs} at once on {os.cpu_count()} cores "
+        "(plus about 5 s per job to start it and draw its plots)")
+    return figures

@@ -1,0 +1,161 @@
+"""A bench's jobs: one :class:`Job` (a RunConfig in its own folder) per
+action, agent and seed; what each folder holds; the whole bench checked
+before its first job starts."""
+
+from __future__ import annotations
+
+import inspect
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from ... import limits
+from ..config import ConfigError, RunConfig
+from .config import BenchConfig, BenchError, safe_name
+
+__all__ = ["Job", "plan", "job_state", "check_jobs", "JOBS_FOLDER"]
+
+JOBS_FOLDER = "jobs"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of a bench: its labels and the RunConfig it executes."""
+
+    action: str
+    agent: str
+    seed: int
+    config: RunConfig
+
+    @property
+    def folder(self) -> Path:
+        return Path(self.config.out)
+
+    @property
+    def name(self) -> str:
+        return self.folder.name
+
+
+def _default_waypoints() -> int:
+    from ...task.env import CGDAEnv
+    return int(inspect.signature(CGDAEnv).parameters["n_waypoints"].default)
+
+
+def plan(bench: BenchConfig, out: str | os.PathLike | None = None) -> list[Job]:
+    """Every job of ``bench``, actions first, then agents, then seeds, each with
+    its folder under ``out`` (default ``bench.out``) and its episode budget."""
+    import agents
+
+    root = Path(out if out is not None else bench.out)
+    jobs, folders = [], {}
+    for action_label, action in bench.actions.items():
+        env = {**bench.env, **action["env"]}
+        for agent_label, agent in bench.agents.items():
+            try:
+                made_by = agents.factory(agent["agent"])
+            except (KeyError, ImportError) as err:
+                message = err.args[0] if err.args else err
+                raise BenchError(f"agent {agent_label!r}: {message}") from None
+            episodes = agent["episodes"] or bench.budget
+            if agent["steps"] is not None:
+                waypoints = int(env.get("n_waypoints", _default_waypoints()))
+                episodes = max(1, agent["steps"] // waypoints)
+            if episodes is None and made_by.needs_budget:
+                raise BenchError(f"agent {agent_label!r} never stops by itself: give the bench a "
+                                 "budget (--budget, or `episodes`/`steps` in its table)")
+            options = dict(agent["options"])
+            if getattr(made_by, "takes_budget", False) and episodes is not None:
+                options.setdefault("budget", episodes)
+            for seed in bench.seeds:
+                name = safe_name(f"{action_label}-{agent_label}-{seed}")
+                if name.lower() in folders:
+                    raise BenchError(f"jobs {folders[name.lower()]} and {(action_label, agent_label, seed)} "
+                                     f"would share the folder {name!r}: rename a label")
+                folders[name.lower()] = (action_label, agent_label, seed)
+                try:
+                    config = RunConfig(action=action["action"], agent=agent["agent"], seed=seed,
+                                       max_evals=episodes, workers=bench.workers,
+                                       out=os.fspath(root / JOBS_FOLDER / name), agent_options=options,
+                                       env=env)
+                except ConfigError as err:
+                    raise BenchError(f"job {name}: {err}") from None
+                jobs.append(Job(action_label, agent_label, seed, config))
+    return jobs
+
+
+def job_state(job: Job) -> tuple[str, str]:
+    """(state, detail): ``new`` (nothing there yet), ``done`` (finished with the
+    same settings), ``unfinished`` (same settings, no result yet: interrupted
+    or failed) or ``changed`` (other settings; detail names the differences)."""
+    settings = job.folder / "run.json"
+    if not settings.is_file():
+        return "new", ""
+    try:
+        saved = RunConfig.from_json(settings.read_text(), where=str(settings))
+    except ConfigError as err:
+        return "changed", str(err)
+    wrong = job.config.differences(saved.settings())
+    if wrong:
+        return "changed", "; ".join(f"{name} was {old!r}, is now {new!r}" for name, old, new in wrong)
+    if (job.folder / "result.json").is_file():
+        return "done", ""
+    return "unfinished", ""
+
+
+def _check_unchanged(jobs: list[Job]) -> None:
+    changed = [(job, detail) for job in jobs for state, detail in [job_state(job)] if state == "changed"]
+    if changed:
+        lines = "\n".join(f"  {job.folder}: {detail}" for job, detail in changed)
+        raise BenchError(f"{len(changed)} job(s) ran before with other settings:\n{lines}\n"
+                         "give another --out, or delete those folders to run them again")
+
+
+def check_jobs(jobs: list[Job]) -> None:
+    """Check a bench as a whole before its first job starts: every action
+    (its spec, reference and environment options), every agent with its
+    options on each action, and the workers per job against this machine's
+    cores; BenchError naming the job at fault."""
+    import agents
+
+    from ...task.evaluation import TrajectoryEvaluator
+    from ...task.spec import get_action
+
+    if jobs and jobs[0].config.workers > limits.usable_cores() and jobs[0].config.backend != "ray":
+        raise BenchError(f"workers={jobs[0].config.workers} per job is more than the "
+                         f"{limits.usable_cores()} usable cores of this machine: give at most "
+                         f"workers = {limits.usable_cores()}")
+    problems: dict = {}
+    checked: set = set()
+    for job in jobs:
+        config = job.config
+        where = f"job {job.name} ({job.action} / {job.agent})"
+        key = (config.action, json.dumps(config.env, sort_keys=True))
+        if key not in problems:
+            try:
+                spec = get_action(config.action)
+                with TrajectoryEvaluator({"action": spec, **config.env}, workers=1) as evaluate:
+                    problems[key] = (evaluate.genome_size, evaluate.home_genome, evaluate.make_env)
+            except TypeError as err:
+                raise BenchError(f"{where}: environment options {dict(config.env)}: {err}") from None
+            except (ValueError, KeyError, OSError) as err:
+                raise BenchError(f"{where}: {err.args[0] if isinstance(err, KeyError) else err}") from None
+        agent_key = (key, config.agent, json.dumps(config.agent_options, sort_keys=True), config.batch)
+        if agent_key in checked:
+            continue
+        checked.add(agent_key)
+        dimension, x0, make_env = problems[key]
+        problem = agents.Problem(dimension=dimension, seed=config.seed, x0=x0, make_env=make_env,
+                                 batch=config.batch)
+        try:
+            agent = agents.make(config.agent, problem, **config.agent_options)
+        except TypeError as err:
+            raise BenchError(f"{where}: agent options {dict(config.agent_options)}: {err}") from None
+        except (ValueError, KeyError, ImportError) as err:
+            raise BenchError(f"{where}: {err.args[0] if isinstance(err, KeyError) else err}") from None
+        except MemoryError:
+            raise BenchError(f"{where}: agent options {dict(config.agent_options)}: the agent "
+                             "would not fit in memory") from None
+        close = getattr(agent, "close", None)
+        if callable(close):
+            close()
