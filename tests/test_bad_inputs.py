@@ -50,6 +50,11 @@ def _far_object():
     _env(action=far).reset(seed=0)
 
 
+def _spec_naming(reference):
+    from cgda_gym.task.spec import get_action
+    return get_action("wax").with_options(name="m", reference=reference, demonstrator=None)
+
+
 #: (case, input, fragment of the message). A list is a command line (run
 #: from the test's working folder, which holds the files named; {readonly}
 #: is a folder nobody may write); a callable is a library call.
@@ -188,6 +193,8 @@ CASES = [
      "reference 'link.npz' reaches outside"),
     ("a spec naming a missing reference", ["execute", "--action", "specs/missing.toml", "--out", "n"],
      "reference 'nope.npz': no such file"),
+    ("saving a spec that names a missing reference", lambda: _spec_naming("nope.npz").save("m.toml"),
+     "action 'm': its reference 'nope.npz' is no file; a spec file can name only files that exist"),
     ("a spec with format_version = true", ["execute", "--action", "specs/true.toml", "--out", "n"],
      "format_version True; this cgda-gym reads version 1"),
     ('a spec with paints = "no"', ["execute", "--action", "specs/paints.toml", "--out", "n"],
@@ -353,7 +360,7 @@ def _npy(array) -> bytes:
 @pytest.mark.parametrize("case, given, fragment", CASES, ids=[c[0] for c in CASES])
 def test_a_bad_input_gets_a_clear_message(case, given, fragment, workdir, capsys):
     if callable(given):
-        with pytest.raises((ValueError, TypeError, RuntimeError)) as caught:
+        with pytest.raises((ValueError, TypeError, RuntimeError, OSError)) as caught:
             given()
         assert fragment in str(caught.value)
         return
