@@ -16,19 +16,7 @@ import pytest
 import agents
 import agents.checkpoint as checkpoint_module
 from agents.checkpoint import CheckpointError, read_checkpoint, write_atomically
-from cgda_gym.app.cli import main
-
-#: a short run: random search, two batches of 10 short episodes
-SMALL = ["--agent", "random", "--max-evals", "20", "--batch", "10", "--env", "n_waypoints=3"]
-
-
-def cgda(capsys, *argv):
-    """(exit status, stdout, stderr) of ``cgda ARGV`` run in this process."""
-    capsys.readouterr()
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
+from small_runs import SMALL, cgda
 
 @pytest.fixture
 def finished(tmp_path, capsys):
@@ -125,7 +113,7 @@ def test_a_crafted_checkpoint_cannot_run_code(finished, capsys, tmp_path, how):
         np.savez(finished / "checkpoint.npz", header=np.array([_Payload(marker)], dtype=object),
                  candidates=np.zeros((0, 9)), values=np.zeros(0), sizes=np.zeros(0, int),
                  evaluations=np.zeros(0, int))
-        message = "not a readable checkpoint (it holds Python objects, which are refused)"
+        message = "array 'header' holds Python objects (dtype object), which are refused"
     code, _, err = cgda(capsys, "execute", "--resume", finished)
     assert code == 2 and message in err and "Traceback" not in err
     assert not marker.exists()
