@@ -56,7 +56,7 @@ def test_presets_plan_the_jobs_they_describe():
     by_agent = {j.agent: j.config for j in paper if j.action == "wax"}
     assert by_agent["ga-lab"].agent == "ga" and by_agent["ga-lab"].agent_options == {
         "population": 10, "init": "uniform", "crossover": "arithmetic", "mutation": "uniform",
-        "mutation_probability": 0.7, "stagnation": 10, "restarts": 0}
+        "mutation_probability": 0.7, "stagnation": 10, "restarts": 0, "budget": 3000}
     assert by_agent["ng:NGOpt"].agent_options == {"budget": 3000}  # the runner tells nevergrad its budget
     assert by_agent["ga"].env == {"objective": "human-level", "features": ["x", "y", "z"]}
     assert all(Path(j.config.out).name.isascii() and ":" not in Path(j.config.out).name for j in paper)

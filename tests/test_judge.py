@@ -190,6 +190,44 @@ def test_every_objective_against_a_plain_reference(objective):
         Judge(reference, names, tau, objective="frechet")
 
 
+def test_an_in_place_action_adds_its_stray_in_human_units_to_the_objective():
+    """For an action that keeps the object in place, the human-level
+    objective's mean of aligned errors has one more term: the centroid's
+    largest distance from its first frame (computed here with a plain loop)
+    in units of the human's stray, floored at half the centroid's sensor
+    floor; the same judge not in place has not, and no other objective
+    changes."""
+    from cgda_gym.core.dtw import discrepancy
+    from cgda_gym.core.feature_space import FEATURE_FLOORS
+    from cgda_gym.task.judge import UNIT_FLOOR
+
+    rng = np.random.default_rng(5)
+    tau = np.linspace(0, 1, 11)
+    names = ["x", "y", "z", "angle"]
+    still = np.array([0.4, -0.2, 1.0, 0.0])
+    demos = [FeatureTrajectory(tau * 4, still + np.column_stack([rng.normal(0, 0.002, (11, 3)), 90 * tau]),
+                               names) for _ in range(3)]
+    reference = cgda_gym.generalize(demos, n_intervals=4)
+    human = FeatureTrajectory(tau * 4, still + np.column_stack([0.03 * np.sin(np.pi * tau), 0 * tau, 0 * tau,
+                                                                90 * tau]), names)
+    observed = reference.g(tau) + np.column_stack([0.08 * np.sin(np.pi * tau) ** 8, 0 * tau, 0 * tau, 0 * tau])
+
+    unit = max(plain_stray(resample(human, tau, names)[:, :3]), UNIT_FLOOR * FEATURE_FLOORS["x"])
+    for objective in ("human-level", "human-units", "paper"):
+        moving = Judge(reference, names, tau, human=human, objective=objective)
+        in_place = Judge(reference, names, tau, human=human, objective=objective, in_place=True)
+        d, d_f = discrepancy(observed, in_place.reference_samples, per_feature=True)
+        extra = 0.0
+        if objective == "human-level":   # the mean over 4 aligned terms becomes one over 5
+            aligned = np.array(plain_aligned(observed, in_place.reference_samples)) / in_place.aligned_units
+            extra = (aligned.sum() + plain_stray(observed[:, :3]) / unit) / 5 - aligned.mean()
+        assert in_place.objective_value(observed, d, d_f) == pytest.approx(
+            moving.objective_value(observed, d, d_f) + extra, rel=1e-9)
+    assert in_place.stray_unit == pytest.approx(0.03, rel=1e-6)
+    # a brief 8 cm excursion: a few frames, so the means barely see it; the stray term does
+    assert plain_stray(observed[:, :3]) / unit > 2.5
+
+
 def test_a_spec_without_a_held_out_repetition_is_judged_by_its_demonstrations_spread():
     demos = [FeatureTrajectory(TAU * 6.0, np.column_stack([TAU * (1 + 0.05 * k), 0.01 * k + 0 * TAU]),
                                ["x", "y"]) for k in range(4)]

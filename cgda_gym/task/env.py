@@ -82,15 +82,18 @@ class CGDAEnv(gym.Env, EzPickle):
     D is the paper's per-feature discrepancy (`objective="paper"`, the
     default: the registered id keeps the paper's reward, so that results on
     `CGDA-v0` stay comparable). `objective="human-level"` puts in its place
-    what `cgda execute` optimizes: the mean over features of D on the feature
-    in units of the held-out human repetition's D on it, plus the mean over
-    features of the time-aligned error of the displacement (no warping) in
-    units of the human's (`env.judge`, `cgda_gym.task.judge`). It scores the
-    human repetition at most 2, rewards an execution that keeps the
-    reference's time over one that runs ahead and waits, and holds a feature
-    that should stay put (ROTATE's centroid) to how little the person moved
-    it: the paper's D alone lets optimizers carry ROTATE's block 20 cm while
-    it turns. Also: `"dependent"` (one warping path for all features),
+    what `cgda execute` optimizes, three terms, each about 1 for the held-out
+    human repetition (`env.judge`, `cgda_gym.task.judge`): the mean over
+    features of D on the feature in units of the human's D on it; the mean
+    over features of the time-aligned error of the displacement (no
+    warping) in units of the human's, with for an action that keeps the
+    object in place (ROTATE, PAINT) one more term, how far it strays, in
+    units of the human's; and the dependent D (one warping path, each
+    feature in those units) over the number of features. It rewards an
+    execution that keeps the reference's time over one that runs ahead and
+    waits, and holds a feature that should stay put (ROTATE's centroid) to
+    how little the person moved it: the paper's D alone lets optimizers
+    carry ROTATE's block 20 cm while it turns. Also: `"dependent"` (one warping path for all features),
     `"paper+dependent"` (cgda-gym 0.3's execution default) and `"human-units"`
     (0.4's option). `info["discrepancy"]` is always the paper's D so far,
     `info["objective"]` the objective's; `env.judge.score(info["trajectory"])`
@@ -109,9 +112,9 @@ class CGDAEnv(gym.Env, EzPickle):
     ### Termination
     After `n_waypoints` steps, or when the simulation goes unstable (a MuJoCo
     bad-state warning or a non-finite state): then `info["unstable"]` is True
-    and the episode's discrepancy is `env.unstable_discrepancy.sum()` (twice
-    that for the objective `"paper+dependent"`, and twice its sum in human
-    units for `"human-units"`), the sum
+    and the episode's discrepancy is `env.unstable_discrepancy.sum()` (for
+    the other objectives, their value with every local cost and error at
+    that bound: `env.judge.objective_bound`), the sum
     over features of (high - low) of `FEATURE_BOUNDS`. Since the features that
     enter D are clipped into those bounds, that is more than any finite
     episode's D (each feature's D is at most (N + M - 1) / (N + M) of its
@@ -150,7 +153,7 @@ class CGDAEnv(gym.Env, EzPickle):
       replaces `env.human_units` and `env.human_samples()`; the shipped
       references are anchored at the demonstrations' mean first and last
       frames (every reward changes a little; PAINT's most); the human
-      objectives' units are floored at a tenth of each feature's sensor
+      objectives' units are floored at half of each feature's sensor
       floor (were 1e-9 of its range).
     * v0 (cgda-gym 0.4): `objective="human-units"` and `env.human_units`
       (nothing else changes).

@@ -60,15 +60,18 @@ __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "
 #:   features of the time-aligned error of the displacement
 #:   (:func:`aligned_error`: no warping) in units of the human's, which
 #:   bounds the warping and holds a feature that should stay put to how
-#:   little the person moved it. ``benchmarks/results/objectives-0.5.md``
-#:   measures why it is the default.
+#:   little the person moved it; for an action that keeps the object in
+#:   place (ROTATE, PAINT), that mean has one more term, how far it strays
+#:   (:func:`stray`, its largest distance from where it started) in units of
+#:   the human's: a mean over frames lets a brief excursion hide.
+#:   ``benchmarks/results/objectives-0.5.md`` measures why it is the default.
 OBJECTIVES = ("paper", "dependent", "paper+dependent", "human-units", "human-level")
 #: What ``cgda execute`` and ``cgda bench`` optimize unless told otherwise
 #: (``--env objective=paper`` for the paper's own D).
 EXECUTION_OBJECTIVE = "human-level"
 #: The smallest unit a feature's yardstick takes, as a fraction of its
 #: sensor-error floor (:data:`~cgda_gym.core.feature_space.FEATURE_FLOORS`:
-#: 5 mm for the centroid, 1 degree for the angle and hue): a feature the
+#: 1 cm for the centroid, 2 degrees for the angle and hue): a feature the
 #: human held almost still does not outweigh the motion itself. At a tenth
 #: of the floor, CMA-ES kept MOVE's block still for 4 s (z then weighed
 #: millimetres the camera barely resolves) and moved it in the last second;
@@ -260,6 +263,10 @@ class Judge:
             if objective in _HUMAN_OBJECTIVES:
                 raise ValueError(f"the objective {objective!r} needs a yardstick: a held-out human "
                                  "repetition, or a reference that records its demonstrations' spread")
+        #: The human-level objective's unit of stray, metres (None: no stray term).
+        self.stray_unit = None
+        if self.yardstick is not None and self.yardstick.stray is not None:
+            self.stray_unit = max(self.yardstick.stray, UNIT_FLOOR * FEATURE_FLOORS[SPATIAL[0]])
 
     @classmethod
     def for_action(cls, spec, features: Sequence[str], tau, objective: str = "paper", bounds=None) -> Judge:
@@ -300,8 +307,10 @@ class Judge:
             return float(d)
         reference = self.reference_samples[:len(observed)]
         if objective == "human-level":
-            return float(np.mean(np.asarray(per_feature) / self.units)
-                         + np.mean(aligned_error(observed, reference) / self.aligned_units)
+            aligned = aligned_error(observed, reference) / self.aligned_units
+            if self.stray_unit is not None:   # one more term of the mean: a brief excursion
+                aligned = np.append(aligned, stray(observed, self.features) / self.stray_unit)
+            return float(np.mean(np.asarray(per_feature) / self.units) + np.mean(aligned)
                          + dependent_discrepancy(observed, reference, scales=self.units) / len(self.units))
         if objective == "human-units":
             return float(np.sum(np.asarray(per_feature) / self.units)) + \
@@ -315,7 +324,11 @@ class Judge:
         the range too."""
         bound = np.asarray(per_feature_bound, dtype=np.float64)
         if self.objective == "human-level":
-            return float(2.0 * np.mean(bound / self.units) + np.mean(bound / self.aligned_units))
+            aligned = bound / self.aligned_units
+            if self.stray_unit is not None:   # the centroid's diagonal bounds its stray
+                spatial = [self.features.index(f) for f in SPATIAL]
+                aligned = np.append(aligned, np.linalg.norm(bound[spatial]) / self.stray_unit)
+            return float(2.0 * np.mean(bound / self.units) + np.mean(aligned))
         if self.objective == "human-units":
             return 2.0 * float(np.sum(bound / self.units))
         total = float(bound.sum())

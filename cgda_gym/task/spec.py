@@ -200,11 +200,9 @@ class ActionSpec:
             raise TypeError(f"{where}: reference must be a Generalization or the path of one, "
                             f"got {type(self.reference).__name__}")
         for flag in ("paints", "in_place"):
-            if not isinstance(getattr(self, flag), bool):
-                raise TypeError(f"{where}: {flag} must be true or false, got {getattr(self, flag)!r}")
+            object.__setattr__(self, flag, check_bool(getattr(self, flag), f"{where}: {flag}"))
         if not isinstance(self.start, StartState):
             raise TypeError(f"{where}: start must be a StartState, got {self.start!r}")
-        object.__setattr__(self, "paints", check_bool(self.paints, f"{where}: paints"))
         if not isinstance(self.tracked_body, str) or not self.tracked_body or self.tracked_body == "world":
             raise ValueError(f"{where}: tracked_body must name a body of the scene that the camera "
                              f"tracks (such as 'object'; not the fixed 'world'), got {self.tracked_body!r}")
