@@ -1,0 +1,124 @@
+"""The environment pages, as Gymnasium's are made (``docs/_scripts/gen_mds.py``
+there): ``CGDA-v0``'s page is its class docstring, headed by a table of its
+spaces from a live instance; each registered built-in action gets a page from
+its :class:`~cgda_gym.ActionSpec`, its environment and its pictures
+(``docs/_static/actions/``, made by ``render_images.py``).
+
+    python docs/_scripts/gen_environments.py [OUT]     # default: docs/generated
+"""
+
+from __future__ import annotations
+
+import inspect
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+STATIC = ROOT / "docs" / "_static" / "actions"
+
+
+def _space(space) -> str:
+    return f"`Box({space.low.min():g}, {space.high.max():g}, {space.shape}, {space.dtype})`" \
+        if space.shape and len(set(space.low)) == 1 else f"`Box(shape={space.shape}, {space.dtype})`"
+
+
+def env_page() -> str:
+    from cgda_gym.task.env import CGDAEnv
+
+    env = CGDAEnv()
+    doc = inspect.cleandoc(CGDAEnv.__doc__)
+    lines = ["# CGDA-v0", "",
+             "![The scene](../../_static/scene.png)", "",
+             "| | |", "|---|---|",
+             f"| Action Space | {_space(env.action_space)} (the default action, `wax`) |",
+             f"| Observation Space | `Box({env.observation_space.shape}, float32)` (`wax`) |",
+             '| import | `gymnasium.make("CGDA-v0", action="wax")` |',
+             f"| entry point | `cgda_gym.task.env:CGDAEnv` |",
+             f"| vector entry point | `cgda_gym.task.vector_env:CGDAVectorEnv` |",
+             f"| render modes | {', '.join(env.metadata['render_modes'])} |",
+             "", "This page is the class docstring of `cgda_gym.task.env.CGDAEnv`.", "", doc, ""]
+    env.close()
+    return "\n".join(lines)
+
+
+def action_page(spec) -> str:
+    import gymnasium as gym
+    import numpy as np
+
+    from cgda_gym.core.dtw import discrepancy
+    from cgda_gym.core.feature_space import UNITS
+
+    env = gym.make(spec.gym_id)
+    base = env.unwrapped
+    human = base.human_samples()
+    human_d = discrepancy(human, base.reference_samples) if human is not None else None
+    gen = spec.generalization
+    start = spec.start
+    if start.grasped:
+        how = "the object welded in the hand, the arm at `home`"
+    else:
+        how = "the object released" + (f" at {list(start.object_position)} (m, world frame)"
+                                        if start.object_position else "")
+        how += ", held still (the fixture)" if start.fixed else ""
+        how += ("; the arm at " + ", ".join(f"`{j}` {a:.4g} rad" for j, a in start.arm)) if start.arm else ""
+    rows = [("Gymnasium id", f'`gymnasium.make("{spec.gym_id}")` or `gymnasium.make("CGDA-v0", action="{spec.name}")`'),
+            ("command line", f"`cgda execute --action {spec.name}`"),
+            ("what it is", spec.description),
+            ("features compared", ", ".join(f"`{f}` ({UNITS[f]})" for f in spec.features)),
+            ("path features", ", ".join(f"`{f}`" for f in (spec.path_features or spec.features))),
+            ("joints driven", ", ".join(f"`{j}`" for j in spec.joints)),
+            ("tracked body", f"`{spec.tracked_body}`"),
+            ("start", how),
+            ("paints", "yes: the nozzle on the back of the hand sprays the tracked body's tiles"
+             if spec.paints else "no"),
+            ("reference", f"K = {len(gen.points)} interval averages over {gen.duration:.3g} s, "
+             f"generalized from {gen.n_demos} scripted demonstrations"),
+            ("episode", f"{base.n_waypoints} waypoints, {len(base.sample_times)} camera frames at "
+             f"{1 / base.frame_dt:g} Hz"),
+            ("Action Space", _space(env.action_space)),
+            ("Observation Space", f"`Box({env.observation_space.shape}, float32)`"),
+            ("held-out human repetition's D (the yardstick)",
+             f"{human_d:.4g}, sampled as an episode's frames are" if human_d is not None else "none")]
+    env.close()
+    lines = [f"# {spec.name}: {spec.gym_id}", "", "| | |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in rows]
+    lines.append("")
+    if (STATIC / f"{spec.name}-execution.png").is_file():
+        lines += ["## An execution", "",
+                  f"![{spec.name} executed](../../_static/actions/{spec.name}-execution.png)", "",
+                  "Six moments of the best of 1,500 CMA-ES episodes (seed 0, objective "
+                  "`paper+dependent`), from a free camera near the object "
+                  "(`docs/_scripts/render_images.py`).", ""]
+    if (STATIC / f"{spec.name}-reference.png").is_file():
+        lines += ["## The reference and the human yardstick", "",
+                  f"![{spec.name} reference](../../_static/actions/{spec.name}-reference.png)", "",
+                  "The reference generalization against rescaled time, and the held-out human "
+                  "repetition whose D against it is the yardstick of every execution.", ""]
+    lines += ["## Try it", "", "```sh",
+              f"cgda execute --action {spec.name} --agent cmaes --max-evals 1500",
+              "```", ""]
+    return "\n".join(lines)
+
+
+def main(out: Path | str = ROOT / "docs" / "generated") -> list[str]:
+    from cgda_gym.task import actions
+
+    out = Path(out) / "environments"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "cgda-v0.md").write_text(env_page(), encoding="utf-8")
+    names = ["cgda-v0"]
+    for spec in actions.BUILTIN:
+        (out / f"{spec.name}.md").write_text(action_page(spec), encoding="utf-8")
+        names.append(spec.name)
+    module = inspect.cleandoc(actions.__doc__)
+    index = ["# Environments and actions", "",
+             "One environment, `CGDA-v0`, takes the action as an argument; every registered "
+             "action also has an id of its own, `CGDA-<Name>-v0`. The built-in actions, from "
+             "the docstring of `cgda_gym.task.actions`:", "", "```{eval-rst}", module, "```", "",
+             "```{toctree}", ":maxdepth: 1", ""] + names + ["```", ""]
+    (out / "index.md").write_text("\n".join(index), encoding="utf-8")
+    return names
+
+
+if __name__ == "__main__":
+    print("\n".join(main(*sys.argv[1:])))

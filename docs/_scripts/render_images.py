@@ -1,0 +1,126 @@
+"""Render the pictures of the README and the docs into docs/_static/ (run by
+hand, not by the docs build: it optimizes each built-in action, about a minute
+each on one core, and needs MuJoCo's offscreen rendering, ``MUJOCO_GL=egl`` on
+a headless machine)::
+
+    MUJOCO_GL=egl python docs/_scripts/render_images.py [--evals 1500] [--actions wax ...]
+
+* ``scene.png``: the scene from the ``overview`` camera at the start of an episode;
+* ``actions/<name>-execution.png``: six moments of the best of ``--evals``
+  CMA-ES episodes (seed 0, the execution objective ``paper+dependent``), from a
+  close free camera on the object;
+* ``actions/<name>-reference.png``: the action's reference generalization and
+  its held-out human repetition, per feature.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+STATIC = Path(__file__).resolve().parents[1] / "_static"
+FRAMES = 6
+
+
+def _close_camera(env, mujoco):
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = env.unwrapped.data.xpos[env.unwrapped.model.body("object").id] + [0.0, -0.1, 0.05]
+    cam.distance, cam.azimuth, cam.elevation = 1.1, 200.0, -15.0
+    return cam
+
+
+def render_execution(name: str, evals: int, out: Path) -> None:
+    import imageio.v3 as iio
+    import mujoco
+
+    import agents
+    import gymnasium as gym
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
+    from cgda_gym.task.reward import EXECUTION_OBJECTIVE
+
+    with TrajectoryEvaluator({"action": name, "objective": EXECUTION_OBJECTIVE}) as evaluate:
+        problem = agents.Problem(dimension=evaluate.genome_size, seed=0, x0=evaluate.home_genome)
+        run = agents.optimize(agents.make("cmaes", problem), evaluate, max_evals=evals)
+    genome = run.agent.result.genome
+    env = gym.make("CGDA-v0", action=name)
+    base = env.unwrapped
+    env.reset(seed=0)
+    cam = _close_camera(env, mujoco)
+    renderer = mujoco.Renderer(base.model, height=300, width=300)
+    waypoints = genome.reshape(base.n_waypoints, len(base.joints))
+    keep = set(np.linspace(0, base.n_waypoints, FRAMES).round().astype(int))
+    frames = []
+    for k in range(base.n_waypoints + 1):
+        if k in keep:
+            renderer.update_scene(base.data, camera=cam)
+            frames.append(renderer.render().copy())
+        if k < base.n_waypoints:
+            _, _, _, _, info = env.step(waypoints[k])
+    renderer.close()
+    gap = np.full((300, 4, 3), 255, dtype=np.uint8)
+    strip = np.concatenate([x for f in frames for x in (f, gap)][:-1], axis=1)
+    iio.imwrite(out / f"{name}-execution.png", strip)
+    print(f"{name}: best objective {run.agent.result.value:.4g} after "
+          f"{run.agent.result.evaluations} episodes, D {info['discrepancy']:.4g}")
+
+
+def render_reference(name: str, out: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import cgda_gym as cg
+    from cgda_gym.core.feature_space import UNITS
+
+    spec = cg.get_action(name)
+    features = list(spec.features)
+    tau = np.linspace(0.0, 1.0, 200)
+    ref = spec.generalization.select(features)
+    fig, axes = plt.subplots(len(features), 1, figsize=(6.4, 1.5 + 1.4 * len(features)), sharex=True,
+                             squeeze=False)
+    for i, (ax, feature) in enumerate(zip(axes[:, 0], features)):
+        ax.plot(tau, ref.g(tau)[:, i], color="tab:red", lw=2, label="reference (generalization)")
+        if spec.human is not None:
+            human = spec.human.select([feature])
+            ax.plot(human.tau, human.values[:, 0], color="grey", lw=1, label="held-out human repetition")
+        ax.set_ylabel(f"{feature} [{UNITS[feature]}]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].set_xlabel("rescaled time τ (0: start, 1: end)")
+    fig.suptitle(f"{name}: {spec.description}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / f"{name}-reference.png", dpi=80)
+    plt.close(fig)
+
+
+def render_scene(out: Path) -> None:
+    import gymnasium as gym
+    import imageio.v3 as iio
+
+    import cgda_gym  # noqa: F401
+
+    env = gym.make("CGDA-v0", action="wax", render_mode="rgb_array", render_resolution=(560, 420))
+    env.reset(seed=0)
+    iio.imwrite(out / "scene.png", env.render())
+    env.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--evals", type=int, default=1500)
+    parser.add_argument("--actions", nargs="+", default=["move", "rotate", "wax", "paint"])
+    parser.add_argument("--skip-executions", action="store_true")
+    args = parser.parse_args()
+    (STATIC / "actions").mkdir(parents=True, exist_ok=True)
+    render_scene(STATIC)
+    for name in args.actions:
+        render_reference(name, STATIC / "actions")
+        if not args.skip_executions:
+            render_execution(name, args.evals, STATIC / "actions")
+
+
+if __name__ == "__main__":
+    main()
