@@ -60,6 +60,7 @@ def _generate(app):
 
 
 _LITERAL = re.compile(r"(``.*?``)")
+_BORDER = re.compile(r"^=+( +=+)+ *$")  # a simple table's rule
 _ITEM = re.compile(r"^(?:[*+-] |\d+\. |:|\.\. )")
 
 
@@ -89,8 +90,10 @@ def _docstring(app, what, name, obj, options, lines):
     if what == "module":  # an indented block after a paragraph is a usage example: literal
         i = 1
         while i < len(lines):
+            borders = [k for k, line in enumerate(lines) if _BORDER.match(line)]
             before = lines[i - 1] if lines[i - 1].strip() else (lines[i - 2] if i >= 2 else "")
-            if lines[i].startswith(" ") and lines[i].strip() and _plain(before):
+            in_table = borders and borders[0] < i < borders[-1]
+            if lines[i].startswith(" ") and lines[i].strip() and _plain(before) and not in_table:
                 lines[i:i] = ["", "::", ""]
                 i += 3
             i += 1

@@ -1,7 +1,7 @@
 """The environment pages, as Gymnasium's are made (``docs/_scripts/gen_mds.py``
 there): ``CGDA-v0``'s page is its class docstring, headed by a table of its
 spaces from a live instance; each registered built-in action gets a page from
-its :class:`~cgda_gym.ActionSpec`, its environment and its pictures
+its :class:`~cgda_gym.task.spec.ActionSpec`, its environment and its pictures
 (``docs/_static/actions/``, made by ``render_images.py``).
 
     python docs/_scripts/gen_environments.py [OUT]     # default: docs/generated
