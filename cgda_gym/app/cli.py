@@ -412,14 +412,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--action", required=True, help="an action with a scripted demonstrator: move, rotate, wax or paint")
     p.add_argument("-n", type=_integer(1, MAX_DEMOS), default=7,
                    help=f"repetitions (default 7, at most {MAX_DEMOS})")
-    p.add_argument("--seed", type=_integer(0), default=0)
-    p.add_argument("-o", "--output", required=True, help="folder for the CSV files and the plot")
+    p.add_argument("--seed", type=_integer(0), default=0,
+                   help="seeds the repetitions' variability (default 0)")
+    p.add_argument("-o", "--output", required=True, help="folder for the CSV files (ACTION-1.csv, "
+                   "ACTION-2.csv, ...) and the plot")
     _add_camera_options(p)
     p.set_defaults(run=cmd_demos)
 
     p = sub.add_parser("demo-recognition", help="the paper's recognition experiment (Tables II, III) "
                        "on scripted demonstrations")
-    p.add_argument("--seeds", type=_integer(0), nargs="+", default=[0, 1, 2])
+    p.add_argument("--seeds", type=_integer(0), nargs="+", default=[0, 1, 2],
+                   help="one experiment per seed (default 0 1 2)")
     p.add_argument("-n", type=_integer(2, MAX_DEMOS), default=7,
                    help="repetitions per action; the last is the query (default 7)")
     p.add_argument("--spatial", choices=("world-m", "camera-mm"), default="world-m",
