@@ -41,17 +41,40 @@ def env_page() -> str:
     return "\n".join(lines)
 
 
+def _in_place(spec) -> str:
+    from cgda_gym.core.paths import SPATIAL
+
+    if not spec.in_place:
+        return "no"
+    if set(SPATIAL) <= set(spec.features):
+        return "yes: the object should stay where it is, and the score measures how far its centre strays"
+    return ("yes: the object should stay where it is (its centre is not among the features compared, "
+            "so the score does not measure its stray)")
+
+
+def _yardstick(yardstick, path_features) -> str:
+    """The yardstick's measures, as an episode's frames sample it."""
+    if yardstick is None:
+        return "none"
+    parts = [f"the {yardstick.source}: D = {yardstick.discrepancy:.4g}"]
+    if yardstick.time_error is not None:
+        parts.append(f"time error {yardstick.time_error:.3g} and path error {yardstick.path_error:.3g} "
+                     f"(in {', '.join(path_features)}, units of the reference's spread)")
+    if yardstick.stray is not None:
+        parts.append(f"its centre strays {100 * yardstick.stray:.2g} cm")
+    return "; ".join(parts) + ", sampled as an episode's frames are"
+
+
 def action_page(spec) -> str:
     import gymnasium as gym
     import numpy as np
 
-    from cgda_gym.core.dtw import discrepancy
     from cgda_gym.core.feature_space import UNITS
+    from cgda_gym.task.judge import EXECUTION_OBJECTIVE
 
     env = gym.make(spec.gym_id)
     base = env.unwrapped
-    human = base.human_samples()
-    human_d = discrepancy(human, base.reference_samples) if human is not None else None
+    yardstick = base.judge.yardstick  # the held-out human repetition at the episode's frames
     gen = spec.generalization
     start = spec.start
     if start.grasped:
@@ -71,14 +94,14 @@ def action_page(spec) -> str:
             ("start", how),
             ("paints", "yes: the nozzle on the back of the hand sprays the tracked body's tiles"
              if spec.paints else "no"),
+            ("in place", _in_place(spec)),
             ("reference", f"K = {len(gen.points)} interval averages over {gen.duration:.3g} s, "
              f"generalized from {gen.n_demos} scripted demonstrations"),
             ("episode", f"{base.n_waypoints} waypoints, {len(base.sample_times)} camera frames at "
              f"{1 / base.frame_dt:g} Hz"),
             ("Action Space", _space(env.action_space)),
             ("Observation Space", f"`Box({env.observation_space.shape}, float32)`"),
-            ("held-out human repetition's D (the yardstick)",
-             f"{human_d:.4g}, sampled as an episode's frames are" if human_d is not None else "none")]
+            ("the yardstick", _yardstick(yardstick, base.judge.path_features))]
     env.close()
     lines = [f"# {spec.name}: {spec.gym_id}", "", "| | |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in rows]
@@ -87,13 +110,14 @@ def action_page(spec) -> str:
         lines += ["## An execution", "",
                   f"![{spec.name} executed](../../_static/actions/{spec.name}-execution.png)", "",
                   "Six moments of the best of 1,500 CMA-ES episodes (seed 0, objective "
-                  "`paper+dependent`), from a free camera near the object "
+                  f"`{EXECUTION_OBJECTIVE}`), from a free camera near the object "
                   "(`docs/_scripts/render_images.py`).", ""]
     if (STATIC / f"{spec.name}-reference.png").is_file():
         lines += ["## The reference and the human yardstick", "",
                   f"![{spec.name} reference](../../_static/actions/{spec.name}-reference.png)", "",
                   "The reference generalization against rescaled time, and the held-out human "
-                  "repetition whose D against it is the yardstick of every execution.", ""]
+                  "repetition: scored as an execution is, it is the yardstick of every "
+                  "execution's measures ({doc}`../../concepts`).", ""]
     lines += ["## Try it", "", "```sh",
               f"cgda execute --action {spec.name} --agent cmaes --max-evals 1500",
               "```", ""]

@@ -7,7 +7,8 @@ a headless machine)::
 
 * ``scene.png``: the scene from the ``overview`` camera at the start of an episode;
 * ``actions/<name>-execution.png``: six moments of the best of ``--evals``
-  CMA-ES episodes (seed 0, the execution objective ``paper+dependent``), from a
+  CMA-ES episodes (seed 0, the execution objective
+  :data:`~cgda_gym.task.judge.EXECUTION_OBJECTIVE`, ``human-level``), from a
   close free camera on the object;
 * ``actions/<name>-reference.png``: the action's reference generalization and
   its held-out human repetition, per feature.
@@ -39,7 +40,7 @@ def render_execution(name: str, evals: int, out: Path) -> None:
     import agents
     import gymnasium as gym
     from cgda_gym.task.evaluation import TrajectoryEvaluator
-    from cgda_gym.task.reward import EXECUTION_OBJECTIVE
+    from cgda_gym.task.judge import EXECUTION_OBJECTIVE
 
     with TrajectoryEvaluator({"action": name, "objective": EXECUTION_OBJECTIVE}) as evaluate:
         problem = agents.Problem(dimension=evaluate.genome_size, seed=0, x0=evaluate.home_genome)
@@ -63,8 +64,9 @@ def render_execution(name: str, evals: int, out: Path) -> None:
     gap = np.full((300, 4, 3), 255, dtype=np.uint8)
     strip = np.concatenate([x for f in frames for x in (f, gap)][:-1], axis=1)
     iio.imwrite(out / f"{name}-execution.png", strip)
-    print(f"{name}: best objective {run.agent.result.value:.4g} after "
-          f"{run.agent.result.evaluations} episodes, D {info['discrepancy']:.4g}")
+    score = base.judge.score(info["trajectory"])
+    print(f"{name}: best {EXECUTION_OBJECTIVE} objective {run.agent.result.value:.4g} after "
+          f"{run.agent.result.evaluations} episodes, D {score.discrepancy:.4g}; {score.verdict()}")
 
 
 def render_reference(name: str, out: Path) -> None:
