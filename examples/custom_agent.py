@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import agents
-from cgda_gym.task.evaluation import TrajectoryEvaluator
+from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
 
 
 class HillClimber(agents.Agent):
@@ -68,8 +68,11 @@ def main() -> None:
         # as after a kill: a fresh agent made the same way replays the checkpoint, then goes on
         run = agents.optimize(agents.make("hill", problem), evaluate, max_evals=args.evals,
                               checkpoint=checkpoint, resume=True)
+        _, info = rollout(evaluate.env, run.agent.result.genome)   # the best genome, played again
+        score = evaluate.env.judge.score(info["trajectory"])
     print(f"{run.agent.result.evaluations} episodes (resumed): best D {run.agent.result.value:.4g}, "
           f"stopped by {run.stop}")
+    print(score.verdict())
 
 
 if __name__ == "__main__":

@@ -2,8 +2,9 @@
 
 Four worlds at once through `cgda_gym.task.sb3.make_sb3_vec_env` (the native
 vector environment on threads, in SB3's own VecEnv), the execution objective
-as the reward, then the deterministic policy's episode against the action's
-held-out human repetition.
+(`objective="human-level"`, what `cgda execute` optimizes) as the reward, then
+the deterministic policy's episode scored by the episode's judge: every
+measure against the action's held-out human repetition's, and the verdict.
 
     python examples/sb3_train.py [--action wax] [--steps 20000] [--seed 0]
 
@@ -18,8 +19,8 @@ import argparse
 import gymnasium as gym
 from stable_baselines3 import PPO
 
-import cgda_gym as cg
-from cgda_gym.task.reward import EXECUTION_OBJECTIVE
+import cgda_gym  # noqa: F401  (registers CGDA-v0)
+from cgda_gym.task.judge import EXECUTION_OBJECTIVE
 from cgda_gym.task.sb3 import make_sb3_vec_env
 
 
@@ -41,10 +42,16 @@ def main() -> None:
     while not (terminated or truncated):
         action, _ = model.predict(obs, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
-    base = env.unwrapped
-    human = cg.discrepancy(base.human_samples(), base.reference_samples)
-    print(f"{args.action}: PPO after {args.steps} steps: D = {info['discrepancy']:.4g}, "
-          f"the human repetition's {human:.4g} (ratio {info['discrepancy'] / human:.3g})")
+    judge = env.unwrapped.judge
+    score = judge.score(info["trajectory"])
+    print(f"{args.action}: PPO after {args.steps} steps: {EXECUTION_OBJECTIVE} objective "
+          f"{info['objective']:.4g} (the human repetition's {judge.human_objective():.4g}), "
+          f"D = {score.discrepancy:.4g} (the human's {score.yardstick.discrepancy:.4g})")
+    print("each measure over the human repetition's: "
+          + ", ".join(f"{name} {ratio:.2f}" for name, ratio in score.ratios.items()))
+    print(score.verdict())
+    env.close()
+    venv.close()
 
 
 if __name__ == "__main__":
