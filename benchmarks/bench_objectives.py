@@ -17,12 +17,13 @@ strays and how many runs are at human level on every measure.
 from __future__ import annotations
 
 import argparse
-import json
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
+
+from cgda_gym.app.results import RESULT_FILE, RunResult
 
 MEASURES = ("D", "worst D[f]", "time error", "path error", "stray")
 
@@ -37,11 +38,10 @@ def one_run(job: dict) -> dict:
 
 def folder_measures(folder: Path) -> dict | None:
     """The measures of a finished run folder (None when it has not finished)."""
-    path = folder / "result.json"
+    path = folder / RESULT_FILE
     if not path.is_file():
         return None
-    result = json.loads(path.read_text())
-    score = result["score"]
+    score = RunResult.read(path).score
     ratios = score["ratios"]
     per_feature = [v for k, v in ratios.items() if k.startswith("D[")]
     return {"D": ratios.get("D"), "worst D[f]": max(per_feature) if per_feature else None,

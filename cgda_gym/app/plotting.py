@@ -157,9 +157,11 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
         for label, _, values in curves:
             ax.plot(values[:, i], values[:, j], **styles[label])
             ax.plot(values[0, i], values[0, j], "o", color=styles[label]["color"], ms=4)
-        ax.set(xlabel=_label(plane[0]), ylabel=_label(plane[1]), title="path (dot: start)", aspect="equal")
-        ax.locator_params(axis="x", nbins=2)  # a narrow path (a lift's) keeps its tick labels apart
-        ax.tick_params(axis="x", labelrotation=30)
+        ax.set(xlabel=_label(plane[0]), ylabel=_label(plane[1]), title="path (dot: start)")
+        # equal scales by widening the limits, not by narrowing the panel: a
+        # straight path (MOVE's, a lift's) keeps a panel wide enough for its ticks
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.locator_params(axis="x", nbins=3)
         ax.grid(alpha=0.3)
     if title:
         fig.suptitle(title)
