@@ -85,6 +85,8 @@
 
     <!-- Front-right view of robot, table and Kinect, looking at (0.85, -0.1, 1.0). -->
     <camera name="overview" pos="1.45 -2.3 1.85" xyaxes="0.9648 0.2631 0 -0.0919 0.337 0.937" fovy="45"/>
+    <!-- A close-up that keeps the tracked object in the middle of its view, from the front right. -->
+    <camera name="closeup" mode="targetbody" target="object" pos="1.15 -0.95 1.45" fovy="40"/>
 
     <!-- The tracked object: a 0.12 x 0.08 x 0.04 m box of 0.2 kg. -->
     <body name="object" pos="0.036 -0.24 0.585" quat="0.5 0.5 0.5 0.5">

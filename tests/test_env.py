@@ -303,6 +303,53 @@ def test_record_video(tmp_path):
     assert videos and videos[0].stat().st_size > 1000
 
 
+def test_the_list_render_modes_give_every_camera_frame_at_the_simulations_pace():
+    env = CGDAEnv(action="move", render_mode="rgb_array_list", render_resolution=(64, 48))
+    assert env.metadata["render_fps"] == pytest.approx(1.0 / env.frame_dt) == pytest.approx(10.0)
+    env.reset(seed=0)
+    frames = env.render()
+    assert len(frames) == 1 and frames[0].shape == (48, 64, 3)
+    assert env.render() == []                       # nothing new since the last call
+    for action in random_actions(env):
+        env.step(action)
+        frames += env.render()
+    # one frame per camera frame: the video lasts as long as the episode
+    assert len(frames) == len(env.sample_times)
+    assert len(frames) / env.metadata["render_fps"] == pytest.approx(env.sample_times[-1] + env.frame_dt)
+    assert max(np.abs(frames[k].astype(int) - frames[k - 1]).max() for k in range(1, len(frames))) > 0
+    env.close()
+    assert CGDAEnv(render_mode="rgb_array").metadata["render_fps"] == pytest.approx(
+        1.0 / (CGDAEnv().frames_per_waypoint * CGDAEnv().frame_dt))
+
+
+def _object_pixels(env, camera: str) -> np.ndarray:
+    """Where the tracked object is in ``camera``'s segmentation (pixel rows, cols)."""
+    import mujoco
+    renderer = mujoco.Renderer(env.model, height=96, width=128)
+    renderer.update_scene(env.data, camera=camera)
+    renderer.enable_segmentation_rendering()
+    ids = renderer.render()[..., 0]
+    renderer.close()
+    geoms = [g for g in range(env.model.ngeom) if env.model.body(env.model.geom_bodyid[g]).name == "object"]
+    return np.argwhere(np.isin(ids, geoms))
+
+
+def test_the_closeup_camera_keeps_the_object_in_the_middle_of_its_view():
+    env = CGDAEnv(action="move", render_mode="rgb_array", camera_name="closeup", render_resolution=(64, 48))
+    env.reset(seed=0)
+    start = _object_pixels(env, "closeup")
+    for action in np.tile([0.6, -0.6, 0.6], (env.n_waypoints, 1)):
+        env.step(action)
+    end = _object_pixels(env, "closeup")
+    overview = _object_pixels(env, "overview")
+    for pixels in (start, end):
+        assert len(pixels) > len(overview)          # closer than the overview camera
+        assert np.abs(pixels.mean(axis=0) - [48, 64]).max() < 20   # near the centre of 96 x 128
+    assert env.render().shape == (48, 64, 3)
+    with pytest.raises(ValueError, match=r"camera_name must be one of the scene's cameras \[.*'closeup'.*\], got 'top'"):
+        CGDAEnv(camera_name="top")
+
+
 def test_a_users_own_generalization(tmp_path):
     path = cgda_gym.get_action("move").generalization.select(["x", "y", "z", "angle"]).save(tmp_path / "mine.npz")
     env = CGDAEnv(action=str(path))

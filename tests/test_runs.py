@@ -277,3 +277,24 @@ def test_the_evaluation_settings_reach_the_run_but_not_its_identity():
     assert [d[0] for d in RunConfig(seed=1).differences(RunConfig().settings())] == ["seed"]
     assert "ray_address" not in config.settings() and "seed" in config.settings()
     assert "a Ray cluster's address" in RunConfig.help()["ray_address"]
+
+
+def test_video_is_the_best_episode_at_the_cameras_rate_from_the_chosen_camera(tmp_path, capsys):
+    from moviepy.video.io.VideoFileClip import VideoFileClip
+
+    from cgda_gym.task.env import CGDAEnv
+
+    code, _, err = cgda(capsys, "execute", *SMALL, "--video", "--env", "camera_name=closeup",
+                        "--env", "render_resolution=[96,64]", "--out", tmp_path / "v")
+    assert code == 0, err
+    video = tmp_path / "v" / "video" / "best.mp4"
+    clip = VideoFileClip(str(video))
+    try:
+        assert clip.fps == pytest.approx(10.0)
+        assert tuple(clip.size) == (96, 64)
+        # every camera frame of the episode (3 waypoints of wax's 6 s), played at 10 per second
+        frames = len(CGDAEnv(action="wax", n_waypoints=3).sample_times)
+        assert clip.duration == pytest.approx(frames / 10.0, abs=0.15)
+    finally:
+        clip.close()
+    assert "best.mp4" in (tmp_path / "v" / "index.md").read_text()

@@ -61,7 +61,7 @@ class RunConfig:
     ray_address: str | None = _help("a Ray cluster's address (default: $RAY_ADDRESS, else a local "
                                     "Ray for the run)", default=None)
     out: str | None = _help("output folder (default runs/ACTION-AGENT-SEED)", default=None)
-    video: bool = _help("also record a video of the best execution", default=False)
+    video: bool = _help("also record video/best.mp4: the best execution at the camera's 10 frames per second, from the env's camera_name (--env camera_name=closeup for a close-up of the object)", default=False)
     agent_options: Mapping = _help("the agent's own options, KEY=VALUE", default_factory=dict)
     env: Mapping = _help("CGDA-v0 options, KEY=VALUE (e.g. n_waypoints=12; objective defaults to "
                          f"{EXECUTION_OBJECTIVE!r} here)", default_factory=dict)

@@ -21,7 +21,8 @@ trajectory, from a :class:`~cgda_gym.app.config.RunConfig`.
   evaluations, drawn to the last one) and ``features.png`` (Fig. 5: per
   feature, with units, reference, execution and human repetition against time);
 * ``index.md``: the verdict and what each of these files is (:data:`FILES`);
-* with ``video``, ``video/`` holds an episode of the best genome.
+* with ``video``, ``video/best.mp4``: the best genome's episode, a frame per
+  camera frame at the simulation's pace, from the env's ``camera_name``.
 
 * ``inputs/``: for an action given as a file, a copy of its spec (with its
   reference and held-out repetition) or of its saved generalization; run.json
@@ -84,7 +85,8 @@ FILES = {
     "score.json": "how the score was set (path features, in place); `cgda score FOLDER` recomputes it",
     PLOTS[0]: "the best objective against evaluations, to the last evaluation (the paper's Fig. 4)",
     PLOTS[1]: "each feature against time: reference, execution, human repetition (the paper's Fig. 5)",
-    VIDEO: "with --video: an episode of the best genome",
+    VIDEO: "with --video: best.mp4, the best genome's episode at the camera's rate (--env camera_name=closeup "
+           "for a close-up)",
     INPUTS: "for an action given as a file: copies of its spec, reference and held-out repetition",
 }
 #: What a run writes into its folder (besides checkpoint-part*.npz and
@@ -524,15 +526,28 @@ def _objective_label(objective: str) -> str:
 
 
 def _video(spec, env_kwargs: dict, genome, folder: Path) -> None:
+    """An episode of ``genome`` as ``folder/best.mp4``: every camera frame
+    (``render_mode="rgb_array_list"``), played at the simulation's pace, from
+    the env's ``camera_name`` (``--env camera_name=closeup``)."""
     import gymnasium as gym
-    from gymnasium.wrappers import RecordVideo
+    import numpy as np
+    from moviepy.video.io.ImageSequenceClip import ImageSequenceClip
 
-    from ..task.evaluation import rollout
-
-    env = RecordVideo(gym.make("CGDA-v0", action=spec, render_mode="rgb_array", **env_kwargs),
-                      str(folder), episode_trigger=lambda e: True, disable_logger=True)
-    rollout(env, genome)  # steps through the wrapper, which records
-    env.close()
+    env = gym.make("CGDA-v0", action=spec, **{**env_kwargs, "render_mode": "rgb_array_list"})
+    try:
+        base = env.unwrapped
+        env.reset(seed=0)
+        frames = env.render()
+        for action in np.asarray(genome, dtype=np.float64).reshape(base.n_waypoints, len(base.joints)):
+            *_, terminated, truncated, _ = env.step(action)
+            frames += env.render()
+            if terminated or truncated:
+                break
+        fps = env.metadata["render_fps"]
+    finally:
+        env.close()
+    folder.mkdir(exist_ok=True)
+    ImageSequenceClip(frames, fps=fps).write_videofile(str(folder / "best.mp4"), logger=None)
 
 
 @functools.cache

@@ -142,8 +142,9 @@ class CGDAEnv(gym.Env, EzPickle):
     | `reset_noise_scale` | **float** | `0.0` | uniform noise on the driven joints' start, radians |
     | `ground_truth` | **bool** | `False` | also compute `info["features_true"]` from the simulator's state (about +45 % per episode) |
     | `tracked_body` | **str or None** | `None` | the body whose features count; None: the spec's (`object`) |
-    | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres) from the `overview` camera |
+    | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres): a frame of the current state, so a video plays at one frame per waypoint; `"rgb_array_list"` or `"depth_array_list"`: every camera frame since the last `render()`, at `metadata["render_fps"]` = `sample_rate` (true to the simulation) |
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
+    | `camera_name` | **str** | `"overview"` | the camera rendered: `"overview"` (robot, table and camera), `"closeup"` (follows the object) or `"kinect"` (what the depth camera sees) |
     | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"human-level"` (what `cgda execute` optimizes), `"dependent"`, `"paper+dependent"` or `"human-units"` (see Rewards) |
 
     ## Version History
@@ -154,7 +155,9 @@ class CGDAEnv(gym.Env, EzPickle):
       references are anchored at the demonstrations' mean first and last
       frames (every reward changes a little; PAINT's most); the human
       objectives' units are floored at half of each feature's sensor
-      floor (were 1e-9 of its range).
+      floor (were 1e-9 of its range); `camera_name` (`"overview"`,
+      `"closeup"`, `"kinect"`) and the render modes `"rgb_array_list"` and
+      `"depth_array_list"` (every camera frame, `render_fps` = `sample_rate`).
     * v0 (cgda-gym 0.4): `objective="human-units"` and `env.human_units`
       (nothing else changes).
     * v0 (cgda-gym 0.3): the `objective` argument (its default, `"paper"`,
@@ -170,7 +173,8 @@ class CGDAEnv(gym.Env, EzPickle):
     * v0 (cgda-gym 0.1): initial version.
     """
 
-    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 10}
+    metadata = {"render_modes": ["rgb_array", "depth_array", "rgb_array_list", "depth_array_list"],
+                "render_fps": 10}
 
     def __init__(self, action: ActionSpec | str = "wax", features: Sequence[str] | None = None,
                  joints: Sequence[str] | None = None, n_waypoints: int = 10,
@@ -179,11 +183,11 @@ class CGDAEnv(gym.Env, EzPickle):
                  reward_mode: str = "dense", reset_noise_scale: float = 0.0,
                  ground_truth: bool = False, tracked_body: str | None = None,
                  render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360),
-                 objective: str = "paper"):
+                 objective: str = "paper", camera_name: str = "overview"):
         EzPickle.__init__(self, action, features, joints, n_waypoints, camera_backend,
                           camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
                           reset_noise_scale, ground_truth, tracked_body, render_mode,
-                          render_resolution, objective)
+                          render_resolution, objective, camera_name)
         self.action_spec = spec = get_action(action)
         self.features = check_features(spec.features if features is None else features, "CGDAEnv")
         self.reference = spec.generalization
@@ -220,6 +224,7 @@ class CGDAEnv(gym.Env, EzPickle):
         self.ground_truth = bool(ground_truth)
         self.render_mode = render_mode
         self.render_resolution = tuple(render_resolution)
+        self.camera_name = camera_name
 
         self.scene = scene = Scene(timestep)
         self.joints = scene.check_joints(spec.joints if joints is None else joints)
@@ -248,6 +253,9 @@ class CGDAEnv(gym.Env, EzPickle):
                 f"and {n_frames * self.steps_per_frame} physics steps; the limits are "
                 f"{MAX_EPISODE_FRAMES} frames and {MAX_EPISODE_PHYSICS_STEPS} steps: use a shorter "
                 "reference, fewer waypoints or a larger timestep or sample_rate")
+        cameras = [scene.model.camera(i).name for i in range(scene.model.ncam)]
+        if camera_name not in cameras:
+            raise ValueError(f"camera_name must be one of the scene's cameras {cameras}, got {camera_name!r}")
         off = (scene.model.vis.global_.offwidth, scene.model.vis.global_.offheight)
         if not all(1 <= v <= limit for v, limit in zip(render_resolution, off)):
             raise ValueError(f"render_resolution {render_resolution[0]}x{render_resolution[1]} "
@@ -274,9 +282,12 @@ class CGDAEnv(gym.Env, EzPickle):
             np.concatenate([f_high, f_high, j_high, [1.0]]).astype(np.float32), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (len(self.joints),), dtype=np.float32)
         self._renderer = None
-        # a frame per step of the video: RecordVideo plays at the waypoints' pace
-        self.metadata = {**self.metadata,
-                         "render_fps": 1.0 / (self.frames_per_waypoint * self.frame_dt)}
+        # "rgb_array": a frame per step, so RecordVideo plays at the waypoints' pace;
+        # "..._list": a frame per camera frame (render() returns those since its last call)
+        listed = render_mode is not None and render_mode.endswith("_list")
+        self._rendered = [] if listed else None
+        self.metadata = {**self.metadata, "render_fps": 1.0 / (
+            self.frame_dt if listed else self.frames_per_waypoint * self.frame_dt)}
         self._observed = np.zeros((n_frames, len(self.features)))
         self._frames = 0
         self._waypoint = self.n_waypoints  # step() before reset() is refused
@@ -318,6 +329,8 @@ class CGDAEnv(gym.Env, EzPickle):
         self._unstable = False
         self._warnings = self._bad_state_count()
         visible = self._sample()
+        if self._rendered is not None:
+            self._rendered[:] = [self._render_frame()]
         if not visible:  # the features of an object the camera cannot see are no score
             body = self.model.body(self.model.geom_bodyid[self.sensor.geoms[0]])
             where = ", ".join(f"{v:.3g}" for v in self.data.xpos[body.id])
@@ -348,10 +361,13 @@ class CGDAEnv(gym.Env, EzPickle):
         frames, nstep, sample = self.frames_per_waypoint, self.steps_per_frame, self._sample
         # the targets of the frames k = 1..frames: start + (target - start) * (k / frames)
         ramp = start + (target - start) * (np.arange(1, frames + 1) / frames)[:, None]
+        rendered = self._rendered
         for k in range(frames):
             ctrl[actuators] = ramp[k]
             mujoco.mj_step(model, data, nstep=nstep)
             visible = sample()
+            if rendered is not None:
+                rendered.append(self._render_frame())
         # checked once per step: frames sampled after a blow-up are discarded with the episode
         self._went_unstable()
         self._target = target
@@ -375,15 +391,25 @@ class CGDAEnv(gym.Env, EzPickle):
         return self._obs(), float(r), terminated, False, info
 
     def render(self):
+        """The scene from ``camera_name``: "rgb_array" an (H, W, 3) uint8 image
+        and "depth_array" an (H, W) float32 depth in metres, of the current
+        state; the "..._list" modes every frame the camera saw since the last
+        call (reset's, then one per camera frame, at ``metadata["render_fps"]``)."""
         if self.render_mode is None:
             gym.logger.warn("render() without a render_mode: pass render_mode='rgb_array' to make()")
             return None
+        if self._rendered is not None:
+            frames, self._rendered = self._rendered, []
+            return frames
+        return self._render_frame()
+
+    def _render_frame(self) -> np.ndarray:
         if self._renderer is None:
             width, height = self.render_resolution
             self._renderer = mujoco.Renderer(self.model, height=height, width=width)
         r = self._renderer
-        r.update_scene(self.data, camera="overview")
-        if self.render_mode == "depth_array":
+        r.update_scene(self.data, camera=self.camera_name)
+        if self.render_mode.startswith("depth_array"):
             r.enable_depth_rendering()
             frame = r.render().copy()
             r.disable_depth_rendering()
