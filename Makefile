@@ -1,7 +1,10 @@
 # The two Quickstart commands: `make run` (the main job) and `make test` (the
-# whole suite). Each creates the virtual environment .venv when it is missing
-# or older than pyproject.toml. `make check` is the fast lane (the tests not
-# marked slow), `make docs` the documentation site (strict: a warning fails).
+# test suite, on 2 workers, but for the tests marked slow). Each creates the
+# virtual environment .venv when it is missing or older than pyproject.toml.
+# `make test-slow` runs the slow ones (end-to-end runs, the docs' code, an
+# installed wheel, the tslearn cross-checks), `make check` is the fast lane
+# (the numerical kernels and data formats, no simulation), `make docs` the
+# documentation site (strict: a warning fails). CI runs test, test-slow, docs.
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -11,7 +14,14 @@ STAMP  := $(VENV)/.installed
 # resolve to a multi-gigabyte CUDA build. Override with `make TORCH=torch`.
 TORCH  ?= torch==2.13.0
 
-.PHONY: run test check docs loo bench clean
+.PHONY: run test test-slow check docs loo bench clean
+
+# pytest-xdist workers: one per core of this 2-core machine
+WORKERS ?= 2
+# the fast lane: numerics and formats, without MuJoCo episodes
+CHECK_TESTS := tests/test_dtw.py tests/test_generalization.py tests/test_trajectory.py \
+	tests/test_paths.py tests/test_properties.py tests/test_judge.py tests/test_features.py \
+	tests/test_snapshot.py tests/test_numerics_without_mujoco.py tests/test_io.py
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,10 +36,13 @@ loo: $(STAMP)
 	$(BIN)/cgda loo
 
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(WORKERS) -m "not slow"
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -n $(WORKERS) -m slow
 
 check: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -n $(WORKERS) -m "not slow" $(CHECK_TESTS)
 
 DOCS_STAMP := $(VENV)/.installed-docs
 

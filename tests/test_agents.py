@@ -68,7 +68,8 @@ def episode():
         yield evaluate, problem
 
 
-@pytest.mark.parametrize("name", agents.names() + MORE_FAMILY_AGENTS)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in ("ppo", "sac") else n
+                                  for n in agents.names() + MORE_FAMILY_AGENTS])
 def test_conformance(name, episode, tmp_path):
     """The same Problem, budget and checks for every registered agent."""
     evaluate, problem = episode
@@ -395,7 +396,8 @@ def test_checkpoint_resume_reaches_the_uninterrupted_result(name, tmp_path):
     assert read_checkpoint(path).evaluations == full.agent.result.evaluations
 
 
-@pytest.mark.parametrize("agent, workers, after", [("ga", 1, 30), ("ga", 2, 30), ("sac", 1, 33)])
+@pytest.mark.parametrize("agent, workers, after", [("ga", 1, 30), pytest.param("ga", 2, 30, marks=pytest.mark.slow),
+                                                    pytest.param("sac", 1, 33, marks=pytest.mark.slow)])
 def test_cgda_execute_killed_and_resumed(agent, workers, after, tmp_path):
     """A real run killed mid-way (SIGKILL), resumed, equals one never interrupted
     (SAC: killed once it learns, after 20 episodes; resumed from its saved state)."""

@@ -99,6 +99,7 @@ def _bench(args):
     return [sys.executable, "-m", "cgda_gym.app.bench", *args]
 
 
+@pytest.mark.slow
 def test_a_bench_interrupted_resumes_skips_what_finished_and_survives_a_failing_job(tmp_path):
     config, out = tmp_path / "bench.toml", tmp_path / "out"
     config.write_text(CONFIG)
@@ -175,6 +176,7 @@ def test_a_dry_run_prints_the_jobs_and_an_estimate(tmp_path, capsys):
     assert not list(tmp_path.iterdir())  # nothing run, nothing written
 
 
+@pytest.mark.slow
 def test_the_shipped_rl_zoo_hyperparameters_train_with_tensorboard_logs(tmp_path):
     pytest.importorskip("rl_zoo3")
     pytest.importorskip("tensorboard")

@@ -55,6 +55,7 @@ def test_symmetric():
     assert discrepancy(x, y) == pytest.approx(discrepancy(y, x), rel=1e-14)
 
 
+@pytest.mark.slow  # tslearn compiles its numba kernels in each new process (about 12 s)
 def test_matches_tslearn_on_many_shapes():
     tslearn_metrics = pytest.importorskip("tslearn.metrics")
     rng = np.random.default_rng(42)

@@ -374,6 +374,7 @@ def test_evaluator_matches_rollouts_serial_and_parallel():
             serial(np.zeros((2, 29)))
 
 
+@pytest.mark.slow
 def test_installed_wheel_works_outside_the_repository(tmp_path):
     """pip install (not editable) into a folder, then make the env from elsewhere."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

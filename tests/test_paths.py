@@ -45,6 +45,7 @@ def test_against_plain_references(n, m, k):
     assert dependent_discrepancy(x, x) == 0.0 and path_error(x, x) == 0.0
 
 
+@pytest.mark.slow  # tslearn compiles its numba kernels in each new process (about 12 s)
 def test_dependent_dtw_matches_tslearn_with_the_same_local_cost():
     from tslearn.metrics import dtw_path_from_metric
     rng = np.random.default_rng(1)
