@@ -21,6 +21,7 @@ This module imports numpy only; it is cheap to import.
 from __future__ import annotations
 
 import io
+import json
 import math
 import numbers
 import os
@@ -35,8 +36,8 @@ import numpy as np
 from . import limits
 
 __all__ = ["check_int", "check_float", "check_bool", "check_choice", "check_path_within",
-           "check_format_version", "check_unknown_keys", "read_npz", "differences",
-           "no_content"]
+           "check_format_version", "check_unknown_keys", "read_npz", "read_text", "parse_document",
+           "differences", "no_content"]
 
 #: What a damaged archive raises somewhere inside zipfile or numpy's reader.
 UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
@@ -169,6 +170,52 @@ def no_content(err: BaseException) -> str:
             line, column = getattr(err, "lineno", None), getattr(err, "colno", None)
             return f"{type(err).__name__} at line {line}, column {column}"
     return f"{type(err).__name__}"
+
+
+# ------------------------------------------------------------------ text files
+def read_text(path: str | os.PathLike, where: str | None = None, *, what: str = "file",
+              max_bytes: int = limits.MAX_SPEC_FILE_BYTES, error: type[Exception] = ValueError) -> str:
+    """The UTF-8 text of a settings file (a spec, a bench config, run.json,
+    result.json, score.json), or ``error`` naming ``where`` (default: the
+    path): no such file, a folder, more than ``max_bytes`` (checked before
+    reading), not UTF-8. The message never shows the file's content."""
+    path = Path(path)
+    where = where if where is not None else os.fspath(path)
+    if path.is_dir():
+        raise error(f"{where}: is a folder, not a {what}")
+    try:
+        with open(path, "rb") as f:
+            data = f.read(max_bytes + 1)
+    except FileNotFoundError:
+        raise error(f"{where}: no such {what}") from None
+    except OSError as err:
+        raise error(f"{where}: cannot read the {what} ({err.strerror or type(err).__name__})") from None
+    if len(data) > max_bytes:
+        raise error(f"{where}: more than the {max_bytes:,} bytes a {what} may hold (cgda_gym.limits)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise error(f"{where}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+
+
+def parse_document(text: str, where: str, kind: str = "JSON", *,
+                   error: type[Exception] = ValueError):
+    """``text`` parsed as ``kind`` (JSON or TOML), or ``error`` naming
+    ``where`` and the position: a parser's own message (which never quotes
+    the text for these two), or that the document nests too deeply (Python's
+    parsers recurse: ``[[[[...]]]]`` would raise RecursionError)."""
+    try:
+        if kind == "TOML":
+            try:
+                import tomllib
+            except ModuleNotFoundError:  # Python 3.10
+                import tomli as tomllib
+            return tomllib.loads(text)
+        return json.loads(text)
+    except RecursionError:
+        raise error(f"{where}: not valid {kind}: it nests lists or tables too deeply") from None
+    except ValueError as err:  # JSONDecodeError and TOMLDecodeError both are
+        raise error(f"{where}: not valid {kind}: {err}") from None
 
 
 # ------------------------------------------------------------------ .npz files

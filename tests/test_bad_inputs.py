@@ -16,6 +16,7 @@ import pytest
 from agents.checkpoint import Checkpoint
 from cgda_gym.app.cli import main
 from cgda_gym.app.config import RunConfig
+from cgda_gym.app.results import RunResult
 from cgda_gym.core.generalization import Generalization
 from cgda_gym.validation import read_npz
 
@@ -263,6 +264,59 @@ CASES = [
     ("an object the camera never sees", _far_object,
      "the tracked body 'object' is not visible to the camera at the start of the 'far' action: it "
      "is at (1e+06, 0, 0) m"),
+    # --- issue 20, second hostile pass: stored files edited by hand, and inputs nested or huge
+    ("cgda score: score.json format_version 2.0", ["score", "score-v2.0"],
+     "score-v2.0/score.json: format_version 2.0; this cgda-gym reads version 2"),
+    ("cgda score: score.json without objective", ["score", "score-noobjective"],
+     "score-noobjective/score.json: missing ['objective']"),
+    ("cgda score: score.json with an unknown objective", ["score", "score-objective"],
+     "score-objective/score.json: objective must be one of 'paper'"),
+    ("cgda score: score.json with an unknown key", ["score", "score-colour"],
+     "score-colour/score.json: unknown keys ['colour']"),
+    ("cgda score: score.json path_features []", ["score", "score-nopath"],
+     "path_features must be a non-empty list of distinct feature names, got []"),
+    ("cgda score: score.json path_features twice", ["score", "score-twice"],
+     "path_features must be a non-empty list of distinct feature names, got ['x', 'x']"),
+    ("cgda score: score.json path_features NaN", ["score", "score-nan"],
+     "path_features must be a non-empty list of distinct feature names, got nan"),
+    ("cgda score: score.json in_place 1", ["score", "score-inplace"],
+     "score-inplace/score.json: in_place must be True or False"),
+    ("cgda score: score.json nested 100,000 deep", ["score", "score-deep"],
+     "score-deep/score.json: not valid JSON: it nests lists or tables too deeply"),
+    ("cgda score: score.json not UTF-8", ["score", "score-binary"],
+     "score-binary/score.json: not UTF-8 text"),
+    ("cgda score: score.json a folder", ["score", "score-folder"],
+     "score-folder: no score.json here"),
+    ("a run.json nested 100,000 deep", ["execute", "--resume", "run-deep"],
+     "run-deep/run.json: not valid JSON: it nests lists or tables too deeply"),
+    ("a spec file nested 100,000 deep", ["execute", "--action", "specs/deep.json", "--out", "n"],
+     "specs/deep.json: not valid JSON: it nests lists or tables too deeply"),
+    ("a bench config nested 100,000 deep", ["bench", "--config", "deep.toml"],
+     "deep.toml: not valid TOML: it nests lists or tables too deeply"),
+    ("a bench config that is not UTF-8", ["bench", "--config", "latin1.csv"],
+     "latin1.csv: not UTF-8 text"),
+    ("a bench config that is a folder", ["bench", "--config", "specs"], "specs: is a folder, not a bench config"),
+    ("a bench config of 2 MiB", ["bench", "--config", "specs/huge.toml"],
+     "more than the 1,048,576 bytes a bench config may hold"),
+    ("--env a value nested 100,000 deep", ["execute", "--env", "features=" + "[" * 100_000 + "]" * 100_000],
+     "--env features=...: its value nests lists or tables too deeply"),
+    ("--agent-option a value nested 100,000 deep", ["execute", "--agent-option",
+                                                    "sigma0=" + "[" * 100_000 + "]" * 100_000],
+     "--agent-option sigma0=...: its value nests lists or tables too deeply"),
+    ("generalize values of 1e308 (their squares overflow)", ["generalize", "e308.csv", "good.csv", "-o",
+                                                             "g.npz"],
+     "the discrepancy overflowed to inf on finite inputs: values this large square beyond"),
+    ("cgda bench --out ''", ["bench", "--actions", "wax", "--agents", "random", "--budget", "20",
+                             "--out", ""],
+     "out must be a folder's path (a string), got ''"),
+    ("result.json with score.human = 5", lambda: RunResult.read("result-human.json"),
+     "result-human.json: score.human must be an object or null"),
+    ("result.json with score.stray_m NaN", lambda: RunResult.read("result-stray.json"),
+     "result-stray.json: score.stray_m must be a finite number, got nan"),
+    ("result.json without score.above_human", lambda: RunResult.read("result-above.json"),
+     "result-above.json: score.above_human must be a list of measure names"),
+    ("result.json nested 100,000 deep", lambda: RunResult.read("result-deep.json"),
+     "result-deep.json: not valid JSON: it nests lists or tables too deeply"),
 ]
 
 
@@ -350,6 +404,75 @@ def _issue_20_files(tmp_path):
     (tmp_path / "two.csv").write_text("time,x,y\n0,1,2\n1,2,3\n2,3,4\n")
     (tmp_path / "out5.toml").write_text('out = 5\n[actions]\nwax = {}\n[agents]\nrandom = {}\n')
     (tmp_path / "seeds5.toml").write_text('seeds = 5\n[actions]\nwax = {}\n[agents]\nrandom = {}\n')
+    _second_pass_files(tmp_path)
+
+
+DEEP = "[" * 100_000 + "]" * 100_000
+
+
+def _score_folders(tmp_path):
+    """score-*: run folders (scored against WAX) whose score.json was edited."""
+    import cgda_gym
+    from cgda_gym.app.score import write_artifacts
+    from cgda_gym.core.trajectory import FeatureTrajectory
+
+    spec = cgda_gym.get_action("wax")
+    tau = np.linspace(0.0, 1.0, 11)
+    judge = spec.judge(tau)
+    executed = FeatureTrajectory(tau * spec.generalization.duration, judge.reference_samples,
+                                 judge.features)
+    good = {"format_version": 2, "path_features": ["x", "y", "z"], "in_place": False,
+            "objective": "human-level"}
+    edits = {"v2.0": {"format_version": 2.0}, "objective": {"objective": "nope"},
+             "colour": {"colour": 1}, "nopath": {"path_features": []},
+             "twice": {"path_features": ["x", "x"]}, "inplace": {"in_place": 1}}
+    for name, edit in [*edits.items(), *((n, None) for n in ("noobjective", "nan", "deep", "binary",
+                                                              "folder"))]:
+        folder = tmp_path / f"score-{name}"
+        folder.mkdir()
+        write_artifacts(folder, spec, judge, executed)
+        score = folder / "score.json"
+        if edit is not None:
+            score.write_text(json.dumps({**good, **edit}))
+    (tmp_path / "score-noobjective" / "score.json").write_text(
+        json.dumps({k: v for k, v in good.items() if k != "objective"}))
+    (tmp_path / "score-nan" / "score.json").write_text(
+        json.dumps(good).replace('["x", "y", "z"]', "NaN"))
+    (tmp_path / "score-deep" / "score.json").write_text(DEEP)
+    (tmp_path / "score-binary" / "score.json").write_bytes(b"\xff\xfe{}")
+    (tmp_path / "score-folder" / "score.json").unlink()
+    (tmp_path / "score-folder" / "score.json").mkdir()
+
+
+def _second_pass_files(tmp_path):
+    _score_folders(tmp_path)
+    (tmp_path / "run-deep").mkdir()
+    (tmp_path / "run-deep" / "run.json").write_text(DEEP)
+    (tmp_path / "specs" / "deep.json").write_text(DEEP)
+    (tmp_path / "deep.toml").write_text("a = " + DEEP + "\n")
+    (tmp_path / "e308.csv").write_text("time,x\n0,1\n1,1e308\n2,-1e308\n")
+    result = _a_result()
+    for name, edit in [("human", {"human": 5}), ("stray", {"stray_m": float("nan")}),
+                       ("above", {"above_human": None})]:
+        edited = {**result, "score": {**result["score"], **edit}}
+        (tmp_path / f"result-{name}.json").write_text(json.dumps(edited))
+    (tmp_path / "result-deep.json").write_text(DEEP)
+
+
+def _a_result() -> dict:
+    """A valid result.json's content (a RunResult's fields)."""
+    score = {"discrepancy": 0.07, "discrepancy_per_feature": {"x": 0.07}, "time_error": 1.7,
+             "path_error": 4.0, "path_features": ["x"], "stray_m": None,
+             "human": {"source": "held-out repetition", "discrepancy": 0.01, "per_feature": {"x": 0.01},
+                       "time_error": 1.0, "path_error": 0.9, "stray": None},
+             "ratios": {"D": 7.0, "D[x]": 7.0, "time error": 1.7, "path error": 4.4},
+             "above_human": ["D"], "at_human_level": False, "verdict": "not at human level"}
+    return {"action": "wax", "agent": "random", "seed": 0, "objective": "human-level",
+            "best_objective": 10.5, "human_objective": 2.5, "best_discrepancy": 0.07,
+            "reference_discrepancy": 0.01, "ratio_to_reference": 7.0, "evaluations": 10, "budget": 10,
+            "wall_time_s": 5.0, "history": [[5, 11.0], [10, 10.5]], "best_genome": [0.0, 0.1],
+            "stop": {"max_evaluations": "10"}, "score": score, "features": ["x"], "joints": ["a"],
+            "reference_sha256": "0" * 64, "config": {}, "provenance": {}, "format_version": 2}
 
 
 def _npy(array) -> bytes:
@@ -425,3 +548,43 @@ def test_an_unguarded_script_is_told_to_guard_its_entry_point(tmp_path):
     last = done.stderr.strip().splitlines()[-1]
     assert "before finishing a first batch" in last and 'if __name__ == "__main__":' in last
     assert "the environment may crash" not in last
+
+
+def test_a_bench_report_refuses_edited_job_results(tmp_path):
+    """A job whose result.json was edited (a NaN, a wrong type, a missing
+    measure) is reported as failed, naming the file and the field: it never
+    enters the tables as a number, nor stops the report with a traceback."""
+    from cgda_gym.app.bench.plan import Job
+    from cgda_gym.app.report import collect
+
+    result = _a_result()
+    edits = {"nan": ({"best_discrepancy": float("nan")}, "best_discrepancy must be a finite number"),
+             "negative": ({"wall_time_s": -1.0}, "wall_time_s is -1.0, below 0"),
+             "zero": ({"ratio_to_reference": 0}, "ratio_to_reference is 0; it must be above 0"),
+             "type": ({"evaluations": "10"}, "evaluations must be an integer"),
+             "version": ({"format_version": 3}, "format_version 3"),
+             "human": ({"score": {**result["score"], "human": 5}}, "score.human must be an object"),
+             "stray": ({"score": {**result["score"], "stray_m": float("nan")}},
+                       "score.stray_m must be a finite number"),
+             "per-feature": ({"score": {**result["score"], "discrepancy_per_feature": {"x": "big"}}},
+                             "score.discrepancy_per_feature['x'] must be a finite number")}
+    jobs = []
+    for name, (edit, _) in edits.items():
+        folder = tmp_path / "jobs" / name
+        folder.mkdir(parents=True)
+        (folder / "result.json").write_text(json.dumps({**result, **edit}))
+        jobs.append(Job(action="wax", agent="random", seed=0, config=RunConfig(out=str(folder))))
+    records = collect(jobs, {})
+    for record, (name, (_, fragment)) in zip(records, edits.items()):
+        assert record["status"] == "failed", name
+        assert f"{name}/result.json" in record["error"] and fragment in record["error"], record["error"]
+        assert "best_discrepancy" not in record
+
+
+def test_a_window_wider_than_any_series_is_no_band():
+    """--window 10**20 overflowed the kernels' integers (a traceback): a radius
+    at least as long as the series is the same as none."""
+    from cgda_gym.core.dtw import discrepancy
+
+    query, reference = np.array([[0.0], [1.0], [3.0]]), np.array([[0.0], [2.0]])
+    assert discrepancy(query, reference, window=10 ** 20) == discrepancy(query, reference)

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from .. import limits
 from ..task.judge import EXECUTION_OBJECTIVE
-from ..validation import check_bool, check_format_version, check_int, check_unknown_keys, differences
+from ..validation import (check_bool, check_format_version, check_int, check_unknown_keys, differences,
+                          parse_document)
 
 __all__ = ["RunConfig", "RUN_FORMAT_VERSION", "ConfigError", "WHERE_AND_HOW"]
 
@@ -124,10 +125,7 @@ class RunConfig:
     @classmethod
     def from_json(cls, text: str, where: str = "run.json") -> RunConfig:
         """The config ``to_json`` wrote; errors name ``where``."""
-        try:
-            raw = json.loads(text)
-        except ValueError as err:
-            raise ConfigError(f"{where}: not valid JSON: {err}") from None
+        raw = parse_document(text, where, error=ConfigError)
         if not isinstance(raw, dict):
             raise ConfigError(f"{where}: expected a JSON object")
         check_format_version(raw.pop("format_version", None), where, (RUN_FORMAT_VERSION,),

@@ -21,4 +21,6 @@ def key_values(items: Iterable[str] | None, option: str, error: type[ValueError]
             out[key] = json.loads(text)
         except ValueError:
             out[key] = text
+        except RecursionError:
+            raise error(f"{option} {key}=...: its value nests lists or tables too deeply") from None
     return out

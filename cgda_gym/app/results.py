@@ -19,6 +19,9 @@ import os
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+from .. import limits
+from ..validation import parse_document, read_text
+
 __all__ = ["RunResult", "RESULT_FORMAT_VERSION", "RESULT_FILE", "ResultError"]
 
 RESULT_FORMAT_VERSION = 2
@@ -72,16 +75,9 @@ class RunResult:
         path = Path(path)
         if path.is_dir():
             path = path / RESULT_FILE
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ResultError(f"{path}: no such result file") from None
-        except UnicodeDecodeError as err:
-            raise ResultError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
-        try:
-            raw = json.loads(text)
-        except ValueError as err:
-            raise ResultError(f"{path}: not valid JSON ({err})") from None
+        raw = parse_document(read_text(path, what="result file", error=ResultError,
+                                       max_bytes=limits.MAX_TEXT_FILE_BYTES), str(path),
+                             error=ResultError)
         return cls.from_dict(raw, where=str(path))
 
     @classmethod
@@ -121,8 +117,21 @@ class RunResult:
         score = raw["score"]
         for key in ("discrepancy", "time_error", "path_error"):
             _check(score.get(key), "float", f"{where}: score.{key}")
-        if not isinstance(score.get("ratios"), dict):
-            raise ResultError(f"{where}: score.ratios must be an object")
+        _check(score.get("stray_m"), "float|None", f"{where}: score.stray_m")
+        for key in ("discrepancy_per_feature", "ratios"):
+            if not isinstance(score.get(key), dict):
+                raise ResultError(f"{where}: score.{key} must be an object")
+        for key, value in score["discrepancy_per_feature"].items():
+            _check(value, "float", f"{where}: score.discrepancy_per_feature[{key!r}]")
+        human = score.get("human")
+        if human is not None:
+            if not isinstance(human, dict):
+                raise ResultError(f"{where}: score.human must be an object or null")
+            for key in ("discrepancy", "time_error", "path_error"):
+                _check(human.get(key), "float|None", f"{where}: score.human.{key}")
+        above = score.get("above_human")
+        if not (isinstance(above, list) and all(isinstance(a, str) for a in above)):
+            raise ResultError(f"{where}: score.above_human must be a list of measure names")
         for key, value in score["ratios"].items():
             _check(value, "float", f"{where}: score.ratios[{key!r}]")
             if value < 0:

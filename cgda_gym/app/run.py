@@ -57,6 +57,7 @@ import subprocess
 from dataclasses import replace
 from pathlib import Path
 
+from ..validation import parse_document, read_text
 from .config import INPUTS, ConfigError, RunConfig
 from .folders import LOCK
 from .results import RESULT_FILE
@@ -237,10 +238,7 @@ def _evaluator(config: RunConfig, spec):
 
 
 def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as err:
-        raise ConfigError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+    return read_text(path, what="run.json", error=ConfigError)
 
 
 def _ours(out: Path) -> list[str]:
@@ -298,8 +296,8 @@ def _a_run_json(path: Path) -> bool:
     """Whether ``path`` looks like a run.json of some cgda-gym version: a JSON
     object naming an action and an agent."""
     try:
-        raw = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        raw = parse_document(read_text(path), str(path))
+    except ValueError:
         return False
     return isinstance(raw, dict) and {"action", "agent"} <= set(raw)
 
@@ -379,8 +377,8 @@ def _copy_inputs(config: RunConfig, spec, out: Path) -> dict:
 
 def _recorded_inputs(out: Path) -> dict | None:
     try:
-        raw = json.loads(_read_text(out / SETTINGS))
-    except (OSError, ValueError):
+        raw = parse_document(_read_text(out / SETTINGS), str(out / SETTINGS))
+    except ValueError:
         return None
     inputs = raw.get(INPUTS) if isinstance(raw, dict) else None
     return inputs if isinstance(inputs, dict) else None

@@ -21,7 +21,9 @@ from pathlib import Path
 
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
-from ..task.judge import Judge, Score
+from ..task.judge import OBJECTIVES, Judge, Score
+from ..validation import (check_bool, check_choice, check_format_version, check_unknown_keys,
+                          parse_document, read_text)
 
 __all__ = ["write_artifacts", "score_folder", "REFERENCE", "HUMAN", "EXECUTED", "SCORE",
            "SCORE_FORMAT_VERSION"]
@@ -30,6 +32,7 @@ REFERENCE, HUMAN, EXECUTED, SCORE = "reference.npz", "human.npz", "executed.npz"
 #: score.json's format: 2 adds in_place and the objective, and drops the
 #: yardstick figure (the reference's recorded spread is the yardstick).
 SCORE_FORMAT_VERSION = 2
+_SCORE_KEYS = ("format_version", "path_features", "in_place", "objective")
 
 
 def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: FeatureTrajectory) -> Score:
@@ -57,25 +60,28 @@ def score_folder(out: str | os.PathLike) -> Score:
         if not (out / name).is_file():
             raise FileNotFoundError(f"{out}: no {name} here; is this a cgda execute output folder "
                                     "(of cgda-gym 0.5 or later)?")
-    try:
-        settings = json.loads((out / SCORE).read_text())
-    except ValueError as err:
-        raise ValueError(f"{out / SCORE}: not valid JSON: {err}") from None
-    if not isinstance(settings, dict) or settings.get("format_version") != SCORE_FORMAT_VERSION:
-        raise ValueError(f"{out / SCORE}: expected a JSON object with format_version "
-                         f"{SCORE_FORMAT_VERSION} (a folder of cgda-gym 0.5 or later; run it again "
-                         "with --overwrite)")
-    path_features, in_place = settings.get("path_features"), settings.get("in_place")
-    if not (isinstance(path_features, list) and all(isinstance(f, str) for f in path_features)) \
-            or not isinstance(in_place, bool):
-        raise ValueError(f"{out / SCORE}: path_features must be a list of feature names and "
-                         "in_place true or false")
+    where = str(out / SCORE)
+    settings = parse_document(read_text(out / SCORE, what="score.json"), where)
+    if not isinstance(settings, dict):
+        raise ValueError(f"{where}: expected a JSON object")
+    check_format_version(settings.get("format_version"), where, (SCORE_FORMAT_VERSION,),
+                         hint=" (a folder of cgda-gym 0.5 or later; run it again with --overwrite)")
+    check_unknown_keys(settings, _SCORE_KEYS, where, what="keys")
+    missing = [k for k in _SCORE_KEYS if k not in settings]
+    if missing:
+        raise ValueError(f"{where}: missing {missing}")
+    path_features, in_place = settings["path_features"], check_bool(settings["in_place"], f"{where}: in_place")
+    if not (isinstance(path_features, list) and path_features
+            and all(isinstance(f, str) for f in path_features)) or len(set(path_features)) < len(path_features):
+        raise ValueError(f"{where}: path_features must be a non-empty list of distinct feature names, "
+                         f"got {path_features!r}"[:300])
+    objective = check_choice(settings["objective"], f"{where}: objective", OBJECTIVES)
     human = FeatureTrajectory.load(out / HUMAN) if (out / HUMAN).is_file() else None
     executed = FeatureTrajectory.load(out / EXECUTED)
     reference = Generalization.load(out / REFERENCE)
     try:
         judge = Judge(reference, executed.names, executed.tau, human=human, path_features=path_features,
-                      in_place=in_place)
+                      in_place=in_place, objective=objective)
     except ValueError as err:
         raise ValueError(f"{out}: {err}") from None
     return judge.score(executed)

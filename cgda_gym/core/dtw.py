@@ -44,8 +44,15 @@ def _kernels():
     return _KERNELS
 
 
+#: a radius at least as long as the series is no band; a larger one is taken as this (the
+#: kernels' integers must not overflow)
+_NO_BAND_RADIUS = 2 ** 31 - 1
+
+
 def _radius(window) -> int:
-    return -1 if window is None else check_int(window, "window (the Sakoe-Chiba radius, in samples)", 0)
+    if window is None:
+        return -1
+    return min(check_int(window, "window (the Sakoe-Chiba radius, in samples)", 0), _NO_BAND_RADIUS)
 
 
 def _finite(array: np.ndarray, what: str) -> np.ndarray:
@@ -67,11 +74,21 @@ def _as_series(data, what: str) -> np.ndarray:
     return array
 
 
+class DiscrepancyOverflow(OverflowError, ValueError):
+    """A discrepancy of finite inputs beyond a float's range: an input error
+    (a ValueError, so that the command line reports it as one)."""
+
+
 def _non_finite(result, *named_arrays) -> None:
     """Raise for a non-finite DTW result, naming the input value behind it."""
     for array, what in named_arrays:
         _finite(array, what)
-    raise OverflowError(f"the discrepancy overflowed to {result} on finite inputs")
+    raise _overflow(result)
+
+
+def _overflow(result) -> DiscrepancyOverflow:
+    return DiscrepancyOverflow(f"the discrepancy overflowed to {result} on finite inputs: values this "
+                               "large square beyond a float's range; rescale the features")
 
 
 def _is_generalization(obj) -> bool:
@@ -272,6 +289,6 @@ class IncrementalDiscrepancy:
         total = _kernels().extend_accumulated(self._xt, self._yt, n_old, n_new, m_old, m_new,
                                               self._row, self._col, self._out)
         if not math.isfinite(total):
-            raise OverflowError(f"the discrepancy overflowed to {total} on finite inputs")
+            raise _overflow(total)
         self.n, self._m = n_new, m_new
         return total, self._out.copy()

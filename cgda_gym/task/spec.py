@@ -46,7 +46,8 @@ from .. import limits
 from ..core.feature_space import check_features
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
-from ..validation import check_bool, check_format_version, check_path_within, check_unknown_keys
+from ..validation import (check_bool, check_format_version, check_path_within, check_unknown_keys,
+                          parse_document, read_text)
 
 __all__ = ["ActionSpec", "StartState", "Demonstration", "register_action", "get_action",
            "action_names", "action_references", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
@@ -269,23 +270,8 @@ class ActionSpec:
             raise ValueError(f"{path}: {path.stat().st_size:,} bytes, more than the "
                              f"{limits.MAX_SPEC_FILE_BYTES:,} of a spec file "
                              "(cgda_gym.limits.MAX_SPEC_FILE_BYTES)")
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise FileNotFoundError(f"{path}: no such action spec file") from None
-        except UnicodeDecodeError:
-            raise ValueError(f"{path}: not UTF-8 text") from None
-        try:
-            if path.suffix == ".toml":
-                try:
-                    import tomllib
-                except ImportError:  # Python 3.10
-                    import tomli as tomllib
-                raw = tomllib.loads(text)
-            else:
-                raw = json.loads(text)
-        except ValueError as err:  # tomllib.TOMLDecodeError and JSONDecodeError both are
-            raise ValueError(f"{path}: not valid {path.suffix[1:].upper()}: {err}") from None
+        text = read_text(path, what="action spec file")
+        raw = parse_document(text, str(path), path.suffix[1:].upper())
         return cls._from_mapping(raw, path, confined)
 
     @classmethod

@@ -112,7 +112,7 @@ def config_from_args(args) -> BenchConfig:
         parsed = [parse_agent(a) for a in args.agents]
         changes["agents"] = {label: _agent_table(label, table, variants, "--agents")
                              for label, table in parsed}
-    for name in ("budget", "workers", "jobs"):
+    for name in ("budget", "workers", "jobs", "out"):  # checked as the config's own
         if getattr(args, name) is not None:
             changes[name] = getattr(args, name)
     if args.seeds:

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from ... import limits
-from ...validation import check_int, check_unknown_keys
+from ...validation import check_int, check_unknown_keys, parse_document, read_text
 from ..options import key_values
 
 __all__ = ["BenchConfig", "BenchError", "load_config", "preset", "preset_names", "parse_agent",
@@ -28,17 +28,8 @@ class BenchError(ValueError):
 
 
 def _toml(path: Path) -> dict:
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
-    try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except FileNotFoundError:
-        raise BenchError(f"{path}: no such bench config") from None
-    except tomllib.TOMLDecodeError as err:
-        raise BenchError(f"{path}: not valid TOML: {err}") from None
+    return parse_document(read_text(path, what="bench config", error=BenchError), str(path), "TOML",
+                          error=BenchError)
 
 
 def safe_name(text: str) -> str:

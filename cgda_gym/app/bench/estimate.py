@@ -35,9 +35,9 @@ def _probe(job: Job) -> tuple[float, float]:
         agent = agents.make(config.agent, problem, **config.agent_options)
         setup = time.perf_counter() - start
         start = time.perf_counter()
-        while agent.result.evaluations < PROBE_EPISODES and not agent.stop():
-            candidates = agent.ask()
-            agent.tell(candidates, evaluate(candidates))
+        # the run's own loop (agents.optimize), stopped once PROBE_EPISODES are spent
+        agents.optimize(agent, evaluate, max_evals=config.max_evals,
+                        callback=lambda a: a.result.evaluations >= PROBE_EPISODES)
         per_episode = (time.perf_counter() - start) / max(1, agent.result.evaluations)
     return setup, per_episode
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ... import limits
+from ...validation import read_text
 from ..config import ConfigError, RunConfig
 from ..results import RESULT_FILE
 from .config import BenchConfig, BenchError, safe_name
@@ -93,7 +94,7 @@ def job_state(job: Job) -> tuple[str, str]:
     if not settings.is_file():
         return "new", ""
     try:
-        saved = RunConfig.from_json(settings.read_text(), where=str(settings))
+        saved = RunConfig.from_json(read_text(settings, what="run.json", error=ConfigError), where=str(settings))
     except ConfigError as err:
         return "changed", str(err)
     wrong = job.config.differences(saved.settings())
