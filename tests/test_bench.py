@@ -196,3 +196,18 @@ def test_the_shipped_rl_zoo_hyperparameters_train_with_tensorboard_logs(tmp_path
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert list((tmp_path / "tb" / "CGDA-Wax-v0").glob("PPO_1/events.out.tfevents.*"))
     assert list((tmp_path / "logs" / "ppo").glob("CGDA-Wax-v0_1/CGDA-Wax-v0.zip"))
+
+
+def test_the_report_counts_the_runs_above_the_human_on_each_measure():
+    from cgda_gym.app.report import _measures
+
+    runs = [{"ratios": {"D": 0.5, "D[x]": 0.4, "D[y]": 0.6, "path error": 0.3, "stray": s},
+             "at_human_level": s <= 1, "stray_m": 0.005 * s} for s in (0.8, 1.5, 2.0, 0.9, 17.0)]
+    runs[1]["ratios"]["D[y]"] = 1.2
+    runs[1]["at_human_level"] = False
+    measures = _measures(runs)
+    assert measures["at_human_level"] == "2/5"
+    assert measures["above_human"] == ["stray (3 of 5)", "D[y] (1 of 5)"]
+    assert measures["measure_ratios"]["stray"]["median"] == pytest.approx(1.5)
+    assert measures["worst_feature"] == "D[y]"
+    assert measures["stray_m"]["median"] == pytest.approx(0.0075)

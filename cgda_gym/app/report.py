@@ -160,8 +160,9 @@ MEASURES = ("D", "worst D[f]", "time error", "path error", "stray")
 
 def _measures(done: list[dict]) -> dict:
     """Per measure, the median ratio to the human's over the finished runs;
-    the runs at human level on every measure; the measures whose median is
-    above the human's; and the median stray in metres."""
+    the runs at human level on every measure; each measure above the human's
+    in some run, with in how many (``"stray (5 of 5)"``); and the median
+    stray in metres."""
     scored = [r for r in done if r.get("ratios") is not None]
     if not scored:
         return {}
@@ -182,8 +183,17 @@ def _measures(done: list[dict]) -> dict:
     at = sum(bool(r.get("at_human_level")) for r in scored)
     return {"measure_ratios": ratios, "worst_feature": max(worst, key=worst.get) if worst else None,
             "at_human_level": f"{at}/{len(scored)}",
-            "above_human": [m for m, stat in ratios.items() if stat and stat["median"] > 1.0],
+            "above_human": _above_human(scored),
             "stray_m": _median_iqr(r.get("stray_m") for r in scored)}
+
+
+def _above_human(scored: list[dict]) -> list[str]:
+    counts = {}
+    for r in scored:
+        for name, ratio in r["ratios"].items():
+            if ratio is not None and ratio > 1.0:
+                counts[name] = counts.get(name, 0) + 1
+    return [f"{name} ({n} of {len(scored)})" for name, n in sorted(counts.items(), key=lambda kv: -kv[1])]
 
 
 def normalized_scores(records: list[dict]) -> tuple[dict, list[str], list[str]]:
