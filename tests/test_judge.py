@@ -46,10 +46,12 @@ def test_the_human_repetition_is_the_yardstick_and_the_reference_scores_zero(nam
     spec = cgda_gym.get_action(name)
     judge = spec.judge(TAU, objective=EXECUTION_OBJECTIVE)
     human = judge.score(judge.human_samples)
-    for measure in ("D", "time error", "path error") + (("stray",) if name == "rotate" else ()):
+    for measure in ("D", "time error", "path error"):
         assert human.ratios[measure] == pytest.approx(1.0), measure
-    # per feature, the human's own D over its (floored) unit: at most 1
+    # per feature and for the stray, the human's own over its (floored) unit: at most 1
     assert all(human.ratios[f"D[{f}]"] <= 1.0 + 1e-12 for f in spec.features)
+    if name == "rotate":
+        assert human.ratios["stray"] == pytest.approx(human.stray / max(human.stray, 0.005))
     assert human.at_human_level and human.yardstick.source == "held-out repetition"
     assert human.discrepancy == pytest.approx(sum(human.per_feature.values()))
     perfect = judge.score(judge.reference_samples)
@@ -276,3 +278,29 @@ def test_a_run_folder_is_self_contained_and_cgda_score_rescores_it(tmp_path, cap
     assert "not at human level" in out and "strays" in out
     assert main(["score", str(tmp_path)]) == 2  # not a run folder: a message, not a traceback
     assert "no reference.npz here" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("objective", ["paper", "dependent", "paper+dependent", "human-units", "human-level"])
+def test_no_episode_inside_the_bounds_reaches_the_objective_bound(objective):
+    """The value of a blown-up episode (objective_bound of the features'
+    ranges) is above that of any episode inside the bounds, even the worst:
+    a reference that jumps across the whole range at once against an
+    execution that jumps the other way (displacement gaps of twice the
+    range), and a human repetition whose D units are large but its aligned
+    units the floor."""
+    from cgda_gym.core.dtw import discrepancy
+    from cgda_gym.core.feature_space import FEATURE_BOUNDS
+
+    tau = np.linspace(0, 1, 21)
+    names = ["x", "y", "z"]
+    low = np.array([FEATURE_BOUNDS[f][0] for f in names])
+    high = np.array([FEATURE_BOUNDS[f][1] for f in names])
+    across = np.where(tau[:, None] > 0, high - 0.5, low)      # low, then at once near high
+    demos = [FeatureTrajectory(tau * 4, across, names) for _ in range(3)]
+    reference = cgda_gym.generalize(demos, n_intervals=20, anchor_ends=True)
+    human = FeatureTrajectory(tau * 4, across + 0.5, names)   # a constant offset
+    judge = Judge(reference, names, tau, human=human, objective=objective, in_place=True)
+    worst = np.where(tau[:, None] > 0, low, high)              # high, then at once low
+    d, d_f = discrepancy(worst, judge.reference_samples, per_feature=True)
+    bound = judge.objective_bound(high - low)
+    assert judge.objective_value(worst, d, d_f) < bound

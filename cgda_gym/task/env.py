@@ -87,7 +87,7 @@ class CGDAEnv(gym.Env, EzPickle):
     features of D on the feature in units of the human's D on it; the mean
     over features of the time-aligned error of the displacement (no
     warping) in units of the human's, with for an action that keeps the
-    object in place (ROTATE, PAINT) one more term, how far it strays, in
+    object in place and observes its centre (ROTATE) one more term, how far it strays, in
     units of the human's; and the dependent D (one warping path, each
     feature in those units) over the number of features. It rewards an
     execution that keeps the reference's time over one that runs ahead and

@@ -18,13 +18,14 @@ The score (:meth:`Judge.score`) gives, beside the paper's D:
   between, which DTW forgives and this does not;
 * ``path error``: the discrete Fréchet distance in the same units (the shape
   of the path, whatever the timing);
-* ``stray``: for an action that keeps the object in place (``in_place``),
+* ``stray``: for an action that keeps the object in place (``in_place``)
+  with x, y and z among the features (ROTATE; PAINT observes colour only),
   the centroid's largest distance from where it started, metres.
 
 Each measure has its ratio to the yardstick's (the held-out human
 repetition scored the same way; without one, the demonstrations' spread,
 for D only; per feature, the human's D floored at :data:`UNIT_FLOOR` of the
-feature's sensor floor), and the execution is *at human level* when every
+feature's sensor floor, and the stray likewise: never below 5 mm), and the execution is *at human level* when every
 ratio is at most 1: :attr:`Score.above_human` names those that are not.
 """
 
@@ -61,7 +62,7 @@ __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "
 #:   (:func:`aligned_error`: no warping) in units of the human's, which
 #:   bounds the warping and holds a feature that should stay put to how
 #:   little the person moved it; for an action that keeps the object in
-#:   place (ROTATE, PAINT), that mean has one more term, how far it strays
+#:   place and observes its centre (ROTATE), that mean has one more term, how far it strays
 #:   (:func:`stray`, its largest distance from where it started) in units of
 #:   the human's: a mean over frames lets a brief excursion hide.
 #:   ``benchmarks/results/objectives-0.5.md`` measures why it is the default.
@@ -252,7 +253,8 @@ class Judge:
         self.reference_samples = np.clip(self.reference.g(self.tau), *self.bounds)
         self.scales = feature_scales(self.reference, self.path_features)
         self.human = human
-        self.human_samples = None if human is None else resample(human, self.tau, self.features)
+        self.human_samples = None if human is None else \
+            np.clip(resample(human, self.tau, self.features), *self.bounds)
         self.yardstick = self._yardstick()
         floors = UNIT_FLOOR * np.array([FEATURE_FLOORS[f] for f in self.features])
         if self.yardstick is not None:
@@ -320,11 +322,11 @@ class Judge:
 
     def objective_bound(self, per_feature_bound: np.ndarray) -> float:
         """An objective no episode reaches, from per-feature bounds of D (the
-        features' ranges): every local cost and every aligned error is at most
-        the range too."""
+        features' ranges): every local cost is at most the range, every gap
+        of displacements at most twice it."""
         bound = np.asarray(per_feature_bound, dtype=np.float64)
         if self.objective == "human-level":
-            aligned = bound / self.aligned_units
+            aligned = 2.0 * bound / self.aligned_units
             if self.stray_unit is not None:   # the centroid's diagonal bounds its stray
                 spatial = [self.features.index(f) for f in SPATIAL]
                 aligned = np.append(aligned, np.linalg.norm(bound[spatial]) / self.stray_unit)
@@ -365,11 +367,12 @@ class Judge:
         y = self.yardstick
         ratios = {}
         if y is not None:
-            ratios["D"] = float(d) / y.discrepancy if y.discrepancy > 0 else float("inf")
+            ratios["D"] = float(d) / max(y.discrepancy, 1e-12)
             for f, value, unit in zip(self.features, per_feature, self.units):
                 ratios[f"D[{f}]"] = float(value) / unit
+            # the stray in the objective's unit: the human's, never below half the sensor floor
             for name, human in (("time error", y.time_error), ("path error", y.path_error),
-                                ("stray", y.stray)):
+                                ("stray", self.stray_unit)):
                 if human is not None and measures[name] is not None:
                     ratios[name] = measures[name] / max(human, 1e-12)
         return Score(float(d), dict(zip(self.features, map(float, per_feature))),
