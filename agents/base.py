@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
+from cgda_gym.limits import MAX_SEED
 from cgda_gym.validation import check_int
 
 if TYPE_CHECKING:
@@ -64,7 +65,7 @@ class Problem:
     def __post_init__(self):
         put = object.__setattr__  # the dataclass is frozen
         put(self, "dimension", check_int(self.dimension, "Problem.dimension", 1))
-        put(self, "seed", check_int(self.seed, "Problem.seed", 0))
+        put(self, "seed", check_int(self.seed, "Problem.seed", 0, MAX_SEED))
         try:
             low, high = (float(b) for b in self.bounds)
         except (TypeError, ValueError):

@@ -21,6 +21,10 @@ limit                              value            what it bounds
 ``MAX_SPEC_FILE_BYTES``            1 MiB            an action spec or bench config file
 ``MAX_POPULATION``                 100,000          an agent's population (candidates held at once)
 ``MAX_BUDGET``                     10**9            evaluations of one run (``--max-evals``, ``budget``)
+``MAX_SEED``                       2**32 - 1        a run's seed (``--seed``, a bench's ``seeds``, an
+                                                    agent's ``Problem.seed``): stable-baselines3 seeds
+                                                    ``np.random.seed`` and optuna's samplers a
+                                                    ``RandomState``, which take at most this
 ``MAX_BENCH_JOBS``                 10,000           jobs one bench config plans
 ``MAX_CONCURRENT_JOBS``            64               ``cgda bench --jobs`` (runs at once); a bench runs
                                                     at most usable cores // workers at once
@@ -41,7 +45,7 @@ import os
 
 __all__ = ["MAX_REFERENCE_POINTS", "MAX_TRAJECTORY_SAMPLES", "MAX_FEATURES", "MAX_TEXT_FILE_BYTES",
            "MAX_ARRAY_BYTES", "MAX_NPZ_BYTES", "MAX_SPEC_FILE_BYTES", "MAX_POPULATION", "MAX_BUDGET",
-           "MAX_BENCH_JOBS", "MAX_CONCURRENT_JOBS", "RAY_CONNECT_TIMEOUT_S", "usable_cores", "ray_connect_timeout_s"]
+           "MAX_SEED", "MAX_BENCH_JOBS", "MAX_CONCURRENT_JOBS", "RAY_CONNECT_TIMEOUT_S", "usable_cores", "ray_connect_timeout_s"]
 
 MAX_REFERENCE_POINTS = 1_000
 MAX_TRAJECTORY_SAMPLES = 200_000
@@ -52,6 +56,7 @@ MAX_NPZ_BYTES = 2 * 2 ** 30
 MAX_SPEC_FILE_BYTES = 2 ** 20
 MAX_POPULATION = 100_000
 MAX_BUDGET = 10 ** 9
+MAX_SEED = 2 ** 32 - 1
 MAX_BENCH_JOBS = 10_000
 MAX_CONCURRENT_JOBS = 64
 RAY_CONNECT_TIMEOUT_S = 30.0

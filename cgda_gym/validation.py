@@ -28,14 +28,14 @@ import os
 import struct
 import zipfile
 import zlib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from . import limits
 
-__all__ = ["check_int", "check_float", "check_bool", "check_choice", "check_path_within",
+__all__ = ["check_int", "check_float", "check_bool", "check_choice", "check_names", "check_path_within",
            "check_format_version", "check_unknown_keys", "read_npz", "read_text", "parse_document",
            "differences", "no_content"]
 
@@ -111,6 +111,21 @@ def check_choice(value, name: str, choices: Iterable, *, error: type[Exception] 
     if isinstance(value, bool) or not any(value == c and type(value) is type(c) for c in choices):
         raise error(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
     return value
+
+
+def check_names(value, name: str, *, what: str = "names", example: Iterable[str] | None = None,
+                error: type[Exception] = TypeError) -> tuple[str, ...]:
+    """``value`` as a tuple of strings, or ``error`` naming ``name`` unless it
+    is a sequence (a list, a tuple, a 1-D array) of strings: a string, a
+    number or a table is refused (``tuple("xyz")`` would be three names)."""
+    if (isinstance(value, Sequence) and not isinstance(value, (str, bytes))) \
+            or (isinstance(value, np.ndarray) and value.ndim == 1):
+        names = tuple(value)
+        if all(isinstance(v, str) for v in names):
+            return names
+    shown = f"not the string {value!r}" if isinstance(value, str) else f"got {value!r}"
+    eg = f", e.g. {list(example)}" if example is not None else ""
+    raise error(f"{name} must be a list of {what}{eg}, {shown}")
 
 
 def check_path_within(path: str | os.PathLike, folder: str | os.PathLike, name: str, *,

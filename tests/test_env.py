@@ -392,7 +392,7 @@ def test_installed_wheel_works_outside_the_repository(tmp_path):
 
 
 def test_argument_types_are_checked():
-    with pytest.raises(TypeError, match="sequence of names"):
+    with pytest.raises(TypeError, match="list of feature names"):
         CGDAEnv(features="xyz")
     with pytest.raises(ValueError, match="reset_noise_scale"):
         CGDAEnv(reset_noise_scale=-0.1)

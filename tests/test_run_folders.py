@@ -8,6 +8,7 @@ copies, from any directory)."""
 import json
 import os
 import socket
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -157,7 +158,8 @@ def test_a_changed_reference_is_named_and_resume_runs_on_the_folders_copies(spec
     _edit_reference(tmp_path / "r" / "inputs" / "act-reference.npz")
     (tmp_path / "r" / "result.json").unlink()
     code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r")
-    assert code == 2 and "in the folder's copy of its inputs, the reference" in err
+    assert code == 2 and f"{tmp_path / 'r' / 'inputs' / 'act-reference.npz'}: edited since the run " \
+        "copied it" in err
 
 
 def test_a_run_that_fails_its_checks_leaves_no_folder(tmp_path, capsys):
@@ -248,3 +250,155 @@ def test_a_local_ray_leaves_no_session_folder_and_its_actors_end_with_the_run(tm
     assert os.path.isdir(temp)  # a killed run cannot remove its session folder: the next one does
     subprocess.run([sys.executable, "-c", code, "close"], capture_output=True, env=env, timeout=300)
     assert not os.path.exists(temp)
+
+
+def test_a_bench_into_a_folder_of_other_files_is_refused(tmp_path, capsys):
+    """cgda bench wrote jobs/ and summary.* beside a user's own files (and its
+    report removed a convergence.png of theirs): like cgda execute, it takes
+    only a new or empty folder, or one of an earlier bench."""
+    from cgda_gym.app.bench import BenchError
+    from cgda_gym.app.bench.runner import _bench_record, _claim
+
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    (out / "convergence.png").write_bytes(b"my plot")
+    code, _, err = cgda(capsys, "bench", "--actions", "wax", "--agents", "random", "--budget", "20",
+                        "--env", "n_waypoints=3", "--out", out)
+    assert code == 2 and "Traceback" not in err
+    assert f"--out {out} is not empty (convergence.png, notes.txt) and holds no bench (no bench.json)" in err
+    assert "give another --out" in err
+    assert sorted(os.listdir(out)) == ["convergence.png", "notes.txt"]
+    assert (out / "convergence.png").read_bytes() == b"my plot"
+    (out / "bench.json").write_text('{"my": "own"}')  # a file of our name is not a bench of ours
+    with pytest.raises(BenchError, match="holds a bench.json that is not a cgda bench's"):
+        _claim(out)
+    from cgda_gym.app.bench import BenchConfig
+
+    ours = tmp_path / "ours"  # an earlier bench's folder, and an empty one, are taken
+    (ours / "jobs").mkdir(parents=True)
+    (ours / "bench.json").write_text(json.dumps(_bench_record(BenchConfig(
+        actions={"wax": {"action": "wax", "env": {}}},
+        agents={"random": {"agent": "random", "options": {}, "episodes": None, "steps": None}}))))
+    _claim(ours)
+    (tmp_path / "empty").mkdir()
+    _claim(tmp_path / "empty")
+
+
+@pytest.fixture
+def unfinished(spec_folder, tmp_path, capsys, monkeypatch):
+    """A run of d/act.toml interrupted (Ctrl-C, as KeyboardInterrupt) during its
+    third batch of four: two tells in its checkpoint, no result.json."""
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
+
+    calls = []
+    evaluate = TrajectoryEvaluator.__call__
+
+    def interrupted(self, genomes):
+        calls.append(len(genomes))
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return evaluate(self, genomes)
+
+    monkeypatch.setattr(TrajectoryEvaluator, "__call__", interrupted)
+    small = [a if a != "20" else "40" for a in SMALL]
+    code, _, err = cgda(capsys, "execute", "--action", "d/act.toml", *small, "--out", "u")
+    monkeypatch.setattr(TrajectoryEvaluator, "__call__", evaluate)
+    assert code == 130 and "continue with: cgda execute --resume u" in err, err
+    out = Path("u")  # as run.json has it, and the messages say it (the working folder is tmp_path)
+    assert (out / "checkpoint.npz").is_file() and not (out / "result.json").exists()
+    return out
+
+
+def _flip(data: bytes, at: int) -> bytes:
+    changed = bytearray(data)
+    changed[at] ^= 0x10
+    return bytes(changed)
+
+
+@pytest.mark.parametrize("damage", ["truncated to half", "truncated by 100 bytes", "one byte left",
+                                    "a byte flipped in the header", "a byte flipped in the candidates",
+                                    "a byte flipped in the values"])
+def test_a_damaged_checkpoint_of_an_unfinished_run_is_refused(unfinished, capsys, damage):
+    from agents.checkpoint import read_checkpoint
+
+    path = unfinished / "checkpoint.npz"
+    data = path.read_bytes()
+    log = read_checkpoint(path)
+    where = {"header": data.index("format_version".encode("utf-32-le")),
+             "candidates": data.index(np.asarray(log.candidates[1], "<f8").tobytes()[:16]),
+             "values": data.index(np.asarray(log.values[1], "<f8").tobytes())}
+    damaged = {"truncated to half": data[:len(data) // 2], "truncated by 100 bytes": data[:-100],
+               "one byte left": data[:1]}.get(damage) or _flip(data, where[damage.split()[-1]] + 3)
+    path.write_bytes(damaged)
+    before = {p.name for p in unfinished.iterdir()}
+    code, out, err = cgda(capsys, "execute", "--resume", unfinished)
+    assert code == 2 and out == "" and "Traceback" not in err
+    message = err.strip().splitlines()[-1]
+    assert message.startswith(f"cgda execute: error: {path}: not a "), message
+    assert path.read_bytes() == damaged and {p.name for p in unfinished.iterdir()} == before
+
+
+def test_a_byte_flipped_anywhere_in_a_checkpoint_is_refused_or_changes_nothing(unfinished):
+    """The zip's CRC-32 covers every member: a flip either makes the file
+    unreadable (CheckpointError naming it) or lands in the zip's bookkeeping
+    (a time stamp, an extra field), and the log read back is the same."""
+    from agents.checkpoint import CheckpointError, read_checkpoint
+
+    path = unfinished / "checkpoint.npz"
+    data = path.read_bytes()
+    good = read_checkpoint(path)
+    refused = 0
+    for at in range(len(data)):
+        path.write_bytes(_flip(data, at))
+        try:
+            log = read_checkpoint(path)
+        except CheckpointError as err:
+            assert str(path) in str(err)
+            refused += 1
+            continue
+        assert (log.agent, log.dimension, log.settings, log.wall_time_s) == \
+            (good.agent, good.dimension, good.settings, good.wall_time_s), at
+        for got, want in zip((log.candidates, log.values), (good.candidates, good.values)):
+            assert all(np.array_equal(a, b) for a, b in zip(got, want)) and len(got) == len(want), at
+    assert refused > len(data) // 2
+
+
+def _edit_spec(path, old, new):
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new))
+
+
+@pytest.mark.parametrize("edit", ["the spec names another reference", "the spec's start",
+                                  "the reference copy", "the reference copy removed"])
+def test_an_edited_copy_of_an_unfinished_runs_inputs_is_refused(unfinished, capsys, edit):
+    inputs = unfinished / "inputs"
+    spec, reference = inputs / "act.toml", inputs / "act-reference.npz"
+    named = spec
+    if edit == "the spec names another reference":
+        (inputs / "other.npz").write_bytes(reference.read_bytes())
+        _edit_reference(inputs / "other.npz")
+        _edit_spec(spec, 'reference = "act-reference.npz"', 'reference = "other.npz"')
+    elif edit == "the spec's start":  # no reference changed: it ran on, then failed its replay
+        _edit_spec(spec, "grasped = true", "grasped = false")
+    elif edit == "the reference copy":
+        _edit_reference(reference)
+        named = reference
+    else:
+        reference.unlink()
+        named = reference
+    code, out, err = cgda(capsys, "execute", "--resume", unfinished)
+    assert code == 2 and out == "" and "Traceback" not in err
+    message = err.strip().splitlines()[-1]
+    assert message.startswith(f"cgda execute: error: {named}: "), message
+    assert ("edited since the run copied it" if edit != "the reference copy removed"
+            else "is missing") in message
+    assert "--overwrite" in message
+    assert not (unfinished / "result.json").exists()
+
+
+def test_an_unfinished_run_with_its_inputs_as_copied_resumes(unfinished, capsys):
+    code, _, err = cgda(capsys, "execute", "--resume", unfinished)
+    assert code == 0, err
+    assert json.loads((unfinished / "result.json").read_text())["evaluations"] == 40

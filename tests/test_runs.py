@@ -230,11 +230,12 @@ def test_a_budget_says_why_fewer_evaluations_were_run(tmp_path, capsys):
     assert f"after {run} evaluations of 40 (the next batch of {popsize} would exceed it)" in out
 
 
-def test_ctrl_c_prints_one_line_and_the_resume_hint(tmp_path):
-    out = tmp_path / "run"
+def _interrupt_at_the_first_checkpoint(argv, out):
+    """Start ``cgda execute ARGV --out OUT`` in a process group of its own, send
+    it SIGINT (a terminal's Ctrl-C) as soon as its checkpoint appears; (exit
+    status, stdout, stderr)."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cgda_gym", "execute", "--agent", "random", "--max-evals", "100000",
-         "--batch", "4", "--env", "n_waypoints=3", "--out", str(out)],
+        [sys.executable, "-m", "cgda_gym", "execute", *argv, "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         # as a terminal's Ctrl-C: SIGINT to the whole process group, handled (not inherited as ignored)
         preexec_fn=lambda: (signal.signal(signal.SIGINT, signal.SIG_DFL), os.setpgrp()))
@@ -247,10 +248,39 @@ def test_ctrl_c_prints_one_line_and_the_resume_hint(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130 and stdout == ""
+    return proc.returncode, stdout, stderr
+
+
+def test_ctrl_c_prints_one_line_and_the_resume_hint(tmp_path):
+    out = tmp_path / "run"
+    code, stdout, stderr = _interrupt_at_the_first_checkpoint(
+        ["--agent", "random", "--max-evals", "100000", "--batch", "4", "--env", "n_waypoints=3"], out)
+    assert code == 130 and stdout == ""
     assert "Traceback" not in stderr
     after_bar = stderr.rstrip("\n").split("\n")[-1]
     assert after_bar == f"interrupted; continue with: cgda execute --resume {out}"
+
+
+@pytest.mark.slow
+def test_ctrl_c_then_resume_finishes_the_run_as_if_never_interrupted(tmp_path, capsys):
+    """CMA-ES (its ask depends on what it was told) stopped by SIGINT at its
+    first checkpoint, then --resume: the best genome and history of the run
+    that was never interrupted."""
+    argv = ["--agent", "cmaes", "--max-evals", "300", "--env", "n_waypoints=3"]
+    out = tmp_path / "interrupted"
+    code, stdout, stderr = _interrupt_at_the_first_checkpoint(argv, out)
+    assert code == 130 and stdout == "" and "Traceback" not in stderr
+    assert stderr.rstrip("\n").split("\n")[-1] == f"interrupted; continue with: cgda execute --resume {out}"
+    assert read_checkpoint(out / "checkpoint.npz").evaluations < 300 and not (out / "result.json").exists()
+    code, _, err = cgda(capsys, "execute", "--resume", out)
+    assert code == 0, err
+    code, _, err = cgda(capsys, "execute", *argv, "--out", tmp_path / "whole")
+    assert code == 0, err
+    resumed, whole = (json.loads((tmp_path / name / "result.json").read_text())
+                      for name in ("interrupted", "whole"))
+    for key in ("best_genome", "history", "evaluations", "best_objective", "best_discrepancy", "stop"):
+        assert resumed[key] == whole[key], key
+    assert resumed["evaluations"] == 300  # 30 batches of pycma's 10 for 9 dimensions
 
 
 def test_demo_recognition_labels_its_tables_whole(capsys):

@@ -99,7 +99,27 @@ def _generalize(demos, args):
     return generalize(demos, n_intervals=k, kernel=args.kernel, anchor_ends=args.anchor_ends)
 
 
+def _check_output(path: str, option: str, suffixes, what: str, usual: str) -> None:
+    """ValueError naming ``option`` unless ``path`` can be a file of one of
+    ``suffixes`` (checked before any work, so nothing is written in vain)."""
+    if Path(path).is_dir():
+        raise ValueError(f"{option} {path}: is a folder; give the path of the {what} file to write")
+    if Path(path).suffix.lower() not in suffixes:
+        raise ValueError(f"{option} {path}: a {what} is written as {', '.join(sorted(suffixes))}; "
+                         f"give a path ending in one of these, e.g. {usual}")
+
+
+def _figure_suffixes() -> set[str]:
+    """The suffixes of the figure files matplotlib writes (.png, .pdf, .svg, ...)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return {f".{suffix}" for suffix in FigureCanvasBase.get_supported_filetypes()}
+
+
 def cmd_generalize(args) -> int:
+    _check_output(args.output, "-o", {".npz"}, "generalization", "g.npz")
+    if args.plot:
+        _check_output(args.plot, "--plot", _figure_suffixes(), "figure", "g.png")
     demos = _load(args.files, args)
     gen = _generalize(demos, args)
     gen.save(args.output)

@@ -72,7 +72,7 @@ class RunConfig:
             value = getattr(self, name)
             if not isinstance(value, str) or not value:
                 raise ConfigError(f"{name} must be a non-empty string, got {value!r}")
-        check_int(self.seed, "seed", 0, error=ConfigError)
+        check_int(self.seed, "seed", 0, limits.MAX_SEED, error=ConfigError)
         check_int(self.max_evals, "max_evals", 1, limits.MAX_BUDGET, optional=True, error=ConfigError)
         check_int(self.batch, "batch", 1, MAX_BATCH, optional=True, error=ConfigError)
         check_int(self.workers, "workers", 1, error=ConfigError)

@@ -27,7 +27,9 @@ trajectory, from a :class:`~cgda_gym.app.config.RunConfig`.
 * ``inputs/``: for an action given as a file, a copy of its spec (with its
   reference and held-out repetition) or of its saved generalization; run.json
   records, under ``inputs``, the action as given, its absolute path, that
-  copy and the sha256 of the reference and of the held-out repetition.
+  copy, the sha256 of the reference and of the held-out repetition, and the
+  sha256 of every file of the copy (``copies_sha256``): ``--resume`` refuses
+  a folder whose copy was edited since, naming the file.
 
 ``run.json``, the checkpoints and ``result.json`` are written atomically
 (temporary files of unique names). A folder belongs to one run:
@@ -96,6 +98,8 @@ FILES = {
 #: folder of a run's copies of its inputs and the key of run.json's record of
 #: them (config.INPUTS).
 OUTPUTS = (*FILES, LEGACY_CHECKPOINT, INDEX, "error.txt")
+#: run.json's record (under ``inputs``) of the sha256 of every file copied into INPUTS.
+COPIES = "copies_sha256"
 #: What cgda bench writes into a job's folder when the job fails.
 BENCH_ERROR = "error.txt"
 
@@ -374,7 +378,30 @@ def _copy_inputs(config: RunConfig, spec, out: Path) -> dict:
         else:
             copy = spec.with_options(demonstrator=None).save(folder / f"{spec.name}{given.suffix}")
             inputs["copy"] = f"{INPUTS}/{copy.name}"
+        # every file of the copy (the spec and what it names), so that --resume refuses an edited one
+        inputs[COPIES] = {p.name: _digest(p) for p in sorted(folder.iterdir()) if p.is_file()}
     return inputs
+
+
+def _check_copies(out: Path, recorded: dict) -> None:
+    """ConfigError naming the file unless every copy in ``out/inputs/`` that
+    run.json records is there with the bytes it had (a run.json of an older
+    version records none: nothing to check)."""
+    copies = recorded.get(COPIES)
+    if copies is None:
+        return
+    if not isinstance(copies, dict):
+        raise ConfigError(f"{out / SETTINGS}: inputs.{COPIES} must be an object of file names and "
+                          f"sha256 digests, got {copies!r}: start the run again with --overwrite")
+    for name, digest in copies.items():
+        path = out / INPUTS / name
+        if Path(name).name != name or not path.is_file():
+            raise ConfigError(f"{path}: the copy of the run's input that {SETTINGS} records is "
+                              "missing: start the run again with --overwrite")
+        if _digest(path) != digest:
+            raise ConfigError(f"{path}: edited since the run copied it (its sha256 is not the one "
+                              f"{SETTINGS} records): the run continues only on the inputs it began "
+                              "with; put the copy back, or start the run again with --overwrite")
 
 
 def _recorded_inputs(out: Path) -> dict | None:
@@ -416,6 +443,7 @@ def _recorded_spec(config: RunConfig, out: Path):
     if not path.is_file() or Path(copy).parts[0] != INPUTS or ".." in Path(copy).parts:
         raise ConfigError(f"{out}: run.json names the copy {copy!r} of its action, which is not in "
                           f"{out / INPUTS}: start the run again with --overwrite")
+    _check_copies(out, recorded)
     spec = get_action(path)
     changed = _changed_inputs(config, out, spec)
     if changed:

@@ -11,6 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..validation import check_names
+
 __all__ = ["FEATURES", "UNITS", "FEATURE_BOUNDS", "FEATURE_FLOORS", "SPATIAL_FRAMES", "check_features",
            "to_camera_frame"]
 
@@ -31,10 +33,7 @@ FEATURE_FLOORS = {"x": 0.01, "y": 0.01, "z": 0.01, "area": 100.0, "hue": 2.0, "s
 def check_features(features: Sequence[str], where: str) -> tuple[str, ...]:
     """``features`` as a tuple of distinct names from :data:`FEATURES`, or an
     error naming ``where`` and what is wrong."""
-    if isinstance(features, str):
-        raise TypeError(f"{where}: features must be a sequence of names, e.g. ('x', 'y', 'z'), "
-                        f"not the string {features!r}")
-    features = tuple(features)
+    features = check_names(features, f"{where}: features", what="feature names", example=("x", "y", "z"))
     unknown = [f for f in features if f not in FEATURES]
     if unknown or not features:
         raise ValueError(f"{where}: features {unknown or list(features)} not available; the camera "

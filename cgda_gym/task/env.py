@@ -12,7 +12,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from .._checks import check_int
-from ..validation import check_float
+from ..validation import check_float, check_names
 from ..core.feature_space import FEATURE_BOUNDS, check_features
 from ..core.trajectory import FeatureTrajectory
 from ..world.camera import DepthCamera, KinectNoise
@@ -195,9 +195,8 @@ class CGDAEnv(gym.Env, EzPickle):
         if missing:
             raise ValueError(f"features {missing} not available: the reference of "
                              f"{spec.name!r} has {self.reference.names}")
-        if isinstance(joints, str):
-            raise TypeError(f"joints must be a sequence of names, e.g. {spec.joints}, "
-                            f"not the string {joints!r}")
+        if joints is not None:
+            joints = check_names(joints, "joints", what="joint names", example=spec.joints)
         check_int(n_waypoints, "n_waypoints", 1)
         for name, flag in (("camera_noise", camera_noise), ("ground_truth", ground_truth)):
             if not isinstance(flag, (bool, np.bool_)):

@@ -46,8 +46,8 @@ from .. import limits
 from ..core.feature_space import check_features
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
-from ..validation import (check_bool, check_format_version, check_path_within, check_unknown_keys,
-                          parse_document, read_text)
+from ..validation import (check_bool, check_format_version, check_names, check_path_within,
+                          check_unknown_keys, parse_document, read_text)
 
 __all__ = ["ActionSpec", "StartState", "Demonstration", "register_action", "get_action",
            "action_names", "action_references", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
@@ -136,9 +136,7 @@ class Demonstration:
 
 
 def _as_tuple(value, name: str, where: str) -> tuple[str, ...]:
-    if isinstance(value, str):
-        raise TypeError(f"{where}: {name} must be a sequence of names, not the string {value!r}")
-    return tuple(value)
+    return check_names(value, f"{where}: {name}")
 
 
 @dataclass(frozen=True)

@@ -74,7 +74,7 @@ class BenchConfig:
             raise BenchError(f"seeds must be a non-empty list of integers >= 0 (e.g. seeds = [0, 1, "
                              f"2]), got {self.seeds!r}")
         for seed in self.seeds:
-            check_int(seed, "each seed", 0, error=BenchError)
+            check_int(seed, "each seed", 0, limits.MAX_SEED, error=BenchError)
         if len(set(self.seeds)) != len(self.seeds):
             raise BenchError(f"seeds are repeated: {list(self.seeds)}")
         if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):

@@ -120,9 +120,10 @@ def _run_held(bench: BenchConfig, root: Path, all_jobs: list[Job], jobs: int | N
     """:func:`run_bench` once its folder is held."""
     import multiprocessing
 
+    _claim(root)
     _check_unchanged(all_jobs)
     at_once = _at_once(jobs or bench.jobs, bench.workers, log)
-    (root / "bench.json").write_text(json.dumps(_bench_record(bench), indent=2) + "\n")
+    (root / BENCH_RECORD).write_text(json.dumps(_bench_record(bench), indent=2) + "\n")
     outcomes = {}
     todo = []
     for job in all_jobs:
@@ -168,6 +169,42 @@ def _run_held(bench: BenchConfig, root: Path, all_jobs: list[Job], jobs: int | N
             "jobs finished)")
         raise KeyboardInterrupt
     return summary
+
+
+#: The record of a bench's settings, written first into its folder: what marks a
+#: folder as a bench's (one holding other files and none of these is refused).
+BENCH_RECORD = "bench.json"
+
+
+def _claim(root: Path) -> None:
+    """Check that ``root`` (held) is new, empty or a bench's folder (it holds a
+    bench.json of ours): a bench never writes beside files it did not write."""
+    from ..folders import LOCK
+
+    theirs = sorted(p.name for p in root.iterdir() if p.name != LOCK)
+    if not theirs:
+        return
+    record = root / BENCH_RECORD
+    if record.is_file():
+        if _a_bench_record(record):
+            return
+        raise BenchError(f"--out {root} holds a {BENCH_RECORD} that is not a cgda bench's: not a "
+                         "bench's folder, so nothing is written there; give an empty or new --out")
+    shown = ", ".join(theirs[:5]) + (f" and {len(theirs) - 5} more" if len(theirs) > 5 else "")
+    raise BenchError(f"--out {root} is not empty ({shown}) and holds no bench (no {BENCH_RECORD}): "
+                     "a bench writes jobs/, bench.json, summary.* and plots there, so it takes only "
+                     "an empty or new folder, or one of an earlier bench; give another --out")
+
+
+def _a_bench_record(path: Path) -> bool:
+    """Whether ``path`` is a bench.json as :func:`_bench_record` writes it."""
+    from ...validation import parse_document, read_text
+
+    try:
+        raw = parse_document(read_text(path, what=BENCH_RECORD, error=BenchError), str(path))
+    except ValueError:
+        return False
+    return isinstance(raw, dict) and {"format_version", "actions", "agents"} <= set(raw)
 
 
 def _at_once(wanted: int, workers: int, log) -> int:
