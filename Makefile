@@ -18,7 +18,7 @@ TORCH  ?= torch==2.13.0
 
 # pytest-xdist workers: one per core of this 2-core machine
 WORKERS ?= 2
-# the fast lane: numerics and formats, without MuJoCo episodes
+# the fast lane: numerics and formats, a few short episodes at most
 CHECK_TESTS := tests/test_dtw.py tests/test_generalization.py tests/test_trajectory.py \
 	tests/test_paths.py tests/test_properties.py tests/test_judge.py tests/test_features.py \
 	tests/test_snapshot.py tests/test_numerics_without_mujoco.py tests/test_io.py

@@ -137,10 +137,19 @@ def write_atomically(path: str | os.PathLike, write: Callable) -> Path:
     return path
 
 
-def _umask() -> int:
+def _read_umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+#: The process's umask, read once at import (reading it sets it for a moment,
+#: which would race with files other threads create).
+_UMASK = _read_umask()
+
+
+def _umask() -> int:
+    return _UMASK
 
 
 @dataclass

@@ -172,7 +172,7 @@ def blow_up(env, after=1):
 
 
 def test_the_return_is_minus_the_objective_and_info_keeps_the_papers_d(tmp_path, monkeypatch):
-    """objective="paper+dependent" (what cgda execute optimizes): the rewards
+    """objective="paper+dependent" (0.3 and 0.4's execution objective): the rewards
     sum to minus D + the dependent D of the whole episode, info["discrepancy"]
     stays the paper's D (that of objective="paper" for the same genome), and
     an unstable episode scores above any finite one in the objective too."""
@@ -199,7 +199,7 @@ def test_the_human_objectives_prefer_rotate_in_place_to_the_block_carried_about(
     the wrist's yaw alone (the block turned where it is) scores far better
     than the same turn with the shoulder and elbow swinging (the block
     carried about), by far more than the paper's D says; the units are the
-    human's per-feature D, sampled as an episode is (floored at a tenth of the
+    human's per-feature D, sampled as an episode is (floored at half the
     feature's sensor floor)."""
     from cgda_gym.core.dtw import discrepancy
     from cgda_gym.core.feature_space import FEATURE_FLOORS

@@ -61,8 +61,11 @@ class FolderLock:
             try:
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             except OSError as err:
-                if err.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
-                    return self  # nobody can write there: nothing to guard (reading goes on)
+                # nobody can write there: nothing to guard (reading goes on); a lock file
+                # of another user's in a folder we may write is theirs, not a read-only folder
+                if err.errno == errno.EROFS or (err.errno in (errno.EACCES, errno.EPERM)
+                                                and not os.access(self.folder, os.W_OK)):
+                    return self
                 raise FolderBusy(f"{self.what} {self.folder}: cannot create its lock file "
                                  f"({err.strerror or err})") from None
             try:

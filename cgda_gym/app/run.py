@@ -505,39 +505,41 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
 
     result = outcome.agent.result
     env = CGDAEnv(action=spec, **config.env)
-    value, info = rollout(env, result.genome)
-    if abs(value - result.value) > 1e-9 * max(1.0, abs(value)):
-        raise RuntimeError(f"the best genome replays to {env.objective} = {value}, not the "
-                           f"{result.value} it was scored: the evaluation is not deterministic")
-    executed = info["trajectory"]
-    judge = env.judge
-    score = write_artifacts(out, spec, judge, executed)
-    yardstick = score.yardstick
-    human_d = None if yardstick is None else yardstick.discrepancy
-    human_objective = judge.human_objective()
-    summary = RunResult(
-        action=spec.name, agent=config.agent, seed=config.seed, objective=env.objective,
-        best_objective=result.value, human_objective=human_objective,
-        best_discrepancy=score.discrepancy, reference_discrepancy=human_d,
-        ratio_to_reference=score.ratios.get("D"), evaluations=result.evaluations,
-        budget=config.max_evals, wall_time_s=outcome.wall_time_s,
-        history=[list(h) for h in result.history], best_genome=result.genome.tolist(),
-        stop={k: str(v) for k, v in outcome.stop.items()}, score=score.to_dict(),
-        features=list(env.features), joints=list(env.joints),
-        reference_sha256=fingerprint(env.reference.select(list(env.features))),
-        config=json.loads(config.to_json()), provenance=provenance())
-    title = f"{spec.name}: {config.agent}, seed {config.seed}"
-    plot_convergence(result.history, out / PLOTS[0], human=human_objective, title=title,
-                     ylabel=f"best {_objective_label(env.objective)} so far", last=result.evaluations)
-    human = judge.human_samples
-    plot_features(env.sample_times, env.reference_samples, executed.times, executed.values,
-                  env.features, out / PLOTS[1],
-                  human=None if human is None else (env.sample_times, human),
-                  plane=path_plane(env.reference_samples, env.features, score.path_features),
-                  title=f"{spec.name}: D = {score.discrepancy:.4g}; {score.verdict()}")
-    if config.video:
-        _video(spec, config.env, result.genome, out / VIDEO)
-    env.close()
+    try:
+        value, info = rollout(env, result.genome)
+        if abs(value - result.value) > 1e-9 * max(1.0, abs(value)):
+            raise RuntimeError(f"the best genome replays to {env.objective} = {value}, not the "
+                               f"{result.value} it was scored: the evaluation is not deterministic")
+        executed = info["trajectory"]
+        judge = env.judge
+        score = write_artifacts(out, spec, judge, executed)
+        yardstick = score.yardstick
+        human_d = None if yardstick is None else yardstick.discrepancy
+        human_objective = judge.human_objective()
+        summary = RunResult(
+            action=spec.name, agent=config.agent, seed=config.seed, objective=env.objective,
+            best_objective=result.value, human_objective=human_objective,
+            best_discrepancy=score.discrepancy, reference_discrepancy=human_d,
+            ratio_to_reference=score.ratios.get("D"), evaluations=result.evaluations,
+            budget=config.max_evals, wall_time_s=outcome.wall_time_s,
+            history=[list(h) for h in result.history], best_genome=result.genome.tolist(),
+            stop={k: str(v) for k, v in outcome.stop.items()}, score=score.to_dict(),
+            features=list(env.features), joints=list(env.joints),
+            reference_sha256=fingerprint(env.reference.select(list(env.features))),
+            config=json.loads(config.to_json()), provenance=provenance())
+        title = f"{spec.name}: {config.agent}, seed {config.seed}"
+        plot_convergence(result.history, out / PLOTS[0], human=human_objective, title=title,
+                         ylabel=f"best {_objective_label(env.objective)} so far", last=result.evaluations)
+        human = judge.human_samples
+        plot_features(env.sample_times, env.reference_samples, executed.times, executed.values,
+                      env.features, out / PLOTS[1],
+                      human=None if human is None else (env.sample_times, human),
+                      plane=path_plane(env.reference_samples, env.features, score.path_features),
+                      title=f"{spec.name}: D = {score.discrepancy:.4g}; {score.verdict()}")
+        if config.video:
+            _video(spec, config.env, result.genome, out / VIDEO)
+    finally:
+        env.close()
     (out / INDEX).write_text(f"# {title}\n\n{score.verdict()}\n\n" + "".join(
         f"- `{name}`: {what}\n" for name, what in FILES.items() if (out / name).exists() or name == RESULT),
         encoding="utf-8")

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._checks import check_int
+from ..validation import check_int
 from .trajectory import FeatureTrajectory, feature_indices
 
 __all__ = ["Generalization", "generalize", "KERNELS"]

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from .._checks import check_int
+from ..validation import check_int
 from ..validation import check_float, check_names
 from ..core.feature_space import FEATURE_BOUNDS, check_features
 from ..core.trajectory import FeatureTrajectory
@@ -352,8 +352,7 @@ class CGDAEnv(gym.Env, EzPickle):
             raise ValueError(f"action holds a non-finite value: {action}")
         # clipped first, so that a finite action beyond float32's range is not taken for inf
         action = np.clip(action, -1.0, 1.0).astype(np.float32).astype(np.float64)
-        # min(max()): np.clip's values for finite actions, without its dispatch
-        target = self._low + (np.minimum(np.maximum(action, -1.0), 1.0) + 1.0) / 2.0 * (self._high - self._low)
+        target = self._low + (action + 1.0) / 2.0 * (self._high - self._low)
         start = self._target
         visible = False
         model, data, ctrl, actuators = self.model, self.data, self.data.ctrl, self._actuators

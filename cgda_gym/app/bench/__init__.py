@@ -47,7 +47,7 @@ A bench config (TOML; the presets are examples)::
 
 An agent label found in ``presets/agents.toml`` (e.g. ``ga-lab``) takes the
 agent and options written there. An agent whose factory declares
-``takes_budget`` (the ``ng:`` family) is given the run's budget as its
+``takes_budget`` (the GA and the ``ng:`` family) is given the run's budget as its
 ``budget`` option unless one is set.
 """
 

@@ -9,6 +9,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from ... import limits
 from .config import BenchConfig
 from .plan import Job, job_state, plan
 
@@ -60,7 +61,7 @@ def estimate(jobs: list[Job], n_jobs: int, log=print) -> dict:
     remaining = [r["seconds"] for r in rows if r["state"] != "done"]
     total = sum(remaining)
     workers = jobs[0].config.workers if jobs else 1
-    usable = max(1, (os.cpu_count() or 1) // workers)
+    usable = max(1, limits.usable_cores() // workers)
     wall = total / max(1, min(n_jobs, usable, len(remaining) or 1))
     return {"jobs": rows, "probes": {f"{a} / {b}": {"setup_s": s, "per_episode_s": e}
                                      for (a, b), (s, e) in probes.items()},
@@ -87,6 +88,6 @@ def dry_run(bench: BenchConfig, out: str | os.PathLike | None = None, *, jobs: i
     log("measured cost per episode (set-up): " + "; ".join(
         f"{k} {v['per_episode_s'] * 1e3:.1f} ms ({v['setup_s']:.1f} s)" for k, v in figures["probes"].items()))
     log(f"estimate: {_duration(figures['total_s'])} of run time for the jobs not finished, about "
-        f"{_duration(figures['wall_s'])} of wall time with {n_jobs} at once on {os.cpu_count()} cores "
+        f"{_duration(figures['wall_s'])} of wall time with {n_jobs} at once on {limits.usable_cores()} cores "
         "(plus about 5 s per job to start it and draw its plots)")
     return figures

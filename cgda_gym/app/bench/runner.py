@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ... import limits
 from ..config import RunConfig
-from ..results import RESULT_FILE, RunResult
+from ..results import RESULT_FILE, ResultError, RunResult
 from .config import BenchConfig, BenchError
 from .plan import Job, _check_unchanged, check_jobs, job_state, plan
 
@@ -80,7 +80,10 @@ def _outcome(job: Job, exitcode: int | None) -> dict:
 def _line(job: Job, outcome: dict, seconds: float) -> str:
     head = f"{job.action} / {job.agent} / seed {job.seed}"
     if outcome["status"] == "done":
-        result = RunResult.read(job.folder / RESULT_FILE)
+        try:
+            result = RunResult.read(job.folder / RESULT_FILE)
+        except ResultError as err:   # the report marks it failed too
+            return f"{head}: its result cannot be read: {err}"
         ratio, total = result.ratio_to_reference, result.wall_time_s
         return (f"{head}: D = {result.best_discrepancy:.4g}"
                 + (f" (ratio to human {ratio:.3g})" if ratio is not None else "")
@@ -159,6 +162,9 @@ def _run_held(bench: BenchConfig, root: Path, all_jobs: list[Job], jobs: int | N
         _stop(running)
         for name, (job, _process) in running.items():
             outcomes[name] = {"status": "interrupted"}
+    except BaseException:
+        _stop(running)   # else multiprocessing joins the running jobs at exit: a hang
+        raise
     summary = None
     if report:
         from ..report import write_report
