@@ -28,8 +28,9 @@ from cgda_gym.task.evaluation import TrajectoryEvaluator
 #: small episodes (4 waypoints, 12 genes), so each test takes seconds
 ENV = {"action": "wax", "n_waypoints": 4}
 ROOT = Path(__file__).resolve().parents[1]
-#: how long a process may take to go once it should
-GONE_WITHIN_S = 10.0
+#: how long a process may take to go once it should: a guard against a hang,
+#: not a timing goal (on a loaded 2-core machine, 10 s was too short)
+GONE_WITHIN_S = 60.0
 #: the test cluster's node address: loopback, but not 127.0.0.1, which Ray
 #: replaces by the machine's network address
 RAY_NODE_IP = "127.0.0.2"

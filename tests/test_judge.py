@@ -192,42 +192,52 @@ def test_every_objective_against_a_plain_reference(objective):
         Judge(reference, names, tau, objective="frechet")
 
 
-def test_an_in_place_action_adds_its_stray_in_human_units_to_the_objective():
-    """For an action that keeps the object in place, the human-level
-    objective's mean of aligned errors has one more term: the centroid's
-    largest distance from its first frame (computed here with a plain loop)
-    in units of the human's stray, floored at half the centroid's sensor
-    floor; the same judge not in place has not, and no other objective
-    changes."""
+def test_the_human_level_objective_counts_the_centroids_peak_gap_in_human_units():
+    """When x, y and z are observed, the human-level objective's mean of
+    aligned errors has one more term: the largest distance over frames
+    between the centroid's displacement from its first frame and the
+    reference's (computed here with a plain loop), in units of the human's,
+    floored at half the centroid's sensor floor; without the centroid there
+    is no such term, and no other objective changes."""
     from cgda_gym.core.dtw import discrepancy
     from cgda_gym.core.feature_space import FEATURE_FLOORS
-    from cgda_gym.task.judge import UNIT_FLOOR
+    from cgda_gym.core.paths import dependent_discrepancy
+    from cgda_gym.task.judge import UNIT_FLOOR, peak_gap
 
     rng = np.random.default_rng(5)
     tau = np.linspace(0, 1, 11)
     names = ["x", "y", "z", "angle"]
-    still = np.array([0.4, -0.2, 1.0, 0.0])
-    demos = [FeatureTrajectory(tau * 4, still + np.column_stack([rng.normal(0, 0.002, (11, 3)), 90 * tau]),
+    start = np.array([0.4, -0.2, 1.0, 0.0])
+    lift = np.column_stack([0 * tau, 0 * tau, 0.15 * tau, 90 * tau])
+    demos = [FeatureTrajectory(tau * 4, start + lift + np.column_stack([rng.normal(0, 0.002, (11, 3)), 0 * tau]),
                                names) for _ in range(3)]
     reference = cgda_gym.generalize(demos, n_intervals=4)
-    human = FeatureTrajectory(tau * 4, still + np.column_stack([0.03 * np.sin(np.pi * tau), 0 * tau, 0 * tau,
-                                                                90 * tau]), names)
-    observed = reference.g(tau) + np.column_stack([0.08 * np.sin(np.pi * tau) ** 8, 0 * tau, 0 * tau, 0 * tau])
+    human = FeatureTrajectory(tau * 4, start + lift + np.column_stack([0.03 * np.sin(np.pi * tau), 0 * tau,
+                                                                       0 * tau, 0 * tau]), names)
+    # the same lift, with a brief 8 cm swing sideways
+    observed = reference.g(tau) + np.column_stack([0 * tau, 0.08 * np.sin(np.pi * tau) ** 8, 0 * tau, 0 * tau])
 
-    unit = max(plain_stray(resample(human, tau, names)[:, :3]), UNIT_FLOOR * FEATURE_FLOORS["x"])
-    for objective in ("human-level", "human-units", "paper"):
-        moving = Judge(reference, names, tau, human=human, objective=objective)
-        in_place = Judge(reference, names, tau, human=human, objective=objective, in_place=True)
-        d, d_f = discrepancy(observed, in_place.reference_samples, per_feature=True)
-        extra = 0.0
-        if objective == "human-level":   # the mean over 4 aligned terms becomes one over 5
-            aligned = np.array(plain_aligned(observed, in_place.reference_samples)) / in_place.aligned_units
-            extra = (aligned.sum() + plain_stray(observed[:, :3]) / unit) / 5 - aligned.mean()
-        assert in_place.objective_value(observed, d, d_f) == pytest.approx(
-            moving.objective_value(observed, d, d_f) + extra, rel=1e-9)
-    assert in_place.stray_unit == pytest.approx(0.03, rel=1e-6)
-    # a brief 8 cm excursion: a few frames, so the means barely see it; the stray term does
-    assert plain_stray(observed[:, :3]) / unit > 2.5
+    def plain_peak(x, r):
+        return max(sum(((x[t][i] - x[0][i]) - (r[t][i] - r[0][i])) ** 2 for i in range(3)) ** 0.5
+                   for t in range(len(x)))
+
+    judge = Judge(reference, names, tau, human=human, objective="human-level")
+    ref = judge.reference_samples
+    unit = max(plain_peak(judge.human_samples, ref), UNIT_FLOOR * FEATURE_FLOORS["x"])
+    assert judge.peak_unit == pytest.approx(unit, rel=1e-9) and 0.02 < unit < 0.05   # the human's 3 cm, and noise
+    assert peak_gap(observed, ref, names) == pytest.approx(plain_peak(observed, ref), rel=1e-9)
+    d, d_f = discrepancy(observed, ref, per_feature=True)
+    aligned = np.array(plain_aligned(observed, ref)) / judge.aligned_units
+    expected = (np.mean(d_f / judge.units) + (aligned.sum() + plain_peak(observed, ref) / unit) / 5
+                + dependent_discrepancy(observed, ref, scales=judge.units) / 4)
+    assert judge.objective_value(observed, d, d_f) == pytest.approx(expected, rel=1e-9)
+    assert Judge(reference, ["angle"], tau, human=human, objective="human-level").peak_unit is None
+    # a brief excursion: a few frames, so the means barely see it; the peak term does
+    assert plain_peak(observed, ref) / unit > 2 > 2 * np.mean(aligned)
+    for objective in ("human-units", "paper", "paper+dependent"):   # no peak term there
+        assert Judge(reference, names, tau, human=human, objective=objective).objective_value(
+            observed, d, d_f) == Judge(reference, names, tau, human=human, objective=objective,
+                                       in_place=True).objective_value(observed, d, d_f)
 
 
 def test_a_spec_without_a_held_out_repetition_is_judged_by_its_demonstrations_spread():

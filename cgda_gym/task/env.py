@@ -86,9 +86,10 @@ class CGDAEnv(gym.Env, EzPickle):
     human repetition (`env.judge`, `cgda_gym.task.judge`): the mean over
     features of D on the feature in units of the human's D on it; the mean
     over features of the time-aligned error of the displacement (no
-    warping) in units of the human's, with for an action that keeps the
-    object in place and observes its centre (ROTATE) one more term, how far it strays, in
-    units of the human's; and the dependent D (one warping path, each
+    warping) in units of the human's, with, when x, y and z are observed,
+    one more term: the centroid's largest gap from the reference's
+    displacement (a brief excursion; ROTATE's stray) in units of the
+    human's; and the dependent D (one warping path, each
     feature in those units) over the number of features. It rewards an
     execution that keeps the reference's time over one that runs ahead and
     waits, and holds a feature that should stay put (ROTATE's centroid) to

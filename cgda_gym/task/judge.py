@@ -43,7 +43,7 @@ from ..core.paths import SPATIAL, dependent_discrepancy, feature_scales, path_er
 from ..core.trajectory import FeatureTrajectory
 
 __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "UNIT_FLOOR",
-           "resample", "time_error", "stray", "aligned_error"]
+           "resample", "time_error", "stray", "aligned_error", "peak_gap"]
 
 #: What an episode's return is minus (``CGDA-v0``'s ``objective``):
 #:
@@ -61,10 +61,10 @@ __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "
 #:   features of the time-aligned error of the displacement
 #:   (:func:`aligned_error`: no warping) in units of the human's, which
 #:   bounds the warping and holds a feature that should stay put to how
-#:   little the person moved it; for an action that keeps the object in
-#:   place and observes its centre (ROTATE), that mean has one more term, how far it strays
-#:   (:func:`stray`, its largest distance from where it started) in units of
-#:   the human's: a mean over frames lets a brief excursion hide.
+#:   little the person moved it; when x, y and z are observed, that mean
+#:   has one more term, the centroid's largest gap from the reference's
+#:   displacement (:func:`peak_gap`; for ROTATE, its stray) in units of the
+#:   human's: a mean over frames lets a brief excursion hide.
 #:   ``benchmarks/results/objectives-0.5.md`` measures why it is the default.
 OBJECTIVES = ("paper", "dependent", "paper+dependent", "human-units", "human-level")
 #: What ``cgda execute`` and ``cgda bench`` optimize unless told otherwise
@@ -106,6 +106,21 @@ def time_error(observed: np.ndarray, reference: np.ndarray, scales: np.ndarray) 
     feature divided by its scale."""
     gap = (np.asarray(observed) - np.asarray(reference)) / np.asarray(scales)
     return float(np.sqrt((gap ** 2).sum(axis=1)).mean())
+
+
+def peak_gap(observed: np.ndarray, reference: np.ndarray, names: Sequence[str]) -> float | None:
+    """The largest distance over frames between the centroid's displacement
+    from its first frame and the reference's (arrays (N, n) of equal shape),
+    metres: max_t |(c(t) - c(0)) - (r(t) - r(0))| (None without all of x, y
+    and z among ``names``). A brief excursion, which every mean over frames
+    and DTW forgive, shows here; for an action that keeps the object in place
+    it is the stray from where the reference stays."""
+    names = list(names)
+    if not set(SPATIAL) <= set(names):
+        return None
+    cols = [names.index(f) for f in SPATIAL]
+    o, r = np.asarray(observed)[:, cols], np.asarray(reference)[:, cols]
+    return float(np.linalg.norm((o - o[0]) - (r - r[0]), axis=1).max())
 
 
 def stray(observed: np.ndarray, names: Sequence[str]) -> float | None:
@@ -265,10 +280,19 @@ class Judge:
             if objective in _HUMAN_OBJECTIVES:
                 raise ValueError(f"the objective {objective!r} needs a yardstick: a held-out human "
                                  "repetition, or a reference that records its demonstrations' spread")
-        #: The human-level objective's unit of stray, metres (None: no stray term).
+        floor = UNIT_FLOOR * FEATURE_FLOORS[SPATIAL[0]]
+        #: The score's unit of stray: the human's, never below half the centroid's floor (None: no stray).
         self.stray_unit = None
         if self.yardstick is not None and self.yardstick.stray is not None:
-            self.stray_unit = max(self.yardstick.stray, UNIT_FLOOR * FEATURE_FLOORS[SPATIAL[0]])
+            self.stray_unit = max(self.yardstick.stray, floor)
+        #: The human-level objective's unit of the centroid's peak gap (:func:`peak_gap`),
+        #: metres: the human's, never below half the centroid's floor (None: x, y, z not observed).
+        self.peak_unit = None
+        if set(SPATIAL) <= set(self.features) and self.human_samples is not None:
+            self.peak_unit = max(peak_gap(self.human_samples, self.reference_samples, self.features), floor)
+        elif set(SPATIAL) <= set(self.features) and self.yardstick is not None:   # the spread's
+            spatial = [self.features.index(f) for f in SPATIAL]
+            self.peak_unit = max(2.0 * float(np.linalg.norm(self.yardstick.per_feature[spatial])), floor)
 
     @classmethod
     def for_action(cls, spec, features: Sequence[str], tau, objective: str = "paper", bounds=None) -> Judge:
@@ -310,8 +334,8 @@ class Judge:
         reference = self.reference_samples[:len(observed)]
         if objective == "human-level":
             aligned = aligned_error(observed, reference) / self.aligned_units
-            if self.stray_unit is not None:   # one more term of the mean: a brief excursion
-                aligned = np.append(aligned, stray(observed, self.features) / self.stray_unit)
+            if self.peak_unit is not None:   # one more term of the mean: a brief excursion
+                aligned = np.append(aligned, peak_gap(observed, reference, self.features) / self.peak_unit)
             return float(np.mean(np.asarray(per_feature) / self.units) + np.mean(aligned)
                          + dependent_discrepancy(observed, reference, scales=self.units) / len(self.units))
         if objective == "human-units":
@@ -327,9 +351,9 @@ class Judge:
         bound = np.asarray(per_feature_bound, dtype=np.float64)
         if self.objective == "human-level":
             aligned = 2.0 * bound / self.aligned_units
-            if self.stray_unit is not None:   # the centroid's diagonal bounds its stray
+            if self.peak_unit is not None:   # twice the centroid's diagonal bounds its peak gap
                 spatial = [self.features.index(f) for f in SPATIAL]
-                aligned = np.append(aligned, np.linalg.norm(bound[spatial]) / self.stray_unit)
+                aligned = np.append(aligned, 2.0 * np.linalg.norm(bound[spatial]) / self.peak_unit)
             return float(2.0 * np.mean(bound / self.units) + np.mean(aligned))
         if self.objective == "human-units":
             return 2.0 * float(np.sum(bound / self.units))
