@@ -75,3 +75,25 @@ def test_console_script_loo_on_real_data(xgnitive_root):
     assert result.returncode == 0, result.stderr
     assert result.stdout.count("accuracy: 8/8 = 100%") == 2
     assert "summary" in result.stdout
+
+
+def test_an_interrupted_command_in_process_leaves_the_sigint_handler_as_it_was(monkeypatch, capsys):
+    """cgda ignores a second Ctrl-C while it reports the first; called
+    in-process (main), it puts the caller's handler back: else every later
+    subprocess would inherit SIGINT ignored."""
+    import signal
+
+    import cgda_gym.app.cli as cli
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    parser = cli.build_parser()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    args = parser.parse_args(["score", "x"])
+    monkeypatch.setattr(args, "run", interrupted, raising=False)
+    monkeypatch.setattr(parser, "parse_args", lambda argv=None: args)
+    before = signal.getsignal(signal.SIGINT)
+    assert main(["score", "x"]) == cli.INTERRUPTED
+    assert "interrupted" in capsys.readouterr().err
+    assert signal.getsignal(signal.SIGINT) is before

@@ -49,4 +49,4 @@ def test_wheel_ships_the_assets(tmp_path):
     assert "agents/__init__.py" in names and "cgda_gym/core/_dtw_kernels.py" in names
     entry_points = zipfile.ZipFile(wheel).read(
         next(n for n in names if n.endswith("entry_points.txt"))).decode()
-    assert "cgda = cgda_gym.app.cli:main" in entry_points
+    assert "cgda = cgda_gym.app.cli:entry" in entry_points

@@ -208,6 +208,7 @@ def test_an_unreachable_ray_address_fails_at_once_naming_it(tmp_path, capsys, mo
     assert not out.exists()
 
 
+@pytest.mark.slow  # starts and kills a local Ray (about 90 s here)
 def test_a_local_ray_leaves_no_session_folder_and_its_actors_end_with_the_run(tmp_path):
     """Its session files go to a folder of its own, removed at close (not
     /tmp/ray); after a kill -9 of the run, its actors end."""

@@ -551,6 +551,29 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``cgda ARGV`` in this process and return its exit status; the
+    SIGINT handler is left as it was found (after a Ctrl-C the command
+    ignores further ones while it reports)."""
+    import signal
+
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        return _main(argv)
+    finally:
+        if previous is not None:
+            try:
+                signal.signal(signal.SIGINT, previous)
+            except ValueError:  # not the main thread: nothing was changed
+                pass
+
+
+def entry() -> None:
+    """The ``cgda`` console script: a second Ctrl-C while the process winds
+    down is ignored, so the one line of a Ctrl-C is all that is printed."""
+    sys.exit(_main(None))
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -566,4 +589,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
