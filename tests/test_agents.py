@@ -492,7 +492,7 @@ def test_a_first_guess_goes_to_agents_that_take_one():
     np.testing.assert_array_equal(with_guess[1:], without[1:])
 
 
-@pytest.mark.parametrize("name", ["ppo", pytest.param("sac", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) for n in RL_AGENTS])
 def test_an_rl_run_resumes_from_its_saved_state_bit_for_bit(name, episode, tmp_path):
     """Interrupted after 3 tells (SAC learning since its 50th episode; 84 steps
     a chunk leave each environment mid-episode), resumed from the state saved

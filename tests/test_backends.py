@@ -338,6 +338,7 @@ def test_ray_cluster_runs_ga_and_cmaes_like_serial_through_a_dead_actor(ray_clus
     assert listening(ray_cluster)
 
 
+@pytest.mark.slow
 def test_a_local_ray_is_started_and_stopped_for_the_run(ray_cluster, serial):
     """Without an address (and no RAY_ADDRESS) the backend starts its own Ray
     (on loopback) and stops it at close; the cluster fixture only provides the

@@ -558,6 +558,7 @@ def test_a_finite_action_beyond_float32_steps_as_the_bound_does_not_as_inf():
     assert far[1] == bound[1]
 
 
+@pytest.mark.slow
 def test_an_unguarded_script_is_told_to_guard_its_entry_point(tmp_path):
     import subprocess
     import sys

@@ -191,6 +191,7 @@ def test_an_installed_agent_is_found_by_cgda_execute(installed_plugin, tmp_path)
     assert result["best_objective"] == min(d for _, d in result["history"])
 
 
+@pytest.mark.slow
 def test_an_installed_agent_runs_in_the_runner(installed_plugin, tmp_path):
     _, env = installed_plugin
     out = tmp_path / "bench"
@@ -206,6 +207,7 @@ def test_an_installed_agent_runs_in_the_runner(installed_plugin, tmp_path):
     assert settings["agent"] == "hill-climb" and settings["agent_options"] == {"sigma": 0.1}
 
 
+@pytest.mark.slow
 def test_an_installed_agent_passes_the_conformance_suite(installed_plugin):
     _, env = installed_plugin
     done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",

@@ -309,6 +309,7 @@ def test_the_evaluation_settings_reach_the_run_but_not_its_identity():
     assert "a Ray cluster's address" in RunConfig.help()["ray_address"]
 
 
+@pytest.mark.slow
 def test_video_is_the_best_episode_at_the_cameras_rate_from_the_chosen_camera(tmp_path, capsys):
     from moviepy.video.io.VideoFileClip import VideoFileClip
 
