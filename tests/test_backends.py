@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from small_runs import as_a_terminal_starts_it
+
 import agents
 from cgda_gym.task.backends import usable_cores
 from cgda_gym.task.evaluation import TrajectoryEvaluator
@@ -72,20 +74,11 @@ def wait_gone(pids, timeout=GONE_WITHIN_S) -> list[int]:
     return [p for p in pids if alive(p)]
 
 
-def _as_a_terminal_starts_it() -> None:
-    """SIGINT handled by default and not blocked, as a shell starts a
-    foreground command: a test worker's may be ignored or blocked (pytest-xdist
-    and Ray leave them so), and a child inherits both."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-    os.setsid()
-
-
 def run_script(body: str) -> subprocess.Popen:
     """A Python child in its own session (a terminal's process group of its own)."""
     script = textwrap.dedent(body)
     return subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=_as_a_terminal_starts_it)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=as_a_terminal_starts_it)
 
 
 # ------------------------------------------------------------ same values

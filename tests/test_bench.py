@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from small_runs import as_a_terminal_starts_it
+
 from cgda_gym.app import bench
 from cgda_gym.app.bench import BenchConfig, BenchError, parse_agent, plan, safe_name
 from cgda_gym.app.report import normalized_scores
@@ -105,7 +107,7 @@ def test_a_bench_interrupted_resumes_skips_what_finished_and_survives_a_failing_
     config.write_text(CONFIG)
     command = _bench(["--config", str(config), "--out", str(out)])
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True, cwd=tmp_path)
+                            preexec_fn=as_a_terminal_starts_it, cwd=tmp_path)
     deadline = time.time() + 120
     while time.time() < deadline and not list(out.glob("jobs/*/result.json")):
         time.sleep(0.05)

@@ -16,7 +16,7 @@ import pytest
 import agents
 import agents.checkpoint as checkpoint_module
 from agents.checkpoint import CheckpointError, read_checkpoint, write_atomically
-from small_runs import SMALL, cgda
+from small_runs import SMALL, as_a_terminal_starts_it, cgda
 
 @pytest.fixture
 def finished(tmp_path, capsys):
@@ -237,8 +237,7 @@ def _interrupt_at_the_first_checkpoint(argv, out):
     proc = subprocess.Popen(
         [sys.executable, "-m", "cgda_gym", "execute", *argv, "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        # as a terminal's Ctrl-C: SIGINT to the whole process group, handled (not inherited as ignored)
-        preexec_fn=lambda: (signal.signal(signal.SIGINT, signal.SIG_DFL), os.setpgrp()))
+        preexec_fn=as_a_terminal_starts_it)
     try:
         deadline = time.time() + 120
         while not (out / "checkpoint.npz").is_file() and time.time() < deadline:
