@@ -146,6 +146,8 @@ CASES = [
      "complex.npz: array 'values' is complex"),
     ("generalize a binary file", ["generalize", "binary.csv", "-o", "g.npz"],
      "binary.csv: not UTF-8 text: a binary file (NUL byte at offset 11, line 3)"),
+    ("generalize --names ''", ["generalize", "good.csv", "--names", "", "-o", "g.npz"],
+     "--names '': give a name for every feature column, separated by commas"),
     ("generalize a Latin-1 file", ["generalize", "latin1.csv", "-o", "g.npz"],
      "latin1.csv: not UTF-8 text: byte 0xe9 at offset 16 (line 3)"),
     ("a header-less CSV with a bad first row", ["generalize", "headerless.csv", "-o", "g.npz"],

@@ -73,9 +73,14 @@ def _load(paths, args):
     from ..core.trajectory import FeatureTrajectory
 
     time_column = _columns(args.time_column)
+    names = None
+    if args.names is not None:
+        names = [n.strip() for n in args.names.split(",")]
+        if not all(names):
+            raise ValueError(f"--names {args.names!r}: give a name for every feature column, "
+                             "separated by commas (e.g. --names x,y,z)")
     return [FeatureTrajectory.load(p, time_column=time_column[0] if time_column else None,
-                                   columns=_columns(args.columns),
-                                   names=args.names.split(",") if args.names else None)
+                                   columns=_columns(args.columns), names=names)
             for p in paths]
 
 
