@@ -115,22 +115,25 @@ def peak_gap(observed: np.ndarray, reference: np.ndarray, names: Sequence[str]) 
     and z among ``names``). A brief excursion, which every mean over frames
     and DTW forgive, shows here; for an action that keeps the object in place
     it is the stray from where the reference stays."""
-    names = list(names)
-    if not set(SPATIAL) <= set(names):
+    cols = _spatial_columns(names)
+    if cols is None:
         return None
-    cols = [names.index(f) for f in SPATIAL]
     o, r = np.asarray(observed)[:, cols], np.asarray(reference)[:, cols]
     return float(np.linalg.norm((o - o[0]) - (r - r[0]), axis=1).max())
 
 
 def stray(observed: np.ndarray, names: Sequence[str]) -> float | None:
     """The centroid's largest distance from its first frame, metres (None
-    without all of x, y and z among ``names``)."""
+    without all of x, y and z among ``names``): its peak gap from a
+    reference that stays put."""
+    observed = np.asarray(observed)
+    return peak_gap(observed, np.zeros_like(observed), names)
+
+
+def _spatial_columns(names: Sequence[str]) -> list[int] | None:
+    """The columns of x, y and z among ``names`` (None unless all three are)."""
     names = list(names)
-    if not set(SPATIAL) <= set(names):
-        return None
-    centroid = np.asarray(observed)[:, [names.index(f) for f in SPATIAL]]
-    return float(np.linalg.norm(centroid - centroid[0], axis=1).max())
+    return [names.index(f) for f in SPATIAL] if set(SPATIAL) <= set(names) else None
 
 
 @dataclass(frozen=True)
@@ -287,12 +290,12 @@ class Judge:
             self.stray_unit = max(self.yardstick.stray, floor)
         #: The human-level objective's unit of the centroid's peak gap (:func:`peak_gap`),
         #: metres: the human's, never below half the centroid's floor (None: x, y, z not observed).
+        self._spatial = _spatial_columns(self.features)
         self.peak_unit = None
-        if set(SPATIAL) <= set(self.features) and self.human_samples is not None:
+        if self._spatial is not None and self.human_samples is not None:
             self.peak_unit = max(peak_gap(self.human_samples, self.reference_samples, self.features), floor)
-        elif set(SPATIAL) <= set(self.features) and self.yardstick is not None:   # the spread's
-            spatial = [self.features.index(f) for f in SPATIAL]
-            self.peak_unit = max(2.0 * float(np.linalg.norm(self.yardstick.per_feature[spatial])), floor)
+        elif self._spatial is not None and self.yardstick is not None:   # the spread's
+            self.peak_unit = max(2.0 * float(np.linalg.norm(self.yardstick.per_feature[self._spatial])), floor)
 
     @classmethod
     def for_action(cls, spec, features: Sequence[str], tau, objective: str = "paper", bounds=None) -> Judge:
@@ -352,8 +355,7 @@ class Judge:
         if self.objective == "human-level":
             aligned = 2.0 * bound / self.aligned_units
             if self.peak_unit is not None:   # twice the centroid's diagonal bounds its peak gap
-                spatial = [self.features.index(f) for f in SPATIAL]
-                aligned = np.append(aligned, 2.0 * np.linalg.norm(bound[spatial]) / self.peak_unit)
+                aligned = np.append(aligned, 2.0 * np.linalg.norm(bound[self._spatial]) / self.peak_unit)
             return float(2.0 * np.mean(bound / self.units) + np.mean(aligned))
         if self.objective == "human-units":
             return 2.0 * float(np.sum(bound / self.units))
