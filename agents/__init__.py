@@ -2,7 +2,9 @@
 the robot's joint trajectory.
 
 Built-ins, by name: ``ga`` (the paper's steady-state tournament GA), ``cmaes``
-(pycma), ``random`` (random search), ``ppo`` and ``sac`` (stable-baselines3).
+(pycma), ``random`` (random search), ``ppo`` and ``sac`` (stable-baselines3),
+and the baseline they are set against, ``replay`` (the demonstrated motion
+through inverse kinematics, no search).
 Third-party packages add theirs through the entry-point group
 ``cgda_gym.agents``. One contract (:mod:`agents.base`): a factory takes a typed
 :class:`Problem` and keyword options; the agent declares what the loop needs

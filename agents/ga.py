@@ -27,8 +27,16 @@ Operators (:mod:`agents.operators`), chosen for real-valued genomes in a box:
   interval widened by alpha (0.5) of its length on both sides, clipped to the
   bounds: it explores beyond the parents, which plain averaging cannot;
   ``arithmetic``: a random convex combination per gene;
-* mutation ``gauss`` (default): one gene moved by N(0, sigma), sigma = 0.1 of
+* mutation ``gauss`` (default): one gene moved by N(0, sigma), sigma = 0.03 of
   the range, clipped; ``uniform``: one gene reset uniformly within the bounds.
+
+The defaults (10 individuals, sigma 0.03; cgda-gym 0.5 had 20 and 0.1) are
+measured: at 3,000 episodes the GA had not converged on MOVE (its best
+objective still falling, 1.3 to 1.7 times the human repetition's), and
+exploiting more pays: over seeds 0 and 1, 20 and 0.1 ended at 3.65 and
+2.65 (human: 2.09), 10 individuals at 2.41 and 1.90, 10 and 0.03 at 2.40
+and 1.64; sigma 0.03 alone, BLX alpha 0.3 and a restart spread of 0.05
+did not help (``benchmarks/results/execution-0.6.md``).
 
 The algorithm is sequential; ``batch`` > 1 runs that many independent
 tournaments (disjoint triples) per ask, so that a parallel evaluator has work
@@ -48,9 +56,9 @@ from .operators import CROSSOVERS, MUTATIONS
 __all__ = ["TournamentGA"]
 
 TOURNAMENT = 3
-POPULATION = 20
+POPULATION = 10
 ALPHA = 0.5
-SIGMA = 0.1
+SIGMA = 0.03
 MUTATION_PROBABILITY = 0.7
 STAGNATION_GENERATIONS = 10
 BATCH = 1
@@ -64,7 +72,8 @@ class TournamentGA(Agent):
 
     Args:
         problem: dimension, bounds, seed and (for ``init="x0"``) the first guess.
-        population: individuals (default 20; see the README for the measurement).
+        population: individuals (default 10, or 3 x ``batch`` if that is more;
+            the module docstring says why).
         crossover: a name of ``CROSSOVERS``: ``"blx"`` or ``"arithmetic"``.
         alpha: BLX-alpha's widening.
         mutation: a name of ``MUTATIONS``: ``"gauss"`` or ``"uniform"``.
@@ -86,7 +95,7 @@ class TournamentGA(Agent):
     #: ``cgda execute`` and ``cgda bench`` pass their budget as ``budget``.
     takes_budget = True
 
-    def __init__(self, problem: Problem, *, population: int = POPULATION, crossover: str = "blx",
+    def __init__(self, problem: Problem, *, population: int | None = None, crossover: str = "blx",
                  alpha: float = ALPHA, mutation: str = "gauss", sigma: float = SIGMA,
                  mutation_probability: float = MUTATION_PROBABILITY,
                  stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None,
@@ -112,9 +121,11 @@ class TournamentGA(Agent):
             raise ValueError(f"budget must be None or an integer >= 1, got {budget!r}")
         if restarts is None:
             restarts = 0 if budget is None else -1  # -1: as many as the budget allows
+        batch = first_given(batch, problem.batch, BATCH)
+        if population is None:   # room for the batch's disjoint tournaments
+            population = max(POPULATION, TOURNAMENT * batch) if isinstance(batch, int) else POPULATION
         if population < TOURNAMENT:
             raise ValueError(f"population must be at least {TOURNAMENT}, got {population}")
-        batch = first_given(batch, problem.batch, BATCH)
         if not 1 <= batch <= population // TOURNAMENT:
             raise ValueError(f"batch must be between 1 and population // {TOURNAMENT} = "
                              f"{population // TOURNAMENT}, got {batch}")

@@ -35,6 +35,7 @@ _REGISTRY: dict[str, str | Callable] = {
     "ga": "agents.ga:TournamentGA",
     "cmaes": "agents.cmaes:CMAES",
     "random": "agents.random_search:RandomSearch",
+    "replay": "agents.replay:Replay",
     "ppo": "agents.rl:PPOAgent",
     "sac": "agents.rl:SACAgent",
 }

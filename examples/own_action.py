@@ -10,7 +10,7 @@
    as the held-out human repetition, the yardstick.
 3. The action is saved as a spec file, `lift.toml`, and recognized against WAX.
 4. CMA-ES executes it: `--evals` episodes of `CGDA-v0` with the execution
-   objective (`human-level`), then the best execution is scored by the
+   objective (`human-level+excess`), then the best execution is scored by the
    episode's judge: every measure against the held-out repetition's, and the
    verdict.
 

@@ -2,7 +2,7 @@
 
 Four worlds at once through `cgda_gym.task.sb3.make_sb3_vec_env` (the native
 vector environment on threads, in SB3's own VecEnv), the execution objective
-(`objective="human-level"`, what `cgda execute` optimizes) as the reward, then
+(`objective="human-level+excess"`, what `cgda execute` optimizes) as the reward, then
 the deterministic policy's episode scored by the episode's judge: every
 measure against the action's held-out human repetition's, and the verdict.
 

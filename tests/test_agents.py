@@ -24,6 +24,8 @@ from agents.operators import (CROSSOVERS, MUTATIONS, arithmetic_crossover, blx_c
 
 GENOME_AGENTS = ["ga", "cmaes", "random"]
 RL_AGENTS = ["ppo", "sac"]
+#: agents that read their environment (make_env) instead of searching: kinematic imitation
+ENV_AGENTS = ["replay"]
 #: the families' representatives that agents.names() lists, and more members of each
 FAMILY_AGENTS = ["ng:NGOpt", "optuna:TPE"]
 MORE_FAMILY_AGENTS = ["ng:TwoPointsDE", "optuna:CmaEs"]
@@ -45,7 +47,7 @@ def rosenbrock(x):
 
 
 def test_every_registered_agent_is_covered_here():
-    assert set(agents.names()) == set(GENOME_AGENTS + RL_AGENTS + FAMILY_AGENTS)
+    assert set(agents.names()) == set(GENOME_AGENTS + RL_AGENTS + ENV_AGENTS + FAMILY_AGENTS)
 
 
 def recording(fn, asked):
@@ -144,8 +146,8 @@ def test_genome_agents_respect_other_bounds_and_leave_global_randomness_alone(na
 #: (CMA-ES's eigendecomposition) rounds differently in the last digits; determinism on one
 #: machine is test_conformance's to check, bit for bit.
 PINNED = [
-    ("ga", {}, sphere, 4, 0.0001235266415685219, 600, 27),
-    ("ga", {}, rosenbrock, 6, 4.58613735564956, 600, 33),
+    ("ga", {"population": 20, "sigma": 0.1}, sphere, 4, 0.0001235266415685219, 600, 27),   # 0.5's defaults
+    ("ga", {"population": 20, "sigma": 0.1}, rosenbrock, 6, 4.58613735564956, 600, 33),
     ("ga", {"crossover": "arithmetic", "mutation": "uniform", "population": 12, "batch": 2}, sphere, 4,
      0.00114741206949954, 594, 24),
     ("ga", {"crossover": "arithmetic", "mutation": "uniform", "population": 12, "batch": 2}, rosenbrock, 6,
@@ -207,8 +209,10 @@ def test_problem_batch_is_the_default_and_an_option_wins():
     assert agents.make("random", batched, population=3).ask().shape == (3, 4)
     assert agents.make("cmaes", batched).population == 5
     assert agents.make("cmaes", batched, population=7).population == 7
-    with pytest.raises(ValueError, match="batch must be between 1 and population // 3 = 6"):
-        agents.make("ga", Problem(dimension=4, batch=7))
+    assert agents.make("ga", batched).population == 15          # room for 5 tournaments
+    assert agents.make("ga", Problem(dimension=4)).population == 10
+    with pytest.raises(ValueError, match="batch must be between 1 and population // 3 = 3"):
+        agents.make("ga", Problem(dimension=4, batch=4), population=10)
 
 
 def test_operators_are_pure_and_stay_in_the_bounds():
@@ -297,7 +301,8 @@ def test_ga_spends_the_budget_it_is_given_unless_asked_for_the_papers_stop():
     def make(**options):
         return TournamentGA(Problem(dimension=3, seed=0), population=6, stagnation=2, **options)
     spent = optimize(make(budget=500), sphere, max_evals=500)
-    assert spent.agent.result.evaluations == 500 and spent.agent.restarts_done >= 2
+    # all of it, but for a restart's first population (6) that would not fit
+    assert 500 - 6 < spent.agent.result.evaluations <= 500 and spent.agent.restarts_done >= 2
     assert "budget" in spent.stop or "max_evaluations" in spent.stop
     paper = optimize(make(budget=500, restarts=0), sphere, max_evals=500)
     assert paper.agent.result.evaluations < 500 and "stagnation" in paper.stop
@@ -537,3 +542,30 @@ def test_an_rl_state_that_does_not_fit_is_refused_by_name(episode, tmp_path):
     state.unlink()
     with pytest.raises(agents.CheckpointError, match="its state file checkpoint-state000001.npz is missing"):
         read_checkpoint(path).restore(agents.make("sac", problem(1), chunk_episodes=10))
+
+
+def test_replay_imitates_the_demonstrated_motion_once():
+    """replay reproduces the demonstrator's nominal motion through inverse
+    kinematics: one candidate, the same for every seed, then it stops; on
+    ROTATE the kinematics reach every waypoint (the block turned about its
+    centre, where the robot holds it) within 2 mm and 3 degrees, and the
+    block turns in place: its stray at most the human's (the unit, 5 mm)."""
+    from cgda_gym.task.env import CGDAEnv
+    from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
+
+    make_env = functools.partial(CGDAEnv, action="rotate", ground_truth=False)
+    size = GenomeSpace(make_env()).size
+    with TrajectoryEvaluator({"action": "rotate"}) as evaluate:
+        runs = [optimize(agents.make("replay", Problem(dimension=size, seed=seed, make_env=make_env)),
+                         evaluate) for seed in (0, 1)]
+    (first, second) = (run.agent for run in runs)
+    assert first.result.evaluations == 1 and "replayed" in runs[0].stop
+    np.testing.assert_array_equal(first.result.genome, second.result.genome)
+    imitation = first.imitation
+    assert "demonstrator" in imitation.source
+    assert imitation.position_errors.max() < 0.002 and np.degrees(imitation.angle_errors.max()) < 3.0
+    env = CGDAEnv(action="rotate", objective="human-level+excess")
+    score = env.judge.score(rollout(env, first.result.genome)[1]["trajectory"])
+    assert score.ratios["stray"] <= 1.0 and score.ratios["D[angle]"] <= 1.0
+    with pytest.raises(ValueError, match="replay: the problem has no make_env"):
+        agents.make("replay", Problem(dimension=size))

@@ -17,6 +17,7 @@ import pytest
 from small_runs import as_a_terminal_starts_it
 
 from cgda_gym.app import bench
+from cgda_gym.task.judge import EXECUTION_OBJECTIVE
 from cgda_gym.app.bench import BenchConfig, BenchError, parse_agent, plan, safe_name
 from cgda_gym.app.report import normalized_scores
 
@@ -60,14 +61,14 @@ def test_presets_plan_the_jobs_they_describe():
         "population": 10, "init": "uniform", "crossover": "arithmetic", "mutation": "uniform",
         "mutation_probability": 0.7, "stagnation": 10, "restarts": 0, "budget": 3000}
     assert by_agent["ng:NGOpt"].agent_options == {"budget": 3000}  # the runner tells nevergrad its budget
-    assert by_agent["ga"].env == {"objective": "human-level", "features": ["x", "y", "z"]}
+    assert by_agent["ga"].env == {"objective": EXECUTION_OBJECTIVE, "features": ["x", "y", "z"]}
     assert all(Path(j.config.out).name.isascii() and ":" not in Path(j.config.out).name for j in paper)
     rl = {(j.action, j.agent): j.config.max_evals for j in plan(bench.preset("rl"))}
     assert rl[("wax", "ppo")] == 200_000 // 10 and rl[("move", "sac")] == 100_000 // 10
 
 
 def test_bad_configs_say_what_is_wrong(tmp_path):
-    with pytest.raises(BenchError, match="no bench preset named 'nope'; available: paper, rl, smoke"):
+    with pytest.raises(BenchError, match="no bench preset named 'nope'; available: paper, rl, robustness, smoke"):
         bench.preset("nope")
     with pytest.raises(BenchError, match="agent 'x': no agent named 'x'"):
         plan(BenchConfig(actions={"wax": {"action": "wax", "env": {}}},
@@ -149,10 +150,10 @@ def test_a_bench_interrupted_resumes_skips_what_finished_and_survives_a_failing_
     text = (out / "summary.md").read_text()
     assert "| wax | cmaes |" in text and "Failed jobs" in text and "Human-normalized score" in text
     # the objective optimized (cgda execute's default) beside the paper's D, as a ratio to the human's
-    assert "| path error | human's | human-level, ratio to human's |" in text
+    assert f"| path error | human's | {EXECUTION_OBJECTIVE}, ratio to human's |" in text
     assert "## The score, measure by measure" in text and "| wax | cmaes |" in text
     cmaes = [j for j in summary["jobs"] if j["agent"] == "cmaes"]
-    assert all(j["objective"] == "human-level" and j["human_objective"] > 0
+    assert all(j["objective"] == EXECUTION_OBJECTIVE and j["human_objective"] > 0
                for j in cmaes)
     assert rows["cmaes"]["objective_ratio_to_human"]["median"] > 0
 

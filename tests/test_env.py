@@ -193,7 +193,7 @@ def test_the_return_is_minus_the_objective_and_info_keeps_the_papers_d(tmp_path,
         CGDAEnv(action="wax", objective="frechet")
 
 
-@pytest.mark.parametrize("objective", ["human-units", "human-level"])
+@pytest.mark.parametrize("objective", ["human-units", "human-level", "human-level+excess"])
 def test_the_human_objectives_prefer_rotate_in_place_to_the_block_carried_about(objective):
     """The objectives in units of the held-out human repetition: on ROTATE,
     the wrist's yaw alone (the block turned where it is) scores far better
@@ -412,3 +412,44 @@ def test_home_genome_holds_the_home_pose():
     rollout(env, GenomeSpace(env).home)
     home = env.model.key("home").qpos[env._qpos_idx]
     np.testing.assert_allclose(env.data.qpos[env._qpos_idx], home, atol=0.02)
+
+
+@pytest.mark.parametrize("action", ["rotate", "paint"])
+def test_an_episode_starts_at_rest(action):
+    """The start is settled: an episode that holds the start pose sees the
+    object stay where its first frame saw it (the home keyframe is not at
+    rest, and the held object sagged 4.6 mm in its first 0.2 s before), and
+    the settled start copied into later resets steps exactly as one settled
+    anew (and as in a fresh environment)."""
+    import mujoco
+
+    from cgda_gym.world.scene import Scene
+
+    env = CGDAEnv(action=action, features=("x", "y", "z"))
+    home = GenomeSpace(env).home
+    first = rollout(env, home)[1]["trajectory"].values
+    assert np.abs(first - first[0]).max() < 1e-4            # a tenth of a millimetre
+    again = rollout(env, home)[1]["trajectory"].values
+    fresh = rollout(CGDAEnv(action=action, features=("x", "y", "z")), home)[1]["trajectory"].values
+    np.testing.assert_array_equal(first, again)
+    np.testing.assert_array_equal(first, fresh)
+    if action == "rotate":   # unsettled, the keyframe's object drops by millimetres
+        scene = Scene()
+        scene.start(env.action_spec.start)
+        mujoco.mj_forward(scene.model, scene.data)
+        body = scene.model.body("object").id
+        before = scene.data.xpos[body].copy()
+        scene.settle()
+        assert 0.003 < np.linalg.norm(scene.data.xpos[body] - before) < 0.01
+        assert scene.data.time == 0.0
+
+
+def test_under_the_goal_only_objective_holding_still_is_a_wax():
+    """WAX's goal is its own start: holding the arm still meets the initial
+    and final states better than the person's repetition does, while its
+    paper's D is several times the person's; continuous tracking is what
+    tells it is no WAX."""
+    env = CGDAEnv(action="wax", objective="goal-only")
+    value, info = rollout(env, GenomeSpace(env).home)
+    score = env.judge.score(info["trajectory"])
+    assert value < env.judge.human_objective() and score.ratios["D"] > 4

@@ -240,6 +240,71 @@ def test_the_human_level_objective_counts_the_centroids_peak_gap_in_human_units(
                                        in_place=True).objective_value(observed, d, d_f)
 
 
+def test_the_excess_objective_adds_each_measure_above_the_humans_its_excess():
+    """human-level+excess is human-level plus, for every ratio of the score
+    above 1, that ratio minus 1 (the ratios recomputed here from the
+    score's measures and the yardstick's): the human repetition pays
+    nothing more; an execution above the human's on one measure pays its
+    excess on that measure, however far below the human's the others are."""
+    from cgda_gym.core.dtw import discrepancy
+
+    rng = np.random.default_rng(11)
+    tau = np.linspace(0, 1, 31)
+    names = ["x", "y", "z", "angle"]
+    start = np.array([0.4, -0.2, 1.0, 0.0])
+    turn = np.column_stack([0 * tau, 0 * tau, 0 * tau, 90 * tau])
+    demos = [FeatureTrajectory(tau * 4, start + turn + rng.normal(0, [0.002, 0.002, 0.002, 1.0], (31, 4)),
+                               names) for _ in range(4)]
+    reference = cgda_gym.generalize(demos, n_intervals=4, anchor_ends=True)
+    human = FeatureTrajectory(tau * 4, start + turn + rng.normal(0, [0.003, 0.003, 0.003, 2.0], (31, 4)),
+                              names)
+    excess = Judge(reference, names, tau, human=human, objective="human-level+excess", in_place=True)
+    level = Judge(reference, names, tau, human=human, objective="human-level", in_place=True)
+    carried = excess.reference_samples + np.column_stack([0.02 * np.sin(np.pi * tau), 0 * tau, 0 * tau,
+                                                          0 * tau])   # turned on time, carried 2 cm aside
+    for observed in (excess.human_samples, carried):
+        d, d_f = discrepancy(observed, excess.reference_samples, per_feature=True)
+        score = excess.score(observed)
+        y = score.yardstick
+        ratios = [score.discrepancy / y.discrepancy, *(np.array(list(score.per_feature.values())) / excess.units),
+                  score.time_error / y.time_error, score.path_error / y.path_error,
+                  score.stray / excess.stray_unit]
+        np.testing.assert_allclose(ratios, list(score.ratios.values()), rtol=1e-12)
+        paid = sum(r - 1 for r in ratios if r > 1)
+        assert excess.objective_value(observed, d, d_f) == pytest.approx(
+            level.objective_value(observed, d, d_f) + paid, rel=1e-12)
+    assert excess.human_objective() == pytest.approx(level.human_objective(), rel=1e-12)
+    assert "stray" in excess.score(carried).above_human   # 2 cm against the human's few mm
+
+
+def test_the_goal_only_objective_sees_the_first_and_last_frames_alone():
+    """goal-only: the mean over features of |x(0) - r(0)| + |x(now) - r(end)|
+    in the human's units (a plain loop here); what happens in between does
+    not count, and on a prefix the frame so far is held to the final state."""
+    from cgda_gym.core.dtw import discrepancy
+
+    tau = np.linspace(0, 1, 21)
+    names = ["x", "y"]
+    demos = [FeatureTrajectory(tau * 4, np.column_stack([0.3 * tau + 0.01 * k, 0.1 * np.sin(np.pi * tau)]),
+                               names) for k in range(3)]
+    reference = cgda_gym.generalize(demos, n_intervals=4, anchor_ends=True)
+    judge = Judge(reference, names, tau, human=demos[1], objective="goal-only")
+    ref = judge.reference_samples
+    rng = np.random.default_rng(2)
+    observed = ref + rng.normal(0, 0.02, ref.shape)
+    wandering = observed.copy()
+    wandering[1:-1] += 0.5                                  # far off between the ends
+    for frames in (3, 21):
+        x = observed[:frames]
+        plain = np.mean([(abs(x[0][f] - ref[0][f]) + abs(x[-1][f] - ref[-1][f])) / judge.units[f]
+                         for f in range(2)])
+        d, d_f = discrepancy(x, ref[:frames], per_feature=True)
+        assert judge.objective_value(x, d, d_f) == pytest.approx(plain, rel=1e-12)
+    d, d_f = discrepancy(wandering, ref, per_feature=True)
+    assert judge.objective_value(wandering, d, d_f) == pytest.approx(
+        judge.objective_value(observed, *discrepancy(observed, ref, per_feature=True)), rel=1e-12)
+
+
 def test_a_spec_without_a_held_out_repetition_is_judged_by_its_demonstrations_spread():
     demos = [FeatureTrajectory(TAU * 6.0, np.column_stack([TAU * (1 + 0.05 * k), 0.01 * k + 0 * TAU]),
                                ["x", "y"]) for k in range(4)]
@@ -290,7 +355,8 @@ def test_a_run_folder_is_self_contained_and_cgda_score_rescores_it(tmp_path, cap
     assert "no reference.npz here" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("objective", ["paper", "dependent", "paper+dependent", "human-units", "human-level"])
+@pytest.mark.parametrize("objective", ["paper", "dependent", "paper+dependent", "human-units", "human-level",
+                                       "human-level+excess", "goal-only"])
 def test_no_episode_inside_the_bounds_reaches_the_objective_bound(objective):
     """The value of a blown-up episode (objective_bound of the features'
     ranges) is above that of any episode inside the bounds, even the worst:

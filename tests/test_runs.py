@@ -43,7 +43,7 @@ def test_a_run_with_other_settings_is_refused_and_overwrite_replaces_it(finished
                         "--out", finished)
     assert code == 2 and "Traceback" not in err
     assert "holds a run with other settings" in err
-    assert "seed 0 there, 3 here" in err and "'n_waypoints': 3} there, {'objective': 'human-level', 'n_waypoints': 4} here" in err
+    assert "seed 0 there, 3 here" in err and "'n_waypoints': 3} there, {'objective': 'human-level+excess', 'n_waypoints': 4} here" in err
     assert "--overwrite" in err and "another --out" in err
     code, _, err = cgda(capsys, "execute", *SMALL, "--seed", "3", "--out", finished, "--overwrite")
     assert code == 0, err

@@ -319,7 +319,7 @@ def cmd_execute(args) -> int:
     else:
         settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}
         config = RunConfig(**settings, agent_options=key_values(args.agent_option, "--agent-option"),
-                           env=key_values(args.env, "--env"))
+                           env=_with_variant(key_values(args.env, "--env"), args.variant))
         where = config.out_dir
     reported = (where / RESULT).is_file() and not args.overwrite
     try:
@@ -381,6 +381,27 @@ _EXECUTE_FIELDS = ("action", "agent", "seed", "max_evals", "batch", "workers", "
                    "ray_address", "out", "video")
 
 
+def _with_variant(env: dict, variant: str | None) -> dict:
+    """``env`` with ``--variant``'s scene (the same as ``--env variant=NAME``)."""
+    if variant is None:
+        return env
+    if "variant" in env and env["variant"] != variant:
+        raise ValueError(f"--variant {variant} and --env variant={env['variant']} disagree; give one")
+    from ..world.variants import get_variant
+
+    return {**env, "variant": get_variant(variant).name}
+
+
+def cmd_variants(args) -> int:
+    """``cgda variants``: the scene variants, a line each."""
+    from ..world.variants import VARIANTS
+
+    width = max(map(len, VARIANTS))
+    for name, variant in VARIANTS.items():
+        print(f"{name:<{width}}  {variant.description}")
+    return 0
+
+
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     from .config import RunConfig
 
@@ -396,6 +417,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                            help=helps[name] + (f" (default {default})" if default is not None else ""))
     p.add_argument("--agent-option", action=_GivenAppend, metavar="KEY=VALUE", help=helps["agent_options"])
     p.add_argument("--env", action=_GivenAppend, metavar="KEY=VALUE", help=helps["env"])
+    p.add_argument("--variant", action=_Given, metavar="NAME", default=None,
+                   help="a scene variant (cgda variants lists them; the same as --env variant=NAME)")
 
 
 def _measures(score: dict) -> str:
@@ -430,7 +453,7 @@ class _AgentOptionsHelp(argparse.Action):
         import agents
 
         lines = ["agent options (--agent-option KEY=VALUE), from each agent's docstring:"]
-        for name in ("ga", "cmaes", "random", "ppo", "sac"):
+        for name in ("ga", "cmaes", "random", "ppo", "sac", "replay"):
             made = agents.factory(name)
             doc = inspect.getdoc(made) or ""
             args = doc.split("Args:", 1)[1] if "Args:" in doc else ""
@@ -447,10 +470,12 @@ class _AgentOptionsHelp(argparse.Action):
                     current[1] += " " + line.strip()
             defaults = {k: v.default for k, v in inspect.signature(made).parameters.items()
                         if v.default is not inspect.Parameter.empty and v.default is not None}
-            lines.append(f"  {name}:" + ("" if entries else " see its docstring (python -c "
+            options = [(key, text) for key, text in entries if key != "problem"]
+            lines.append(f"  {name}:" + ("" if options else " no options" if entries else
+                                          " see its docstring (python -c "
                                           f"\"import agents; help(agents.factory('{name}'))\")"))
             lines += [f"    {key}" + (f" (default {defaults[key]!r})" if key in defaults else "")
-                      + f": {text}" for key, text in entries if key != "problem"]
+                      + f": {text}" for key, text in options]
         return "\n".join(lines)
 
 
@@ -548,6 +573,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace the run the output folder "
                    "holds (without it, a folder holding a run with other settings is refused)")
     p.set_defaults(run=cmd_execute)
+
+    p = sub.add_parser("variants", help="list the scene variants (--variant of execute and bench)")
+    p.set_defaults(run=cmd_variants)
 
     from .bench import add_arguments as add_bench_arguments  # cgda bench: many runs and a report
     add_bench_arguments(sub.add_parser("bench", help="benchmark agents on actions over seeds, resumable, "

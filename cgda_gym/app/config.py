@@ -49,7 +49,8 @@ class RunConfig:
 
     action: str = _help("a built-in or registered action (move, rotate, wax, paint), a spec "
                         "file (.toml, .json) or a saved generalization (.npz)", default="wax")
-    agent: str = _help("the optimizer: ga, cmaes, random, ppo, sac, or a plugin's name", default="ga")
+    agent: str = _help("the optimizer: ga, cmaes, random, ppo, sac, replay (kinematic imitation, "
+                       "no search), or a plugin's name", default="ga")
     seed: int = _help("seeds the agent (every episode resets with seed 0)", default=0)
     max_evals: int | None = _help("the evaluation budget in episodes (default: the agent's own "
                                   "stop; random, ppo and sac need one)", default=None)
@@ -103,7 +104,9 @@ class RunConfig:
         if self.out is not None:
             return Path(self.out)
         stem = Path(self.action).stem if self.action.endswith((".npz", ".toml", ".json")) else self.action
-        return Path("runs") / f"{stem}-{self.agent}-{self.seed}"
+        variant = self.env.get("variant")
+        scene = f"-{variant}" if isinstance(variant, str) and variant != "nominal" else ""
+        return Path("runs") / f"{stem}{scene}-{self.agent}-{self.seed}"
 
     def settings(self) -> dict:
         """The settings a run's result depends on, as run.json holds them: every

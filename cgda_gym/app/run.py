@@ -550,7 +550,8 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
 
 def _objective_label(objective: str) -> str:
     return {"paper": "D", "dependent": "dependent D", "human-units": "D + dependent D, in human units",
-            "human-level": "human-level objective"}.get(objective, "D + dependent D")
+            "human-level": "human-level objective",
+            "human-level+excess": "human-level+excess objective"}.get(objective, "D + dependent D")
 
 
 def _video(spec, env_kwargs: dict, genome, folder: Path) -> None:

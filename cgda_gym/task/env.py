@@ -32,6 +32,9 @@ _BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS
 #: billion waypoints or a frame rate of one per decade are refused, not hung on.
 MAX_EPISODE_FRAMES = 10_000
 MAX_EPISODE_PHYSICS_STEPS = 1_000_000
+#: What a settled start state holds (physics state, controls, warm start): an
+#: episode from it steps exactly as one settled anew.
+_START_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 class CGDAEnv(gym.Env, EzPickle):
@@ -81,8 +84,10 @@ class CGDAEnv(gym.Env, EzPickle):
     the last, which is -D. `info["reward_terms"]` holds the reward's parts.
     D is the paper's per-feature discrepancy (`objective="paper"`, the
     default: the registered id keeps the paper's reward, so that results on
-    `CGDA-v0` stay comparable). `objective="human-level"` puts in its place
-    what `cgda execute` optimizes, three terms, each about 1 for the held-out
+    `CGDA-v0` stay comparable). `objective="human-level+excess"` puts in its
+    place what `cgda execute` optimizes: `"human-level"` plus, for every
+    measure of the score above the human repetition's, its excess (ratio
+    minus 1). `"human-level"` is three terms, each about 1 for the held-out
     human repetition (`env.judge`, `cgda_gym.task.judge`): the mean over
     features of D on the feature in units of the human's D on it; the mean
     over features of the time-aligned error of the displacement (no
@@ -94,7 +99,9 @@ class CGDAEnv(gym.Env, EzPickle):
     execution that keeps the reference's time over one that runs ahead and
     waits, and holds a feature that should stay put (ROTATE's centroid) to
     how little the person moved it: the paper's D alone lets optimizers
-    carry ROTATE's block 20 cm while it turns. Also: `"dependent"` (one warping path for all features),
+    carry ROTATE's block 20 cm while it turns; the excess holds every
+    measure (ROTATE's stray among them) to the human's, which a mean lets one
+    measure far above buy off. Also: `"dependent"` (one warping path for all features),
     `"paper+dependent"` (cgda-gym 0.3's execution default) and `"human-units"`
     (0.4's option). `info["discrepancy"]` is always the paper's D so far,
     `info["objective"]` the objective's; `env.judge.score(info["trajectory"])`
@@ -107,7 +114,9 @@ class CGDAEnv(gym.Env, EzPickle):
     object is held 4.6 cm from its home place, the arm starts with the spray
     nozzle on the back of its hand aimed at it, and only actions with
     `paints=True` paint). With `reset_noise_scale` > 0 the driven joints start
-    uniformly within that many radians of that pose.
+    uniformly within that many radians of that pose. The physics then runs
+    0.5 s with the arm held there, so the episode starts at rest (the held
+    object sags 4.6 mm in the soft grasp otherwise, in its first frames).
 
     ## Episode End
     ### Termination
@@ -146,10 +155,15 @@ class CGDAEnv(gym.Env, EzPickle):
     | `render_mode` | **str or None** | `None` | `"rgb_array"` or `"depth_array"` (metres): a frame of the current state, so a video plays at one frame per waypoint; `"rgb_array_list"` or `"depth_array_list"`: every camera frame since the last `render()`, at `metadata["render_fps"]` = `sample_rate` (true to the simulation) |
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
     | `camera_name` | **str** | `"overview"` | the camera rendered: `"overview"` (robot, table and camera), `"closeup"` (follows the object) or `"kinect"` (what the depth camera sees) |
-    | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"human-level"` (what `cgda execute` optimizes), `"dependent"`, `"paper+dependent"` or `"human-units"` (see Rewards) |
+    | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"human-level+excess"` (what `cgda execute` optimizes), `"human-level"`, `"dependent"`, `"paper+dependent"`, `"human-units"` or `"goal-only"` (the first and last frames alone; see Rewards) |
+    | `variant` | **str or None** | `None` | a scene variant (`cgda_gym.world.variants`, `cgda variants`): `"blocked"` (a box in the elbow's way; every action also drives the shoulder's yaw), `"shifted-start"` (the arm starts elsewhere); None: the nominal scene. The reference stays the demonstrations' |
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.6): an episode starts settled, after 0.5 s of physics
+      holding the start pose (every reward changes a little: the held
+      object no longer sags 4.6 mm in its first frames);
+      `objective="human-level+excess"`.
     * v0 (cgda-gym 0.5): `objective="human-level"`; `env.judge` (the
       reference and the yardstick at the frames, the objective, the score)
       replaces `env.human_units` and `env.human_samples()`; the shipped
@@ -184,11 +198,11 @@ class CGDAEnv(gym.Env, EzPickle):
                  reward_mode: str = "dense", reset_noise_scale: float = 0.0,
                  ground_truth: bool = False, tracked_body: str | None = None,
                  render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360),
-                 objective: str = "paper", camera_name: str = "overview"):
+                 objective: str = "paper", camera_name: str = "overview", variant: str | None = None):
         EzPickle.__init__(self, action, features, joints, n_waypoints, camera_backend,
                           camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
                           reset_noise_scale, ground_truth, tracked_body, render_mode,
-                          render_resolution, objective, camera_name)
+                          render_resolution, objective, camera_name, variant)
         self.action_spec = spec = get_action(action)
         self.features = check_features(spec.features if features is None else features, "CGDAEnv")
         self.reference = spec.generalization
@@ -226,8 +240,10 @@ class CGDAEnv(gym.Env, EzPickle):
         self.render_resolution = tuple(render_resolution)
         self.camera_name = camera_name
 
-        self.scene = scene = Scene(timestep)
-        self.joints = scene.check_joints(spec.joints if joints is None else joints)
+        self.scene = scene = Scene(timestep, spec.variant if variant is None else variant)
+        self.variant = scene.variant.name
+        self.joints = scene.check_joints(scene.variant.joints_of(spec.joints, scene.arm_joints)
+                                         if joints is None else joints)
         scene.check_start(spec.start, f"the {spec.name!r} action's start")
         self._actuators = scene.actuators(self.joints)
         self._qpos_idx = scene.qpos_indices(self.joints)
@@ -291,6 +307,7 @@ class CGDAEnv(gym.Env, EzPickle):
         self._observed = np.zeros((n_frames, len(self.features)))
         self._frames = 0
         self._waypoint = self.n_waypoints  # step() before reset() is refused
+        self._settled = None                # the settled start state, once computed
         self._unstable = False
 
     @property
@@ -314,6 +331,13 @@ class CGDAEnv(gym.Env, EzPickle):
             self.data.qpos[self._qpos_idx] = np.clip(self.data.qpos[self._qpos_idx] + noise,
                                                      self._j_bounds[0], self._j_bounds[1])
             self.data.ctrl[self._actuators] = self.data.qpos[self._qpos_idx]
+            self.scene.settle()
+        elif self._settled is None:   # the same start every episode: settled once, then copied
+            self.scene.settle()
+            self._settled = np.empty(mujoco.mj_stateSize(self.model, _START_STATE))
+            mujoco.mj_getState(self.model, self.data, self._settled, _START_STATE)
+        else:
+            mujoco.mj_setState(self.model, self.data, self._settled, _START_STATE)
         mujoco.mj_forward(self.model, self.data)
         if self.painter is not None:
             self.painter.reset()

@@ -65,11 +65,26 @@ __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "
 #:   has one more term, the centroid's largest gap from the reference's
 #:   displacement (:func:`peak_gap`; for ROTATE, its stray) in units of the
 #:   human's: a mean over frames lets a brief excursion hide.
-#:   ``benchmarks/results/objectives-0.5.md`` measures why it is the default.
-OBJECTIVES = ("paper", "dependent", "paper+dependent", "human-units", "human-level")
+#:   ``benchmarks/results/objectives-0.5.md`` measures it (0.5's default);
+#: * ``human-level+excess``: ``human-level`` plus, for every measure of the
+#:   score (:meth:`Judge.score`: D, D per feature, time error, path error,
+#:   stray) above the human's, its excess (ratio - 1): "at human level" is
+#:   every ratio at most 1, and a mean lets one measure far above pay for
+#:   the others below (0.5's CMA-ES held ROTATE's objective below that of
+#:   the block turned in place by inverse kinematics, while it strayed 1.5
+#:   times the human's). The human repetition's value is that of
+#:   ``human-level``. ``benchmarks/results/execution-0.6.md`` measures it.
+#: * ``goal-only``: the initial and final states alone, as goal-directed
+#:   actions that encode only them (the paper's ref. [4]): the mean over
+#:   features of the gaps |x(0) - r(0)| + |x(now) - r(end)| in units of the
+#:   human's D on the feature (on a prefix, the frame so far against the
+#:   reference's final state). What continuous tracking adds shows by
+#:   contrast: WAX's goal is its own start, so holding the arm still meets it.
+OBJECTIVES = ("paper", "dependent", "paper+dependent", "human-units", "human-level",
+              "human-level+excess", "goal-only")
 #: What ``cgda execute`` and ``cgda bench`` optimize unless told otherwise
 #: (``--env objective=paper`` for the paper's own D).
-EXECUTION_OBJECTIVE = "human-level"
+EXECUTION_OBJECTIVE = "human-level+excess"
 #: The smallest unit a feature's yardstick takes, as a fraction of its
 #: sensor-error floor (:data:`~cgda_gym.core.feature_space.FEATURE_FLOORS`:
 #: 1 cm for the centroid, 2 degrees for the angle and hue): a feature the
@@ -78,7 +93,7 @@ EXECUTION_OBJECTIVE = "human-level"
 #: millimetres the camera barely resolves) and moved it in the last second;
 #: at a half it moves it on time (``benchmarks/results/objectives-0.5.md``).
 UNIT_FLOOR = 0.5
-_HUMAN_OBJECTIVES = ("human-units", "human-level")
+_HUMAN_OBJECTIVES = ("human-units", "human-level", "human-level+excess", "goal-only")
 
 
 def resample(trajectory: FeatureTrajectory, tau: np.ndarray, features: Sequence[str]) -> np.ndarray:
@@ -334,13 +349,21 @@ class Judge:
         objective = self.objective
         if objective == "paper":
             return float(d)
+        if objective == "goal-only":
+            ends = self.reference_samples[[0, -1]]
+            gaps = np.abs(np.asarray(observed)[[0, -1]] - ends).sum(axis=0)
+            return float(np.mean(gaps / self.units))
         reference = self.reference_samples[:len(observed)]
-        if objective == "human-level":
+        if objective in ("human-level", "human-level+excess"):
             aligned = aligned_error(observed, reference) / self.aligned_units
             if self.peak_unit is not None:   # one more term of the mean: a brief excursion
                 aligned = np.append(aligned, peak_gap(observed, reference, self.features) / self.peak_unit)
-            return float(np.mean(np.asarray(per_feature) / self.units) + np.mean(aligned)
-                         + dependent_discrepancy(observed, reference, scales=self.units) / len(self.units))
+            value = float(np.mean(np.asarray(per_feature) / self.units) + np.mean(aligned)
+                          + dependent_discrepancy(observed, reference, scales=self.units) / len(self.units))
+            if objective == "human-level+excess":
+                _, ratios = self._measures(observed, reference, d, per_feature)
+                value += sum(max(0.0, ratio - 1.0) for ratio in ratios.values())
+            return value
         if objective == "human-units":
             return float(np.sum(np.asarray(per_feature) / self.units)) + \
                 dependent_discrepancy(observed, reference, scales=self.units)
@@ -352,11 +375,16 @@ class Judge:
         features' ranges): every local cost is at most the range, every gap
         of displacements at most twice it."""
         bound = np.asarray(per_feature_bound, dtype=np.float64)
-        if self.objective == "human-level":
+        if self.objective == "goal-only":   # each of the two gaps is at most the range
+            return float(3.0 * np.mean(bound / self.units))
+        if self.objective in ("human-level", "human-level+excess"):
             aligned = 2.0 * bound / self.aligned_units
             if self.peak_unit is not None:   # twice the centroid's diagonal bounds its peak gap
                 aligned = np.append(aligned, 2.0 * np.linalg.norm(bound[self._spatial]) / self.peak_unit)
-            return float(2.0 * np.mean(bound / self.units) + np.mean(aligned))
+            value = float(2.0 * np.mean(bound / self.units) + np.mean(aligned))
+            if self.objective == "human-level+excess":
+                value += sum(self._ratio_bounds(bound))
+            return value
         if self.objective == "human-units":
             return 2.0 * float(np.sum(bound / self.units))
         total = float(bound.sum())
@@ -385,8 +413,18 @@ class Judge:
         if values.shape != self.reference_samples.shape:
             raise ValueError(f"the execution has shape {values.shape}; this judge's frames and "
                              f"features are {self.reference_samples.shape}")
-        ref, cols = self.reference_samples, self._path
-        d, per_feature = discrepancy(values, ref, per_feature=True)
+        d, per_feature = discrepancy(values, self.reference_samples, per_feature=True)
+        measures, ratios = self._measures(values, self.reference_samples, d, per_feature)
+        return Score(float(d), dict(zip(self.features, map(float, per_feature))),
+                     measures["time error"], measures["path error"], self.path_features,
+                     measures["stray"], self.yardstick, ratios)
+
+    def _measures(self, values: np.ndarray, ref: np.ndarray, d: float,
+                  per_feature: np.ndarray) -> tuple[dict, dict]:
+        """The score's measures of ``values`` against ``ref`` (of equal
+        shape; an episode's first frames and the reference's), and their
+        ratios to the yardstick's."""
+        cols = self._path
         measures = {"time error": time_error(values[:, cols], ref[:, cols], self.scales),
                     "path error": path_error(values[:, cols], ref[:, cols], scales=self.scales),
                     "stray": stray(values, self.features) if self.in_place else None}
@@ -397,10 +435,28 @@ class Judge:
             for f, value, unit in zip(self.features, per_feature, self.units):
                 ratios[f"D[{f}]"] = float(value) / unit
             # the stray in the objective's unit: the human's, never below half the sensor floor
-            for name, human in (("time error", y.time_error), ("path error", y.path_error),
-                                ("stray", self.stray_unit)):
-                if human is not None and measures[name] is not None:
+            for name, human in self._human_measures():
+                if measures[name] is not None:
                     ratios[name] = measures[name] / max(human, 1e-12)
-        return Score(float(d), dict(zip(self.features, map(float, per_feature))),
-                     measures["time error"], measures["path error"], self.path_features,
-                     measures["stray"], y, ratios)
+        return measures, ratios
+
+    def _human_measures(self) -> list[tuple[str, float]]:
+        """(name, the yardstick's value) of the time error, path error and
+        stray, those it knows (the stray in the objective's unit)."""
+        y = self.yardstick
+        return [(name, human) for name, human in (("time error", y.time_error),
+                                                  ("path error", y.path_error),
+                                                  ("stray", self.stray_unit))
+                if human is not None]
+
+    def _ratio_bounds(self, bound: np.ndarray) -> list[float]:
+        """Ratios of the score no episode exceeds, given per-feature bounds of
+        D (every local cost is at most the feature's range)."""
+        y = self.yardstick
+        scaled = np.linalg.norm(bound[self._path] / self.scales)
+        largest = {"time error": scaled, "path error": scaled,
+                   "stray": None if self._spatial is None else np.linalg.norm(bound[self._spatial])}
+        ratios = [float(bound.sum()) / max(y.discrepancy, 1e-12), *(bound / self.units)]
+        ratios += [largest[name] / max(human, 1e-12) for name, human in self._human_measures()
+                   if largest[name] is not None]
+        return ratios

@@ -164,6 +164,9 @@ class ActionSpec:
             how far its centroid strays is then a measure of the score.
         demonstrator: a scripted :class:`Demonstration`, or None.
         description: one line for listings.
+        variant: the scene variant its episodes run in by default (a name of
+            :data:`~cgda_gym.world.variants.VARIANTS`; None: the nominal
+            scene); ``CGDA-v0``'s ``variant`` wins.
     """
 
     name: str
@@ -178,6 +181,7 @@ class ActionSpec:
     in_place: bool = False
     demonstrator: Demonstration | None = field(default=None, compare=False)
     description: str = ""
+    variant: str | None = None
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -207,6 +211,12 @@ class ActionSpec:
                              f"tracks (such as 'object'; not the fixed 'world'), got {self.tracked_body!r}")
         if not isinstance(self.description, str):
             raise ValueError(f"{where}: description must be text, got {self.description!r}")
+        if self.variant is not None:
+            from ..world.variants import get_variant
+            try:
+                get_variant(self.variant)
+            except ValueError as err:
+                raise ValueError(f"{where}: {err}") from None
 
     # ------------------------------------------------------------ contents
     @cached_property
@@ -345,6 +355,8 @@ class ActionSpec:
                 raw[key] = target.name
         if self.path_features is not None:
             raw["path_features"] = list(self.path_features)
+        if self.variant is not None:
+            raw["variant"] = self.variant
         raw.update(features=list(self.features), joints=list(self.joints),
                    tracked_body=self.tracked_body, paints=self.paints, in_place=self.in_place,
                    description=self.description)

@@ -21,9 +21,18 @@ from ..resources import asset_path
 __all__ = ["Scene", "load_model"]
 
 
-def load_model() -> mujoco.MjModel:
-    """A fresh model of ``assets/scene.xml`` (fresh, since painting changes it)."""
-    return mujoco.MjModel.from_xml_path(str(asset_path("scene.xml")))
+def load_model(variant=None) -> mujoco.MjModel:
+    """A fresh model of ``assets/scene.xml`` (fresh, since painting changes
+    it), with a :mod:`~cgda_gym.world.variants` variant's obstacles (a name,
+    a ``Variant`` or None for the nominal scene)."""
+    from .variants import build, get_variant
+
+    variant = get_variant(variant)
+    if not variant.obstacles:
+        return mujoco.MjModel.from_xml_path(str(asset_path("scene.xml")))
+    spec = mujoco.MjSpec.from_file(str(asset_path("scene.xml")))
+    build(spec, variant)
+    return spec.compile()
 
 
 class Scene:
@@ -31,14 +40,21 @@ class Scene:
 
     Args:
         timestep: the physics time step, seconds (None: the model's own).
+        variant: a :mod:`~cgda_gym.world.variants` variant (name, ``Variant``
+            or None: the nominal scene): its obstacles are in the model, its
+            start-pose offsets in :meth:`start`.
 
     Attributes:
         model, data: MuJoCo's.
         arm_joints: the arm's joint names, shoulder to wrist (those with an actuator).
+        variant: the :class:`~cgda_gym.world.variants.Variant`.
     """
 
-    def __init__(self, timestep: float | None = None):
-        self.model = load_model()
+    def __init__(self, timestep: float | None = None, variant=None):
+        from .variants import get_variant
+
+        self.variant = get_variant(variant)
+        self.model = load_model(self.variant)
         if timestep is not None:
             self.model.opt.timestep = float(timestep)
         self.data = mujoco.MjData(self.model)
@@ -52,6 +68,13 @@ class Scene:
         self.object_qpos = slice(adr, adr + 7)
         self.nozzle_site = m.site("nozzle").id
         self.nozzle_body = int(m.site_bodyid[self.nozzle_site])
+        self.hand = int(m.eq_obj1id[self.grasp])
+        self._object_body = m.body("object").id
+        # the grasp as the home keyframe has it: the object's pose in the hand's frame
+        self.reset()
+        hand_rot = self.data.xmat[self.hand].reshape(3, 3)
+        self._grasp_pos = hand_rot.T @ (self.data.xpos[self._object_body] - self.data.xpos[self.hand])
+        self._grasp_rot = hand_rot.T @ self.data.xmat[self._object_body].reshape(3, 3)
 
     # ------------------------------------------------------------ names
     def check_joints(self, joints: Sequence[str], where: str = "joints") -> tuple[str, ...]:
@@ -85,7 +108,16 @@ class Scene:
         if start is not None and start.arm:
             names, angles = zip(*start.arm)
             ctrl[self.actuators(names)] = angles
+        if self.variant.arm_offset:
+            names, angles = self._shifted(ctrl[self.actuators([n for n, _ in self.variant.arm_offset])])
+            ctrl[self.actuators(names)] = angles
         return ctrl[self.actuators(joints)]
+
+    def _shifted(self, angles) -> tuple[tuple[str, ...], np.ndarray]:
+        """(the variant's shifted joints, ``angles`` of theirs plus its offsets,
+        within their ranges)."""
+        names, offsets = zip(*self.variant.arm_offset)
+        return names, np.clip(np.asarray(angles) + offsets, *self.joint_ranges(names))
 
     def check_start(self, start, where: str = "start") -> None:
         """ValueError unless ``start``'s arm pose names arm joints within their ranges."""
@@ -135,6 +167,13 @@ class Scene:
             names, angles = zip(*start.arm)
             self.data.qpos[self.qpos_indices(names)] = angles
             self.data.ctrl[self.actuators(names)] = angles
+        if self.variant.arm_offset:
+            names, angles = self._shifted(
+                self.data.qpos[self.qpos_indices([n for n, _ in self.variant.arm_offset])])
+            self.data.qpos[self.qpos_indices(names)] = angles
+            self.data.ctrl[self.actuators(names)] = angles
+            if start.grasped:   # the held object moves with the hand
+                self._place_in_hand()
         if not start.grasped:
             self.data.eq_active[self.grasp] = 0
             if start.object_position is not None:  # in its home orientation
@@ -144,6 +183,24 @@ class Scene:
                 self.model.eq_data[self.fixture, 3:10] = self.data.qpos[self.object_qpos]
                 self.data.eq_active[self.fixture] = 1
 
+    def settle(self, seconds: float = 0.5) -> None:
+        """Step the physics ``seconds`` with the controls as they are, then
+        set the clock to zero: the keyframe is not at rest (the grasp weld
+        is soft, so the held object sags 4.6 mm in the first 0.2 s and the
+        arm's joints give 0.009 rad; still to 1e-4 rad/s after 0.5 s), and an
+        episode should not start with that drop in its features."""
+        mujoco.mj_step(self.model, self.data, nstep=max(1, round(seconds / self.model.opt.timestep)))
+        self.data.time = 0.0
+
+    def _place_in_hand(self) -> None:
+        """Put the object where the grasp holds it, for the arm's pose now."""
+        mujoco.mj_kinematics(self.model, self.data)
+        hand_rot = self.data.xmat[self.hand].reshape(3, 3)
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, (hand_rot @ self._grasp_rot).reshape(-1))
+        self.data.qpos[self.object_qpos] = np.concatenate(
+            [self.data.xpos[self.hand] + hand_rot @ self._grasp_pos, quat])
+
     def hang_arm(self) -> None:
         """Every arm joint at zero, the arm hanging out of the camera's way."""
         self.data.qpos[self.qpos_indices(self.arm_joints)] = 0.0
@@ -152,6 +209,12 @@ class Scene:
         """Set the object's pose and compute the kinematics."""
         self.data.qpos[self.object_qpos] = np.concatenate([position, quaternion])
         mujoco.mj_forward(self.model, self.data)
+
+    def nozzle_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The spray nozzle site's world position and 3 x 3 orientation now
+        (its z axis the spray direction)."""
+        return self.data.site_xpos[self.nozzle_site].copy(), \
+            self.data.site_xmat[self.nozzle_site].reshape(3, 3).copy()
 
     def nozzle(self) -> tuple[np.ndarray, np.ndarray]:
         """The spray nozzle's world position and spray direction now."""

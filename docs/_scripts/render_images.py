@@ -8,7 +8,7 @@ a headless machine)::
 * ``scene.png``: the scene from the ``overview`` camera at the start of an episode;
 * ``actions/<name>-execution.png``: six moments of the best of ``--evals``
   CMA-ES episodes (seed 0, the execution objective
-  :data:`~cgda_gym.task.judge.EXECUTION_OBJECTIVE`, ``human-level``), from a
+  :data:`~cgda_gym.task.judge.EXECUTION_OBJECTIVE`, ``human-level+excess``), from a
   close free camera on the object;
 * ``actions/<name>-reference.png``: the action's reference generalization and
   its held-out human repetition, per feature.

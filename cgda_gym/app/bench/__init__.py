@@ -42,7 +42,7 @@ A bench config (TOML; the presets are examples)::
     wax = { env = { features = ["x", "y", "z"] } }
     [agents]                         # label = {agent = NAME, episodes = N, steps = N, options...}
     ga = {}
-    ga-small = { agent = "ga", population = 10 }
+    ga-large = { agent = "ga", population = 20 }
     ppo = { steps = 200_000, n_envs = 4 }
 
 An agent label found in ``presets/agents.toml`` (e.g. ``ga-lab``) takes the
@@ -85,6 +85,8 @@ def add_arguments(p) -> None:
     p.add_argument("--workers", type=int, help="evaluation workers per run")
     p.add_argument("--jobs", type=int, help="runs at once")
     p.add_argument("--env", action="append", metavar="KEY=VALUE", help="CGDA-v0 options of every run")
+    p.add_argument("--variant", metavar="NAME", help="the scene variant of every run (cgda variants "
+                   "lists them; the same as --env variant=NAME)")
     p.add_argument("--dry-run", action="store_true", help="print the jobs and an estimate of their time")
     p.set_defaults(run=cmd_bench)
 
@@ -119,6 +121,17 @@ def config_from_args(args) -> BenchConfig:
         changes["seeds"] = tuple(args.seeds)
     if args.env:
         changes["env"] = {**bench.env, **key_values(args.env, "--env", BenchError)}
+    if args.variant is not None:
+        from ...world.variants import get_variant
+
+        env = changes.get("env", bench.env)
+        if env.get("variant", args.variant) != args.variant:
+            raise BenchError(f"--variant {args.variant} and --env variant={env['variant']} disagree; "
+                             "give one")
+        try:
+            changes["env"] = {**env, "variant": get_variant(args.variant).name}
+        except ValueError as err:
+            raise BenchError(f"--variant: {err}") from None
     return replace(bench, **changes) if changes else bench
 
 

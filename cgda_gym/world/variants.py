@@ -1,0 +1,107 @@
+"""Scene variants: the world changed, the action's reference not (it stays the
+demonstrations' effect), so that what an executor does when its usual motion
+no longer fits can be measured (the paper's claim that CGDA "generates
+alternative motions which accomplish the encoded goals").
+
+A :class:`Variant` adds fixed obstacles to the scene, may shift the arm's
+start pose, and may let every action drive more joints than its own (an
+obstacle can leave an action's three joints no way round it; with the
+shoulder's yaw the elbow can swing past). :data:`VARIANTS` names them;
+``CGDA-v0``'s ``variant`` and ``cgda execute --variant`` take a name, ``cgda
+variants`` lists them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+__all__ = ["Obstacle", "Variant", "VARIANTS", "get_variant", "build"]
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A fixed box: its ``name``, centre ``position`` and ``half_size``
+    (metres, world frame). It collides with the arm and the object."""
+
+    name: str
+    position: tuple[float, float, float]
+    half_size: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A change of the world.
+
+    Attributes:
+        name, description: what ``cgda variants`` prints.
+        obstacles: boxes added to the scene.
+        arm_offset: radians added to the start pose's joint angles (and
+            actuator targets), by joint; a held object moves with the hand.
+        extra_joints: joints every action drives here besides its own.
+    """
+
+    name: str
+    description: str
+    obstacles: tuple[Obstacle, ...] = ()
+    arm_offset: tuple[tuple[str, float], ...] = ()
+    extra_joints: tuple[str, ...] = ()
+
+    def joints_of(self, joints: tuple[str, ...], arm_joints: tuple[str, ...]) -> tuple[str, ...]:
+        """An action's ``joints`` with the extra ones, in the arm's order
+        (``arm_joints``, shoulder to wrist)."""
+        driven = set(joints) | set(self.extra_joints)
+        return tuple(j for j in arm_joints if j in driven)
+
+
+#: The nominal scene's WAX and MOVE swing the elbow out to the robot's right,
+#: to about (0.05, -0.475, 1.07) m, while the object's path stays at x = 0.42 m.
+#: The box stands there, in the elbow's way and 30 cm from the object's path;
+#: with the shoulder's yaw as a fourth joint the elbow can pass above or
+#: below it while the hand keeps the path. Replayed (inverse kinematics of
+#: the demonstrated motion), MOVE's arm runs into it: D 3.6 times the
+#: person's, against 0.9 in the nominal scene.
+BLOCK = Obstacle("block", (0.06, -0.45, 1.05), (0.09, 0.08, 0.09))
+
+VARIANTS: dict[str, Variant] = {v.name: v for v in (
+    Variant("nominal", "the scene as the demonstrations saw it"),
+    Variant("blocked", "a box where the elbow swings out in WAX and MOVE, off the object's path; "
+            "every action also drives the shoulder's yaw (WAX and MOVE: 4 joints), so that the "
+            "elbow can pass it", obstacles=(BLOCK,), extra_joints=("shoulder_yaw",)),
+    Variant("shifted-start", "the arm starts from another pose (shoulder pitch +0.12 rad, elbow "
+            "-0.15 rad), the held object with it, some 6 cm from where the demonstrations started",
+            arm_offset=(("elbow_pitch", -0.15), ("shoulder_pitch", 0.12))),
+)}
+
+
+def get_variant(variant: str | Variant | None) -> Variant:
+    """The variant of that name (None: ``nominal``); ValueError naming the known ones."""
+    if variant is None:
+        return VARIANTS["nominal"]
+    if isinstance(variant, Variant):
+        return variant
+    if not isinstance(variant, str) or variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r} "
+                         "(cgda variants lists them)")
+    return VARIANTS[variant]
+
+
+def build(spec: mujoco.MjSpec, variant: Variant) -> None:
+    """Add ``variant``'s obstacles to a scene's ``MjSpec`` (before compiling)."""
+    for box in variant.obstacles:
+        body = spec.worldbody.add_body(name=f"obstacle_{box.name}", pos=list(box.position))
+        body.add_geom(name=f"obstacle_{box.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                      size=list(box.half_size), rgba=[0.75, 0.2, 0.15, 1.0])
+
+
+def arm_offset(variant: Variant) -> Mapping[str, float]:
+    """The variant's start-pose offsets by joint."""
+    return dict(variant.arm_offset)
+
+
+def obstacle_geoms(model: mujoco.MjModel, variant: Variant) -> np.ndarray:
+    """The geom ids of ``variant``'s obstacles in ``model``."""
+    return np.array([model.geom(f"obstacle_{box.name}").id for box in variant.obstacles], dtype=int)
