@@ -553,9 +553,10 @@ def test_replay_imitates_the_demonstrated_motion_once():
     from cgda_gym.task.env import CGDAEnv
     from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
 
-    make_env = functools.partial(CGDAEnv, action="rotate", ground_truth=False)
-    size = GenomeSpace(make_env()).size
     with TrajectoryEvaluator({"action": "rotate"}) as evaluate:
+        # the evaluator's make_env carries a portable spec (no demonstrator: it holds code), as
+        # cgda execute and cgda bench give it; replay finds the registered action's demonstrator
+        make_env, size = evaluate.make_env, evaluate.genome_size
         runs = [optimize(agents.make("replay", Problem(dimension=size, seed=seed, make_env=make_env)),
                          evaluate) for seed in (0, 1)]
     (first, second) = (run.agent for run in runs)

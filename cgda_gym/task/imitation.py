@@ -52,6 +52,25 @@ def _rotation(quat) -> np.ndarray:
     return mat.reshape(3, 3)
 
 
+def _demonstrator(spec):
+    """The spec's scripted demonstrator; for a portable copy (which carries
+    none: :meth:`~cgda_gym.task.spec.ActionSpec.portable`), that of the
+    registered action of its name when it has the same reference."""
+    if spec.demonstrator is not None:
+        return spec.demonstrator
+    from .spec import action_names, get_action
+
+    if spec.name not in action_names():
+        return None
+    registered = get_action(spec.name)
+    same = registered.generalization.names == spec.generalization.names and np.array_equal(
+        registered.generalization.g(_CHECK_TAU), spec.generalization.g(_CHECK_TAU))
+    return registered.demonstrator if same else None
+
+
+_CHECK_TAU = np.linspace(0.0, 1.0, 101)
+
+
 def imitate(env) -> Imitation:
     """The kinematic imitation of ``env``'s action (a ``CGDAEnv`` or a wrapper
     of one); resets the env (seed 0) to read its start."""
@@ -65,9 +84,10 @@ def imitate(env) -> Imitation:
     obj = model.body(spec.tracked_body).id
     hand = int(model.eq_obj1id[scene.grasp])
     targets = []    # (frame, position, rotation or None, aim or None) per waypoint
-    if spec.demonstrator is not None:
+    demonstrator = _demonstrator(spec)
+    if demonstrator is not None:
         from ..world.scene import Scene
-        pose = spec.demonstrator.motion(Scene())
+        pose = demonstrator.motion(Scene())
         start_pos, start_quat, _ = pose(0.0, 1.0, np.zeros(3))
         start_rot = _rotation(start_quat)
         for s in min_jerk(times):

@@ -6,6 +6,7 @@ a headless machine)::
     MUJOCO_GL=egl python docs/_scripts/render_images.py [--evals 1500] [--actions wax ...]
 
 * ``scene.png``: the scene from the ``overview`` camera at the start of an episode;
+* ``variants/<name>.png``: the same in each scene variant (``cgda variants``);
 * ``actions/<name>-execution.png``: six moments of the best of ``--evals``
   CMA-ES episodes (seed 0, the execution objective
   :data:`~cgda_gym.task.judge.EXECUTION_OBJECTIVE`, ``human-level+excess``), from a
@@ -98,15 +99,16 @@ def render_reference(name: str, out: Path) -> None:
     plt.close(fig)
 
 
-def render_scene(out: Path) -> None:
+def render_scene(path: Path, variant: str | None = None) -> None:
     import gymnasium as gym
     import imageio.v3 as iio
 
     import cgda_gym  # noqa: F401
 
-    env = gym.make("CGDA-v0", action="wax", render_mode="rgb_array", render_resolution=(560, 420))
+    env = gym.make("CGDA-v0", action="wax", render_mode="rgb_array", render_resolution=(560, 420),
+                   variant=variant)
     env.reset(seed=0)
-    iio.imwrite(out / "scene.png", env.render())
+    iio.imwrite(path, env.render())
     env.close()
 
 
@@ -117,7 +119,11 @@ def main() -> None:
     parser.add_argument("--skip-executions", action="store_true")
     args = parser.parse_args()
     (STATIC / "actions").mkdir(parents=True, exist_ok=True)
-    render_scene(STATIC)
+    (STATIC / "variants").mkdir(parents=True, exist_ok=True)
+    render_scene(STATIC / "scene.png")
+    from cgda_gym.world.variants import VARIANTS
+    for variant in VARIANTS:
+        render_scene(STATIC / "variants" / f"{variant}.png", variant)
     for name in args.actions:
         render_reference(name, STATIC / "actions")
         if not args.skip_executions:
