@@ -46,6 +46,7 @@ the option, when given, wins.
 
 from __future__ import annotations
 
+import numbers
 from functools import partial
 
 import numpy as np
@@ -123,7 +124,8 @@ class TournamentGA(Agent):
             restarts = 0 if budget is None else -1  # -1: as many as the budget allows
         batch = first_given(batch, problem.batch, BATCH)
         if population is None:   # room for the batch's disjoint tournaments
-            population = max(POPULATION, TOURNAMENT * batch) if isinstance(batch, int) else POPULATION
+            population = max(POPULATION, TOURNAMENT * int(batch)) \
+                if isinstance(batch, numbers.Integral) else POPULATION
         if population < TOURNAMENT:
             raise ValueError(f"population must be at least {TOURNAMENT}, got {population}")
         if not 1 <= batch <= population // TOURNAMENT:

@@ -44,7 +44,8 @@ def test_the_nominal_motion_hits_the_block_and_the_block_is_off_the_objects_path
     more from it, and in the nominal scene nothing is there."""
     spec = cgda_gym.get_action(action)
     blocked = CGDAEnv(action=action, variant="blocked")
-    assert blocked.joints == ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow_pitch")
+    # the action's own joints first (the genome's columns keep their meaning), then the extra one
+    assert blocked.joints == ("shoulder_pitch", "shoulder_roll", "elbow_pitch", "shoulder_yaw")
     geoms = set(obstacle_geoms(blocked.model, blocked.scene.variant).tolist())
     assert contacts_with(blocked, imitate(blocked).genome, geoms) > 10
     path = spec.generalization.select(["x", "y", "z"]).g(np.linspace(0, 1, 200))
@@ -65,6 +66,14 @@ def test_the_shifted_start_starts_elsewhere_with_the_object_in_the_hand():
     joints = shifted.scene.qpos_indices(["shoulder_pitch", "elbow_pitch"])
     np.testing.assert_allclose(shifted.data.qpos[joints] - nominal.data.qpos[joints], [0.12, -0.15], atol=0.02)
     held = rollout(shifted, GenomeSpace(shifted).home)[1]["trajectory"].values
+    # before any physics, the object is where the grasp holds it in the shifted hand
+    from cgda_gym.world.scene import Scene
+    scene = Scene(variant="shifted-start")
+    scene.start(cgda_gym.get_action("wax").start)
+    mujoco.mj_forward(scene.model, scene.data)
+    hand, body = scene.model.body("hand").id, scene.model.body("object").id
+    in_hand = scene.data.xmat[hand].reshape(3, 3).T @ (scene.data.xpos[body] - scene.data.xpos[hand])
+    np.testing.assert_allclose(in_hand, [0.036, 0.0, -0.06], atol=1e-6)   # scene.xml's grasp
     assert np.abs(held - held[0]).max() < 1e-3
     assert shifted.reference is nominal.reference or \
         np.array_equal(shifted.reference.g(np.linspace(0, 1, 5)), nominal.reference.g(np.linspace(0, 1, 5)))
@@ -100,3 +109,20 @@ def test_cgda_variants_lists_them_and_execute_takes_one(capsys, tmp_path):
     assert main(["execute", "--action", "move", "--variant", "blocked", "--env", "variant=nominal",
                  "--out", str(tmp_path / "other")]) == 2
     assert "--variant blocked and --env variant=nominal disagree" in capsys.readouterr().err
+
+
+def test_bench_variant_is_refused_where_actions_set_their_own():
+    from types import SimpleNamespace
+
+    from cgda_gym.app.bench import BenchError, config_from_args
+
+    args = SimpleNamespace(preset="robustness", config=None, actions=None, agents=None, seeds=None,
+                           budget=None, workers=None, jobs=None, out=None, env=None,
+                           variant="shifted-start")
+    with pytest.raises(BenchError, match="actions set their own variant .*wax-blocked: blocked"):
+        config_from_args(args)
+    args.preset, args.actions, args.agents = None, ["wax"], ["replay"]
+    assert config_from_args(args).env["variant"] == "shifted-start"
+    args.env = ["variant=blocked"]
+    with pytest.raises(BenchError, match="--variant shifted-start and --env variant=blocked disagree"):
+        config_from_args(args)

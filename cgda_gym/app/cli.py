@@ -389,7 +389,10 @@ def _with_variant(env: dict, variant: str | None) -> dict:
         raise ValueError(f"--variant {variant} and --env variant={env['variant']} disagree; give one")
     from ..world.variants import get_variant
 
-    return {**env, "variant": get_variant(variant).name}
+    name = get_variant(variant).name
+    if name == "nominal":   # the scene without a variant: the same run as one that names none
+        return {k: v for k, v in env.items() if k != "variant"}
+    return {**env, "variant": name}
 
 
 def cmd_variants(args) -> int:

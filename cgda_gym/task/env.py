@@ -242,7 +242,7 @@ class CGDAEnv(gym.Env, EzPickle):
 
         self.scene = scene = Scene(timestep, spec.variant if variant is None else variant)
         self.variant = scene.variant.name
-        self.joints = scene.check_joints(scene.variant.joints_of(spec.joints, scene.arm_joints)
+        self.joints = scene.check_joints(scene.variant.joints_of(scene.check_joints(spec.joints))
                                          if joints is None else joints)
         scene.check_start(spec.start, f"the {spec.name!r} action's start")
         self._actuators = scene.actuators(self.joints)
@@ -332,8 +332,10 @@ class CGDAEnv(gym.Env, EzPickle):
                                                      self._j_bounds[0], self._j_bounds[1])
             self.data.ctrl[self._actuators] = self.data.qpos[self._qpos_idx]
             self.scene.settle()
+            self._check_settled()
         elif self._settled is None:   # the same start every episode: settled once, then copied
             self.scene.settle()
+            self._check_settled()
             self._settled = np.empty(mujoco.mj_stateSize(self.model, _START_STATE))
             mujoco.mj_getState(self.model, self.data, self._settled, _START_STATE)
         else:
@@ -462,6 +464,14 @@ class CGDAEnv(gym.Env, EzPickle):
         np.minimum(np.maximum(row, self._f_bounds[0], out=row), self._f_bounds[1], out=row)
         self._frames += 1
         return visible
+
+    def _check_settled(self) -> None:
+        """RuntimeError if the start blew up while it settled."""
+        if self._bad_state_count() or not (np.isfinite(self.data.qpos).all()
+                                           and np.isfinite(self.data.qvel).all()):
+            raise RuntimeError(f"the {self.action_spec.name!r} action's start pose went unstable while "
+                               f"it settled (timestep {self.model.opt.timestep:g} s): give a smaller "
+                               "timestep, or a start pose within the joints' reach")
 
     def _bad_state_count(self) -> int:
         return sum(int(self.data.warning[w].number) for w in _BAD_STATE)

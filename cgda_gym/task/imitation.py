@@ -10,8 +10,10 @@ What is imitated, for an action on ``CGDA-v0``:
   held object: the object's displacement and turn from its start, applied
   to where the robot holds it at the start. A tool (PAINT's spray can): the
   tool's path itself, for the robot's nozzle, its z axis along the spray;
-* any other action (a user's spec) whose features include x, y and z: the
-  generalization's centroid displacement, the object's orientation held.
+* any other action (a user's spec, or a built-in saved to a spec file
+  under another name: files carry no code) whose features include x, y and
+  z: the generalization's centroid displacement, the object's orientation
+  held.
 
 Waypoint k is the pose at the end of its interval, (k + 1) / n of the
 episode. Each waypoint's angles solve the inverse kinematics from the

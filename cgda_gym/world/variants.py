@@ -50,11 +50,10 @@ class Variant:
     arm_offset: tuple[tuple[str, float], ...] = ()
     extra_joints: tuple[str, ...] = ()
 
-    def joints_of(self, joints: tuple[str, ...], arm_joints: tuple[str, ...]) -> tuple[str, ...]:
-        """An action's ``joints`` with the extra ones, in the arm's order
-        (``arm_joints``, shoulder to wrist)."""
-        driven = set(joints) | set(self.extra_joints)
-        return tuple(j for j in arm_joints if j in driven)
+    def joints_of(self, joints: tuple[str, ...]) -> tuple[str, ...]:
+        """An action's ``joints`` in their order, then the extra ones it does
+        not drive already (so the genome's first columns keep their meaning)."""
+        return tuple(joints) + tuple(j for j in self.extra_joints if j not in joints)
 
 
 #: The nominal scene's WAX and MOVE swing the elbow out to the robot's right,

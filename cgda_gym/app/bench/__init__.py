@@ -126,8 +126,16 @@ def config_from_args(args) -> BenchConfig:
 
         env = changes.get("env", bench.env)
         if env.get("variant", args.variant) != args.variant:
-            raise BenchError(f"--variant {args.variant} and --env variant={env['variant']} disagree; "
+            where = "--env" if args.env and "variant" in key_values(args.env, "--env", BenchError) \
+                else "the config's [env]"
+            raise BenchError(f"--variant {args.variant} and {where} variant={env['variant']} disagree; "
                              "give one")
+        own = {label: a["env"]["variant"] for label, a in changes.get("actions", bench.actions).items()
+               if "variant" in a["env"]}
+        if own:
+            raise BenchError(f"--variant {args.variant}: actions set their own variant "
+                             f"({', '.join(f'{k}: {v}' for k, v in own.items())}); the flag would not "
+                             "reach them: drop it, or give --actions")
         try:
             changes["env"] = {**env, "variant": get_variant(args.variant).name}
         except ValueError as err:
