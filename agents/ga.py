@@ -27,16 +27,18 @@ Operators (:mod:`agents.operators`), chosen for real-valued genomes in a box:
   interval widened by alpha (0.5) of its length on both sides, clipped to the
   bounds: it explores beyond the parents, which plain averaging cannot;
   ``arithmetic``: a random convex combination per gene;
-* mutation ``gauss`` (default): one gene moved by N(0, sigma), sigma = 0.03 of
+* mutation ``gauss`` (default): one gene moved by N(0, sigma), sigma = 0.1 of
   the range, clipped; ``uniform``: one gene reset uniformly within the bounds.
 
-The defaults (10 individuals, sigma 0.03; cgda-gym 0.5 had 20 and 0.1) are
-measured: at 3,000 episodes the GA had not converged on MOVE (its best
-objective still falling, 1.3 to 1.7 times the human repetition's), and
-exploiting more pays: over seeds 0 and 1, 20 and 0.1 ended at 3.65 and
-2.65 (human: 2.09), 10 individuals at 2.41 and 1.90, 10 and 0.03 at 2.40
-and 1.64; sigma 0.03 alone, BLX alpha 0.3 and a restart spread of 0.05
-did not help (``benchmarks/results/execution-0.6.md``).
+The population (10 individuals; cgda-gym 0.5 had 20) is measured: at 3,000
+episodes the GA had not converged on MOVE (its best objective still
+falling, 1.3 to 1.7 times the human repetition's), and a smaller population
+exploits more: over seeds 0 and 1, 20 individuals ended at 3.65 and 2.65
+(human: 2.09), 10 at 2.41 and 1.90. A smaller mutation step (sigma 0.03)
+helped MOVE a little more (2.40 and 1.64) but left WAX late (time error
+1.25 to 1.75 times the person's in 3 of 5 seeds, where 10 individuals and
+sigma 0.1 are at human level at seed 0); BLX alpha 0.3 and a restart
+spread of 0.05 did not help (``benchmarks/results/execution-0.6.md``).
 
 The algorithm is sequential; ``batch`` > 1 runs that many independent
 tournaments (disjoint triples) per ask, so that a parallel evaluator has work
@@ -59,7 +61,7 @@ __all__ = ["TournamentGA"]
 TOURNAMENT = 3
 POPULATION = 10
 ALPHA = 0.5
-SIGMA = 0.03
+SIGMA = 0.1
 MUTATION_PROBABILITY = 0.7
 STAGNATION_GENERATIONS = 10
 BATCH = 1

@@ -146,8 +146,8 @@ def test_genome_agents_respect_other_bounds_and_leave_global_randomness_alone(na
 #: (CMA-ES's eigendecomposition) rounds differently in the last digits; determinism on one
 #: machine is test_conformance's to check, bit for bit.
 PINNED = [
-    ("ga", {"population": 20, "sigma": 0.1}, sphere, 4, 0.0001235266415685219, 600, 27),   # 0.5's defaults
-    ("ga", {"population": 20, "sigma": 0.1}, rosenbrock, 6, 4.58613735564956, 600, 33),
+    ("ga", {"population": 20}, sphere, 4, 0.0001235266415685219, 600, 27),   # 0.5's default population
+    ("ga", {"population": 20}, rosenbrock, 6, 4.58613735564956, 600, 33),
     ("ga", {"crossover": "arithmetic", "mutation": "uniform", "population": 12, "batch": 2}, sphere, 4,
      0.00114741206949954, 594, 24),
     ("ga", {"crossover": "arithmetic", "mutation": "uniform", "population": 12, "batch": 2}, rosenbrock, 6,
