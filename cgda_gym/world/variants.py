@@ -62,7 +62,7 @@ class Variant:
 #: with the shoulder's yaw as a fourth joint the elbow can pass above or
 #: below it while the hand keeps the path. Replayed (inverse kinematics of
 #: the demonstrated motion), MOVE's arm runs into it: D 3.6 times the
-#: person's, against 0.9 in the nominal scene.
+#: person's, against 0.63 in the nominal scene.
 BLOCK = Obstacle("block", (0.06, -0.45, 1.05), (0.09, 0.08, 0.09))
 
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
