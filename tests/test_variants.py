@@ -52,6 +52,11 @@ def test_the_nominal_motion_hits_the_block_and_the_block_is_off_the_objects_path
     assert min(box_distance(p, BLOCK) for p in path) > 0.20 + np.linalg.norm([0.06, 0.04, 0.02])
     nominal = CGDAEnv(action=action)
     assert nominal.model.ngeom == blocked.model.ngeom - 1 and nominal.variant == "nominal"
+    # the env counts the camera frames that end in contact with the box: the score cannot see them
+    info = rollout(blocked, imitate(blocked).genome)[1]
+    frames = len(info["trajectory"].values) - 1
+    assert 5 < info["obstacle_frames"] <= frames
+    assert "obstacle_frames" not in rollout(nominal, imitate(nominal).genome)[1]
 
 
 def test_the_shifted_start_starts_elsewhere_with_the_object_in_the_hand():

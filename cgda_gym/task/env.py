@@ -19,6 +19,7 @@ from ..world.camera import DepthCamera, KinectNoise
 from ..world.features import ObjectSensor
 from ..world.paint import Painter
 from ..world.scene import Scene
+from ..world.variants import obstacle_geoms
 from .judge import OBJECTIVES
 from .reward import REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, reward
 from .spec import ActionSpec, get_action
@@ -105,7 +106,10 @@ class CGDAEnv(gym.Env, EzPickle):
     `"paper+dependent"` (cgda-gym 0.3's execution default) and `"human-units"`
     (0.4's option). `info["discrepancy"]` is always the paper's D so far,
     `info["objective"]` the objective's; `env.judge.score(info["trajectory"])`
-    gives every measure of the score at the episode's end.
+    gives every measure of the score at the episode's end. In a variant with
+    obstacles, `info["obstacle_frames"]` counts the camera frames so far at
+    whose end the arm (or the object) touches one: the score sees the effect
+    alone, and an execution may reach it by leaning on the obstacle.
 
     ## Starting State
     The `home` keyframe: arm bent, the object welded in the hand, its paint
@@ -308,6 +312,8 @@ class CGDAEnv(gym.Env, EzPickle):
         self._frames = 0
         self._waypoint = self.n_waypoints  # step() before reset() is refused
         self._settled = None                # the settled start state, once computed
+        self._obstacles = frozenset(obstacle_geoms(self.model, scene.variant).tolist())
+        self._obstacle_frames = 0
         self._unstable = False
 
     @property
@@ -353,6 +359,7 @@ class CGDAEnv(gym.Env, EzPickle):
         self._waypoint = 0
         self._d = self._value = 0.0
         self._unstable = False
+        self._obstacle_frames = 0
         self._warnings = self._bad_state_count()
         visible = self._sample()
         if self._rendered is not None:
@@ -386,13 +393,16 @@ class CGDAEnv(gym.Env, EzPickle):
         frames, nstep, sample = self.frames_per_waypoint, self.steps_per_frame, self._sample
         # the targets of the frames k = 1..frames: start + (target - start) * (k / frames)
         ramp = start + (target - start) * (np.arange(1, frames + 1) / frames)[:, None]
-        rendered = self._rendered
+        rendered, obstacles = self._rendered, self._obstacles
         for k in range(frames):
             ctrl[actuators] = ramp[k]
             mujoco.mj_step(model, data, nstep=nstep)
             visible = sample()
             if rendered is not None:
                 rendered.append(self._render_frame())
+            if obstacles and any(c.geom1 in obstacles or c.geom2 in obstacles
+                                 for c in data.contact[:data.ncon]):
+                self._obstacle_frames += 1
         # checked once per step: frames sampled after a blow-up are discarded with the episode
         self._went_unstable()
         self._target = target
@@ -502,6 +512,8 @@ class CGDAEnv(gym.Env, EzPickle):
                 "features": self._current.copy(),
                 "object_visible": bool(visible), "physics_steps": physics_steps,
                 "unstable": self._unstable}
+        if self._obstacles:
+            info["obstacle_frames"] = self._obstacle_frames
         if self.ground_truth:
             info["features_true"] = self.sensor.true_features(self.data)[0] if not self._unstable \
                 else info["features"].copy()
