@@ -58,7 +58,7 @@ class Variant:
 
 #: The nominal scene's WAX and MOVE swing the elbow out to the robot's right,
 #: to about (0.05, -0.475, 1.07) m, while the object's path stays at x = 0.42 m.
-#: The box stands there, in the elbow's way and 30 cm from the object's path;
+#: The box stands there, in the elbow's way and 27 cm from the object's path;
 #: with the shoulder's yaw as a fourth joint the elbow can pass above or
 #: below it while the hand keeps the path. Replayed (inverse kinematics of
 #: the demonstrated motion), MOVE's arm runs into it: D 3.6 times the
@@ -71,7 +71,7 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "every action also drives the shoulder's yaw (WAX and MOVE: 4 joints), so that the "
             "elbow can pass it", obstacles=(BLOCK,), extra_joints=("shoulder_yaw",)),
     Variant("shifted-start", "the arm starts from another pose (shoulder pitch +0.12 rad, elbow "
-            "-0.15 rad), the held object with it, some 6 cm from where the demonstrations started",
+            "-0.15 rad), the held object with it, about 4 cm from the nominal start",
             arm_offset=(("elbow_pitch", -0.15), ("shoulder_pitch", 0.12))),
 )}
 
