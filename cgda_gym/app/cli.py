@@ -303,7 +303,7 @@ def cmd_demo_recognition(args) -> int:
 
 def cmd_execute(args) -> int:
     from .config import RunConfig
-    from .options import key_values
+    from .options import key_values, with_variant
     from .run import CHECKPOINT, RESULT, resume, run
 
     given = sorted(getattr(args, "given", set()) | ({"overwrite"} if args.overwrite else set()))
@@ -319,7 +319,7 @@ def cmd_execute(args) -> int:
     else:
         settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}
         config = RunConfig(**settings, agent_options=key_values(args.agent_option, "--agent-option"),
-                           env=_with_variant(key_values(args.env, "--env"), args.variant))
+                           env=with_variant(key_values(args.env, "--env"), args.variant))
         where = config.out_dir
     reported = (where / RESULT).is_file() and not args.overwrite
     try:
@@ -379,20 +379,6 @@ class _GivenAppend(argparse.Action):
 #: RunConfig fields that are plain command-line options of cgda execute.
 _EXECUTE_FIELDS = ("action", "agent", "seed", "max_evals", "batch", "workers", "backend",
                    "ray_address", "out", "video")
-
-
-def _with_variant(env: dict, variant: str | None) -> dict:
-    """``env`` with ``--variant``'s scene (the same as ``--env variant=NAME``)."""
-    if variant is None:
-        return env
-    if "variant" in env and env["variant"] != variant:
-        raise ValueError(f"--variant {variant} and --env variant={env['variant']} disagree; give one")
-    from ..world.variants import get_variant
-
-    name = get_variant(variant).name
-    if name == "nominal":   # the scene without a variant: the same run as one that names none
-        return {k: v for k, v in env.items() if k != "variant"}
-    return {**env, "variant": name}
 
 
 def cmd_variants(args) -> int:

@@ -91,7 +91,9 @@ def spray_axes(scene) -> tuple[np.ndarray, np.ndarray]:
     """(the object's long edge, the tilted normal the spray comes along) in
     the world frame, for the object in its home orientation."""
     _, quat0 = scene.object_home_pose()
-    rot = _rotation(quat0)
+    from ..world.kinematics import rotation_matrix   # MuJoCo's, imported when a scene is there
+
+    rot = rotation_matrix(quat0)
     long_edge, camera_side = rot[:, 0], -rot[:, 1]
     return long_edge, rot[:, 2] * math.cos(SPRAY_TILT) + camera_side * math.sin(SPRAY_TILT)
 
@@ -116,13 +118,6 @@ def _paint(scene):
         aim = where + 0.5 * sweep * long_edge - nozzle
         return where, quat0.copy(), (nozzle, aim / np.linalg.norm(aim))
     return pose
-
-
-def _rotation(quat) -> np.ndarray:
-    import mujoco
-    mat = np.empty(9)
-    mujoco.mju_quat2Mat(mat, quat)
-    return mat.reshape(3, 3)
 
 
 def _spec(name, motion, stream, features, joints, description, **kwargs) -> ActionSpec:

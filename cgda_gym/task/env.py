@@ -337,15 +337,17 @@ class CGDAEnv(gym.Env, EzPickle):
             self.data.qpos[self._qpos_idx] = np.clip(self.data.qpos[self._qpos_idx] + noise,
                                                      self._j_bounds[0], self._j_bounds[1])
             self.data.ctrl[self._actuators] = self.data.qpos[self._qpos_idx]
-            self.scene.settle()
-            self._check_settled()
-        elif self._settled is None:   # the same start every episode: settled once, then copied
-            self.scene.settle()
-            self._check_settled()
-            self._settled = np.empty(mujoco.mj_stateSize(self.model, _START_STATE))
-            mujoco.mj_getState(self.model, self.data, self._settled, _START_STATE)
-        else:
+        if self._settled is not None:   # the same start every episode: settled once, then copied
             mujoco.mj_setState(self.model, self.data, self._settled, _START_STATE)
+        else:
+            self.scene.settle()
+            if self._blown_up(0):
+                raise RuntimeError(f"the {self.action_spec.name!r} action's start pose went unstable "
+                                   f"while it settled (timestep {self.model.opt.timestep:g} s): give a "
+                                   "smaller timestep, or a start pose within the joints' reach")
+            if self.reset_noise_scale == 0:   # with noise, every start is its own
+                self._settled = np.empty(mujoco.mj_stateSize(self.model, _START_STATE))
+                mujoco.mj_getState(self.model, self.data, self._settled, _START_STATE)
         mujoco.mj_forward(self.model, self.data)
         if self.painter is not None:
             self.painter.reset()
@@ -475,20 +477,16 @@ class CGDAEnv(gym.Env, EzPickle):
         self._frames += 1
         return visible
 
-    def _check_settled(self) -> None:
-        """RuntimeError if the start blew up while it settled."""
-        if self._bad_state_count() or not (np.isfinite(self.data.qpos).all()
-                                           and np.isfinite(self.data.qvel).all()):
-            raise RuntimeError(f"the {self.action_spec.name!r} action's start pose went unstable while "
-                               f"it settled (timestep {self.model.opt.timestep:g} s): give a smaller "
-                               "timestep, or a start pose within the joints' reach")
-
     def _bad_state_count(self) -> int:
         return sum(int(self.data.warning[w].number) for w in _BAD_STATE)
 
+    def _blown_up(self, warnings: int) -> bool:
+        """More bad-state warnings than ``warnings``, or a non-finite state."""
+        return self._bad_state_count() > warnings or not (
+            np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
+
     def _went_unstable(self) -> bool:
-        if self._bad_state_count() > self._warnings or not (
-                np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+        if self._blown_up(self._warnings):
             self._unstable = True
         return self._unstable
 

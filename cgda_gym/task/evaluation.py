@@ -42,9 +42,15 @@ class GenomeSpace:
         self.n_waypoints = base.n_waypoints
         self.n_joints = len(base.joints)
         self.size = self.n_waypoints * self.n_joints
-        low, high = base.scene.ctrl_ranges(base.joints)
-        home = base.scene.home_ctrl(base.joints, base.action_spec.start)
-        self.home = np.tile(2.0 * (home - low) / (high - low) - 1.0, self.n_waypoints)
+        self._low, self._high = base.scene.ctrl_ranges(base.joints)
+        self.home = np.tile(self.encode(base.scene.home_ctrl(base.joints, base.action_spec.start)),
+                            self.n_waypoints)
+
+    def encode(self, targets) -> np.ndarray:
+        """Actuator targets of the driven joints (radians; the last axis one
+        per joint) as genome values, -1 and 1 at the ends of their ranges:
+        the inverse of the environment's action mapping."""
+        return 2.0 * (np.asarray(targets, dtype=np.float64) - self._low) / (self._high - self._low) - 1.0
 
     def decode(self, genome) -> np.ndarray:
         """The genome as (n_waypoints, len(joints)) actions."""

@@ -29,8 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.paths import SPATIAL
-from ..world.kinematics import frame_in_body, solve
+from ..world.kinematics import frame_in_body, rotation_matrix, solve
 from .demos import min_jerk
+from .evaluation import GenomeSpace
 
 __all__ = ["Imitation", "imitate"]
 
@@ -45,13 +46,6 @@ class Imitation:
     position_errors: np.ndarray
     angle_errors: np.ndarray
     source: str
-
-
-def _rotation(quat) -> np.ndarray:
-    import mujoco
-    mat = np.empty(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=np.float64))
-    return mat.reshape(3, 3)
 
 
 def _demonstrator(spec):
@@ -84,24 +78,24 @@ def imitate(env) -> Imitation:
     adr = scene.qpos_indices(joints)
     times = (np.arange(base.n_waypoints) + 1.0) / base.n_waypoints
     obj = model.body(spec.tracked_body).id
-    hand = int(model.eq_obj1id[scene.grasp])
+    # the frames the kinematics move, fixed where the start has them: the object in the hand, the nozzle
+    held_pos, held_rot = data.xpos[obj].copy(), data.xmat[obj].reshape(3, 3).copy()
+    held = frame_in_body(data, scene.hand, held_pos, held_rot)
     targets = []    # (frame, position, rotation or None, aim or None) per waypoint
     demonstrator = _demonstrator(spec)
     if demonstrator is not None:
         from ..world.scene import Scene
         pose = demonstrator.motion(Scene())
         start_pos, start_quat, _ = pose(0.0, 1.0, np.zeros(3))
-        start_rot = _rotation(start_quat)
+        start_rot = rotation_matrix(start_quat)
+        nozzle = frame_in_body(data, scene.nozzle_body, *scene.nozzle_pose())
         for s in min_jerk(times):
             position, quat, tool = pose(float(s), 1.0, np.zeros(3))
             if tool is not None:       # the tool's own path, for the robot's nozzle
-                frame = frame_in_body(data, scene.nozzle_body, *scene.nozzle_pose())
-                targets.append((frame, tool[0], None, tool[1]))
+                targets.append((nozzle, tool[0], None, tool[1]))
             else:                      # the object's displacement and turn, from where it is held
-                frame = frame_in_body(data, hand, data.xpos[obj], data.xmat[obj])
-                turn = _rotation(quat) @ start_rot.T
-                targets.append((frame, data.xpos[obj] + (position - start_pos),
-                                turn @ data.xmat[obj].reshape(3, 3), None))
+                turn = rotation_matrix(quat) @ start_rot.T
+                targets.append((held, held_pos + (position - start_pos), turn @ held_rot, None))
         source = f"the {spec.name!r} demonstrator's nominal repetition"
     else:
         names = list(base.reference.names)
@@ -111,9 +105,7 @@ def imitate(env) -> Imitation:
                              "motion to imitate")
         cols = [names.index(f) for f in SPATIAL]
         path = base.reference.g(np.concatenate([[0.0], times]))[:, cols]
-        frame = frame_in_body(data, hand, data.xpos[obj], data.xmat[obj])
-        for displacement in path[1:] - path[0]:
-            targets.append((frame, data.xpos[obj] + displacement, data.xmat[obj].reshape(3, 3).copy(), None))
+        targets = [(held, held_pos + displacement, held_rot, None) for displacement in path[1:] - path[0]]
         source = f"the {spec.name!r} generalization's centroid path"
     low, high = scene.ctrl_ranges(joints)
     offset = data.ctrl[scene.actuators(joints)] - qpos0[adr]
@@ -124,6 +116,5 @@ def imitate(env) -> Imitation:
         angles.append(found.angles)
         position_errors.append(found.position_error)
         angle_errors.append(found.angle_error)
-    ctrl = np.clip(np.array(angles) + offset, low, high)
-    genome = (2.0 * (ctrl - low) / (high - low) - 1.0).reshape(-1)
+    genome = GenomeSpace(env).encode(np.clip(np.array(angles) + offset, low, high)).reshape(-1)
     return Imitation(genome, np.array(position_errors), np.array(angle_errors), source)

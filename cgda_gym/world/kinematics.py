@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-__all__ = ["BodyFrame", "Solution", "solve", "frame_in_body"]
+__all__ = ["BodyFrame", "Solution", "solve", "frame_in_body", "rotation_matrix"]
 
 #: Metres of position error one radian of orientation error weighs: 0.01 makes
 #: 1 degree weigh 0.17 mm, so that an arm of too few joints for both keeps
@@ -60,6 +60,13 @@ class Solution:
     angle_error: float
 
 
+def rotation_matrix(quat) -> np.ndarray:
+    """The 3 x 3 rotation of a unit quaternion (w, x, y, z)."""
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=np.float64))
+    return mat.reshape(3, 3)
+
+
 def _rotation_error(target: np.ndarray, now: np.ndarray) -> np.ndarray:
     """The rotation vector taking ``now`` to ``target`` (world frame)."""
     quat, error = np.empty(4), np.empty(3)
@@ -82,6 +89,18 @@ def solve(model: mujoco.MjModel, qpos: np.ndarray, joints: Sequence[str], frame:
     steps got, not wherever they wandered)."""
     if rotation is not None and aim is not None:
         raise ValueError("solve: give a rotation or an aim, not both")
+    if rotation is not None:
+        rotation = np.asarray(rotation, dtype=np.float64)
+    if aim is not None:
+        aim = np.asarray(aim, dtype=np.float64) / np.linalg.norm(aim)
+
+    def turn(axes: np.ndarray) -> np.ndarray | None:
+        """The orientation error, a world rotation vector (None: no orientation
+        asked); for an aim, the cross product that turns the z axis onto it."""
+        if rotation is not None:
+            return _rotation_error(rotation, axes)
+        return None if aim is None else np.cross(axes[:, 2], aim)
+
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     ids = [model.joint(name).id for name in joints]
@@ -98,14 +117,11 @@ def solve(model: mujoco.MjModel, qpos: np.ndarray, joints: Sequence[str], frame:
         mujoco.mj_comPos(model, data)
         where, axes = frame.pose(data)
         mujoco.mj_jac(model, data, jacp, jacr, where, frame.body)
-        rows, errors = [jacp[:, dof]], [position - where]
-        if rotation is not None:
-            rows.append(rotation_weight * jacr[:, dof])
-            errors.append(rotation_weight * _rotation_error(np.asarray(rotation), axes))
-        elif aim is not None:   # turn the z axis onto the aim: the error is their cross product
-            rows.append(rotation_weight * jacr[:, dof])
-            errors.append(rotation_weight * np.cross(axes[:, 2], np.asarray(aim) / np.linalg.norm(aim)))
-        jac, error = np.vstack(rows), np.concatenate(errors)
+        jac, error = jacp[:, dof], position - where
+        turned = turn(axes)
+        if turned is not None:
+            jac = np.vstack([jac, rotation_weight * jacr[:, dof]])
+            error = np.concatenate([error, rotation_weight * turned])
         if np.linalg.norm(error) < best_error:
             best, best_error = q.copy(), float(np.linalg.norm(error))
         step = np.linalg.solve(jac.T @ jac + damping * np.eye(len(dof)), jac.T @ error)
@@ -121,8 +137,7 @@ def solve(model: mujoco.MjModel, qpos: np.ndarray, joints: Sequence[str], frame:
     where, axes = frame.pose(data)
     angle = 0.0
     if rotation is not None:
-        angle = float(np.linalg.norm(_rotation_error(np.asarray(rotation), axes)))
-    elif aim is not None:
-        cos = np.dot(axes[:, 2], np.asarray(aim) / np.linalg.norm(aim))
-        angle = float(np.arccos(np.clip(cos, -1.0, 1.0)))
+        angle = float(np.linalg.norm(turn(axes)))
+    elif aim is not None:   # the angle itself (the cross product's norm is its sine)
+        angle = float(np.arccos(np.clip(np.dot(axes[:, 2], aim), -1.0, 1.0)))
     return Solution(q, float(np.linalg.norm(position - where)), angle)

@@ -12,11 +12,13 @@ actuators drive, in actuator order.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cached_property
 
 import mujoco
 import numpy as np
 
 from ..resources import asset_path
+from .kinematics import BodyFrame, frame_in_body
 
 __all__ = ["Scene", "load_model"]
 
@@ -69,12 +71,6 @@ class Scene:
         self.nozzle_site = m.site("nozzle").id
         self.nozzle_body = int(m.site_bodyid[self.nozzle_site])
         self.hand = int(m.eq_obj1id[self.grasp])
-        self._object_body = m.body("object").id
-        # the grasp as the home keyframe has it: the object's pose in the hand's frame
-        self.reset()
-        hand_rot = self.data.xmat[self.hand].reshape(3, 3)
-        self._grasp_pos = hand_rot.T @ (self.data.xpos[self._object_body] - self.data.xpos[self.hand])
-        self._grasp_rot = hand_rot.T @ self.data.xmat[self._object_body].reshape(3, 3)
 
     # ------------------------------------------------------------ names
     def check_joints(self, joints: Sequence[str], where: str = "joints") -> tuple[str, ...]:
@@ -192,14 +188,22 @@ class Scene:
         mujoco.mj_step(self.model, self.data, nstep=max(1, round(seconds / self.model.opt.timestep)))
         self.data.time = 0.0
 
+    @cached_property
+    def grasp_frame(self) -> BodyFrame:
+        """The held object's frame in the hand, as the ``home`` keyframe has it."""
+        data = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, data, self.home)
+        mujoco.mj_kinematics(self.model, data)
+        held = int(self.model.eq_obj2id[self.grasp])
+        return frame_in_body(data, self.hand, data.xpos[held], data.xmat[held])
+
     def _place_in_hand(self) -> None:
         """Put the object where the grasp holds it, for the arm's pose now."""
         mujoco.mj_kinematics(self.model, self.data)
-        hand_rot = self.data.xmat[self.hand].reshape(3, 3)
+        position, rotation = self.grasp_frame.pose(self.data)
         quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, (hand_rot @ self._grasp_rot).reshape(-1))
-        self.data.qpos[self.object_qpos] = np.concatenate(
-            [self.data.xpos[self.hand] + hand_rot @ self._grasp_pos, quat])
+        mujoco.mju_mat2Quat(quat, rotation.reshape(-1))
+        self.data.qpos[self.object_qpos] = np.concatenate([position, quat])
 
     def hang_arm(self) -> None:
         """Every arm joint at zero, the arm hanging out of the camera's way."""

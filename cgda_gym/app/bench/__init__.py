@@ -57,7 +57,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from ..options import key_values
+from ..options import key_values, with_variant
 from .config import (AGENT_KEYS, AGENT_VARIANTS, PRESETS, BenchConfig, BenchError, _agent_table,
                      agent_variants, config_from_dict, load_config, parse_agent, preset, preset_names,
                      safe_name)
@@ -122,24 +122,15 @@ def config_from_args(args) -> BenchConfig:
     if args.env:
         changes["env"] = {**bench.env, **key_values(args.env, "--env", BenchError)}
     if args.variant is not None:
-        from ...world.variants import get_variant
-
-        env = changes.get("env", bench.env)
-        if env.get("variant", args.variant) != args.variant:
-            where = "--env" if args.env and "variant" in key_values(args.env, "--env", BenchError) \
-                else "the config's [env]"
-            raise BenchError(f"--variant {args.variant} and {where} variant={env['variant']} disagree; "
-                             "give one")
         own = {label: a["env"]["variant"] for label, a in changes.get("actions", bench.actions).items()
                if "variant" in a["env"]}
         if own:
             raise BenchError(f"--variant {args.variant}: actions set their own variant "
                              f"({', '.join(f'{k}: {v}' for k, v in own.items())}); the flag would not "
                              "reach them: drop it, or give --actions")
-        try:
-            changes["env"] = {**env, "variant": get_variant(args.variant).name}
-        except ValueError as err:
-            raise BenchError(f"--variant: {err}") from None
+        given = args.env and "variant" in key_values(args.env, "--env", BenchError)
+        changes["env"] = with_variant(changes.get("env", bench.env), args.variant,
+                                      "--env" if given else "the config's [env]", BenchError)
     return replace(bench, **changes) if changes else bench
 
 
