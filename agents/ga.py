@@ -40,6 +40,20 @@ helped MOVE a little more (2.40 and 1.64) but left WAX late (time error
 sigma 0.1 are at human level at seed 0); BLX alpha 0.3 and a restart
 spread of 0.05 did not help (``benchmarks/results/execution-0.6.md``).
 
+Each restart halves the mutation's sigma and the restart spread (``shrink``
+0.5): the first population explores with WAX's strides, the later ones
+refine about the best. Over 5 seeds at 3,000 episodes it is as good or
+better on every action: ROTATE's stray 1.96 times the person's (median; was
+3.38), PAINT at human level in 4 of 5 seeds (was 3), LIFT's D 1.82 (was
+1.96), WAX and MOVE unchanged. Measured and left out, on 2 seeds
+(``benchmarks/results/execution-0.7.md``): Schwefel's self-adaptive
+mutation of every gene, half the mutations moving every gene, a
+stride-or-step choice by success (probability matching), the 1/5 success
+rule on sigma, Wright's heuristic crossover. None was as good on every
+action: the best on LIFT (half the mutations moving every gene: at human
+level in 1 of 2 seeds) left WAX late (time error 1.8 and 2.0 times the
+person's), and the 1/5 rule left ROTATE's turn short.
+
 The algorithm is sequential; ``batch`` > 1 runs that many independent
 tournaments (disjoint triples) per ask, so that a parallel evaluator has work
 for several workers at once. ``batch`` defaults to ``problem.batch`` (else 1);
@@ -67,6 +81,7 @@ STAGNATION_GENERATIONS = 10
 BATCH = 1
 INITS = ("uniform", "x0")
 INIT_SIGMA = 0.15
+SHRINK = 0.5
 
 
 class TournamentGA(Agent):
@@ -88,6 +103,8 @@ class TournamentGA(Agent):
             (the default when it has one), or ``"uniform"`` in the bounds.
         init_sigma: with ``init="x0"``, the spread about it, in units of the range
             (and that of a restart's population about the best genome).
+        shrink: on each restart, ``sigma`` and ``init_sigma`` are multiplied by
+            this (0.5; 1: the same steps every time, cgda-gym 0.6's GA).
         restarts: new populations about the best genome on stagnation before
             stopping (0: stop at the first stagnation, as the paper's GA);
             None (the default): as many as ``budget`` allows, or 0 without one.
@@ -102,8 +119,8 @@ class TournamentGA(Agent):
                  alpha: float = ALPHA, mutation: str = "gauss", sigma: float = SIGMA,
                  mutation_probability: float = MUTATION_PROBABILITY,
                  stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None,
-                 init: str | None = None, init_sigma: float = INIT_SIGMA, restarts: int | None = None,
-                 budget: int | None = None):
+                 init: str | None = None, init_sigma: float = INIT_SIGMA, shrink: float = SHRINK,
+                 restarts: int | None = None, budget: int | None = None):
         super().__init__(problem)
         if init is None:
             init = "uniform" if problem.x0 is None else "x0"
@@ -122,6 +139,8 @@ class TournamentGA(Agent):
             raise ValueError(f"restarts must be None or an integer >= 0, got {restarts!r}")
         if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int) or budget < 1):
             raise ValueError(f"budget must be None or an integer >= 1, got {budget!r}")
+        if not 0.0 < shrink <= 1.0:
+            raise ValueError(f"shrink must be in (0, 1], got {shrink!r}")
         if restarts is None:
             restarts = 0 if budget is None else -1  # -1: as many as the budget allows
         batch = first_given(batch, problem.batch, BATCH)
@@ -143,14 +162,15 @@ class TournamentGA(Agent):
         self.batch = int(batch)
         self.init = init
         self.init_sigma = float(init_sigma)
+        self.shrink = float(shrink)
         self.restarts = restarts
         self.budget = budget
         self.restarts_done = 0
         self._x0 = problem.x0
-        # the operators with their parameter bound, as DEAP's toolbox registers them
-        parameters = {"blx": {"alpha": self.alpha}, "gauss": {"sigma": self.sigma}}
-        self._mate = partial(CROSSOVERS[crossover], **parameters.get(crossover, {}))
-        self._mutant = partial(MUTATIONS[mutation], **parameters.get(mutation, {}))
+        # the crossover with its parameter bound, as DEAP's toolbox registers it; the
+        # Gaussian mutation's sigma is given at each call (it shrinks with the restarts)
+        self._mate = partial(CROSSOVERS[crossover], **({"alpha": self.alpha} if crossover == "blx" else {}))
+        self._mutant = MUTATIONS[mutation]
         self.genomes: np.ndarray | None = None   # (population, dimension), once evaluated
         self.values: np.ndarray | None = None
         self._pending: list[int] = []            # the individual each asked offspring replaces
@@ -167,7 +187,7 @@ class TournamentGA(Agent):
             centre = self.result.genome if self.restarts_done else self._x0 if self.init == "x0" else None
             if centre is not None:
                 low, high = self.bounds
-                spread = self.rng.normal(0.0, self.init_sigma * (high - low),
+                spread = self.rng.normal(0.0, self.init_sigma * self._scale() * (high - low),
                                          (self.population - 1, self.dimension))
                 return np.clip(np.vstack([centre, centre + spread]), low, high)
             return self.rng.uniform(*self.bounds, (self.population, self.dimension))
@@ -178,7 +198,7 @@ class TournamentGA(Agent):
             a, b, worst = self.genomes[order[0]], self.genomes[order[1]], order[2]
             child = self._mate(a, b, rng=self.rng, bounds=self.bounds)
             if self.rng.random() < self.mutation_probability:
-                child = self._mutant(child, rng=self.rng, bounds=self.bounds)
+                child = self._mutate(child)
             offspring.append(child)
             self._pending.append(int(worst))
         return np.array(offspring)
@@ -205,6 +225,16 @@ class TournamentGA(Agent):
             self.restarts_done += 1
             self.genomes = self.values = None
             self._improved_at = self.steps
+
+    def _scale(self) -> float:
+        """The restarts' shrink of the mutation step and the restart spread."""
+        return self.shrink ** self.restarts_done
+
+    def _mutate(self, child: np.ndarray) -> np.ndarray:
+        """``child`` mutated; a Gaussian step shrinks with the restarts."""
+        if self.mutation == "gauss":
+            return self._mutant(child, sigma=self.sigma * self._scale(), rng=self.rng, bounds=self.bounds)
+        return self._mutant(child, rng=self.rng, bounds=self.bounds)
 
     def _idle(self) -> float:
         """Generations since the best D last improved."""

@@ -20,7 +20,9 @@
   (elbow to wrist), hand 0.17 m (wrist to finger tips). The `grip` site is the centre of the palm
   surface: a grasped object rests against the palm there. The `nozzle` geom is a spray nozzle on
   the back of the hand for painting; the `nozzle` site is its opening, its z axis the spray
-  direction (out of the back of the hand, opposite the palm normal).
+  direction (out of the back of the hand, opposite the palm normal). The sites `shoulder_point`,
+  `elbow_point`, `wrist_point` and `hand_point` (the finger tips' line, on the hand's centre line)
+  are the points a skeleton tracker follows: `cgda demos --arm` records them.
 
   Control: one position actuator per joint, named like its joint, with ctrlrange equal to the
   joint range (inheritrange="1"). The arm links carry gravcomp="1", which stands for the gravity
@@ -94,6 +96,7 @@
       <!-- Right arm. -->
       <body name="shoulder_pitch_link" pos="0 -0.24 1.25" gravcomp="1">
         <joint name="shoulder_pitch" class="shoulder" axis="0 -1 0" range="-0.8 2.6"/>
+        <site name="shoulder_point" size="0.01"/>
         <geom name="shoulder_housing" class="motor_housing" fromto="0 0.04 0 0 -0.04 0" size="0.055"/>
         <body name="shoulder_roll_link" gravcomp="1">
           <joint name="shoulder_roll" class="shoulder" axis="-1 0 0" range="-0.35 1.6"/>
@@ -104,24 +107,16 @@
             <geom name="upper_arm_band" class="motor_housing" size="0.048 0.02" pos="0 0 -0.08"/>
             <body name="forearm" pos="0 0 -0.3" gravcomp="1">
               <joint name="elbow_pitch" class="elbow" axis="0 -1 0" range="0 2.4"/>
+              <site name="elbow_point" size="0.01"/>
               <geom name="elbow_housing" class="motor_housing" fromto="0 0.045 0 0 -0.045 0" size="0.045"/>
               <geom name="forearm" type="capsule" fromto="0 0 -0.05 0 0 -0.24" size="0.038"/>
               <body name="wrist" pos="0 0 -0.28" gravcomp="1">
                 <joint name="wrist_yaw" class="wrist" axis="0 0 1" range="-1.8 1.8"/>
+                <site name="wrist_point" size="0.01"/>
                 <geom name="wrist_housing" class="motor_housing" size="0.033 0.012"/>
                 <body name="hand" pos="0 0 -0.025" gravcomp="1">
                   <joint name="wrist_pitch" class="wrist" axis="0 -1 0" range="-1.4 1.4"/>
-                  <geom name="wrist_knuckle" class="motor_housing" fromto="0 -0.03 0 0 0.03 0" size="0.018"/>
-                  <geom name="palm" type="box" size="0.015 0.04 0.045" pos="0 0 -0.06"/>
-                  <geom name="finger_index" class="finger" fromto="0.004 -0.03 -0.108 0.012 -0.03 -0.165"/>
-                  <geom name="finger_middle" class="finger" fromto="0.004 -0.01 -0.108 0.012 -0.01 -0.172"/>
-                  <geom name="finger_ring" class="finger" fromto="0.004 0.01 -0.108 0.012 0.01 -0.167"/>
-                  <geom name="finger_little" class="finger" fromto="0.004 0.03 -0.108 0.012 0.03 -0.155"/>
-                  <geom name="thumb" class="finger" fromto="0.008 -0.045 -0.035 0.03 -0.05 -0.08"/>
-                  <geom name="nozzle" type="cylinder" fromto="-0.015 0 -0.06 -0.04 0 -0.06" size="0.008"
-                        material="marker_red"/>
-                  <site name="grip" pos="0.015 0 -0.06" size="0.01"/>
-                  <site name="nozzle" pos="-0.041 0 -0.06" zaxis="-1 0 0" size="0.005"/>
+                  <include file="hand.xml"/>
                 </body>
               </body>
             </body>

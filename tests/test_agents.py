@@ -295,6 +295,22 @@ def test_ga_restarts_about_its_best_before_it_stops():
         TournamentGA(Problem(dimension=3), restarts=-1)
 
 
+def test_ga_restarts_shrink_their_spread():
+    """shrink=0.5: the k-th restart's population spreads about the best genome
+    init_sigma x 0.5 ** k of the range."""
+    ga = TournamentGA(Problem(dimension=400, seed=2, bounds=(-10.0, 10.0)), population=10,
+                      init_sigma=0.01, shrink=0.5, restarts=3)
+    spreads = []
+    while not ga.stop():
+        candidates = ga.ask()
+        if ga.genomes is None and ga.restarts_done:   # a restart's first population
+            spreads.append(float(np.std(candidates[1:] - candidates[0])) / 20.0)
+        ga.tell(candidates, np.ones(len(candidates)))
+    np.testing.assert_allclose(spreads, [0.01 * 0.5, 0.01 * 0.25, 0.01 * 0.125], rtol=0.05)
+    with pytest.raises(ValueError, match=r"shrink must be in \(0, 1\], got 0"):
+        TournamentGA(Problem(dimension=3), shrink=0)
+
+
 def test_ga_spends_the_budget_it_is_given_unless_asked_for_the_papers_stop():
     """Given a budget, the GA restarts on stagnation until it has spent it;
     restarts=0 stops at the first stagnation, as the paper's GA (ga-lab)."""

@@ -5,7 +5,7 @@ from cgda_gym import FeatureTrajectory
 from cgda_gym.app.cli import main
 from cgda_gym.app.experiments import paper_recognition
 from cgda_gym.task.actions import BUILTIN
-from cgda_gym.task.demos import Demonstrator, HumanVariability, record_demos
+from cgda_gym.task.demos import ARM_FEATURES, Demonstrator, HumanVariability, record_arm_demos, record_demos
 
 ACTIONS = tuple(spec.name for spec in BUILTIN)
 from cgda_gym.world.features import FEATURES
@@ -111,3 +111,61 @@ def test_paint_holds_the_object_within_5_cm_of_the_others_start(demos):
         xyz = t.values[:, :3]
         assert np.ptp(xyz, axis=0).max() < 1e-9          # still, to the sensor's last digit
         assert np.linalg.norm(xyz[0] - home) < 0.05 + 0.03  # 4.6 cm away, plus the start offset
+
+
+# ------------------------------------------------------------ the demonstrator's arm (Table IV)
+@pytest.fixture(scope="module")
+def arm_demos():
+    return {a: record_arm_demos(a, 2, seed=0, width=80, height=60) for a in ("move", "paint")}
+
+
+def test_arm_recording_beside_the_objects(arm_demos, tmp_path):
+    """An arm recording has time and x, y, z of shoulder, elbow, wrist and hand
+    tip, at the object recording's times, and loads back from its CSV; the
+    object's path is that of the demonstrations without the arm."""
+    without = record_demos("move", 2, seed=0, width=80, height=60)
+    for (observed, arm), plain in zip(arm_demos["move"], without):
+        assert arm.names == ARM_FEATURES and ARM_FEATURES[0] == "shoulder_x" and ARM_FEATURES[-1] == "hand_z"
+        assert arm.source == f"{observed.source}-arm"
+        np.testing.assert_array_equal(arm.times, observed.times)
+        np.testing.assert_array_equal(observed.times, plain.times)   # the same repetition
+        loaded = FeatureTrajectory.load(arm.save(tmp_path / f"{arm.source}.csv"))
+        assert loaded.names == ARM_FEATURES
+        np.testing.assert_allclose(loaded.values, arm.values, rtol=0, atol=1e-12)
+
+
+def test_the_arm_holds_the_object_along_its_path(arm_demos):
+    """MOVE: the hand tip goes the object's 30 cm with it; PAINT: the hand
+    moves the nozzle about while the object stays on the table (the camera
+    sees the hand in front of it: the seen region shrinks)."""
+    for observed, arm in arm_demos["move"]:
+        hand = arm.values[:, 9:12]
+        carried = np.linalg.norm(hand[-1] - hand[0])
+        moved = np.linalg.norm(observed.values[-1, :3] - observed.values[0, :3])
+        assert abs(carried - moved) < 0.03 and 0.25 < carried < 0.4, (carried, moved)
+        assert np.ptp(arm.values[:, :3], axis=0).max() < 1e-12   # the shoulder is fixed to the torso
+    plain = record_demos("paint", 2, seed=0, width=80, height=60)
+    area = FEATURES.index("area")
+    for (observed, arm), alone in zip(arm_demos["paint"], plain):
+        assert np.ptp(arm.values[:, 9:12], axis=0).max() > 0.03
+        assert np.median(observed.values[:, area] / alone.values[:, area]) < 0.8
+
+
+def test_arm_kinematics_reach_the_demonstrated_pose():
+    d = Demonstrator("wax", arm=True, width=80, height=60)
+    d.perform_with_arm(np.random.default_rng(0))
+    assert len(d.arm_errors) > 100 and d.arm_errors.max() < 0.01 and np.median(d.arm_errors) < 1e-3
+    with pytest.raises(ValueError, match="perform_with_arm needs a Demonstrator"):
+        Demonstrator("wax", width=80, height=60).perform_with_arm(np.random.default_rng(0))
+
+
+def test_the_arm_varies_between_repetitions_while_the_effect_does_not():
+    """With the person's variability off, the object's path is the same in
+    every repetition; the grasp and posture still move the elbow by
+    centimetres (a person's elbow height and wrist posture)."""
+    still = HumanVariability(duration=(5.0, 5.0), amplitude=0.0, start_offset=0.0, warp=(1, 1), tremor=0.0)
+    (a, arm_a), (b, arm_b) = record_arm_demos("move", 2, seed=3, variability=still, width=80, height=60)
+    elbow = np.linalg.norm(arm_a.values[:, 3:6] - arm_b.values[:, 3:6], axis=1)
+    assert elbow.max() > 0.01, elbow.max()
+    assert np.abs(a.values[:, :3] - b.values[:, :3]).max() < 0.01   # the seen centroid: the hands differ
+

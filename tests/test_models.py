@@ -266,26 +266,37 @@ def test_random_targets_are_reached_and_object_stays_in_hand(model):
         assert weld_error < WELD_TOLERANCE
 
 
-@pytest.mark.parametrize("joint", ARM_JOINTS)
-def test_joint_step_response_is_fast_without_big_overshoot(model, joint):
+def step_response(model, joint):
+    """A STEP_SIZE step of ``joint``'s target from the home pose (away from its
+    nearer limit): the joint's error at STEP_SETTLE_SECONDS and its largest
+    overshoot over three times that."""
     data = home_data(model)
-    index = ARM_JOINTS.index(joint)
-    start = arm_qpos(model, data)[index]
+
+    def angle():
+        return data.qpos[model.jnt_qposadr[model.joint(joint).id]]
+    start = angle()
     low, high = model.actuator(joint).ctrlrange
     target = start + STEP_SIZE if start + STEP_SIZE <= high else start - STEP_SIZE
     assert low <= target <= high
     data.ctrl[model.actuator(joint).id] = target
     direction = np.sign(target - start)
     settle_step = round(STEP_SETTLE_SECONDS / model.opt.timestep)
-    overshoot = 0.0
+    overshoot, settled = 0.0, None
     for step in range(1, 3 * settle_step + 1):
         mujoco.mj_step(model, data)
-        error = arm_qpos(model, data)[index] - target
+        error = angle() - target
         overshoot = max(overshoot, direction * error)
         if step == settle_step:
-            assert abs(error) < JOINT_TOLERANCE, f"{joint} too slow: {error:.3f} rad off at 0.3 s"
-    assert overshoot < 0.1 * STEP_SIZE
+            settled = error
     assert not any(warning_counts(data))
+    return settled, overshoot
+
+
+@pytest.mark.parametrize("joint", ARM_JOINTS)
+def test_joint_step_response_is_fast_without_big_overshoot(model, joint):
+    error, overshoot = step_response(model, joint)
+    assert abs(error) < JOINT_TOLERANCE, f"{joint} too slow: {error:.3f} rad off at 0.3 s"
+    assert overshoot < 0.1 * STEP_SIZE
 
 
 @pytest.mark.parametrize("turn", [-np.pi / 2, np.pi / 2])

@@ -293,6 +293,35 @@ def test_demo_recognition_labels_its_tables_whole(capsys):
     assert "Table III (x\n" not in summary and "(x " not in summary.replace("(x, y, z)", "")
 
 
+@pytest.mark.slow
+def test_demos_and_demo_recognition_with_the_arm(capsys, tmp_path):
+    """``cgda demos --arm`` writes NAME-arm.csv beside each NAME.csv, loadable as a
+    FeatureTrajectory; ``cgda demo-recognition --arm`` prints Table IV beside
+    Table II, with the margins."""
+    from cgda_gym import FeatureTrajectory
+    from cgda_gym.task.demos import ARM_FEATURES
+
+    code, out, err = cgda(capsys, "demos", "--action", "move", "-n", "2", "--arm", "-o", tmp_path,
+                          "--resolution", "80x60")
+    assert code == 0, err
+    for k in (1, 2):
+        objects = FeatureTrajectory.load(tmp_path / f"move-{k}.csv")
+        arm = FeatureTrajectory.load(tmp_path / f"move-{k}-arm.csv")
+        assert arm.names == ARM_FEATURES and np.array_equal(arm.times, objects.times)
+    assert (tmp_path / "move-arm.png").is_file() and "move-1-arm.csv" in out
+    code, out, err = cgda(capsys, "demo-recognition", "--arm", "-n", "2", "--seeds", "0",
+                          "--resolution", "80x60")
+    assert code == 0, err
+    tables, summary = out[:out.index("summary")], out[out.index("summary"):]
+    assert tables.count("Table IV (the arm: shoulder, elbow, wrist, hand), ") == 2  # raw, standardized
+    assert tables.count("Table II (all features, the arm's demonstrations), ") == 2
+    for block in tables.strip().split("\n\n"):   # four actions, recognized, with their margins
+        lines = block.splitlines()
+        assert lines[1].split()[-1] == "margin" and len(lines) == 4 + 4, block
+        assert lines[-1].startswith("accuracy: ")
+    assert "Table IV (the arm: shoulder, elbow, wrist, hand)" in summary and "margin" in summary
+
+
 def test_the_evaluation_settings_reach_the_run_but_not_its_identity():
     from cgda_gym.app.cli import build_parser
     from cgda_gym.app.config import RunConfig

@@ -85,9 +85,9 @@ def test_the_shifted_start_starts_elsewhere_with_the_object_in_the_hand():
 
 
 def test_variants_are_named_and_a_wrong_name_is_refused_everywhere(tmp_path):
-    assert list(VARIANTS) == ["nominal", "blocked", "shifted-start"]
+    assert list(VARIANTS) == ["nominal", "blocked", "shifted-start", "other-arm"]
     assert get_variant(None).name == "nominal" and get_variant("blocked").obstacles == (BLOCK,)
-    with pytest.raises(ValueError, match="variant must be one of nominal, blocked, shifted-start"):
+    with pytest.raises(ValueError, match="variant must be one of nominal, blocked, shifted-start, other-arm"):
         CGDAEnv(action="wax", variant="walled")
     import dataclasses
     with pytest.raises(ValueError, match="action 'wax2': variant must be one of"):

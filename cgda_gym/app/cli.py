@@ -3,8 +3,8 @@
     cgda generalize FILES... -o OUT.npz [--plot FIG.png]
     cgda recognize --reference NAME=FILE[,FILE...] ... QUERY...
     cgda loo [--dataset DIR]          leave-one-out on the real xgnitive demos
-    cgda demos --action wax -n 7 --seed 0 -o DIR
-    cgda demo-recognition --seeds 0 1 2   the paper's Tables II and III
+    cgda demos --action wax -n 7 --seed 0 -o DIR [--arm]
+    cgda demo-recognition --seeds 0 1 2   the paper's Tables II and III (--arm: IV beside II)
     cgda execute --action wax --agent ga --seed 0 [--max-evals N] [--workers K] [--out DIR]
     cgda execute --resume DIR
     cgda bench --preset smoke | --config FILE.toml [--dry-run]   many runs, resumable, and a report
@@ -253,19 +253,32 @@ def _add_camera_options(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_demos(args) -> int:
-    from ..task.demos import record_demos
+    from ..task.demos import record_arm_demos, record_demos
     from ..core.generalization import generalize
     from .plotting import plot_generalization
 
     out = Path(args.output)
-    demos = record_demos(args.action, args.n, args.seed, **_camera_kwargs(args))
-    for demo in demos:
+    if args.arm:
+        recorded = record_arm_demos(args.action, args.n, args.seed, **_camera_kwargs(args))
+    else:
+        recorded = [(demo, None) for demo in record_demos(args.action, args.n, args.seed,
+                                                          **_camera_kwargs(args))]
+    for demo, arm in recorded:
         path = demo.save(out / f"{demo.source}.csv")
-        print(f"{path}: {len(demo)} frames over {demo.duration:.2f} s")
+        beside = f", the arm's -> {arm.save(out / f'{arm.source}.csv').name}" if arm is not None else ""
+        print(f"{path}: {len(demo)} frames over {demo.duration:.2f} s{beside}")
+    demos = [demo for demo, _ in recorded]
     figure = out / f"{args.action}.png"
     plot_generalization(generalize(demos), demos, figure,
                         title=f"{args.action}: {args.n} demonstrations (seed {args.seed})")
     print(f"plot -> {figure}")
+    if args.arm:
+        arms = [arm for _, arm in recorded]
+        figure = out / f"{args.action}-arm.png"
+        plot_generalization(generalize(arms), arms, figure,
+                            title=f"{args.action}: the arm's points in {args.n} demonstrations "
+                                  f"(seed {args.seed})")
+        print(f"plot -> {figure}")
     return 0
 
 
@@ -283,13 +296,14 @@ def _table_name(title: str) -> str:
 def cmd_demo_recognition(args) -> int:
     import numpy as np
 
-    from .experiments import paper_recognition
+    from .experiments import arm_recognition, paper_recognition
 
+    recognition = arm_recognition if args.arm else paper_recognition
     summary = []
     for seed in args.seeds:
         for scale in (False, True):
-            tables = paper_recognition(seed, n=args.n, scale=scale, spatial=args.spatial,
-                                       **_camera_kwargs(args))
+            tables = recognition(seed, n=args.n, scale=scale, spatial=args.spatial,
+                                 **_camera_kwargs(args))
             for table in tables:
                 print(table.format(), end="\n\n")
                 summary.append((_table_name(table.title), "standardized" if scale else "raw",
@@ -533,6 +547,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seeds the repetitions' variability (default 0)")
     p.add_argument("-o", "--output", required=True, help="folder for the CSV files (ACTION-1.csv, "
                    "ACTION-2.csv, ...) and the plot")
+    p.add_argument("--arm", action="store_true", help="perform with the robot's arm, and write "
+                   "beside each ACTION-k.csv the arm's ACTION-k-arm.csv: time and x, y, z of "
+                   "shoulder, elbow, wrist and hand tip (shoulder_x ... hand_z), and ACTION-arm.png")
     _add_camera_options(p)
     p.set_defaults(run=cmd_demos)
 
@@ -545,6 +562,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--spatial", choices=("world-m", "camera-mm"), default="world-m",
                    help="x, y, z in the world frame in metres (default), or in the camera's "
                         "optical frame in millimetres, the paper's sensor units")
+    p.add_argument("--arm", action="store_true", help="the demonstrations performed with the arm: "
+                   "Table IV (the arm's shoulder, elbow, wrist and hand paths) beside Table II "
+                   "(the object's features of the same repetitions)")
     _add_camera_options(p)
     p.set_defaults(run=cmd_demo_recognition)
 

@@ -49,19 +49,22 @@ def check_features(features: Sequence[str], where: str) -> tuple[str, ...]:
 SPATIAL_FRAMES = ("world-m", "camera-mm")
 
 
-def to_camera_frame(trajectory, camera_position, camera_matrix):
+def to_camera_frame(trajectory, camera_position, camera_matrix, triples=(("x", "y", "z"),)):
     """``trajectory`` (a FeatureTrajectory) with its x, y, z (world frame,
     metres) in the camera's optical frame in millimetres; ``camera_position``
     and ``camera_matrix`` are the MuJoCo camera's world pose (its frame: x
-    right, y up, looking down -z). Other features are unchanged."""
+    right, y up, looking down -z). ``triples`` names each point's x, y and z
+    columns (an arm recording has four: ``("shoulder_x", "shoulder_y",
+    "shoulder_z")``, ...). Other features are unchanged."""
     from .trajectory import FeatureTrajectory
 
     names = list(trajectory.names)
-    if not {"x", "y", "z"} <= set(names):
-        raise ValueError(f"to_camera_frame needs x, y and z; the trajectory has {names}")
-    index = [names.index(n) for n in ("x", "y", "z")]
     values = trajectory.values.copy()
     rot = np.asarray(camera_matrix, dtype=np.float64).reshape(3, 3)
-    local = (values[:, index] - np.asarray(camera_position, dtype=np.float64)) @ rot
-    values[:, index] = 1000.0 * local * np.array([1.0, -1.0, -1.0])
+    for triple in triples:
+        if not set(triple) <= set(names):
+            raise ValueError(f"to_camera_frame needs {', '.join(triple)}; the trajectory has {names}")
+        index = [names.index(n) for n in triple]
+        local = (values[:, index] - np.asarray(camera_position, dtype=np.float64)) @ rot
+        values[:, index] = 1000.0 * local * np.array([1.0, -1.0, -1.0])
     return FeatureTrajectory(trajectory.times, values, names, source=trajectory.source)

@@ -160,10 +160,12 @@ class CGDAEnv(gym.Env, EzPickle):
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
     | `camera_name` | **str** | `"overview"` | the camera rendered: `"overview"` (robot, table and camera), `"closeup"` (follows the object) or `"kinect"` (what the depth camera sees) |
     | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"human-level+excess"` (what `cgda execute` optimizes), `"human-level"`, `"dependent"`, `"paper+dependent"`, `"human-units"` or `"goal-only"` (the first and last frames alone; see Rewards) |
-    | `variant` | **str or None** | `None` | a scene variant (`cgda_gym.world.variants`, `cgda variants`): `"blocked"` (a box in the elbow's way; every action also drives the shoulder's yaw), `"shifted-start"` (the arm starts elsewhere); None: the nominal scene. The reference stays the demonstrations' |
+    | `variant` | **str or None** | `None` | a scene variant (`cgda_gym.world.variants`, `cgda variants`): `"blocked"` (a box in the elbow's way; every action also drives the shoulder's yaw), `"shifted-start"` (the arm starts elsewhere), `"other-arm"` (a seven-joint arm of other link lengths; not PAINT); None: the nominal scene. The reference stays the demonstrations' |
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.7): `variant="other-arm"` (another robot; rewards in
+      the other scenes unchanged).
     * v0 (cgda-gym 0.6): an episode starts settled, after 0.5 s of physics
       holding the start pose (every reward changes a little: the held
       object no longer sags 4.6 mm in its first frames);

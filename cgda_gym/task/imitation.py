@@ -88,7 +88,7 @@ def imitate(env) -> Imitation:
         pose = demonstrator.motion(Scene())
         start_pos, start_quat, _ = pose(0.0, 1.0, np.zeros(3))
         start_rot = rotation_matrix(start_quat)
-        nozzle = frame_in_body(data, scene.nozzle_body, *scene.nozzle_pose())
+        nozzle = scene.nozzle_frame
         for s in min_jerk(times):
             position, quat, tool = pose(float(s), 1.0, np.zeros(3))
             if tool is not None:       # the tool's own path, for the robot's nozzle

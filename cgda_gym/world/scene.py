@@ -6,7 +6,9 @@ joint, the tracked object (free joint ``object_free``, welded in the hand by
 the equality ``grasp``, or held still by ``fixture``; paint tiles over its
 faces), the spray nozzle on the back of the hand (site ``nozzle``) and the
 Kinect. The arm's joints are read from the model: the joints its
-actuators drive, in actuator order.
+actuators drive, in actuator order; its tracked points (:data:`ARM_POINTS`)
+are sites. A variant may name another scene file with another arm
+(``scene_other_arm.xml``); both share ``world.xml`` and ``hand.xml``.
 """
 
 from __future__ import annotations
@@ -20,7 +22,11 @@ import numpy as np
 from ..resources import asset_path
 from .kinematics import BodyFrame, frame_in_body
 
-__all__ = ["Scene", "load_model"]
+__all__ = ["Scene", "load_model", "ARM_POINTS"]
+
+#: The arm's points a skeleton tracker follows, shoulder to hand tip (the
+#: model's sites ``shoulder_point`` ... ``hand_point``).
+ARM_POINTS = ("shoulder", "elbow", "wrist", "hand")
 
 
 def load_model(variant=None) -> mujoco.MjModel:
@@ -31,8 +37,8 @@ def load_model(variant=None) -> mujoco.MjModel:
 
     variant = get_variant(variant)
     if not variant.obstacles:
-        return mujoco.MjModel.from_xml_path(str(asset_path("scene.xml")))
-    spec = mujoco.MjSpec.from_file(str(asset_path("scene.xml")))
+        return mujoco.MjModel.from_xml_path(str(asset_path(variant.scene)))
+    spec = mujoco.MjSpec.from_file(str(asset_path(variant.scene)))
     build(spec, variant)
     return spec.compile()
 
@@ -71,6 +77,7 @@ class Scene:
         self.nozzle_site = m.site("nozzle").id
         self.nozzle_body = int(m.site_bodyid[self.nozzle_site])
         self.hand = int(m.eq_obj1id[self.grasp])
+        self.arm_point_sites = np.array([m.site(f"{point}_point").id for point in ARM_POINTS])
 
     # ------------------------------------------------------------ names
     def check_joints(self, joints: Sequence[str], where: str = "joints") -> tuple[str, ...]:
@@ -119,6 +126,10 @@ class Scene:
         """ValueError unless ``start``'s arm pose names arm joints within their ranges."""
         if not start.arm:
             return
+        if self.variant.other_arm:
+            raise ValueError(f"{where}.arm is a pose of the TEO arm's joints, and the variant "
+                             f"{self.variant.name!r} has another robot: an action that starts from "
+                             "an arm pose (PAINT) cannot run there")
         names, angles = zip(*start.arm)
         self.check_joints(names, f"{where}.arm's joints")
         low, high = self.joint_ranges(names)
@@ -191,11 +202,23 @@ class Scene:
     @cached_property
     def grasp_frame(self) -> BodyFrame:
         """The held object's frame in the hand, as the ``home`` keyframe has it."""
+        data = self._home_kinematics
+        held = int(self.model.eq_obj2id[self.grasp])
+        return frame_in_body(data, self.hand, data.xpos[held], data.xmat[held])
+
+    @cached_property
+    def nozzle_frame(self) -> BodyFrame:
+        """The spray nozzle's frame (its z axis the spray) in the hand."""
+        data, site = self._home_kinematics, self.nozzle_site
+        return frame_in_body(data, self.nozzle_body, data.site_xpos[site], data.site_xmat[site])
+
+    @cached_property
+    def _home_kinematics(self) -> mujoco.MjData:
+        """A private ``MjData`` at the ``home`` keyframe, kinematics computed."""
         data = mujoco.MjData(self.model)
         mujoco.mj_resetDataKeyframe(self.model, data, self.home)
         mujoco.mj_kinematics(self.model, data)
-        held = int(self.model.eq_obj2id[self.grasp])
-        return frame_in_body(data, self.hand, data.xpos[held], data.xmat[held])
+        return data
 
     def _place_in_hand(self) -> None:
         """Put the object where the grasp holds it, for the arm's pose now."""
@@ -214,11 +237,10 @@ class Scene:
         self.data.qpos[self.object_qpos] = np.concatenate([position, quaternion])
         mujoco.mj_forward(self.model, self.data)
 
-    def nozzle_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """The spray nozzle site's world position and 3 x 3 orientation now
-        (its z axis the spray direction)."""
-        return self.data.site_xpos[self.nozzle_site].copy(), \
-            self.data.site_xmat[self.nozzle_site].reshape(3, 3).copy()
+    def arm_points(self) -> np.ndarray:
+        """The world positions (4, 3) of :data:`ARM_POINTS` now, as a skeleton
+        tracker follows them (the ``*_point`` sites)."""
+        return self.data.site_xpos[self.arm_point_sites].copy()
 
     def nozzle(self) -> tuple[np.ndarray, np.ndarray]:
         """The spray nozzle's world position and spray direction now."""

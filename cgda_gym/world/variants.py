@@ -4,9 +4,11 @@ no longer fits can be measured (the paper's claim that CGDA "generates
 alternative motions which accomplish the encoded goals").
 
 A :class:`Variant` adds fixed obstacles to the scene, may shift the arm's
-start pose, and may let every action drive more joints than its own (an
+start pose, may let every action drive more joints than its own (an
 obstacle can leave an action's three joints no way round it; with the
-shoulder's yaw the elbow can swing past). :data:`VARIANTS` names them;
+shoulder's yaw the elbow can swing past), and may put another robot in the
+world (``other-arm``: a seven-joint arm of other link lengths, its own model
+file, the hand and the grasp the same). :data:`VARIANTS` names them;
 ``CGDA-v0``'s ``variant`` and ``cgda execute --variant`` take a name, ``cgda
 variants`` lists them.
 """
@@ -42,6 +44,9 @@ class Variant:
         arm_offset: radians added to the start pose's joint angles (and
             actuator targets), by joint; a held object moves with the hand.
         extra_joints: joints every action drives here besides its own.
+        scene: the scene's model file in ``assets/`` (another arm's, with its
+            own ``home`` keyframe; its joints named as the TEO arm's of the
+            same role, so an action's joint list means the same there).
     """
 
     name: str
@@ -49,6 +54,12 @@ class Variant:
     obstacles: tuple[Obstacle, ...] = ()
     arm_offset: tuple[tuple[str, float], ...] = ()
     extra_joints: tuple[str, ...] = ()
+    scene: str = "scene.xml"
+
+    @property
+    def other_arm(self) -> bool:
+        """Whether the variant's robot is not the TEO-like arm of ``scene.xml``."""
+        return self.scene != "scene.xml"
 
     def joints_of(self, joints: tuple[str, ...]) -> tuple[str, ...]:
         """An action's ``joints`` in their order, then the extra ones it does
@@ -73,6 +84,10 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("shifted-start", "the arm starts from another pose (shoulder pitch +0.12 rad, elbow "
             "-0.15 rad), the held object with it, about 4 cm from the nominal start",
             arm_offset=(("elbow_pitch", -0.15), ("shoulder_pitch", 0.12))),
+    Variant("other-arm", "another robot: a seven-joint arm on a column (upper arm 0.27 m, forearm "
+            "0.33 m, a spherical wrist; TEO's: 0.30 and 0.30 m, six joints), holding the object in "
+            "the same hand at the same start; actions that start from a pose of TEO's arm (PAINT) "
+            "cannot run here", scene="scene_other_arm.xml"),
 )}
 
 
