@@ -42,11 +42,11 @@ spread of 0.05 did not help (``benchmarks/results/execution-0.6.md``).
 
 Each restart halves the mutation's sigma and the restart spread (``shrink``
 0.5): the first population explores with WAX's strides, the later ones
-refine about the best. Over 5 seeds at 3,000 episodes it is as good or
-better on every action: ROTATE's stray 1.96 times the person's (median; was
-3.38), PAINT at human level in 4 of 5 seeds (was 3), LIFT's D 1.82 (was
-1.96), WAX and MOVE unchanged. Measured and left out, on 2 seeds
-(``benchmarks/results/execution-0.7.md``): Schwefel's self-adaptive
+refine about the best. Over 5 seeds at 3,000 episodes: ROTATE's stray 1.96
+times the person's (median; was 3.38), PAINT at human level in 4 of 5 seeds
+(was 3), LIFT's D 1.82 (was 1.96); WAX's path error 0.55 (0.44) and
+PAINT's time error 0.67 (0.52), below the person's either way. Measured and
+left out, on 2 seeds (``benchmarks/results/execution-0.7.md``): Schwefel's self-adaptive
 mutation of every gene, half the mutations moving every gene, a
 stride-or-step choice by success (probability matching), the 1/5 success
 rule on sigma, Wright's heuristic crossover. None was as good on every
@@ -139,8 +139,8 @@ class TournamentGA(Agent):
             raise ValueError(f"restarts must be None or an integer >= 0, got {restarts!r}")
         if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int) or budget < 1):
             raise ValueError(f"budget must be None or an integer >= 1, got {budget!r}")
-        if not 0.0 < shrink <= 1.0:
-            raise ValueError(f"shrink must be in (0, 1], got {shrink!r}")
+        if isinstance(shrink, bool) or not isinstance(shrink, numbers.Real) or not 0.0 < shrink <= 1.0:
+            raise ValueError(f"shrink must be a number in (0, 1], got {shrink!r}")
         if restarts is None:
             restarts = 0 if budget is None else -1  # -1: as many as the budget allows
         batch = first_given(batch, problem.batch, BATCH)

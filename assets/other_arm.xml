@@ -15,8 +15,9 @@
     wrist_roll      + turns the hand about its own long axis (a spherical wrist with the two above)
 
   Sizes: shoulder 1.28 m above the floor, 0.30 m to the right of the middle (TEO's: 1.25 m,
-  0.24 m), upper arm 0.27 m (TEO's 0.30), forearm 0.33 m (0.30), and 0.04 m more from the wrist to
-  the hand's joint. With all joints at zero the arm hangs straight down, palm forward, as TEO's.
+  0.24 m), upper arm 0.27 m (TEO's 0.30), forearm 0.33 m (0.28, elbow to the wrist's first
+  joint), and 0.065 m more from there to the hand's joint (TEO's 0.025). With all joints at zero
+  the arm hangs straight down, palm forward, as TEO's.
   The column stands behind the shoulder, out of the hanging arm's way; a beam above the shoulder
   holds it.
 

@@ -7,9 +7,10 @@
   <include file="other_arm.xml"/>
   <include file="world.xml"/>
   <keyframe>
-    <!-- The hand where scene.xml's home keyframe has TEO's (to 1e-13 m and rad, by inverse
-         kinematics of the seven joints from TEO's home angles; the arm is redundant there, and this
-         is the solution nearest them), so the object starts in the same grasp at the same place:
+    <!-- The hand where scene.xml's home keyframe has TEO's (to 2e-7 m and 7e-7 rad, by inverse
+         kinematics of the seven joints started from TEO's home angles and three other guesses; the arm
+         is redundant there, and this is the most exact of the four solutions, written to 6
+         decimals), so the object starts in the same grasp at the same place:
          (0.419, -0.249, 1.071). qpos: the seven arm joints, then object_free as in scene.xml. -->
     <key name="home"
          qpos="-0.124551 0.003456 0.131220 1.869280 0.265567 -0.552113 -0.042836

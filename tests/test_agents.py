@@ -297,7 +297,8 @@ def test_ga_restarts_about_its_best_before_it_stops():
 
 def test_ga_restarts_shrink_their_spread():
     """shrink=0.5: the k-th restart's population spreads about the best genome
-    init_sigma x 0.5 ** k of the range."""
+    init_sigma x 0.5 ** k of the range, and its mutation moves genes sigma x
+    0.5 ** k."""
     ga = TournamentGA(Problem(dimension=400, seed=2, bounds=(-10.0, 10.0)), population=10,
                       init_sigma=0.01, shrink=0.5, restarts=3)
     spreads = []
@@ -307,8 +308,30 @@ def test_ga_restarts_shrink_their_spread():
             spreads.append(float(np.std(candidates[1:] - candidates[0])) / 20.0)
         ga.tell(candidates, np.ones(len(candidates)))
     np.testing.assert_allclose(spreads, [0.01 * 0.5, 0.01 * 0.25, 0.01 * 0.125], rtol=0.05)
-    with pytest.raises(ValueError, match=r"shrink must be in \(0, 1\], got 0"):
-        TournamentGA(Problem(dimension=3), shrink=0)
+    # and its Gaussian mutation: with no spread the restart's population is the
+    # best genome alone, an arithmetic crossover gives it back, and the first
+    # offspring differs from it by the mutation alone
+    moves = {1: [], 2: []}
+    for seed in range(150):
+        ga = TournamentGA(Problem(dimension=2, seed=seed, bounds=(-10.0, 10.0)), population=3,
+                          crossover="arithmetic", mutation_probability=1.0, init_sigma=0.0,
+                          shrink=0.5, restarts=2, stagnation=1)
+        first = None
+        while not ga.stop():
+            fresh = ga.genomes is None
+            candidates = ga.ask()
+            if fresh:
+                first = candidates[0]
+            elif first is not None:
+                if ga.restarts_done in moves:
+                    moves[ga.restarts_done].append(float(np.abs(candidates[0] - first).max()))
+                first = None
+            ga.tell(candidates, np.ones(len(candidates)))
+    steps = [float(np.sqrt(np.mean(np.square(moves[k])))) / 20.0 for k in (1, 2)]
+    np.testing.assert_allclose(steps, [0.1 * 0.5, 0.1 * 0.25], rtol=0.15)
+    for bad in (0, 1.5, True, "0.5"):
+        with pytest.raises(ValueError, match=r"shrink must be a number in \(0, 1\], got"):
+            TournamentGA(Problem(dimension=3), shrink=bad)
 
 
 def test_ga_spends_the_budget_it_is_given_unless_asked_for_the_papers_stop():

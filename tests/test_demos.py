@@ -5,7 +5,8 @@ from cgda_gym import FeatureTrajectory
 from cgda_gym.app.cli import main
 from cgda_gym.app.experiments import paper_recognition
 from cgda_gym.task.actions import BUILTIN
-from cgda_gym.task.demos import ARM_FEATURES, Demonstrator, HumanVariability, record_arm_demos, record_demos
+from cgda_gym.task.demos import (ARM_FEATURES, ArmVariability, Demonstrator, HumanVariability,
+                                 record_arm_demos, record_demos)
 
 ACTIONS = tuple(spec.name for spec in BUILTIN)
 from cgda_gym.world.features import FEATURES
@@ -125,6 +126,9 @@ def test_arm_recording_beside_the_objects(arm_demos, tmp_path):
     object's path is that of the demonstrations without the arm."""
     without = record_demos("move", 2, seed=0, width=80, height=60)
     for (observed, arm), plain in zip(arm_demos["move"], without):
+        # the same object path: the seen centroid differs only where the hand hides some of it
+        # (median 0 mm; another repetition's is 8 mm away)
+        assert np.median(np.abs(observed.values[:, :3] - plain.values[:, :3])) < 1e-3
         assert arm.names == ARM_FEATURES and ARM_FEATURES[0] == "shoulder_x" and ARM_FEATURES[-1] == "hand_z"
         assert arm.source == f"{observed.source}-arm"
         np.testing.assert_array_equal(arm.times, observed.times)
@@ -154,7 +158,9 @@ def test_the_arm_holds_the_object_along_its_path(arm_demos):
 def test_arm_kinematics_reach_the_demonstrated_pose():
     d = Demonstrator("wax", arm=True, width=80, height=60)
     d.perform_with_arm(np.random.default_rng(0))
-    assert len(d.arm_errors) > 100 and d.arm_errors.max() < 0.01 and np.median(d.arm_errors) < 1e-3
+    assert len(d.arm_errors) == len(d.arm_angle_errors) > 100
+    assert d.arm_errors.max() < 0.01 and np.median(d.arm_errors) < 1e-3
+    assert d.arm_angle_errors.max() < 0.5 and np.median(d.arm_angle_errors) < 0.01
     with pytest.raises(ValueError, match="perform_with_arm needs a Demonstrator"):
         Demonstrator("wax", width=80, height=60).perform_with_arm(np.random.default_rng(0))
 
@@ -169,3 +175,37 @@ def test_the_arm_varies_between_repetitions_while_the_effect_does_not():
     assert elbow.max() > 0.01, elbow.max()
     assert np.abs(a.values[:, :3] - b.values[:, :3]).max() < 0.01   # the seen centroid: the hands differ
 
+
+def test_arm_variability_out_of_reach_or_malformed_is_refused():
+    """Wide spreads put WAX's circle out of the arm's reach: an error naming the
+    repetition, not a recording; a spread that is not a finite number >= 0 is
+    refused where it is made."""
+    far = ArmVariability(grasp_offset=0.1, grasp_turn=1.5, posture=1.0)
+    with pytest.raises(ValueError, match=r"wax-1 \(seed 0\): wax demo: the arm cannot follow the "
+                                         r"demonstrated path: at t = .* s its hand is .* mm and .* degrees off"):
+        record_arm_demos("wax", 1, seed=0, width=80, height=60, arm_variability=far)
+    for bad in (-0.01, float("nan"), float("inf"), "0.1", True):
+        with pytest.raises(ValueError, match=r"ArmVariability.posture must be a finite number >= 0, got"):
+            ArmVariability(posture=bad)
+
+
+def test_to_camera_frame_moves_every_point_and_refuses_malformed_triples():
+    """Each (x, y, z) triple goes into the camera's optical frame in mm, the other
+    columns stay; a plain reference: a camera at (1, 2, 3) looking down -z with
+    x right and y up maps a world point p to 1000 * (p - c) * (1, -1, -1)."""
+    from cgda_gym.core.feature_space import to_camera_frame
+
+    values = np.array([[1.5, 2.0, 2.0, 7.0, 1.0, 2.5, 3.0], [1.0, 2.5, 1.0, 8.0, 0.0, 2.0, 0.0]])
+    names = ("a_x", "a_y", "a_z", "area", "b_x", "b_y", "b_z")
+    trajectory = FeatureTrajectory([0.0, 1.0], values, names)
+    moved = to_camera_frame(trajectory, [1.0, 2.0, 3.0], np.eye(3),
+                            triples=(("a_x", "a_y", "a_z"), ("b_x", "b_y", "b_z")))
+    expected = values.copy()
+    for cols in ([0, 1, 2], [4, 5, 6]):
+        expected[:, cols] = 1000.0 * (values[:, cols] - [1.0, 2.0, 3.0]) * [1.0, -1.0, -1.0]
+    np.testing.assert_allclose(moved.values, expected)
+    for bad in (("a_x", "a_y", "a_z"), (), (("a_x", "a_y"),), (("a_x", "a_y", "a_z"), ("a_x", "a_y", "a_z"))):
+        with pytest.raises(ValueError, match="triples must be"):
+            to_camera_frame(trajectory, [0, 0, 0], np.eye(3), triples=bad)
+    with pytest.raises(ValueError, match="to_camera_frame needs x, y, z"):
+        to_camera_frame(trajectory, [0, 0, 0], np.eye(3))

@@ -116,5 +116,5 @@ def test_the_variant_runs_wax_and_refuses_paint():
     assert ratios["D"] < 1.5 and ratios["path error"] < 1.5, ratios
     env.close()
     with pytest.raises(ValueError, match="variant 'other-arm' has another robot: an action that starts "
-                                         r"from an arm pose \(PAINT\) cannot run there"):
+                                         r"from an arm pose \(such as PAINT\) cannot run there"):
         gym.make("CGDA-v0", action="paint", variant="other-arm").reset(seed=0)

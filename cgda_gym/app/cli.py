@@ -265,7 +265,9 @@ def cmd_demos(args) -> int:
                                                           **_camera_kwargs(args))]
     for demo, arm in recorded:
         path = demo.save(out / f"{demo.source}.csv")
-        beside = f", the arm's -> {arm.save(out / f'{arm.source}.csv').name}" if arm is not None else ""
+        beside = ""
+        if arm is not None:
+            beside = f", the arm's -> {arm.save(out / f'{arm.source}.csv').name}"
         print(f"{path}: {len(demo)} frames over {demo.duration:.2f} s{beside}")
     demos = [demo for demo, _ in recorded]
     figure = out / f"{args.action}.png"
@@ -296,14 +298,14 @@ def _table_name(title: str) -> str:
 def cmd_demo_recognition(args) -> int:
     import numpy as np
 
-    from .experiments import arm_recognition, paper_recognition
+    from .experiments import recognition_tables
 
-    recognition = arm_recognition if args.arm else paper_recognition
     summary = []
+    scales = (False, True)
     for seed in args.seeds:
-        for scale in (False, True):
-            tables = recognition(seed, n=args.n, scale=scale, spatial=args.spatial,
-                                 **_camera_kwargs(args))
+        recognized = recognition_tables(seed, n=args.n, spatial=args.spatial, arm=args.arm,
+                                        scales=scales, **_camera_kwargs(args))
+        for scale, tables in zip(scales, recognized):
             for table in tables:
                 print(table.format(), end="\n\n")
                 summary.append((_table_name(table.title), "standardized" if scale else "raw",

@@ -8,14 +8,14 @@ from ..core.feature_space import SPATIAL_FRAMES, to_camera_frame
 from ..core.generalization import generalize
 from ..core.recognition import ConfusionTable, FeatureScaler, confusion_table
 from ..task.actions import BUILTIN
-from ..task.demos import record_arm_demos, record_demos
+from ..task.demos import ARM_FEATURES, record_arm_demos, record_demos
 from ..validation import check_choice
-from ..world.scene import ARM_POINTS, Scene
+from ..world.scene import Scene
 
-__all__ = ["paper_recognition", "arm_recognition"]
+__all__ = ["paper_recognition", "arm_recognition", "recognition_tables"]
 
 #: The arm recording's x, y, z column names, point by point.
-_ARM_TRIPLES = tuple(tuple(f"{point}_{axis}" for axis in "xyz") for point in ARM_POINTS)
+_ARM_TRIPLES = tuple(ARM_FEATURES[i:i + 3] for i in range(0, len(ARM_FEATURES), 3))
 
 
 def paper_recognition(seed: int, n: int = 7, scale: bool = False, spatial: str = "world-m",
@@ -28,14 +28,7 @@ def paper_recognition(seed: int, n: int = 7, scale: bool = False, spatial: str =
     :func:`~cgda_gym.generalize`. Returns the Table II (all
     features) and Table III (x, y, z) :class:`~cgda_gym.ConfusionTable`;
     ``kwargs`` go to the camera (:class:`~cgda_gym.task.demos.Demonstrator`)."""
-    check_choice(spatial, "spatial", SPATIAL_FRAMES)
-    demos = {spec.name: record_demos(spec, n, seed, **kwargs) for spec in BUILTIN}
-    demos = _in_frame(demos, spatial, (("x", "y", "z"),))
-    return tuple(_table({a: [t.select(features) for t in d] if features else d
-                         for a, d in demos.items()},
-                        f"{name}, {_setting(scale, spatial, seed)}", scale, anchor_ends)
-                 for features, name in ((None, "Table II (all features)"),
-                                        (["x", "y", "z"], "Table III (x, y, z)")))
+    return recognition_tables(seed, n, spatial, scales=(scale,), anchor_ends=anchor_ends, **kwargs)[0]
 
 
 def arm_recognition(seed: int, n: int = 7, scale: bool = False, spatial: str = "world-m",
@@ -46,15 +39,31 @@ def arm_recognition(seed: int, n: int = 7, scale: bool = False, spatial: str = "
     arm's shoulder, elbow, wrist and hand-tip paths (Table IV), each as
     :func:`paper_recognition` recognizes (the first ``n - 1`` generalized,
     the last the query). ``spatial`` applies to every point's x, y, z."""
+    return recognition_tables(seed, n, spatial, arm=True, scales=(scale,), anchor_ends=anchor_ends,
+                              **kwargs)[0]
+
+
+def recognition_tables(seed: int, n: int = 7, spatial: str = "world-m", *, arm: bool = False,
+                       scales=(False, True), anchor_ends: bool = False,
+                       **kwargs) -> list[tuple[ConfusionTable, ConfusionTable]]:
+    """The two tables of :func:`paper_recognition` (or, with ``arm``, of
+    :func:`arm_recognition`) for each of ``scales``, from one recording of the
+    demonstrations."""
     check_choice(spatial, "spatial", SPATIAL_FRAMES)
-    recorded = {spec.name: record_arm_demos(spec, n, seed, **kwargs) for spec in BUILTIN}
-    setting = _setting(scale, spatial, seed)
-    objects = _in_frame({a: [o for o, _ in d] for a, d in recorded.items()}, spatial, (("x", "y", "z"),))
-    arms = _in_frame({a: [arm for _, arm in d] for a, d in recorded.items()}, spatial, _ARM_TRIPLES)
-    return (_table(objects, f"Table II (all features, the arm's demonstrations), {setting}", scale,
-                   anchor_ends),
-            _table(arms, f"Table IV (the arm: shoulder, elbow, wrist, hand), {setting}", scale,
-                   anchor_ends))
+    if arm:
+        recorded = {spec.name: record_arm_demos(spec, n, seed, **kwargs) for spec in BUILTIN}
+        sets = ((_in_frame({a: [o for o, _ in d] for a, d in recorded.items()}, spatial, (("x", "y", "z"),)),
+                 "Table II (all features, the arm's demonstrations)"),
+                (_in_frame({a: [t for _, t in d] for a, d in recorded.items()}, spatial, _ARM_TRIPLES),
+                 "Table IV (the arm: shoulder, elbow, wrist, hand)"))
+    else:
+        demos = _in_frame({spec.name: record_demos(spec, n, seed, **kwargs) for spec in BUILTIN},
+                          spatial, (("x", "y", "z"),))
+        sets = ((demos, "Table II (all features)"),
+                ({a: [t.select(["x", "y", "z"]) for t in d] for a, d in demos.items()},
+                 "Table III (x, y, z)"))
+    return [tuple(_table(chosen, f"{name}, {_setting(scale, spatial, seed)}", scale, anchor_ends)
+                  for chosen, name in sets) for scale in scales]
 
 
 def _setting(scale: bool, spatial: str, seed: int) -> str:

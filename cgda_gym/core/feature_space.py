@@ -61,6 +61,11 @@ def to_camera_frame(trajectory, camera_position, camera_matrix, triples=(("x", "
     names = list(trajectory.names)
     values = trajectory.values.copy()
     rot = np.asarray(camera_matrix, dtype=np.float64).reshape(3, 3)
+    columns = [name for triple in triples for name in triple] if not isinstance(triples, str) else []
+    if not triples or isinstance(triples, str) or any(isinstance(t, str) or len(t) != 3 for t in triples) \
+            or len(set(columns)) != len(columns):
+        raise ValueError("to_camera_frame: triples must be (x, y, z) column-name triples, no column "
+                         f"twice, e.g. (('x', 'y', 'z'),); got {triples!r}")
     for triple in triples:
         if not set(triple) <= set(names):
             raise ValueError(f"to_camera_frame needs {', '.join(triple)}; the trajectory has {names}")

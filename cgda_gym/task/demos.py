@@ -50,9 +50,14 @@ RATE = 30.0
 #: The columns of an arm recording: x, y, z of each of the arm's tracked
 #: points, shoulder to hand tip (``shoulder_x`` ... ``hand_z``).
 ARM_FEATURES = tuple(f"{point}_{axis}" for point in ARM_POINTS for axis in "xyz")
-#: Past this many metres between where the kinematics put the hand's frame
-#: and the demonstrated pose, an arm performance is an error, not a recording.
+#: Past this many metres, or radians, between where the kinematics put the
+#: hand's frame and the demonstrated pose, an arm performance is an error,
+#: not a recording. Where a joint is at its limit the hand falls behind the
+#: pose: over seeds 0 to 4, 7 repetitions of each action, the default
+#: ArmVariability's worst frames are 6.3 mm and 23 degrees off (the median
+#: frame: 0 mm, under 0.01 degree).
 ARM_TOLERANCE = 0.01
+ARM_ANGLE_TOLERANCE = 0.5
 
 
 @dataclass(frozen=True)
@@ -93,6 +98,12 @@ class ArmVariability:
     grasp_offset: float = 0.01
     grasp_turn: float = 0.15
     posture: float = 0.1
+
+    def __post_init__(self):
+        for name in ("grasp_offset", "grasp_turn", "posture"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < math.inf:
+                raise ValueError(f"ArmVariability.{name} must be a finite number >= 0, got {value!r}")
 
 
 def min_jerk(x: np.ndarray) -> np.ndarray:
@@ -135,8 +146,10 @@ class Demonstrator:
         self.arm = bool(arm)
         self.arm_variability = arm_variability
         #: with ``arm``: per frame of the last performance, metres between the
-        #: hand's frame (held object or nozzle) and its demonstrated place
+        #: hand's frame (held object or nozzle) and its demonstrated place, and
+        #: radians between its orientation (or the nozzle's aim) and the pose's
         self.arm_errors = np.zeros(0)
+        self.arm_angle_errors = np.zeros(0)
 
     def perform(self, rng: np.random.Generator) -> FeatureTrajectory:
         """One repetition, its variations drawn from ``rng`` (with ``arm``,
@@ -149,8 +162,8 @@ class Demonstrator:
 
         Raises:
             ValueError: the demonstrator was made without ``arm=True``.
-            RuntimeError: the arm could not reach the demonstrated path (its
-                hand more than 1 cm off in some frame).
+            ValueError: the arm could not follow the demonstrated path (its
+                hand more than 1 cm or 0.5 rad off in some frame).
         """
         if not self.arm:
             raise ValueError("perform_with_arm needs a Demonstrator(..., arm=True)")
@@ -184,7 +197,7 @@ class Demonstrator:
             self.painter.reset()
         values = np.empty((len(times), len(self.sensor.features)))
         points = np.empty((len(times), len(ARM_FEATURES))) if self.arm else None
-        errors = np.empty(len(times)) if self.arm else np.zeros(0)
+        errors = np.empty((len(times), 2)) if self.arm else np.zeros((0, 2))
         for k, (s, shake) in enumerate(zip(progress, tremor)):
             position, quaternion, tool = self._pose(s, amplitude, offset + shake)
             if hold is not None:   # the arm's joints, before the kinematics are computed
@@ -195,23 +208,26 @@ class Demonstrator:
             values[k], _ = self.sensor.observe(self.scene.data)
             if points is not None:
                 points[k] = self.scene.arm_points().reshape(-1)
-        self.arm_errors = errors
+        self.arm_errors, self.arm_angle_errors = errors[:, 0].copy(), errors[:, 1].copy()
         source = f"{self.action.name} demo"
         observed = FeatureTrajectory(times, values, self.sensor.features, source=source)
         if points is None:
             return observed, None
-        worst = int(np.argmax(errors))
-        if errors[worst] > ARM_TOLERANCE:
-            raise RuntimeError(f"{source}: the arm cannot follow the demonstrated path: at "
-                               f"t = {times[worst]:.2f} s its hand is {1000 * errors[worst]:.1f} mm "
-                               f"off (at most {1000 * ARM_TOLERANCE:g} mm)")
+        far = ~((errors[:, 0] <= ARM_TOLERANCE) & (errors[:, 1] <= ARM_ANGLE_TOLERANCE))  # NaN is far
+        if far.any():
+            k = int(np.argmax(far))
+            raise ValueError(f"{source}: the arm cannot follow the demonstrated path: at t = "
+                             f"{times[k]:.2f} s its hand is {1000 * errors[k, 0]:.1f} mm and "
+                             f"{math.degrees(errors[k, 1]):.1f} degrees off (at most "
+                             f"{1000 * ARM_TOLERANCE:g} mm and {math.degrees(ARM_ANGLE_TOLERANCE):.1f} "
+                             "degrees); a smaller ArmVariability keeps it within reach")
         return observed, FeatureTrajectory(times, points, ARM_FEATURES, source=f"{source} (arm)")
 
     def _arm_hold(self, rng: np.random.Generator):
         """This repetition's grasp and start posture, drawn from ``rng``; returns
         ``hold(position, quaternion, tool)``, which poses the arm (the scene's
         qpos; kinematics not computed) for one frame of the path and returns
-        how far its hand's frame is from the pose asked, metres."""
+        how far its hand's frame is from the pose asked: (metres, radians)."""
         a, scene = self.arm_variability, self.scene
         joints = scene.arm_joints
         adr = scene.qpos_indices(joints)
@@ -231,7 +247,7 @@ class Demonstrator:
         # a repetition, was 4.6 s at solve's 200 steps; the elbow's path the same to 0.01 mm)
         steps = {"iterations": 50, "tolerance": 1e-6}
 
-        def hold(position, quaternion, tool) -> float:
+        def hold(position, quaternion, tool) -> tuple[float, float]:
             if tool is not None:     # the spray's path and aim, for the nozzle
                 found = solve(scene.model, qpos, joints, nozzle, tool[0], aim=tool[1], **steps)
             else:                    # the object's pose, for the hand that holds it
@@ -239,7 +255,7 @@ class Demonstrator:
                               rotation=rotation_matrix(quaternion), **steps)
             qpos[adr] = found.angles
             scene.data.qpos[adr] = found.angles
-            return found.position_error
+            return found.position_error, found.angle_error
 
         return hold
 
@@ -273,8 +289,11 @@ def _record(action, n: int, seed: int, arm: bool, kwargs: dict):
     streams = np.random.SeedSequence([seed, demonstrator.action.demo_stream()]).spawn(n)
     out = []
     for k, stream in enumerate(streams):
-        observed, points = demonstrator._perform(np.random.default_rng(stream))
         label = f"{name}-{k + 1}"
+        try:
+            observed, points = demonstrator._perform(np.random.default_rng(stream))
+        except ValueError as error:
+            raise ValueError(f"{label} (seed {seed}): {error}") from None
         out.append((_renamed(observed, label),
                     None if points is None else _renamed(points, f"{label}-arm")))
     return out

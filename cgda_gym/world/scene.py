@@ -129,7 +129,7 @@ class Scene:
         if self.variant.other_arm:
             raise ValueError(f"{where}.arm is a pose of the TEO arm's joints, and the variant "
                              f"{self.variant.name!r} has another robot: an action that starts from "
-                             "an arm pose (PAINT) cannot run there")
+                             "an arm pose (such as PAINT) cannot run there")
         names, angles = zip(*start.arm)
         self.check_joints(names, f"{where}.arm's joints")
         low, high = self.joint_ranges(names)

@@ -85,7 +85,7 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "-0.15 rad), the held object with it, about 4 cm from the nominal start",
             arm_offset=(("elbow_pitch", -0.15), ("shoulder_pitch", 0.12))),
     Variant("other-arm", "another robot: a seven-joint arm on a column (upper arm 0.27 m, forearm "
-            "0.33 m, a spherical wrist; TEO's: 0.30 and 0.30 m, six joints), holding the object in "
+            "0.33 m, a spherical wrist; TEO's: 0.30 and 0.28 m, six joints), holding the object in "
             "the same hand at the same start; actions that start from a pose of TEO's arm (PAINT) "
             "cannot run here", scene="scene_other_arm.xml"),
 )}
