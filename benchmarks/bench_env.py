@@ -183,7 +183,7 @@ def profile(env, genome, episodes: int):
         rollout(env, genome)
     prof.disable()
     stats = pstats.Stats(prof).stats
-    total = _find(stats, "evaluation.py", "rollout", "ct")
+    total = _find(stats, "rollout.py", "rollout", "ct")
     parts = []
     for label, key, kind in PARTS:
         if key is None:
