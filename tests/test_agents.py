@@ -590,7 +590,7 @@ def test_replay_imitates_the_demonstrated_motion_once():
     centre, where the robot holds it) within 2 mm and 3 degrees, and the
     block turns in place: its stray at most the human's (the unit, 5 mm)."""
     from cgda_gym.task.env import CGDAEnv
-    from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
+    from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
 
     with TrajectoryEvaluator({"action": "rotate"}) as evaluate:
         # the evaluator's make_env carries a portable spec (no demonstrator: it holds code), as

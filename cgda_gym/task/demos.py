@@ -260,7 +260,6 @@ class Demonstrator:
         return hold
 
 
-
 def _turn(rotation_vector: np.ndarray) -> np.ndarray:
     """The 3 x 3 rotation of a rotation vector (axis times angle)."""
     quat = np.array([1.0, 0.0, 0.0, 0.0])
