@@ -1,6 +1,8 @@
 """``ppo``, ``sac``: stable-baselines3 on the problem's environment.
 
-They train on ``problem.make_env()`` (``n_envs`` copies, vectorized) and fit
+They train on ``problem.make_env()`` (``n_envs`` copies, vectorized: PPO's
+stepped on threads, :class:`~cgda_gym.task.sb3.ThreadVecEnv`, SAC's one after
+another, ``DummyVecEnv``, the faster for each; the same results) and fit
 the genome agents' outer interface: each :meth:`ask` trains for
 ``chunk_episodes`` more episodes, then plays the deterministic policy once on
 one more ``problem.make_env()`` and returns the actions it took, waypoint
@@ -105,6 +107,10 @@ class _StableBaselinesAgent(Agent):
 
     algorithm = ""
     defaults: dict = {}
+    #: step the training environments on threads (ThreadVecEnv) rather than one
+    #: after another (DummyVecEnv): the faster of the two for the algorithm
+    #: (benchmarks/bench_rl_throughput.py); the same results either way
+    threaded = False
     checkpointable = True
     needs_budget = True
 
@@ -118,6 +124,8 @@ class _StableBaselinesAgent(Agent):
         from stable_baselines3 import PPO, SAC
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import VecNormalize
+
+        from cgda_gym.task.sb3 import ThreadVecEnv
 
         super().__init__(problem)
         torch.set_num_threads(1)  # the same seed gives the same policy
@@ -136,7 +144,8 @@ class _StableBaselinesAgent(Agent):
             self.episodes.append(EpisodeLog(problem.make_env()))
             return self.episodes[-1]
 
-        venv = make_vec_env(make_env, n_envs=n_envs, seed=self.seed)
+        venv = make_vec_env(make_env, n_envs=n_envs, seed=self.seed,
+                            vec_env_cls=ThreadVecEnv if self.threaded else None)
         self.venv = VecNormalize(venv, norm_obs=normalize, norm_reward=normalize and self.algorithm == "PPO")
         algorithm = {"PPO": PPO, "SAC": SAC}[self.algorithm]
         self.model = algorithm("MlpPolicy", self.venv, seed=self.seed, device="cpu", verbose=0,
@@ -327,6 +336,7 @@ class PPOAgent(_StableBaselinesAgent):
     (arguments: those of :class:`_StableBaselinesAgent`)."""
 
     algorithm = "PPO"
+    threaded = True   # 1.0 to 1.4 times DummyVecEnv's steps per second on 2 cores
     defaults = {"n_steps": 50, "batch_size": 50, "n_epochs": 10, "learning_rate": 3e-4,
                 "gamma": 0.99}
 
@@ -336,4 +346,5 @@ class SACAgent(_StableBaselinesAgent):
     arguments: those of :class:`_StableBaselinesAgent`)."""
 
     algorithm = "SAC"
+    threaded = False   # its gradient steps take the time: threads were 0.6 to 1.0 times DummyVecEnv
     defaults = {"learning_starts": 200, "batch_size": 128, "learning_rate": 3e-4, "gamma": 0.99}

@@ -10,16 +10,19 @@ unless a row says otherwise. Genomes are (10 x 3) waypoints in [-1, 1] drawn by 
 numpy Generator; an episode is ``rollout(env.unwrapped, genome)``: reset (seed 0) and 10 steps,
 the path TrajectoryEvaluator takes.
 
-1. Episode vs bare physics. ``physics``: a fresh ``MjData`` of the env's own model, reset to
-   the ``home`` keyframe, then the env's ramp replicated and nothing else (for each waypoint,
-   for k in 1..frames_per_waypoint, ``data.ctrl[actuators] = start + (target - start) * k /
-   frames_per_waypoint`` and ``mj_step(model, data, nstep=steps_per_frame)``); the script
-   first checks that its step count is the env's and that both end in the same ``qpos``.
-   Wall time and the thread's CPU time (``time.thread_time``, less disturbed by other
-   processes) are both reported. Goal: an episode at most 1.5x bare physics. Then a profile
-   (cProfile, which inflates the Python-heavy parts) split into ``mj_step``, the sensor's
-   compiled frame (``observe_object``, or the frame path when it falls back), the running DTW
-   (``IncrementalDiscrepancy.extend``), reset, and the rest.
+1. Episode vs bare physics. The floor, ``physics``: a fresh ``MjData`` of the env's own
+   model, reset to the ``home`` keyframe, then the env's ramp and nothing else, each
+   waypoint in one compiled call (for k in 1..frames_per_waypoint, ``data.ctrl[actuators]
+   = start + (target - start) * k / frames_per_waypoint`` and ``steps_per_frame`` calls of
+   MuJoCo's ``mj_step``: the engine's kernel without the sensor). Beside it the same
+   physics stepped from Python, ``mj_step(model, data, nstep=steps_per_frame)`` per frame.
+   The script first checks that its step count is the env's and that all end in the same
+   ``qpos``. Wall time and the thread's CPU time (``time.thread_time``, less disturbed by
+   other processes) are both reported. Goal: an episode at most 1.25x the floor. Then a
+   profile (cProfile, which inflates the Python-heavy parts) split into the compiled
+   waypoints (``run_frames``: the floor's physics plus the sensor), the running DTW
+   (``IncrementalDiscrepancy.extend``), the objective, the observation, reset, and the
+   rest of the step's Python.
 
 2. Batch evaluation: episodes per second on the same batches of ``--batch`` random genomes
    (after a warm-up batch that starts the workers and loads the kernels; every configuration
@@ -27,7 +30,7 @@ the path TrajectoryEvaluator takes.
    genome, the floor), ``loop`` (rollout genome after genome), ``TrajectoryEvaluator`` with
    the ``serial``, ``process`` (2 workers) and, when the evaluation module has it, ``thread``
    (2 workers) backends, and ``make_vec async`` with 2 worlds. Goals, on 2 cores: at least 150
-   episodes/s, and at least 1.5x the bare-physics rate of one core, side by side.
+   episodes/s, and at least 1.5x the floor's rate on one core, side by side.
 
 3. Vector environments, ``num_envs=4``: steps per second of the same random actions through
    ``make_vec(..., vectorization_mode="vector_entry_point")`` (CGDAVectorEnv, threads),
@@ -43,29 +46,42 @@ the path TrajectoryEvaluator takes.
    the running DTW's share, and what recomputing every prefix's DTW (as CGDA-v0 did before)
    would cost on the same frames.
 
-Run: ``python benchmarks/bench_env.py`` (about 2 minutes on 2 cores; ``--quick`` for a smoke
-test of about 30 seconds). Run it on an idle machine: the parallel rows need both cores.
+6. RL throughput (``--no-rl`` skips it): stable-baselines3's PPO and SAC, steps per second
+   of ``learn`` on DummyVecEnv, SubprocVecEnv, ThreadVecEnv and SB3VecEnv over CGDAVectorEnv,
+   2 and 4 worlds (``bench_rl_throughput.py``, which says how).
+
+Run: ``python benchmarks/bench_env.py`` (about 6 minutes on 2 cores; ``--quick`` for a smoke
+test of about 2 minutes); ``--write benchmarks/results/bench-env.md`` also writes the report
+as the docs' results page. Run it on an idle machine: the parallel rows need both cores.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
+import io
 import os
+import platform
 import pstats
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
+from numba import njit
 
 import cgda_gym  # noqa: F401  (registers CGDA-v0)
 from cgda_gym import discrepancy, get_action
 from cgda_gym.core.generalization import Generalization
 from cgda_gym.task import evaluation
 from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
+from cgda_gym.world.engine import compiled_mj_step
 
-GOAL_EPISODE_X_PHYSICS = 1.5
+GOAL_EPISODE_X_PHYSICS = 1.25
 GOAL_EPISODES_PER_S = 150.0
 GOAL_X_ONE_CORE_PHYSICS = 1.5
 GOAL_VECTOR_X_SYNC = 1.5
@@ -89,6 +105,17 @@ def targets_of(env, genome: np.ndarray) -> np.ndarray:
     return env._low + (a + 1.0) / 2.0 * (env._high - env._low)
 
 
+@njit(cache=True, nogil=True)
+def _physics_frames(mj_step, model_address, data_address, nstep, ctrl, actuators, ramp):
+    """A waypoint's physics alone, as the engine's kernel steps it: per row of ramp, the
+    driven actuators' targets, then nstep calls of MuJoCo's mj_step."""
+    for k in range(ramp.shape[0]):
+        for j in range(actuators.shape[0]):
+            ctrl[actuators[j]] = ramp[k, j]
+        for _ in range(nstep):
+            mj_step(model_address, data_address)
+
+
 class BarePhysics:
     """The env's model and ramp, nothing else (see the module docstring)."""
 
@@ -96,24 +123,38 @@ class BarePhysics:
         self.model = env.model
         self.data = mujoco.MjData(self.model)
         self.key = self.model.key("home").id
-        self.actuators = env._actuators
+        self.actuators = np.asarray(env._actuators, dtype=np.int64)
         self.frames = env.frames_per_waypoint
         self.nstep = env.steps_per_frame
+        self._mj_step = compiled_mj_step()
+
+    def _ramps(self, targets: np.ndarray):
+        m, d, frames = self.model, self.data, self.frames
+        mujoco.mj_resetDataKeyframe(m, d, self.key)
+        start = d.ctrl[self.actuators].copy()
+        k = (np.arange(1, frames + 1) / frames)[:, None]
+        for target in targets:
+            yield start + (target - start) * k
+            start = target
 
     def run(self, targets: np.ndarray) -> int:
-        """One episode; returns the physics steps taken."""
-        m, d, act, frames, nstep = self.model, self.data, self.actuators, self.frames, self.nstep
-        step = mujoco.mj_step
-        steps = 0
-        mujoco.mj_resetDataKeyframe(m, d, self.key)
-        start = d.ctrl[act].copy()
-        for target in targets:
-            for k in range(1, frames + 1):
-                d.ctrl[act] = start + (target - start) * (k / frames)
-                step(m, d, nstep=nstep)
-                steps += nstep
-            start = target
-        return steps
+        """One episode, the floor: each waypoint's physics in one compiled call (no
+        Python between its mj_steps); returns the physics steps taken."""
+        m, d = self.model, self.data
+        for ramp in self._ramps(targets):
+            _physics_frames(self._mj_step, m._address, d._address, self.nstep, d.ctrl,
+                            self.actuators, ramp)
+        return len(targets) * self.frames * self.nstep
+
+    def run_python(self, targets: np.ndarray) -> int:
+        """One episode stepped from Python, frame by frame (``mj_step(model, data,
+        nstep)`` per camera frame, as the env's frame loop)."""
+        m, d, act, nstep = self.model, self.data, self.actuators, self.nstep
+        for ramp in self._ramps(targets):
+            for row in ramp:
+                d.ctrl[act] = row
+                mujoco.mj_step(m, d, nstep=nstep)
+        return len(targets) * self.frames * self.nstep
 
 
 def clocked(fn, *args):
@@ -145,8 +186,8 @@ def ratio_text(values) -> str:
     return f"{np.median(v):.2f}× ({v.min():.2f} to {v.max():.2f})"
 
 
-def verdict(ok: bool) -> str:
-    return "met" if ok else "MISSED"
+def verdict(ok: bool | None) -> str:
+    return "—" if ok is None else "met" if ok else "MISSED"
 
 
 def table(head: list[str], rows: list[list[str]]) -> None:
@@ -159,12 +200,13 @@ def table(head: list[str], rows: list[list[str]]) -> None:
 
 # ---------------------------------------------------------------- profile
 PARTS = [  # (label, (file suffix, function name), tottime or cumtime)
-    ("mj_step (physics)", ("~", "<built-in method mujoco._functions.mj_step>"), "tt"),
-    ("sensor: compiled frame (observe_object)", ("_image_kernels.py", "observe_object"), "tt"),
-    ("sensor: frame path (capture + extract, fallback only)", ("features.py", "extract"), "ct"),
-    ("sensor: Python around it (observe_into)", ("features.py", "observe_into"), "tt"),
+    ("compiled waypoints (run_frames: physics and sensor, no GIL)", ("_engine_kernels.py", "run_frames"), "tt"),
+    ("mj_step called from Python (frame loop only)", ("~", "<built-in method mujoco._functions.mj_step>"), "tt"),
+    ("sensor called from Python (frame loop only)", ("features.py", "observe_into"), "ct"),
     ("running DTW (IncrementalDiscrepancy.extend)", ("dtw.py", "extend"), "ct"),
-    ("mj_resetDataKeyframe + mj_forward", None, "tt"),
+    ("objective (Judge.objective_value)", ("judge.py", "objective_value"), "ct"),
+    ("observation (CGDAEnv._obs)", ("env.py", "_obs"), "ct"),
+    ("reset (CGDAEnv.reset)", ("env.py", "reset"), "ct"),
 ]
 
 
@@ -184,15 +226,8 @@ def profile(env, genome, episodes: int):
     prof.disable()
     stats = pstats.Stats(prof).stats
     total = _find(stats, "rollout.py", "rollout", "ct")
-    parts = []
-    for label, key, kind in PARTS:
-        if key is None:
-            t = sum(_find(stats, "~", f"<built-in method mujoco._functions.{n}>", "tt")
-                    for n in ("mj_resetDataKeyframe", "mj_forward"))
-        else:
-            t = _find(stats, key[0], key[1], kind)
-        parts.append((label, t))
-    parts.append(("rest (step, obs, info, checks, numpy glue)", total - sum(t for _, t in parts)))
+    parts = [(label, _find(stats, *key, kind)) for label, key, kind in PARTS]
+    parts.append(("rest (step's Python: checks, ramp, info, reward)", total - sum(t for _, t in parts)))
     return total, parts
 
 
@@ -285,26 +320,35 @@ def growth_table(quick: bool, seed: int) -> None:
           [growth_case(label, kwargs, np.random.default_rng(seed), g_repeats) for label, kwargs in cases])
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="smoke test: fewer repeats, smaller batches, 500 memory episodes")
-    parser.add_argument("--repeats", type=int, default=None,
-                        help="rounds of the episode-vs-physics timing (default 31; 9 with --quick)")
-    parser.add_argument("--profile", type=int, default=None,
-                        help="profiled episodes (default 50; 10 with --quick)")
-    parser.add_argument("--batch", type=int, default=None,
-                        help="genomes per throughput batch (default 64; 32 with --quick)")
-    parser.add_argument("--rounds", type=int, default=None,
-                        help="timed throughput rounds (default 5; 3 with --quick)")
-    parser.add_argument("--vector-steps", type=int, default=None,
-                        help="vector env steps per round (default 110; 55 with --quick)")
-    parser.add_argument("--episodes", type=int, default=None,
-                        help="episodes of the memory loop (default 5000; 500 with --quick)")
-    parser.add_argument("--no-growth", action="store_true", help="skip the cost-growth table")
-    parser.add_argument("--growth-only", action="store_true", help="only the cost-growth table")
-    parser.add_argument("--seed", type=int, default=0, help="of the genome Generator")
-    args = parser.parse_args(argv)
+class Tee:
+    """Writes to several streams at once (the console and the report)."""
+
+    def __init__(self, *streams):
+        self.streams = streams
+
+    def write(self, text):
+        for stream in self.streams:
+            stream.write(text)
+        return len(text)
+
+    def flush(self):
+        for stream in self.streams:
+            stream.flush()
+
+
+def _commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).resolve().parent, timeout=30).stdout.strip() or "not recorded"
+    except (OSError, subprocess.SubprocessError):
+        return "not recorded"
+
+
+LOAD_AT_START = os.getloadavg()
+
+
+def report(args) -> int:
+    """Every section, printed; returns the exit status."""
     q = args.quick
     repeats = args.repeats or (9 if q else 31)
     n_profile = args.profile or (10 if q else 50)
@@ -334,6 +378,8 @@ def main(argv=None) -> int:
     targets = targets_of(u, genome)
     phys_steps = physics.run(targets)
     phys_qpos = physics.data.qpos.copy()
+    physics.run_python(targets)
+    assert np.array_equal(physics.data.qpos, phys_qpos), "the floor's physics is not Python's"
     env_steps, d_checked, env_qpos = checked_episode(env, genome)
     assert env_steps == phys_steps, (env_steps, phys_steps)
     qpos_diff = float(np.abs(env_qpos - phys_qpos).max())
@@ -342,34 +388,42 @@ def main(argv=None) -> int:
     d_f = rollout(u, genome)[0]
     assert np.isclose(d_f, d_checked)
 
-    wall = {"physics": [], "env": []}
-    wall_ratio, cpu_ratio = [], []
+    wall = {"physics": [], "python": [], "env": []}
+    ratios = {"python": ([], []), "env": ([], [])}   # (wall, thread CPU) over the floor, per round
     for _ in range(repeats):
         tp, cp, _ = clocked(physics.run, targets)
+        ty, cy, _ = clocked(physics.run_python, targets)
         te, ce, _ = clocked(rollout, u, genome)
-        wall["physics"].append(tp)
-        wall["env"].append(te)
-        wall_ratio.append(te / tp)
-        cpu_ratio.append(ce / cp)
+        for key, t, c in (("physics", tp, cp), ("python", ty, cy), ("env", te, ce)):
+            wall[key].append(t)
+            if key != "physics":
+                ratios[key][0].append(t / tp)
+                ratios[key][1].append(c / cp)
     med = {k: float(np.median(v)) * 1e3 for k, v in wall.items()}
     print("## 1. One episode vs bare physics\n")
     print(f"CGDA-v0 wax: {u.n_waypoints} waypoints x {u.frames_per_waypoint} frames x "
           f"{u.steps_per_frame} steps of {u.model.opt.timestep * 1e3:g} ms = {phys_steps} mj_step, "
           f"{frames} camera frames ({u.camera.backend} {u.camera.intrinsics.width}x"
-          f"{u.camera.intrinsics.height}, lean sensor: {u.sensor.lean}); D = {d_f:.4f}; "
-          f"{repeats} rounds; env and physics end in the same qpos (max |Δ| {qpos_diff:.1e})\n")
+          f"{u.camera.intrinsics.height}, lean sensor: {u.sensor.lean}, compiled waypoints: "
+          f"{getattr(u, '_compiled', False)}); D = {d_f:.4f}; {repeats} rounds; env and physics end in the same "
+          f"qpos (max |Δ| {qpos_diff:.1e})\n")
     extra = (med["env"] - med["physics"]) * 1e3 / frames
-    table(["run", "episode ms (wall)", "× physics, wall", "× physics, thread CPU time",
+    table(["run", "episode ms (wall)", "× the floor, wall", "× the floor, thread CPU time",
            "extra per frame µs"],
-          [["bare physics", f"{med['physics']:.2f}", "1.00×", "1.00×", "—"],
-           ["CGDA-v0", f"{med['env']:.2f}", ratio_text(wall_ratio), ratio_text(cpu_ratio),
+          [["bare physics, a waypoint per compiled call (the floor)", f"{med['physics']:.2f}",
+            "1.00×", "1.00×", "—"],
+           ["bare physics stepped from Python, mj_step(nstep) per frame", f"{med['python']:.2f}",
+            ratio_text(ratios["python"][0]), ratio_text(ratios["python"][1]),
+            f"{(med['python'] - med['physics']) * 1e3 / frames:.0f}"],
+           ["CGDA-v0", f"{med['env']:.2f}", ratio_text(ratios["env"][0]), ratio_text(ratios["env"][1]),
             f"{extra:.0f}"]])
-    r = float(np.median(cpu_ratio))
-    goals.append((f"episode ≤ {GOAL_EPISODE_X_PHYSICS}× bare physics (thread CPU time; wall "
-                  f"{np.median(wall_ratio):.2f}×)", f"{r:.2f}×", r <= GOAL_EPISODE_X_PHYSICS))
+    r = float(np.median(ratios["env"][1]))
+    goals.append((f"episode ≤ {GOAL_EPISODE_X_PHYSICS}× the physics floor (thread CPU time; wall "
+                  f"{np.median(ratios['env'][0]):.2f}×)", f"{r:.2f}×", r <= GOAL_EPISODE_X_PHYSICS))
 
     total, parts = profile(u, genome, n_profile)
-    print(f"Where the time goes (cProfile, {n_profile} episodes; ms per episode):\n")
+    print(f"Where the time goes (cProfile, {n_profile} episodes; ms per episode; the compiled "
+          f"waypoints' physics is the floor's {med['physics']:.2f} ms, the rest of them the sensor):\n")
     table(["part", "ms", "%"], [[label, f"{t / n_profile * 1e3:.2f}", f"{100 * t / total:.0f} %"]
                                 for label, t in parts]
           + [["**total (rollout, profiled)**", f"{total / n_profile * 1e3:.2f}", "100 %"]])
@@ -507,6 +561,14 @@ def main(argv=None) -> int:
     if not args.no_growth:
         growth_table(q, args.seed)
 
+    # ------------------------------------------------ 6. RL throughput
+    if not args.no_rl:
+        from bench_rl_throughput import print_section
+        best = print_section(300 if q else 1000, 1 if q else 2)
+        for (algorithm, n), (kind, rate, x) in best.items():
+            goals.append((f"{algorithm}, {n} worlds: the fastest vectorization", f"{kind}: {rate:.0f} "
+                          f"steps/s, {x:.2f}× DummyVecEnv", None))
+
     # ------------------------------------------------ goals
     print("## Goals (ratios within this run)\n")
     table(["goal", "measured", ""], [[g, m, verdict(ok)] for g, m, ok in goals])
@@ -514,6 +576,50 @@ def main(argv=None) -> int:
           f"{load0[0]:.2f}, at the end {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs: other "
           f"processes' load skews the absolute figures, the parallel ones most)")
     return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="smoke test: fewer repeats, smaller batches, 500 memory episodes")
+    parser.add_argument("--repeats", type=int, default=None,
+                        help="rounds of the episode-vs-physics timing (default 31; 9 with --quick)")
+    parser.add_argument("--profile", type=int, default=None,
+                        help="profiled episodes (default 50; 10 with --quick)")
+    parser.add_argument("--batch", type=int, default=None,
+                        help="genomes per throughput batch (default 64; 32 with --quick)")
+    parser.add_argument("--rounds", type=int, default=None,
+                        help="timed throughput rounds (default 5; 3 with --quick)")
+    parser.add_argument("--vector-steps", type=int, default=None,
+                        help="vector env steps per round (default 110; 55 with --quick)")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="episodes of the memory loop (default 5000; 500 with --quick)")
+    parser.add_argument("--no-growth", action="store_true", help="skip the cost-growth table")
+    parser.add_argument("--growth-only", action="store_true", help="only the cost-growth table")
+    parser.add_argument("--seed", type=int, default=0, help="of the genome Generator")
+    parser.add_argument("--no-rl", action="store_true", help="skip the RL throughput section")
+    parser.add_argument("--write", metavar="FILE.md", default=None,
+                        help="also write the report to FILE.md, headed with the command, commit, "
+                             "machine and date, as the docs' results pages read it "
+                             "(benchmarks/results/bench-env.md is the page of the docs)")
+    args = parser.parse_args(argv)
+    if args.write is None:
+        return report(args)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(Tee(sys.stdout, out)):
+        status = report(args)
+    header = [f"<!-- command: python benchmarks/bench_env.py{' --quick' if args.quick else ''} "
+              f"--write {args.write} -->",
+              f"<!-- machine: {os.cpu_count()} CPUs ({platform.processor() or platform.machine()}), "
+              f"Python {platform.python_version()}, mujoco {mujoco.__version__}; load average at the "
+              f"start {LOAD_AT_START[0]:.2f} -->",
+              f"<!-- commit: {_commit()} -->",
+              f"<!-- date: {time.strftime('%Y-%m-%d')} -->", "",
+              "# CGDA-v0's cost: the report of `benchmarks/bench_env.py`", "",
+              "Written by the command above, every figure from that one run; the module's "
+              "docstring says what each section measures.", ""]
+    Path(args.write).write_text("\n".join(header) + "\n" + out.getvalue())
+    return status
 
 
 if __name__ == "__main__":

@@ -27,6 +27,22 @@ def to_home(model, data):
     mujoco.mj_forward(model, data)
 
 
+def scene_with_mesh(place) -> mujoco.MjModel:
+    """The scene with a small mesh wedge (no contacts) at ``place``: a geom the
+    lean sensor does not cast, so a frame whose object window it reaches falls
+    back to mj_multiRay (at [1.0, -0.23, 1.22] it is between the camera and
+    the object at home)."""
+    spec = mujoco.MjSpec.from_file(str(asset_path("scene.xml")))
+    mesh = spec.add_mesh()
+    mesh.name = "wedge"
+    mesh.uservert = [0, 0, 0, 0.05, 0, 0, 0, 0.05, 0, 0, 0, 0.05]
+    shard = spec.worldbody.add_geom()
+    shard.name, shard.type, shard.meshname = "shard", mujoco.mjtGeom.mjGEOM_MESH, "wedge"
+    shard.contype = shard.conaffinity = 0
+    shard.pos = list(place)
+    return spec.compile()
+
+
 def object_qpos_adr(model):
     return model.jnt_qposadr[model.joint("object_free").id]
 

@@ -20,7 +20,8 @@ from cgda_gym.world.camera import DepthCamera, Frame, Intrinsics, KinectNoise  #
 from cgda_gym.world.features import ObjectSensor, body_geoms  # noqa: E402
 from cgda_gym.resources import asset_path  # noqa: E402
 
-from poses import ROBOT_GROUP, load_model, object_qpos_adr, random_poses, to_home  # noqa: E402
+from poses import (ROBOT_GROUP, load_model, object_qpos_adr, random_poses,  # noqa: E402
+                   scene_with_mesh, to_home)
 
 
 def object_pixels_without_robot(model, data, cam, geoms):
@@ -452,16 +453,8 @@ def test_lean_sensor_falls_back_for_a_mesh_in_view():
     """A mesh geom (not cast by the compiled sensor) between the camera and the object makes
     the frame fall back to mj_multiRay, with the same values as the frame path; the same mesh
     out of the object's window costs nothing."""
-    spec = mujoco.MjSpec.from_file(str(asset_path("scene.xml")))
-    mesh = spec.add_mesh()
-    mesh.name = "wedge"
-    mesh.uservert = [0, 0, 0, 0.05, 0, 0, 0, 0.05, 0, 0, 0, 0.05]
-    shard = spec.worldbody.add_geom()
-    shard.name, shard.type, shard.meshname = "shard", mujoco.mjtGeom.mjGEOM_MESH, "wedge"
-    shard.contype = shard.conaffinity = 0
     for place, falls_back in (([1.0, -0.23, 1.22], True), ([1.0, 0.6, 0.3], False)):
-        shard.pos = place
-        model = spec.compile()
+        model = scene_with_mesh(place)
         data = mujoco.MjData(model)
         to_home(model, data)
         cam = DepthCamera(model)

@@ -168,6 +168,41 @@ def test_sb3_adapter_terminal_observations_and_ppo_trains():
     venv.close()
 
 
+def test_thread_vec_env_trains_as_dummy_vec_env():
+    """ThreadVecEnv steps its worlds on threads and is DummyVecEnv bit for bit: the same
+    observations, rewards, dones and infos (terminal observations included), and PPO
+    trained on either ends with the same parameters."""
+    torch = pytest.importorskip("torch")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from cgda_gym.task.sb3 import ThreadVecEnv
+
+    venvs = [make_vec_env("CGDA-v0", n_envs=3, seed=5, vec_env_cls=cls,
+                          env_kwargs={"action": "rotate"}) for cls in (DummyVecEnv, ThreadVecEnv)]
+    assert venvs[1].threads == 2
+    actions = np.random.default_rng(0).uniform(-1, 1, (23, 3, 3)).astype(np.float32)
+    same(venvs[0].reset(), venvs[1].reset(), "reset")
+    for t, a in enumerate(actions):
+        results = [venv.step(a) for venv in venvs]
+        for _, _, _, infos in results:   # Monitor's wall-clock time is the only difference
+            for info in infos:
+                info.get("episode", {}).pop("t", None)
+        same(*results, f"step {t}")
+    for venv in venvs:
+        venv.close()
+    torch.set_num_threads(1)
+    params = []
+    for cls in (DummyVecEnv, ThreadVecEnv):
+        model = PPO("MlpPolicy", make_vec_env("CGDA-v0", n_envs=2, seed=0, vec_env_cls=cls),
+                    n_steps=50, batch_size=50, n_epochs=2, seed=0, device="cpu")
+        model.learn(200)
+        params.append(torch.nn.utils.parameters_to_vector(model.policy.parameters()).detach().numpy())
+        model.get_env().close()
+    np.testing.assert_array_equal(params[0], params[1])
+
+
 # ----------------------------------------------------------------------------- running D
 @pytest.mark.parametrize("action", ["move", "rotate", "wax", "paint"])
 def test_each_steps_discrepancy_is_the_full_recomputation(action):

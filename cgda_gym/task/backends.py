@@ -7,10 +7,11 @@ only on its genome and the reset seed, so every backend, with any number of
 workers, returns the same values bit for bit.
 
 * ``serial``: this process, one environment.
-* ``thread``: this process, one environment per worker thread. MuJoCo's
-  ``mj_step`` and ``mj_multiRay`` and our compiled per-frame kernels release
-  the GIL; the per-frame Python between them holds it (see
-  ``benchmarks/bench_backends.py`` for what that costs).
+* ``thread``: this process, one environment per worker thread. A waypoint's
+  frames run in one compiled call that releases the GIL
+  (:mod:`cgda_gym.world.engine`); only the step's own Python holds it, so
+  two threads run about 1.8 times one thread's episodes (PAINT steps frame
+  by frame, for its spray, and holds it more often).
 * ``process``: spawned worker processes. A worker that dies mid-batch breaks
   the pool; the pool is started again and the unfinished chunks re-run on
   the new workers (logged on ``cgda_gym.evaluation``). Workers exit when their

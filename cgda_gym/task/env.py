@@ -16,18 +16,21 @@ from ..validation import check_float, check_names
 from ..core.feature_space import FEATURE_BOUNDS, check_features
 from ..core.trajectory import FeatureTrajectory
 from ..world.camera import DepthCamera, KinectNoise
+from ..world.engine import FrameEngine
 from ..world.features import ObjectSensor
 from ..world.paint import Painter
 from ..world.scene import Scene
-from ..world.variants import obstacle_geoms
+from ..world.variants import obstacle_geoms, obstacle_touch_sensors
 from .judge import OBJECTIVES
 from .reward import REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, reward
 from .spec import ActionSpec, get_action
 
 __all__ = ["CGDAEnv", "FEATURE_BOUNDS"]
 
-_BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-              mujoco.mjtWarning.mjWARN_BADQVEL)
+#: MuJoCo's bad-state warnings (their rows of ``data.warning``)
+_BAD_STATE = np.array([int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC,
+                                        mujoco.mjtWarning.mjWARN_BADQPOS,
+                                        mujoco.mjtWarning.mjWARN_BADQVEL)])
 #: The longest episode an environment accepts, in camera frames and in physics
 #: steps (the default episode: 61 frames, 600 steps): a reference of a day, a
 #: billion waypoints or a frame rate of one per decade are refused, not hung on.
@@ -82,7 +85,10 @@ class CGDAEnv(gym.Env, EzPickle):
     D_t is the discrepancy of the trajectory observed so far against the
     reference sampled at the same normalized times (D_0 = 0): the return of an
     episode is exactly -D. With `reward_mode="sparse"` every reward is 0 but
-    the last, which is -D. `info["reward_terms"]` holds the reward's parts.
+    the last, which is -D; an objective other than the paper's is then
+    computed at the episode's end only (`info["objective"]` is 0 before),
+    which is what the batch evaluator uses. `info["reward_terms"]` holds the
+    reward's parts.
     D is the paper's per-feature discrepancy (`objective="paper"`, the
     default: the registered id keeps the paper's reward, so that results on
     `CGDA-v0` stay comparable). `objective="human-level+excess"` puts in its
@@ -164,6 +170,11 @@ class CGDAEnv(gym.Env, EzPickle):
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.8): a waypoint's frames run in one compiled call without
+      the GIL (`cgda_gym.world.engine`; episodes bit for bit the frame loop's,
+      which PAINT and the `"..._list"` render modes keep); with
+      `reward_mode="sparse"` an objective other than `"paper"` is computed at
+      the episode's end only (`info["objective"]` 0 before; rewards unchanged).
     * v0 (cgda-gym 0.7): `variant="other-arm"` (another robot; rewards in
       the other scenes unchanged).
     * v0 (cgda-gym 0.6): an episode starts settled, after 0.5 s of physics
@@ -315,8 +326,14 @@ class CGDAEnv(gym.Env, EzPickle):
         self._waypoint = self.n_waypoints  # step() before reset() is refused
         self._settled = None                # the settled start state, once computed
         self._obstacles = frozenset(obstacle_geoms(self.model, scene.variant).tolist())
+        self._warning_counts = scene.data.warning.number   # a view of MuJoCo's warning counters
         self._obstacle_frames = 0
         self._unstable = False
+        # frames with nothing for Python between the physics and the sensor run compiled
+        self._engine = FrameEngine(scene.model, scene.data, self.sensor, self._actuators,
+                                   self.steps_per_frame, f_low, f_high,
+                                   obstacle_touch_sensors(self.model, scene.variant)) \
+            if self.sensor.lean and self.painter is None and self._rendered is None else None
 
     @property
     def model(self) -> mujoco.MjModel:
@@ -365,6 +382,8 @@ class CGDAEnv(gym.Env, EzPickle):
         self._unstable = False
         self._obstacle_frames = 0
         self._warnings = self._bad_state_count()
+        # checked once an episode: a MuJoCo callback set from Python needs the frame loop
+        self._compiled = self._engine is not None and self._engine.available()
         visible = self._sample()
         if self._rendered is not None:
             self._rendered[:] = [self._render_frame()]
@@ -389,37 +408,33 @@ class CGDAEnv(gym.Env, EzPickle):
         if not np.isfinite(action).all():
             raise ValueError(f"action holds a non-finite value: {action}")
         # clipped first, so that a finite action beyond float32's range is not taken for inf
-        action = np.clip(action, -1.0, 1.0).astype(np.float32).astype(np.float64)
+        action = np.minimum(np.maximum(action, -1.0), 1.0).astype(np.float32).astype(np.float64)
         target = self._low + (action + 1.0) / 2.0 * (self._high - self._low)
         start = self._target
-        visible = False
-        model, data, ctrl, actuators = self.model, self.data, self.data.ctrl, self._actuators
-        frames, nstep, sample = self.frames_per_waypoint, self.steps_per_frame, self._sample
         # the targets of the frames k = 1..frames: start + (target - start) * (k / frames)
+        frames = self.frames_per_waypoint
         ramp = start + (target - start) * (np.arange(1, frames + 1) / frames)[:, None]
-        rendered, obstacles = self._rendered, self._obstacles
-        for k in range(frames):
-            ctrl[actuators] = ramp[k]
-            mujoco.mj_step(model, data, nstep=nstep)
-            visible = sample()
-            if rendered is not None:
-                rendered.append(self._render_frame())
-            if obstacles and any(c.geom1 in obstacles or c.geom2 in obstacles
-                                 for c in data.contact[:data.ncon]):
-                self._obstacle_frames += 1
+        if self._compiled:   # no per-frame Python
+            done, visible, touched = self._engine.run(ramp, self._observed, self._frames)
+            self._frames += done
+            self._obstacle_frames += touched
+        else:
+            visible = self._step_frames(ramp)
         # checked once per step: frames sampled after a blow-up are discarded with the episode
         self._went_unstable()
         self._target = target
         self._waypoint += 1
         previous = self._value
+        terminated = done = self._waypoint >= self.n_waypoints or self._unstable
         if self._unstable:
             per_feature = self.unstable_discrepancy.copy()
             self._d = float(per_feature.sum())
             self._value = self.judge.objective_bound(per_feature)
         else:
             self._d, per_feature = self._running_d.update(self._observed, self._frames)
-            self._value = self.judge.objective_value(self._observed[:self._frames], self._d, per_feature)
-        terminated = done = self._waypoint >= self.n_waypoints or self._unstable
+            # sparse rewards need the objective at the end only (the paper's, D, costs nothing)
+            if done or self.reward_mode == "dense" or self.objective == "paper":
+                self._value = self.judge.objective_value(self._observed[:self._frames], self._d, per_feature)
         r, terms = reward(self._value, previous, self.reward_mode, done)
         info = self._info(visible, self.frames_per_waypoint * self.steps_per_frame, per_feature)
         info["reward_terms"] = terms
@@ -462,6 +477,27 @@ class CGDAEnv(gym.Env, EzPickle):
         self.camera.close()
 
     # ------------------------------------------------------------ internals
+    def _step_frames(self, ramp: np.ndarray) -> bool:
+        """A waypoint's frames, one per row of ``ramp`` (the driven actuators'
+        targets), frame by frame in Python, where something happens between a
+        frame's physics and its sensor (the spray, a rendered frame); otherwise
+        :class:`FrameEngine` runs them compiled, with the same result (it
+        counts an obstacle's contacts by the obstacle's contact sensor).
+        Returns whether the last frame saw the object."""
+        visible = False
+        model, data, ctrl, actuators = self.model, self.data, self.data.ctrl, self._actuators
+        nstep, sample, rendered, obstacles = self.steps_per_frame, self._sample, self._rendered, self._obstacles
+        for targets in ramp:
+            ctrl[actuators] = targets
+            mujoco.mj_step(model, data, nstep=nstep)
+            visible = sample()
+            if rendered is not None:
+                rendered.append(self._render_frame())
+            if obstacles and any(c.geom1 in obstacles or c.geom2 in obstacles
+                                 for c in data.contact[:data.ncon]):
+                self._obstacle_frames += 1
+        return visible
+
     def _sample(self) -> bool:
         """Observe a frame into the next row of the observed features, clipped
         into their bounds."""
@@ -480,7 +516,8 @@ class CGDAEnv(gym.Env, EzPickle):
         return visible
 
     def _bad_state_count(self) -> int:
-        return sum(int(self.data.warning[w].number) for w in _BAD_STATE)
+        counts = self._warning_counts
+        return int(counts[_BAD_STATE[0]]) + int(counts[_BAD_STATE[1]]) + int(counts[_BAD_STATE[2]])
 
     def _blown_up(self, warnings: int) -> bool:
         """More bad-state warnings than ``warnings``, or a non-finite state."""
@@ -498,13 +535,17 @@ class CGDAEnv(gym.Env, EzPickle):
         return self._observed[max(self._frames - 1, 0)]
 
     def _obs(self) -> np.ndarray:
+        n_f, n_j = len(self.features), len(self.joints)
         nxt = min(self._waypoint + 1, self.n_waypoints) * self.frames_per_waypoint
         qpos = self.data.qpos[self._qpos_idx]
         if not np.isfinite(qpos).all():
-            qpos = np.zeros(len(self.joints))
-        obs = np.concatenate([self._current, self.reference_samples[nxt],
-                              np.clip(qpos, *self._j_bounds), [self._waypoint / self.n_waypoints]])
-        return obs.astype(np.float32)
+            qpos = np.zeros(n_j)
+        obs = np.empty(2 * n_f + n_j + 1, dtype=np.float32)   # each value rounded once
+        obs[:n_f] = self._current
+        obs[n_f:2 * n_f] = self.reference_samples[nxt]
+        obs[2 * n_f:-1] = np.minimum(np.maximum(qpos, self._j_bounds[0]), self._j_bounds[1])
+        obs[-1] = self._waypoint / self.n_waypoints
+        return obs
 
     def _info(self, visible: bool, physics_steps: int, per_feature: np.ndarray) -> dict:
         info = {"discrepancy": float(self._d), "discrepancy_per_feature": per_feature,

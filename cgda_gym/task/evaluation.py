@@ -67,10 +67,13 @@ class TrajectoryEvaluator:
     """Evaluates batches of whole-episode genomes.
 
     Args:
-        env_kwargs: keyword arguments of ``CGDA-v0`` (``ground_truth`` defaults
-            to False here: optimizers need only D). The action is resolved to
-            its spec here, and the spec itself (its data, not a name) goes to
-            the workers.
+        env_kwargs: keyword arguments of ``CGDA-v0``; here ``ground_truth``
+            defaults to False and ``reward_mode`` to ``"sparse"``: an optimizer
+            needs only the episode's objective, which a sparse episode computes
+            once, at its end (a dense one at every step, for its rewards), and
+            returns exactly (a dense return is the sum of the steps' changes).
+            The action is resolved to its spec here, and the spec itself (its
+            data, not a name) goes to the workers.
         workers: evaluation workers: at most the usable cores for ``thread``
             and ``process``, the cluster's CPUs for ``ray``.
         seed: the ``reset`` seed of every episode (None: fresh randomness).
@@ -99,7 +102,7 @@ class TrajectoryEvaluator:
                              "choose backend='thread', 'process' or 'ray' for more")
         if ray_address is not None and self.backend_name != "ray":
             raise ValueError(f"ray_address is for the ray backend, not {self.backend_name!r}")
-        env_kwargs = {"ground_truth": False, **(env_kwargs or {})}
+        env_kwargs = {"ground_truth": False, "reward_mode": "sparse", **(env_kwargs or {})}
         env_kwargs["action"] = get_action(env_kwargs.get("action", "wax")).portable()
         self.env_kwargs = env_kwargs
         self.seed = seed

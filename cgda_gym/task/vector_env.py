@@ -5,9 +5,9 @@
 :class:`CGDAVectorEnv`. Each world is a :class:`~cgda_gym.task.env.CGDAEnv`
 of its own (model, data, camera, sensor, discrepancy), and a step runs the
 worlds' steps on a thread pool, a contiguous block of worlds per thread. That
-pays off because the heavy parts of a step do not hold the GIL: ``mj_step``
-releases it, and so does the sensor's compiled frame (``nogil`` numba), so
-two threads on two cores run about twice as many worlds as one, in one
+pays off because the heavy part of a step does not hold the GIL: its frames'
+physics and sensor run in one compiled call (:mod:`cgda_gym.world.engine`),
+so two threads on two cores run nearly twice as many worlds as one, in one
 process, without the pickling and pipes of ``vectorization_mode="async"``.
 
 Results are those of the single environment, step for step (the tests check

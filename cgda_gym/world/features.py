@@ -191,6 +191,13 @@ class ObjectSensor:
         out[:] = values
         return visible
 
+    def kernel_args(self, data: mujoco.MjData) -> tuple:
+        """The lean sensor's compiled call's arguments for ``data`` but its
+        ``out`` (for :mod:`cgda_gym.world.engine`, which calls it per frame)."""
+        if data is not self._bound:
+            self._bind(data)
+        return self._args
+
     def _bind(self, data: mujoco.MjData) -> None:
         """Keep ``data``'s and the model's arrays (views, valid while they live)
         for the compiled call, so a frame costs no attribute lookups."""

@@ -104,11 +104,20 @@ def get_variant(variant: str | Variant | None) -> Variant:
 
 
 def build(spec: mujoco.MjSpec, variant: Variant) -> None:
-    """Add ``variant``'s obstacles to a scene's ``MjSpec`` (before compiling)."""
+    """Add ``variant``'s obstacles to a scene's ``MjSpec`` (before compiling),
+    each with a contact sensor that counts the contacts touching it (MuJoCo's
+    ``contact`` sensor, ``data="found"``: what the compiled waypoint reads)."""
     for box in variant.obstacles:
         body = spec.worldbody.add_body(name=f"obstacle_{box.name}", pos=list(box.position))
         body.add_geom(name=f"obstacle_{box.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
                       size=list(box.half_size), rgba=[0.75, 0.2, 0.15, 1.0])
+        touch = spec.add_sensor()
+        touch.name = f"obstacle_{box.name}_touch"
+        touch.type = mujoco.mjtSensor.mjSENS_CONTACT
+        touch.objtype = mujoco.mjtObj.mjOBJ_GEOM
+        touch.objname = f"obstacle_{box.name}"
+        touch.intprm[0] = 1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)   # data="found"
+        touch.intprm[2] = 1                                                   # num="1"
 
 
 def arm_offset(variant: Variant) -> Mapping[str, float]:
@@ -119,3 +128,10 @@ def arm_offset(variant: Variant) -> Mapping[str, float]:
 def obstacle_geoms(model: mujoco.MjModel, variant: Variant) -> np.ndarray:
     """The geom ids of ``variant``'s obstacles in ``model``."""
     return np.array([model.geom(f"obstacle_{box.name}").id for box in variant.obstacles], dtype=int)
+
+
+def obstacle_touch_sensors(model: mujoco.MjModel, variant: Variant) -> np.ndarray:
+    """Where in ``sensordata`` each of ``variant``'s obstacles counts the
+    contacts touching it (after a step: those of ``data.contact``)."""
+    return np.array([model.sensor_adr[model.sensor(f"obstacle_{box.name}_touch").id]
+                     for box in variant.obstacles], dtype=np.int64)
