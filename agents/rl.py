@@ -336,7 +336,7 @@ class PPOAgent(_StableBaselinesAgent):
     (arguments: those of :class:`_StableBaselinesAgent`)."""
 
     algorithm = "PPO"
-    threaded = True   # 1.0 to 1.4 times DummyVecEnv's steps per second on 2 cores
+    threaded = True   # 1.09 times DummyVecEnv's steps per second (2 cores, paired whole runs)
     defaults = {"n_steps": 50, "batch_size": 50, "n_epochs": 10, "learning_rate": 3e-4,
                 "gamma": 0.99}
 

@@ -423,7 +423,8 @@ def report(args) -> int:
 
     total, parts = profile(u, genome, n_profile)
     print(f"Where the time goes (cProfile, {n_profile} episodes; ms per episode; the compiled "
-          f"waypoints' physics is the floor's {med['physics']:.2f} ms, the rest of them the sensor):\n")
+          f"waypoints hold the physics, {med['physics']:.2f} ms an episode in the rounds above, and "
+          f"the sensor):\n")
     table(["part", "ms", "%"], [[label, f"{t / n_profile * 1e3:.2f}", f"{100 * t / total:.0f} %"]
                                 for label, t in parts]
           + [["**total (rollout, profiled)**", f"{total / n_profile * 1e3:.2f}", "100 %"]])

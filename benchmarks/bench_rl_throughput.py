@@ -36,7 +36,7 @@ VECTORIZATIONS = ("DummyVecEnv", "SubprocVecEnv", "ThreadVecEnv", "SB3VecEnv (CG
 def _venv(kind: str, n: int):
     import gymnasium as gym
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from cgda_gym.task.sb3 import ThreadVecEnv, make_sb3_vec_env
 
@@ -46,17 +46,19 @@ def _venv(kind: str, n: int):
     else:
         venv = make_sb3_vec_env(n)
         venv.seed(0)
-    return VecNormalize(venv, norm_obs=True, norm_reward=False)
+    return venv
 
 
 def _model(algorithm: str, venv):
     import torch
     from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.rl import PPOAgent, SACAgent
 
     torch.set_num_threads(1)
     cls, agent = {"PPO": (PPO, PPOAgent), "SAC": (SAC, SACAgent)}[algorithm]
+    venv = VecNormalize(venv, norm_obs=True, norm_reward=algorithm == "PPO")   # as the agents do
     return cls("MlpPolicy", venv, seed=0, device="cpu", verbose=0, **agent.defaults)
 
 

@@ -345,3 +345,23 @@ def test_a_local_ray_is_started_and_stopped_for_the_run(ray_cluster, serial):
         assert [node["NodeManagerAddress"] for node in ray.nodes()] == [RAY_NODE_IP]  # loopback
         np.testing.assert_array_equal(evaluate(batch), serial(batch))
     assert not ray.is_initialized()
+
+
+def test_genomes_are_evaluated_sparse_and_agents_learn_from_dense_rewards():
+    """The evaluating environments compute the objective once, at the episode's end
+    (reward_mode="sparse"), and return it exactly; make_env, which the RL agents train
+    on, keeps CGDA-v0's dense rewards unless the env kwargs say otherwise."""
+    from cgda_gym.task.evaluation import rollout
+
+    kwargs = {"action": "rotate", "objective": "human-level+excess"}
+    with TrajectoryEvaluator(kwargs) as evaluate:
+        assert evaluate.env.reward_mode == "sparse"
+        dense = evaluate.make_env()
+        assert dense.reward_mode == "dense"
+        genome = np.random.default_rng(0).uniform(-0.5, 0.5, evaluate.genome_size)
+        value = evaluate.evaluate(np.stack([genome, genome]))
+        summed, info = rollout(dense, genome)
+        assert value[0] == value[1] == info["objective"]   # exactly the final objective
+        assert abs(summed - value[0]) < 1e-9 * value[0]   # the dense return sums the steps' changes
+    with TrajectoryEvaluator({**kwargs, "reward_mode": "dense"}) as evaluate:
+        assert evaluate.env.reward_mode == evaluate.make_env().reward_mode == "dense"

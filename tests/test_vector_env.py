@@ -179,9 +179,11 @@ def test_thread_vec_env_trains_as_dummy_vec_env():
 
     from cgda_gym.task.sb3 import ThreadVecEnv
 
-    venvs = [make_vec_env("CGDA-v0", n_envs=3, seed=5, vec_env_cls=cls,
-                          env_kwargs={"action": "rotate"}) for cls in (DummyVecEnv, ThreadVecEnv)]
+    venvs = [make_vec_env("CGDA-v0", n_envs=3, seed=5, vec_env_cls=cls, vec_env_kwargs=kwargs,
+                          env_kwargs={"action": "rotate", "render_mode": "rgb_array"})
+             for cls, kwargs in ((DummyVecEnv, None), (ThreadVecEnv, {"threads": 2}))]
     assert venvs[1].threads == 2
+    assert venvs[1].env_method("get_wrapper_attr", "n_waypoints", indices=[0, 2]) == [10, 10]
     actions = np.random.default_rng(0).uniform(-1, 1, (23, 3, 3)).astype(np.float32)
     same(venvs[0].reset(), venvs[1].reset(), "reset")
     for t, a in enumerate(actions):
@@ -190,8 +192,11 @@ def test_thread_vec_env_trains_as_dummy_vec_env():
             for info in infos:
                 info.get("episode", {}).pop("t", None)
         same(*results, f"step {t}")
+    # rendered on the worlds' threads (the OpenGL context made there), closed there too
+    same(*[venv.get_images() for venv in venvs], "get_images")
     for venv in venvs:
         venv.close()
+    assert not venvs[1]._executors
     torch.set_num_threads(1)
     params = []
     for cls in (DummyVecEnv, ThreadVecEnv):

@@ -382,8 +382,6 @@ class CGDAEnv(gym.Env, EzPickle):
         self._unstable = False
         self._obstacle_frames = 0
         self._warnings = self._bad_state_count()
-        # checked once an episode: a MuJoCo callback set from Python needs the frame loop
-        self._compiled = self._engine is not None and self._engine.available()
         visible = self._sample()
         if self._rendered is not None:
             self._rendered[:] = [self._render_frame()]
@@ -528,6 +526,13 @@ class CGDAEnv(gym.Env, EzPickle):
         if self._blown_up(self._warnings):
             self._unstable = True
         return self._unstable
+
+    @property
+    def _compiled(self) -> bool:
+        """Whether the next waypoint runs compiled (checked at every step: a
+        MuJoCo callback set from Python, or an arena filling up, needs the
+        frame loop, where MuJoCo's errors raise instead of ending the process)."""
+        return self._engine is not None and self._engine.available()
 
     @property
     def _current(self) -> np.ndarray:

@@ -67,13 +67,16 @@ class TrajectoryEvaluator:
     """Evaluates batches of whole-episode genomes.
 
     Args:
-        env_kwargs: keyword arguments of ``CGDA-v0``; here ``ground_truth``
-            defaults to False and ``reward_mode`` to ``"sparse"``: an optimizer
-            needs only the episode's objective, which a sparse episode computes
-            once, at its end (a dense one at every step, for its rewards), and
-            returns exactly (a dense return is the sum of the steps' changes).
-            The action is resolved to its spec here, and the spec itself (its
-            data, not a name) goes to the workers.
+        env_kwargs: keyword arguments of ``CGDA-v0`` (``ground_truth``
+            defaults to False here: optimizers need only D). The action is
+            resolved to its spec here, and the spec itself (its data, not a
+            name) goes to the workers. The environments that evaluate genomes
+            default to ``reward_mode="sparse"``: an optimizer needs only the
+            episode's objective, which a sparse episode computes once, at its
+            end (a dense one at every step, for its rewards), and returns
+            exactly (a dense return is the sum of the steps' changes).
+            :attr:`make_env`, which agents that learn from rewards train on,
+            keeps ``CGDA-v0``'s dense default.
         workers: evaluation workers: at most the usable cores for ``thread``
             and ``process``, the cluster's CPUs for ``ray``.
         seed: the ``reset`` seed of every episode (None: fresh randomness).
@@ -85,8 +88,9 @@ class TrajectoryEvaluator:
     Attributes:
         genome_size, home_genome: of the :class:`GenomeSpace`; bounds are
             [-1, 1] for every value.
-        make_env: a picklable factory of the environment being evaluated.
-        env: this process's own environment (it plays single genomes).
+        make_env: a picklable factory of the environment being evaluated
+            (with the rewards given: dense unless ``env_kwargs`` say otherwise).
+        env: this process's own evaluating environment (it plays single genomes).
         evaluations: episodes run so far.
     """
 
@@ -102,12 +106,13 @@ class TrajectoryEvaluator:
                              "choose backend='thread', 'process' or 'ray' for more")
         if ray_address is not None and self.backend_name != "ray":
             raise ValueError(f"ray_address is for the ray backend, not {self.backend_name!r}")
-        env_kwargs = {"ground_truth": False, "reward_mode": "sparse", **(env_kwargs or {})}
+        env_kwargs = {"ground_truth": False, **(env_kwargs or {})}
         env_kwargs["action"] = get_action(env_kwargs.get("action", "wax")).portable()
         self.env_kwargs = env_kwargs
         self.seed = seed
         self.make_env = functools.partial(make_env, **env_kwargs)
-        self._local = SerialBackend(self.make_env)
+        evaluating = functools.partial(make_env, **{"reward_mode": "sparse", **env_kwargs})
+        self._local = SerialBackend(evaluating)
         self.env = self._local.env
         space = GenomeSpace(self.env)
         self.genome_size = space.size
@@ -117,7 +122,7 @@ class TrajectoryEvaluator:
         if self.backend_name != "serial":
             options = {"address": ray_address} if self.backend_name == "ray" else {}
             try:
-                self._backend = BACKENDS[self.backend_name](self.make_env, self.workers, **options)
+                self._backend = BACKENDS[self.backend_name](evaluating, self.workers, **options)
             except BaseException:
                 self._local.close()
                 raise

@@ -18,8 +18,9 @@ its value then)::
 
 :class:`ThreadVecEnv` is SB3's own ``DummyVecEnv`` with its worlds stepped on
 threads: any environments (wrapped as you like, ``Monitor`` included), the
-same results as ``DummyVecEnv`` bit for bit, 1.0 to 1.4 times its PPO steps
-per second on 2 cores (``benchmarks/bench_rl_throughput.py``)::
+same results as ``DummyVecEnv`` bit for bit. PPO on 2 worlds learned 1.09 times
+``DummyVecEnv``'s steps per second on 2 cores in paired whole runs, 0.9 to 1.6
+times in ``benchmarks/bench_rl_throughput.py``'s rounds (a shared machine)::
 
     from stable_baselines3.common.env_util import make_vec_env
     from cgda_gym.task.sb3 import ThreadVecEnv
@@ -148,10 +149,11 @@ def make_sb3_vec_env(num_envs: int = 2, *, threads: int | None = None, **env_kwa
 
 class ThreadVecEnv(DummyVecEnv):
     """SB3's ``DummyVecEnv`` whose worlds step (and reset) on threads, a block
-    of worlds per thread, each world made, stepped and closed on its own
-    thread (an OpenGL camera's context stays on the thread that made it).
-    It pays off for environments whose steps release the GIL, as ``CGDA-v0``'s
-    compiled waypoints do; the results are ``DummyVecEnv``'s, bit for bit.
+    of worlds per thread. Each world is made, stepped, reset, rendered, has its
+    methods called and is closed on its own thread (an OpenGL context stays on
+    the thread that made it). It pays off for environments whose steps release
+    the GIL, as ``CGDA-v0``'s compiled waypoints do; the results are
+    ``DummyVecEnv``'s, bit for bit.
 
     Args:
         env_fns: functions that make the environments (as ``DummyVecEnv``'s).
@@ -174,9 +176,11 @@ class ThreadVecEnv(DummyVecEnv):
             raise
         super().__init__([lambda env=env: env for env in made])
 
-    def _on_threads(self, work) -> list:
-        """``work(i)`` for every world on its thread; the results in order."""
-        futures = [self._executors[self._owner[i]].submit(work, i) for i in range(self.num_envs)]
+    def _on_threads(self, work, indices=None) -> list:
+        """``work(i)`` for every world (or those of ``indices``) on its thread;
+        the results in order."""
+        indices = range(self.num_envs) if indices is None else indices
+        futures = [self._executors[self._owner[i]].submit(work, i) for i in indices]
         return [future.result() for future in futures]
 
     def step_wait(self):
@@ -210,10 +214,23 @@ class ThreadVecEnv(DummyVecEnv):
         self._reset_options()
         return self._obs_from_buf()
 
+    def get_images(self):
+        if self.render_mode != "rgb_array":
+            return super().get_images()   # DummyVecEnv's warning and Nones
+        return self._on_threads(lambda i: self.envs[i].render())
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list:
+        def call(i):
+            return self.envs[i].get_wrapper_attr(method_name)(*method_args, **method_kwargs)
+
+        return self._on_threads(call, self._get_indices(indices))
+
     def close(self) -> None:
-        if self._executors:
-            self._on_threads(lambda i: self.envs[i].close())
-        self._shutdown()
+        try:
+            if self._executors:
+                self._on_threads(lambda i: self.envs[i].close())
+        finally:
+            self._shutdown()
 
     def _shutdown(self) -> None:
         for executor in self._executors:

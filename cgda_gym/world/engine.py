@@ -12,6 +12,12 @@ where a frame does (the spray painting the object, a rendered frame per camera
 frame, a noisy or rendering camera, a MuJoCo callback set from Python),
 :func:`compiled_mj_step` or :meth:`FrameEngine.available` says so and the
 caller steps frame by frame.
+
+MuJoCo's fatal errors cannot be raised from the kernel: one there ends the
+process (the bindings' ``mj_step`` turns them into ``mujoco.FatalError``). The
+one a simulation can run into, an arena too small for its contacts, is kept
+away by :data:`ARENA_MARGIN`: a world whose arena has ever been a quarter full
+steps frame by frame, where the error raises.
 """
 
 from __future__ import annotations
@@ -26,6 +32,13 @@ import numpy as np
 
 __all__ = ["FrameEngine", "compiled_mj_step"]
 
+#: The compiled path runs while the data's arena (contacts, constraints, the
+#: stack) has never been more than 1 / ARENA_MARGIN used: MuJoCo's fatal
+#: errors (an arena overflowing: "mj_stackAlloc: out of memory") are raised as
+#: ``mujoco.FatalError`` by the bindings' ``mj_step``, but end the process
+#: when ``mj_step`` is called from the kernel. The default scenes use under
+#: 0.2 % of theirs.
+ARENA_MARGIN = 4
 #: MuJoCo's callbacks: a Python one set would be called from the kernel
 #: without the GIL, so any set makes the engine step frame by frame.
 _CALLBACKS = ("control", "passive", "sensor", "time", "act_bias", "act_gain", "act_dyn",
@@ -53,8 +66,14 @@ def compiled_mj_step():
     return None
 
 
-def _callbacks_set() -> list[str]:
-    return [name for name in _CALLBACKS if getattr(mujoco, f"get_mjcb_{name}")() is not None]
+_CALLBACK_GETTERS = tuple(getattr(mujoco, f"get_mjcb_{name}") for name in _CALLBACKS)
+
+
+def _callback_set() -> bool:
+    for getter in _CALLBACK_GETTERS:
+        if getter() is not None:
+            return True
+    return False
 
 
 class FrameEngine:
@@ -86,9 +105,11 @@ class FrameEngine:
         self._kernel = None
 
     def available(self) -> bool:
-        """Whether the compiled path can run now: MuJoCo's library found and no
-        MuJoCo callback set from Python."""
-        return self._step is not None and not _callbacks_set()
+        """Whether the compiled path can run now: MuJoCo's library found, no
+        MuJoCo callback set from Python, and the data's arena less than a
+        quarter used so far (:data:`ARENA_MARGIN`)."""
+        return self._step is not None and not _callback_set() and \
+            self.data.maxuse_arena * ARENA_MARGIN < self.model.narena
 
     def run(self, ramp: np.ndarray, observed: np.ndarray, first: int) -> tuple[int, bool, int]:
         """Frames ``first`` to ``first + len(ramp) - 1``: for each, the driven

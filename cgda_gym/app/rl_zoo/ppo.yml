@@ -4,9 +4,9 @@
 #       --conf-file "$(python -c 'import cgda_gym.app.rl_zoo as z; print(z.conf_file("ppo"))')" \
 #       --tensorboard-log runs/tb -f runs/zoo
 # The settings mirror the `ppo` agent (agents/rl.py): rollouts of whole
-# episodes, observations and rewards normalized (VecNormalize). Add
-# `--vec-env subproc`: 1.1x the steps per second of the default DummyVecEnv
-# here (benchmarks/bench_rl_throughput.py).
+# episodes, observations and rewards normalized (VecNormalize). The default
+# DummyVecEnv and `--vec-env subproc` learned within noise of each other here
+# (0.8 to 1.2, benchmarks/bench_rl_throughput.py).
 CGDA-Wax-v0: &cgda
   n_envs: 4
   n_timesteps: !!float 2e5
