@@ -72,14 +72,16 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import numpy as np
-from numba import njit
 
 import cgda_gym  # noqa: F401  (registers CGDA-v0)
 from cgda_gym import discrepancy, get_action
 from cgda_gym.core.generalization import Generalization
 from cgda_gym.task import evaluation
 from cgda_gym.task.evaluation import GenomeSpace, TrajectoryEvaluator, rollout
+from cgda_gym.world._engine_kernels import physics_frames
 from cgda_gym.world.engine import compiled_mj_step
+
+from _tables import table
 
 GOAL_EPISODE_X_PHYSICS = 1.25
 GOAL_EPISODES_PER_S = 150.0
@@ -103,17 +105,6 @@ def targets_of(env, genome: np.ndarray) -> np.ndarray:
     a = np.asarray(genome, dtype=np.float32).astype(np.float64)
     a = np.clip(a.reshape(env.n_waypoints, len(env.joints)), -1, 1)
     return env._low + (a + 1.0) / 2.0 * (env._high - env._low)
-
-
-@njit(cache=True, nogil=True)
-def _physics_frames(mj_step, model_address, data_address, nstep, ctrl, actuators, ramp):
-    """A waypoint's physics alone, as the engine's kernel steps it: per row of ramp, the
-    driven actuators' targets, then nstep calls of MuJoCo's mj_step."""
-    for k in range(ramp.shape[0]):
-        for j in range(actuators.shape[0]):
-            ctrl[actuators[j]] = ramp[k, j]
-        for _ in range(nstep):
-            mj_step(model_address, data_address)
 
 
 class BarePhysics:
@@ -142,8 +133,8 @@ class BarePhysics:
         Python between its mj_steps); returns the physics steps taken."""
         m, d = self.model, self.data
         for ramp in self._ramps(targets):
-            _physics_frames(self._mj_step, m._address, d._address, self.nstep, d.ctrl,
-                            self.actuators, ramp)
+            physics_frames(self._mj_step, m._address, d._address, self.nstep, d.ctrl,
+                           self.actuators, ramp)
         return len(targets) * self.frames * self.nstep
 
     def run_python(self, targets: np.ndarray) -> int:
@@ -188,14 +179,6 @@ def ratio_text(values) -> str:
 
 def verdict(ok: bool | None) -> str:
     return "—" if ok is None else "met" if ok else "MISSED"
-
-
-def table(head: list[str], rows: list[list[str]]) -> None:
-    print("| " + " | ".join(head) + " |")
-    print("|" + "---|" * len(head))
-    for row in rows:
-        print("| " + " | ".join(row) + " |")
-    print()
 
 
 # ---------------------------------------------------------------- profile

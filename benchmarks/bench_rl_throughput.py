@@ -28,6 +28,8 @@ import numpy as np
 
 import cgda_gym  # noqa: F401  (registers CGDA-v0)
 
+from _tables import table
+
 ALGORITHMS = ("PPO", "SAC")
 WORLDS = (2, 4)
 VECTORIZATIONS = ("DummyVecEnv", "SubprocVecEnv", "ThreadVecEnv", "SB3VecEnv (CGDAVectorEnv, threads)")
@@ -100,11 +102,7 @@ def print_section(steps: int, rounds: int, heading: str = "## 6. RL throughput (
     print(f"{heading}\n")
     print(f"environment steps per second of learn(), {steps} steps per round after a warm-up, "
           f"{rounds} rounds; torch on 1 thread\n")
-    print("| algorithm | worlds | vectorization | steps/s | × DummyVecEnv |")
-    print("|---|---|---|---|---|")
-    for row in rows:
-        print("| " + " | ".join(row) + " |")
-    print()
+    table(["algorithm", "worlds", "vectorization", "steps/s", "× DummyVecEnv"], rows)
     return best
 
 

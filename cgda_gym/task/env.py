@@ -28,9 +28,8 @@ from .spec import ActionSpec, get_action
 __all__ = ["CGDAEnv", "FEATURE_BOUNDS"]
 
 #: MuJoCo's bad-state warnings (their rows of ``data.warning``)
-_BAD_STATE = np.array([int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC,
-                                        mujoco.mjtWarning.mjWARN_BADQPOS,
-                                        mujoco.mjtWarning.mjWARN_BADQVEL)])
+_BAD_STATE = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                                    mujoco.mjtWarning.mjWARN_BADQVEL))
 #: The longest episode an environment accepts, in camera frames and in physics
 #: steps (the default episode: 61 frames, 600 steps): a reference of a day, a
 #: billion waypoints or a frame rate of one per decade are refused, not hung on.
@@ -515,7 +514,7 @@ class CGDAEnv(gym.Env, EzPickle):
 
     def _bad_state_count(self) -> int:
         counts = self._warning_counts
-        return int(counts[_BAD_STATE[0]]) + int(counts[_BAD_STATE[1]]) + int(counts[_BAD_STATE[2]])
+        return sum(int(counts[w]) for w in _BAD_STATE)
 
     def _blown_up(self, warnings: int) -> bool:
         """More bad-state warnings than ``warnings``, or a non-finite state."""

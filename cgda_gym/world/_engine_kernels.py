@@ -12,15 +12,33 @@ from numba import njit
 from ._image_kernels import FALLBACK, VISIBLE, observe_object
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _step_frame(mj_step, model_address, data_address, nstep, ctrl, actuators, targets):
+    """One frame's physics: the driven actuators' targets set to ``targets``,
+    then ``nstep`` calls of ``mj_step`` (MuJoCo's C function, on the raw model
+    and data)."""
+    for j in range(actuators.shape[0]):
+        ctrl[actuators[j]] = targets[j]
+    for _ in range(nstep):
+        mj_step(model_address, data_address)
+
+
+@njit(cache=True, nogil=True)
+def physics_frames(mj_step, model_address, data_address, nstep, ctrl, actuators, ramp):
+    """A waypoint's physics alone, frame by frame as :func:`run_frames` steps
+    it, one frame per row of ``ramp`` (``benchmarks/bench_env.py``'s floor)."""
+    for k in range(ramp.shape[0]):
+        _step_frame(mj_step, model_address, data_address, nstep, ctrl, actuators, ramp[k])
+
+
 @njit(cache=True, nogil=True)
 def run_frames(mj_step, model_address, data_address, nstep, ctrl, actuators, ramp, first, qpos,
                sensor_args, observed, low, high, sensordata, touch):
     """Frames ``first``, ``first + 1``, ... of an episode, one per row of
-    ``ramp``: for each, the driven actuators' targets set to the row,
-    ``nstep`` calls of ``mj_step`` (MuJoCo's C function, called on the raw
-    model and data), then the lean sensor's features of the frame written
-    into ``observed[frame]`` and clipped into [``low``, ``high``], as the
-    environment's step loop does frame by frame.
+    ``ramp``: for each, the frame's physics (:func:`_step_frame`), then the
+    lean sensor's features of the frame written into ``observed[frame]`` and
+    clipped into [``low``, ``high``], as the environment's step loop does
+    frame by frame.
 
     A frame whose state is not finite keeps its row as it was (the episode is
     void). Stops after stepping a frame the lean sensor cannot cast (a
@@ -34,12 +52,8 @@ def run_frames(mj_step, model_address, data_address, nstep, ctrl, actuators, ram
     """
     visible = 0
     touching = 0
-    n_act = actuators.shape[0]
     for k in range(ramp.shape[0]):
-        for j in range(n_act):
-            ctrl[actuators[j]] = ramp[k, j]
-        for _ in range(nstep):
-            mj_step(model_address, data_address)
+        _step_frame(mj_step, model_address, data_address, nstep, ctrl, actuators, ramp[k])
         for adr in touch:
             if sensordata[adr] > 0:
                 touching += 1
