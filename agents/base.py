@@ -53,6 +53,10 @@ class Problem:
         batch: candidates per ask the run asks for (None: the agent's
             default); a setting of the run, never the number of workers. An
             agent's own option of the same meaning overrides it.
+        waypoint_size: the genes of one waypoint (``CGDA-v0``'s joints): the
+            genome is ``dimension // waypoint_size`` waypoints one after the
+            other, for the agents that vary a waypoint's genes together (None:
+            not known).
     """
 
     dimension: int
@@ -61,6 +65,7 @@ class Problem:
     x0: np.ndarray | None = field(default=None, repr=False)
     make_env: Callable[[], gymnasium.Env] | None = None
     batch: int | None = None
+    waypoint_size: int | None = None
 
     def __post_init__(self):
         put = object.__setattr__  # the dataclass is frozen
@@ -89,6 +94,11 @@ class Problem:
                              f"got {self.make_env!r}")
         if self.batch is not None:
             put(self, "batch", check_int(self.batch, "Problem.batch", 1))
+        if self.waypoint_size is not None:
+            put(self, "waypoint_size", check_int(self.waypoint_size, "Problem.waypoint_size", 1))
+            if self.dimension % self.waypoint_size:
+                raise ValueError(f"Problem.waypoint_size must divide the dimension {self.dimension}, "
+                                 f"got {self.waypoint_size}")
 
 
 @dataclass

@@ -30,29 +30,36 @@ Operators (:mod:`agents.operators`), chosen for real-valued genomes in a box:
 * mutation ``gauss`` (default): one gene moved by N(0, sigma), sigma = 0.1 of
   the range, clipped; ``uniform``: one gene reset uniformly within the bounds.
 
-The population (10 individuals; cgda-gym 0.5 had 20) is measured: at 3,000
-episodes the GA had not converged on MOVE (its best objective still
-falling, 1.3 to 1.7 times the human repetition's), and a smaller population
-exploits more: over seeds 0 and 1, 20 individuals ended at 3.65 and 2.65
-(human: 2.09), 10 at 2.41 and 1.90. A smaller mutation step (sigma 0.03)
-helped MOVE a little more (2.40 and 1.64) but left WAX late (time error
-1.25 to 1.75 times the person's in 3 of 5 seeds, where 10 individuals and
-sigma 0.1 are at human level at seed 0); BLX alpha 0.3 and a restart
+The population (6 individuals; cgda-gym 0.6 to 0.8 had 10, 0.5 had 20) is
+measured: at 3,000 episodes a smaller population exploits more, and with
+10 the GA had not converged on ROTATE (its best objective still falling at
+the last evaluation, the block's centre wandering 0.7 to 1.6 cm). Over 5
+seeds at 3,000 episodes (``benchmarks/results/execution-0.9.md``), 6
+individuals against 10: ROTATE's stray 1.00 times the person's (median;
+was 1.96), MOVE at human level in 5 of 5 seeds (3), LIFT's D 1.15 (1.82)
+and path error 1.89 (2.62), WAX 4 of 5 either way; PAINT worse, at human
+level in 3 of 5 (4), its D 1.00 (0.84). 4 individuals were too greedy
+(ROTATE's stray 1.49). Before: 20 individuals ended MOVE's objective
+at 3.65 and 2.65 (the human's: 2.09), 10 at 2.41 and 1.90; a smaller
+mutation step (sigma 0.03) left WAX late; BLX alpha 0.3 and a restart
 spread of 0.05 did not help (``benchmarks/results/execution-0.6.md``).
 
 Each restart halves the mutation's sigma and the restart spread (``shrink``
 0.5): the first population explores with WAX's strides, the later ones
-refine about the best. Over 5 seeds at 3,000 episodes: ROTATE's stray 1.96
-times the person's (median; was 3.38), PAINT at human level in 4 of 5 seeds
-(was 3), LIFT's D 1.82 (was 1.96); WAX's path error 0.55 (0.44) and
-PAINT's time error 0.67 (0.52), below the person's either way. Measured and
-left out, on 2 seeds (``benchmarks/results/execution-0.7.md``): Schwefel's self-adaptive
-mutation of every gene, half the mutations moving every gene, a
-stride-or-step choice by success (probability matching), the 1/5 success
-rule on sigma, Wright's heuristic crossover. None was as good on every
-action: the best on LIFT (half the mutations moving every gene: at human
-level in 1 of 2 seeds) left WAX late (time error 1.8 and 2.0 times the
-person's), and the 1/5 rule left ROTATE's turn short.
+refine about the best. Over 5 seeds at 3,000 episodes, with 10
+individuals: ROTATE's stray 1.96 times the person's (median; was 3.38),
+PAINT at human level in 4 of 5 seeds (was 3), LIFT's D 1.82 (was 1.96);
+WAX's path error 0.55 (0.44) and PAINT's time error 0.67 (0.52), below the
+person's either way. Measured and left out (``benchmarks/results/execution-0.7.md``
+and ``execution-0.9.md``): Schwefel's self-adaptive mutation of every gene,
+half the mutations moving every gene, a stride-or-step choice by success
+(probability matching), the 1/5 success rule on sigma, Wright's heuristic
+crossover, differential mutation, mutations moving a waypoint's joints
+together, a mutation smoothing one gene to its neighbours' mean, smaller
+first steps. None was as good on every action: the best on LIFT (half the
+mutations moving every gene: at human level in 1 of 2 seeds) left WAX late
+(time error 1.8 and 2.0 times the person's), and the 1/5 rule left
+ROTATE's turn short.
 
 The algorithm is sequential; ``batch`` > 1 runs that many independent
 tournaments (disjoint triples) per ask, so that a parallel evaluator has work
@@ -68,12 +75,12 @@ from functools import partial
 import numpy as np
 
 from .base import Agent, Problem, check_told, first_given
-from .operators import CROSSOVERS, MUTATIONS
+from .operators import CROSSOVERS, MUTATIONS, waypoint_mutation
 
 __all__ = ["TournamentGA"]
 
 TOURNAMENT = 3
-POPULATION = 10
+POPULATION = 6
 ALPHA = 0.5
 SIGMA = 0.1
 MUTATION_PROBABILITY = 0.7
@@ -90,7 +97,7 @@ class TournamentGA(Agent):
 
     Args:
         problem: dimension, bounds, seed and (for ``init="x0"``) the first guess.
-        population: individuals (default 10, or 3 x ``batch`` if that is more;
+        population: individuals (default 6, or 3 x ``batch`` if that is more;
             the module docstring says why).
         crossover: a name of ``CROSSOVERS``: ``"blx"`` or ``"arithmetic"``.
         alpha: BLX-alpha's widening.
@@ -105,6 +112,13 @@ class TournamentGA(Agent):
             (and that of a restart's population about the best genome).
         shrink: on each restart, ``sigma`` and ``init_sigma`` are multiplied by
             this (0.5; 1: the same steps every time, cgda-gym 0.6's GA).
+        waypoint_share: the share of mutations that move one waypoint's
+            genes together (:func:`~agents.operators.waypoint_mutation`, with
+            the Gaussian ``sigma``) instead of ``mutation``'s one gene; needs
+            ``problem.waypoint_size`` when above 0 (0: every mutation is
+            ``mutation``'s, as up to cgda-gym 0.8). 0.5 puts LIFT (a
+            user's action: the block raised on a straight line) at human
+            level in 4 of 5 seeds, and leaves WAX late.
         restarts: new populations about the best genome on stagnation before
             stopping (0: stop at the first stagnation, as the paper's GA);
             None (the default): as many as ``budget`` allows, or 0 without one.
@@ -120,7 +134,8 @@ class TournamentGA(Agent):
                  mutation_probability: float = MUTATION_PROBABILITY,
                  stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None,
                  init: str | None = None, init_sigma: float = INIT_SIGMA, shrink: float = SHRINK,
-                 restarts: int | None = None, budget: int | None = None):
+                 restarts: int | None = None, budget: int | None = None,
+                 waypoint_share: float = 0.0):
         super().__init__(problem)
         if init is None:
             init = "uniform" if problem.x0 is None else "x0"
@@ -141,6 +156,12 @@ class TournamentGA(Agent):
             raise ValueError(f"budget must be None or an integer >= 1, got {budget!r}")
         if isinstance(shrink, bool) or not isinstance(shrink, numbers.Real) or not 0.0 < shrink <= 1.0:
             raise ValueError(f"shrink must be a number in (0, 1], got {shrink!r}")
+        if isinstance(waypoint_share, bool) or not isinstance(waypoint_share, numbers.Real) \
+                or not 0.0 <= waypoint_share <= 1.0:
+            raise ValueError(f"waypoint_share must be a number in [0, 1], got {waypoint_share!r}")
+        if waypoint_share > 0 and problem.waypoint_size is None:
+            raise ValueError("waypoint_share > 0 needs a problem with a waypoint_size (the genes of "
+                             "one waypoint; cgda execute and cgda bench give it)")
         if restarts is None:
             restarts = 0 if budget is None else -1  # -1: as many as the budget allows
         batch = first_given(batch, problem.batch, BATCH)
@@ -163,6 +184,8 @@ class TournamentGA(Agent):
         self.init = init
         self.init_sigma = float(init_sigma)
         self.shrink = float(shrink)
+        self.waypoint_share = float(waypoint_share)
+        self._waypoint_size = problem.waypoint_size
         self.restarts = restarts
         self.budget = budget
         self.restarts_done = 0
@@ -231,7 +254,12 @@ class TournamentGA(Agent):
         return self.shrink ** self.restarts_done
 
     def _mutate(self, child: np.ndarray) -> np.ndarray:
-        """``child`` mutated; a Gaussian step shrinks with the restarts."""
+        """``child`` mutated; a Gaussian step shrinks with the restarts. With a
+        ``waypoint_share``, that share of the mutations move a waypoint (without
+        one, no draw: the runs are those of the GA before the option)."""
+        if self.waypoint_share and self.rng.random() < self.waypoint_share:
+            return waypoint_mutation(child, sigma=self.sigma * self._scale(), size=self._waypoint_size,
+                                     rng=self.rng, bounds=self.bounds)
         if self.mutation == "gauss":
             return self._mutant(child, sigma=self.sigma * self._scale(), rng=self.rng, bounds=self.bounds)
         return self._mutant(child, rng=self.rng, bounds=self.bounds)

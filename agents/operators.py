@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["blx_crossover", "arithmetic_crossover", "gaussian_mutation", "uniform_mutation",
-           "CROSSOVERS", "MUTATIONS"]
+           "waypoint_mutation", "CROSSOVERS", "MUTATIONS"]
 
 
 def blx_crossover(a: np.ndarray, b: np.ndarray, alpha: float, rng: np.random.Generator,
@@ -48,6 +48,20 @@ def uniform_mutation(x: np.ndarray, rng: np.random.Generator,
     x = np.array(x, dtype=np.float64)
     gene = rng.integers(len(x))
     x[gene] = rng.uniform(*bounds)
+    return x
+
+
+def waypoint_mutation(x: np.ndarray, sigma: float, size: int, rng: np.random.Generator,
+                      bounds: tuple[float, float]) -> np.ndarray:
+    """One waypoint, chosen uniformly (``size`` consecutive genes: its joints),
+    every gene of it moved by its own N(0, ``sigma`` x (high - low)), clipped:
+    the joints of one pose moved together, as a raised hand that must stay
+    on its line needs of the shoulder and the elbow."""
+    low, high = bounds
+    x = np.array(x, dtype=np.float64)
+    start = size * int(rng.integers(len(x) // size))
+    x[start:start + size] = np.clip(x[start:start + size] + rng.normal(0.0, sigma * (high - low), size),
+                                    low, high)
     return x
 
 

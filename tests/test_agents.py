@@ -20,7 +20,7 @@ from agents.ga import TournamentGA
 from agents.checkpoint import read_checkpoint
 from agents.loop import optimize
 from agents.operators import (CROSSOVERS, MUTATIONS, arithmetic_crossover, blx_crossover,
-                              gaussian_mutation, uniform_mutation)
+                              gaussian_mutation, uniform_mutation, waypoint_mutation)
 
 GENOME_AGENTS = ["ga", "cmaes", "random"]
 RL_AGENTS = ["ppo", "sac"]
@@ -210,7 +210,7 @@ def test_problem_batch_is_the_default_and_an_option_wins():
     assert agents.make("cmaes", batched).population == 5
     assert agents.make("cmaes", batched, population=7).population == 7
     assert agents.make("ga", batched).population == 15          # room for 5 tournaments
-    assert agents.make("ga", Problem(dimension=4)).population == 10
+    assert agents.make("ga", Problem(dimension=4)).population == 6
     with pytest.raises(ValueError, match="batch must be between 1 and population // 3 = 3"):
         agents.make("ga", Problem(dimension=4, batch=4), population=10)
 
@@ -233,6 +233,59 @@ def test_operators_are_pure_and_stay_in_the_bounds():
     assert set(CROSSOVERS) == {"blx", "arithmetic"} and set(MUTATIONS) == {"gauss", "uniform"}
     with pytest.raises(ValueError, match="crossover must be one of 'blx', 'arithmetic'"):
         agents.make("ga", Problem(dimension=3), crossover="sbx")
+
+
+def test_waypoint_mutation_moves_one_waypoints_genes_together():
+    """Every gene of one waypoint (``size`` consecutive genes) moves, and no
+    other; each by its own N(0, sigma x range), clipped; rng is the only
+    randomness and the argument is left as it was."""
+    x = np.zeros(12)
+    moved = np.zeros(4, dtype=int)
+    steps = []
+    for seed in range(400):
+        mutant = waypoint_mutation(x, 0.1, 3, np.random.default_rng(seed), (-1.0, 1.0))
+        changed = np.flatnonzero(mutant != x)
+        assert len(changed) == 3 and changed[0] % 3 == 0 and list(changed) == list(range(changed[0], changed[0] + 3))
+        moved[changed[0] // 3] += 1
+        steps.extend(mutant[changed])
+    assert moved.min() > 70                                   # each of the 4 waypoints, uniformly
+    assert abs(np.std(steps) / 0.2 - 1.0) < 0.1               # sigma 0.1 of the range 2
+    np.testing.assert_array_equal(x, 0.0)
+    edge = waypoint_mutation(np.full(6, 0.99), 0.5, 2, np.random.default_rng(0), (-1.0, 1.0))
+    assert edge.max() <= 1.0 and edge.min() >= -1.0
+    np.testing.assert_array_equal(waypoint_mutation(x, 0.1, 3, np.random.default_rng(7), (-1.0, 1.0)),
+                                  waypoint_mutation(x, 0.1, 3, np.random.default_rng(7), (-1.0, 1.0)))
+
+
+def test_ga_waypoint_share_mutates_that_share_of_offspring_by_waypoints():
+    """waypoint_share=0.5: of the mutated offspring of identical parents, about
+    half differ from them in a whole waypoint (3 genes), the others in one
+    gene; it needs the problem's waypoint_size; 0 is the GA without it."""
+    problem = Problem(dimension=30, seed=4, waypoint_size=3)
+    ga = TournamentGA(problem, crossover="arithmetic", waypoint_share=0.5)
+    ga.tell(pop := ga.ask(), np.arange(float(len(pop))))
+    counts = {1: 0, 3: 0}
+    for _ in range(2000):
+        ga.genomes[:] = 0.25
+        child = ga.ask()[0]
+        changed = np.flatnonzero(child != 0.25)
+        if len(changed):
+            counts[len(changed)] += 1
+            if len(changed) == 3:
+                assert changed[0] % 3 == 0 and changed[2] == changed[0] + 2
+        ga.tell(child[None], [10.0])
+    assert abs(counts[3] / (counts[1] + counts[3]) - 0.5) < 0.05
+    assert abs((counts[1] + counts[3]) / 2000 - 0.7) < 0.04    # the mutation rate is unchanged
+    with pytest.raises(ValueError, match="waypoint_share > 0 needs a problem with a waypoint_size"):
+        TournamentGA(Problem(dimension=30), waypoint_share=0.5)
+    with pytest.raises(ValueError, match=r"waypoint_share must be a number in \[0, 1\], got 1.5"):
+        TournamentGA(problem, waypoint_share=1.5)
+    with pytest.raises(ValueError, match="Problem.waypoint_size must divide the dimension 30, got 4"):
+        Problem(dimension=30, waypoint_size=4)
+    # without a share the GA draws nothing more: the same run with or without a waypoint_size
+    plain, sized = (optimize(TournamentGA(Problem(dimension=6, seed=3, waypoint_size=size)), sphere,
+                             max_evals=300).agent.result for size in (None, 2))
+    assert plain.value == sized.value and plain.history == sized.history
 
 
 def test_ga_is_a_steady_state_tournament():

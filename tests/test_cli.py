@@ -97,3 +97,20 @@ def test_an_interrupted_command_in_process_leaves_the_sigint_handler_as_it_was(m
     assert main(["score", "x"]) == cli.INTERRUPTED
     assert "interrupted" in capsys.readouterr().err
     assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_help_agents_lists_the_gas_options_and_the_advice_names_one_per_agent(capsys):
+    """``cgda execute --help-agents`` lists each built-in agent's options with
+    their defaults (the GA's waypoint_share among them); a run not at human
+    level is told to double its budget and given an option of its own agent."""
+    from cgda_gym.app.cli import _advice
+
+    with pytest.raises(SystemExit) as stop:
+        main(["execute", "--help-agents"])
+    assert stop.value.code == 0
+    listing = capsys.readouterr().out
+    assert "waypoint_share (default 0.0): the share of mutations that move one waypoint's" in listing
+    assert "population: individuals (default 6, or 3 x ``batch`` if that is more;" in listing
+    ga, cmaes = _advice({"agent": "ga", "budget": 3000}), _advice({"agent": "cmaes", "budget": None})
+    assert "--max-evals 6000" in ga and "ga waypoint_share=0.5" in ga
+    assert "a larger --max-evals" in cmaes and "cmaes sigma0=0.3" in cmaes

@@ -40,7 +40,7 @@ def contacts_with(env, genome, geoms):
 def test_the_nominal_motion_hits_the_block_and_the_block_is_off_the_objects_path(action):
     """Replayed in the blocked scene (the demonstrated motion through inverse
     kinematics), the arm runs into the box; the object's demonstrated path
-    (its centre, and the corners of its 12 x 8 x 4 cm box) stays 20 cm and
+    (its centre, and the corners of its 12 x 8 x 4 cm box) stays 9 cm and
     more from it, and in the nominal scene nothing is there."""
     spec = cgda_gym.get_action(action)
     blocked = CGDAEnv(action=action, variant="blocked")
@@ -49,14 +49,19 @@ def test_the_nominal_motion_hits_the_block_and_the_block_is_off_the_objects_path
     geoms = set(obstacle_geoms(blocked.model, blocked.scene.variant).tolist())
     assert contacts_with(blocked, imitate(blocked).genome, geoms) > 10
     path = spec.generalization.select(["x", "y", "z"]).g(np.linspace(0, 1, 200))
-    assert min(box_distance(p, BLOCK) for p in path) > 0.20 + np.linalg.norm([0.06, 0.04, 0.02])
+    assert min(box_distance(p, BLOCK) for p in path) > 0.09 + np.linalg.norm([0.06, 0.04, 0.02])
     nominal = CGDAEnv(action=action)
     assert nominal.model.ngeom == blocked.model.ngeom - 1 and nominal.variant == "nominal"
     # the env counts the camera frames that end in contact with the box: the score cannot see them
     info = rollout(blocked, imitate(blocked).genome)[1]
     frames = len(info["trajectory"].values) - 1
     assert 5 < info["obstacle_frames"] <= frames
-    assert "obstacle_frames" not in rollout(nominal, imitate(nominal).genome)[1]
+    free = rollout(nominal, imitate(nominal).genome)[1]
+    assert "obstacle_frames" not in free
+    # held by the box, the replayed motion lands several times the person's D from the
+    # effect (WAX 3.3, MOVE 5.2); without it, it comes within the person's
+    assert blocked.judge.score(info["trajectory"]).ratios["D"] > 2.5
+    assert nominal.judge.score(free["trajectory"]).ratios["D"] < 1.0
 
 
 def test_the_shifted_start_starts_elsewhere_with_the_object_in_the_hand():

@@ -488,8 +488,16 @@ def _advice(result: dict) -> str:
     """What to try when a run is not at human level."""
     budget = result.get("budget")
     more = f"--max-evals {2 * budget}" if budget else "a larger --max-evals"
+    example = _ADVICE_EXAMPLES.get(result.get("agent"), _ADVICE_EXAMPLES["cmaes"])
     return (f". To try: {more}; another --agent (cmaes, ga); or the agent's options "
-            "(--agent-option KEY=VALUE, e.g. cmaes sigma0=0.3; cgda execute --help-agents lists them)")
+            f"(--agent-option KEY=VALUE, e.g. {example}; cgda execute --help-agents lists them)")
+
+
+#: an option worth trying per agent, for the advice of a run not at human level
+_ADVICE_EXAMPLES = {
+    "cmaes": "cmaes sigma0=0.3",
+    "ga": "ga waypoint_share=0.5, a waypoint's joints moved together, which LIFT's straight line needs",
+}
 
 
 def cmd_score(args) -> int:

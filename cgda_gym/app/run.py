@@ -199,7 +199,7 @@ def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwr
         evaluate.env.reset(seed=0)  # an episode can start (the camera sees the object)
         problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
                                  x0=evaluate.home_genome, make_env=evaluate.make_env,
-                                 batch=config.batch)
+                                 batch=config.batch, waypoint_size=evaluate.waypoint_size)
         try:
             options = dict(config.agent_options)
             if getattr(agents.factory(config.agent), "takes_budget", False) and config.max_evals is not None:

@@ -169,6 +169,9 @@ class CGDAEnv(gym.Env, EzPickle):
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.9): `variant="blocked"`'s box is 30 cm long (was 18)
+      and stands 2 cm nearer the arm, so that it holds the forearm as well as
+      the elbow (rewards in the other scenes unchanged).
     * v0 (cgda-gym 0.8): a waypoint's frames run in one compiled call without
       the GIL (`cgda_gym.world.engine`; episodes bit for bit the frame loop's,
       which PAINT and the `"..._list"` render modes keep); with

@@ -88,6 +88,7 @@ class TrajectoryEvaluator:
     Attributes:
         genome_size, home_genome: of the :class:`GenomeSpace`; bounds are
             [-1, 1] for every value.
+        waypoint_size: the genes of one waypoint (the env's joints).
         make_env: a picklable factory of the environment being evaluated
             (with the rewards given: dense unless ``env_kwargs`` say otherwise).
         env: this process's own evaluating environment (it plays single genomes).
@@ -117,6 +118,7 @@ class TrajectoryEvaluator:
         space = GenomeSpace(self.env)
         self.genome_size = space.size
         self.home_genome = space.home
+        self.waypoint_size = space.n_joints
         self.evaluations = 0
         self._backend = None
         if self.backend_name != "serial":

@@ -68,19 +68,24 @@ class Variant:
 
 
 #: The nominal scene's WAX and MOVE swing the elbow out to the robot's right,
-#: to about (0.05, -0.475, 1.07) m, while the object's path stays at x = 0.42 m.
-#: The box stands there, in the elbow's way and 27 cm from the object's path;
-#: with the shoulder's yaw as a fourth joint the elbow can pass above or
-#: below it while the hand keeps the path. Replayed (inverse kinematics of
-#: the demonstrated motion), MOVE's arm runs into it: D 3.6 times the
-#: person's, against 0.63 in the nominal scene.
-BLOCK = Obstacle("block", (0.06, -0.45, 1.05), (0.09, 0.08, 0.09))
+#: to about (0.05, -0.475, 1.07) m, and the forearm with it, while the
+#: object's path stays at x = 0.42 m. The box stands there, 30 cm long in x
+#: so that it holds the forearm as well as the elbow, its inner face 5 cm
+#: from the elbow at the start and 17 cm from the object's path (its corners
+#: 9.5 cm). With the shoulder's yaw as a fourth joint the arm gets round it
+#: while the hand keeps the path (the searches slide along it). Replayed
+#: (inverse kinematics of the demonstrated motion), the arm runs into it:
+#: MOVE's D 5.2 times the person's and WAX's 3.3, against 0.63 and 0.89 in
+#: the nominal scene. cgda-gym 0.6 to 0.8's box, (0.06, -0.45, 1.05) of
+#: half-size (0.09, 0.08, 0.09), held the elbow alone: WAX's forearm swung
+#: past it and replay's D was only 1.7 times the person's.
+BLOCK = Obstacle("block", (0.12, -0.43, 1.05), (0.15, 0.08, 0.09))
 
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("nominal", "the scene as the demonstrations saw it"),
-    Variant("blocked", "a box where the elbow swings out in WAX and MOVE, off the object's path; "
-            "every action also drives the shoulder's yaw (WAX and MOVE: 4 joints), so that the "
-            "elbow can pass it", obstacles=(BLOCK,), extra_joints=("shoulder_yaw",)),
+    Variant("blocked", "a box where the elbow and forearm swing out in WAX and MOVE, 17 cm from "
+            "the object's path; every action also drives the shoulder's yaw (WAX and MOVE: 4 "
+            "joints), so that the elbow can pass it", obstacles=(BLOCK,), extra_joints=("shoulder_yaw",)),
     Variant("shifted-start", "the arm starts from another pose (shoulder pitch +0.12 rad, elbow "
             "-0.15 rad), the held object with it, about 4 cm from the nominal start",
             arm_offset=(("elbow_pitch", -0.15), ("shoulder_pitch", 0.12))),

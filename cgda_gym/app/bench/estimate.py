@@ -31,7 +31,8 @@ def _probe(job: Job) -> tuple[float, float]:
     start = time.perf_counter()
     with TrajectoryEvaluator({"action": get_action(config.action), **config.env}, workers=1) as evaluate:
         problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
-                                 x0=evaluate.home_genome, make_env=evaluate.make_env, batch=config.batch)
+                                 x0=evaluate.home_genome, make_env=evaluate.make_env, batch=config.batch,
+                                 waypoint_size=evaluate.waypoint_size)
         evaluate(evaluate.home_genome[None])  # warm-up: compiled kernels, caches
         agent = agents.make(config.agent, problem, **config.agent_options)
         setup = time.perf_counter() - start

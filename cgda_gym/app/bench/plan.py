@@ -140,7 +140,8 @@ def check_jobs(jobs: list[Job]) -> None:
             try:
                 spec = get_action(config.action)
                 with TrajectoryEvaluator({"action": spec, **config.env}, workers=1) as evaluate:
-                    problems[key] = (evaluate.genome_size, evaluate.home_genome, evaluate.make_env)
+                    problems[key] = (evaluate.genome_size, evaluate.home_genome, evaluate.make_env,
+                                     evaluate.waypoint_size)
             except TypeError as err:
                 raise BenchError(f"{where}: environment options {dict(config.env)}: {err}") from None
             except (ValueError, KeyError, OSError) as err:
@@ -149,9 +150,9 @@ def check_jobs(jobs: list[Job]) -> None:
         if agent_key in checked:
             continue
         checked.add(agent_key)
-        dimension, x0, make_env = problems[key]
+        dimension, x0, make_env, waypoint_size = problems[key]
         problem = agents.Problem(dimension=dimension, seed=config.seed, x0=x0, make_env=make_env,
-                                 batch=config.batch)
+                                 batch=config.batch, waypoint_size=waypoint_size)
         try:
             agent = agents.make(config.agent, problem, **config.agent_options)
         except TypeError as err:
