@@ -328,7 +328,10 @@ class Checkpoint:
 
 def _not_replayed(where: str, detail: str) -> ReplayError:
     return ReplayError(f"the agent did not replay: is it deterministic? ({where}: {detail}). "
-                       "An agent that cannot retrace its run declares checkpointable = False.")
+                       "An agent that cannot retrace its run declares checkpointable = False. A run "
+                       "begun by another version of cgda-gym may have met other defaults (CHANGELOG.md's "
+                       "Migration notes; the GA held 10 individuals before 0.9): resume it with that "
+                       "version.")
 
 
 def read_checkpoint(path: str | os.PathLike) -> Checkpoint:

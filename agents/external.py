@@ -84,7 +84,7 @@ class ExternalAgent(Agent):
     random state. They never stop by themselves (``needs_budget``).
 
     Attributes:
-        problem: the Problem (``make_env`` dropped: these agents do not use it).
+        problem: the Problem (``make_env`` and ``waypoint_size`` dropped: these agents use neither).
         options: the keyword options the agent was made with.
         batch: candidates per ask (the option, else ``problem.batch``, else 1).
         told: the log of (candidates, values) told so far.

@@ -50,16 +50,17 @@ refine about the best. Over 5 seeds at 3,000 episodes, with 10
 individuals: ROTATE's stray 1.96 times the person's (median; was 3.38),
 PAINT at human level in 4 of 5 seeds (was 3), LIFT's D 1.82 (was 1.96);
 WAX's path error 0.55 (0.44) and PAINT's time error 0.67 (0.52), below the
-person's either way. Measured and left out (``benchmarks/results/execution-0.7.md``
-and ``execution-0.9.md``): Schwefel's self-adaptive mutation of every gene,
-half the mutations moving every gene, a stride-or-step choice by success
-(probability matching), the 1/5 success rule on sigma, Wright's heuristic
-crossover, differential mutation, mutations moving a waypoint's joints
-together, a mutation smoothing one gene to its neighbours' mean, smaller
-first steps. None was as good on every action: the best on LIFT (half the
-mutations moving every gene: at human level in 1 of 2 seeds) left WAX late
-(time error 1.8 and 2.0 times the person's), and the 1/5 rule left
-ROTATE's turn short.
+person's either way. Measured and left out as defaults
+(``benchmarks/results/execution-0.7.md`` and ``execution-0.9.md``):
+Schwefel's self-adaptive mutation of every gene, half the mutations moving
+every gene, a stride-or-step choice by success (probability matching), the
+1/5 success rule on sigma, Wright's heuristic crossover, differential
+mutation, a mutation smoothing one gene to its neighbours' mean, smaller
+first steps, and half the mutations moving a waypoint's joints together.
+None was as good on every action. The last is the option
+``waypoint_share``: at 0.5 it puts LIFT at human level in 4 of 5 seeds and
+leaves WAX late (time error 1.5 and 2.0 times the person's in 2 of 3); the
+1/5 rule left ROTATE's turn short.
 
 The algorithm is sequential; ``batch`` > 1 runs that many independent
 tournaments (disjoint triples) per ask, so that a parallel evaluator has work

@@ -245,7 +245,7 @@ def test_waypoint_mutation_moves_one_waypoints_genes_together():
     for seed in range(400):
         mutant = waypoint_mutation(x, 0.1, 3, np.random.default_rng(seed), (-1.0, 1.0))
         changed = np.flatnonzero(mutant != x)
-        assert len(changed) == 3 and changed[0] % 3 == 0 and list(changed) == list(range(changed[0], changed[0] + 3))
+        assert changed[0] % 3 == 0 and list(changed) == list(range(changed[0], changed[0] + 3))
         moved[changed[0] // 3] += 1
         steps.extend(mutant[changed])
     assert moved.min() > 70                                   # each of the 4 waypoints, uniformly
@@ -278,11 +278,16 @@ def test_ga_waypoint_share_mutates_that_share_of_offspring_by_waypoints():
     assert abs((counts[1] + counts[3]) / 2000 - 0.7) < 0.04    # the mutation rate is unchanged
     with pytest.raises(ValueError, match="waypoint_share > 0 needs a problem with a waypoint_size"):
         TournamentGA(Problem(dimension=30), waypoint_share=0.5)
-    with pytest.raises(ValueError, match=r"waypoint_share must be a number in \[0, 1\], got 1.5"):
-        TournamentGA(problem, waypoint_share=1.5)
+    for bad in (1.5, -0.1, float("nan"), float("inf"), True, "0.5"):
+        with pytest.raises(ValueError, match=r"waypoint_share must be a number in \[0, 1\], got "):
+            TournamentGA(problem, waypoint_share=bad)
     with pytest.raises(ValueError, match="Problem.waypoint_size must divide the dimension 30, got 4"):
         Problem(dimension=30, waypoint_size=4)
-    # without a share the GA draws nothing more: the same run with or without a waypoint_size
+    for bad in (0, True, 2.0):
+        with pytest.raises(ValueError, match="Problem.waypoint_size must be an integer"):
+            Problem(dimension=30, waypoint_size=bad)
+    # a waypoint_size alone changes nothing (that a share of 0 draws nothing more, the pinned
+    # runs of test_results_are_those_of_the_previous_implementation check)
     plain, sized = (optimize(TournamentGA(Problem(dimension=6, seed=3, waypoint_size=size)), sphere,
                              max_evals=300).agent.result for size in (None, 2))
     assert plain.value == sized.value and plain.history == sized.history

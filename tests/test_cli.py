@@ -109,8 +109,10 @@ def test_help_agents_lists_the_gas_options_and_the_advice_names_one_per_agent(ca
         main(["execute", "--help-agents"])
     assert stop.value.code == 0
     listing = capsys.readouterr().out
-    assert "waypoint_share (default 0.0): the share of mutations that move one waypoint's" in listing
-    assert "population: individuals (default 6, or 3 x ``batch`` if that is more;" in listing
+    assert "waypoint_share (default 0.0): the share of mutations that move one" in listing
+    assert "population: individuals (default 6" in listing
     ga, cmaes = _advice({"agent": "ga", "budget": 3000}), _advice({"agent": "cmaes", "budget": None})
     assert "--max-evals 6000" in ga and "ga waypoint_share=0.5" in ga
     assert "a larger --max-evals" in cmaes and "cmaes sigma0=0.3" in cmaes
+    using = _advice({"agent": "ga", "budget": 3000, "config": {"agent_options": {"waypoint_share": 0.5}}})
+    assert "ga waypoint_share=0, the default" in using and "waypoint_share=0.5" not in using

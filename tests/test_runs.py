@@ -61,6 +61,54 @@ def test_an_unfinished_run_asks_for_resume(finished, capsys):
     assert json.loads((finished / "result.json").read_text())["evaluations"] == 20
 
 
+@pytest.mark.parametrize("variant, resumes", [("blocked", False), ("nominal", True)])
+def test_a_run_resumes_only_in_the_world_it_began_in(tmp_path, capsys, variant, resumes):
+    """run.json records the sha256 of the run's scene variant: a resumed run
+    whose world changed (another digest; or, from a run.json of before 0.9
+    that records none, the blocked scene, whose box 0.9 changed) is refused
+    with what changed; an older run in an unchanged scene resumes."""
+    out = tmp_path / "run"
+    code, _, err = cgda(capsys, "execute", *SMALL, "--variant", variant, "--out", out)
+    assert code == 0, err
+    (out / "result.json").unlink()
+    settings = json.loads((out / "run.json").read_text())
+    world = settings["inputs"]["world_sha256"]
+    assert len(world) == 64
+    del settings["inputs"]["world_sha256"]                 # as a run.json of cgda-gym 0.8 has it
+    (out / "run.json").write_text(json.dumps(settings))
+    code, _, err = cgda(capsys, "execute", "--resume", out)
+    if resumes:
+        assert code == 0, err
+        settings["inputs"]["world_sha256"] = "0" * 64      # a world that changed under the run
+        (out / "run.json").write_text(json.dumps(settings))
+        (out / "result.json").unlink()
+        code, _, err = cgda(capsys, "execute", "--resume", out)
+    assert code == 2 and "Traceback" not in err
+    assert f"since the run began, the world ({variant} scene) changed" in err and "--overwrite" in err
+
+
+def test_the_gas_waypoint_share_reaches_it_through_execute_and_bench(tmp_path, capsys):
+    """``cgda execute`` and ``cgda bench`` tell the agent the genome's
+    waypoint size (the env's joints), which ``ga:waypoint_share`` needs: both
+    run with it, and record it among the run's options."""
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
+
+    with TrajectoryEvaluator({"action": "move", "n_waypoints": 3}) as evaluate:
+        assert evaluate.waypoint_size == 3 and evaluate.genome_size == 9
+    with TrajectoryEvaluator({"action": "move", "variant": "blocked"}) as evaluate:
+        assert evaluate.waypoint_size == 4                  # the shoulder's yaw too
+    small = ["--action", "move", "--agent", "ga", "--max-evals", "12", "--env", "n_waypoints=3"]
+    code, _, err = cgda(capsys, "execute", *small, "--agent-option", "waypoint_share=0.5",
+                        "--out", tmp_path / "run")
+    assert code == 0, err
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["agent_options"]["waypoint_share"] == 0.5
+    code, _, err = cgda(capsys, "bench", "--actions", "move", "--agents", "ga:waypoint_share=0.5",
+                        "--budget", "12", "--seeds", "0", "--env", "n_waypoints=3",
+                        "--out", tmp_path / "bench")
+    assert code == 0, err
+    assert len(list((tmp_path / "bench" / "jobs").glob("*/result.json"))) == 1
+
+
 def _set(folder, **changes):
     settings = json.loads((folder / "run.json").read_text())
     settings.update(changes)

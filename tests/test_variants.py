@@ -64,6 +64,36 @@ def test_the_nominal_motion_hits_the_block_and_the_block_is_off_the_objects_path
     assert nominal.judge.score(free["trajectory"]).ratios["D"] < 1.0
 
 
+def test_obstacle_cost_adds_the_share_of_frames_touching_to_the_objective_alone():
+    """obstacle_cost=c: the objective grows by c times the share of the
+    episode's camera frames that end touching the box, at the end of a
+    sparse episode and summed by a dense one's rewards; the score does not
+    change, nor does anything without an obstacle; a bad cost is refused."""
+    genome = imitate(CGDAEnv(action="wax", variant="blocked")).genome
+    runs = {}
+    for cost in (0.0, 2.0):
+        for mode in ("sparse", "dense"):
+            env = CGDAEnv(action="wax", variant="blocked", objective="human-level+excess",
+                          obstacle_cost=cost, reward_mode=mode)
+            value, info = rollout(env, genome)
+            runs[cost, mode] = (value, info["objective"], info["obstacle_frames"],
+                                env.judge.score(info["trajectory"]).discrepancy)
+    frames = runs[0.0, "sparse"][2]
+    assert frames > 5
+    free, paid = runs[0.0, "sparse"], runs[2.0, "sparse"]
+    assert paid[1] == pytest.approx(free[1] + 2.0 * frames / 60, rel=1e-12)
+    assert paid[3] == free[3]                                   # the score sees the effect alone
+    assert runs[2.0, "dense"][1] == pytest.approx(paid[1], rel=1e-9)
+    assert runs[2.0, "dense"][0] == pytest.approx(paid[1], rel=1e-9)   # minus the return: the objective
+    home = GenomeSpace(CGDAEnv(action="wax")).home
+    plain, costed = (rollout(CGDAEnv(action="wax", objective="human-level+excess", obstacle_cost=c),
+                             home)[1]["objective"] for c in (0.0, 5.0))
+    assert plain == costed
+    for bad in (-1.0, float("nan"), float("inf"), True, "1"):
+        with pytest.raises(ValueError, match="obstacle_cost must be a finite number >= 0"):
+            CGDAEnv(action="wax", obstacle_cost=bad)
+
+
 def test_the_shifted_start_starts_elsewhere_with_the_object_in_the_hand():
     """The arm starts 0.12 rad and -0.15 rad off home, the object where the
     grasp holds it (no jump when the physics starts), seen by the camera,

@@ -352,8 +352,9 @@ def cmd_execute(args) -> int:
     score = result["score"]
     source = (score["human"] or {}).get("source", "held-out repetition")
     print(f"{result['action']} by {result['agent']} (seed {result['seed']}): "
-          f"{result['objective']} objective {result['best_objective']:.5g} after {result['evaluations']} "
-          f"evaluations{short}, {result['wall_time_s']:.1f} s; D = {result['best_discrepancy']:.5g}"
+          f"{result['objective']} objective{_cost_label(result)} {result['best_objective']:.5g} "
+          f"after {result['evaluations']} evaluations{short}, {result['wall_time_s']:.1f} s; "
+          f"D = {result['best_discrepancy']:.5g}"
           + (f", the human's ({source}) {human:.5g}" if human else
              " (the action has no held-out repetition and no recorded spread)"))
     print(_measures(score))
@@ -484,11 +485,22 @@ class _AgentOptionsHelp(argparse.Action):
         return "\n".join(lines)
 
 
+def _cost_label(result: dict) -> str:
+    """What the objective adds when the run gives an ``obstacle_cost`` (``--env obstacle_cost=C``)."""
+    cost = result.get("config", {}).get("env", {}).get("obstacle_cost")
+    return f" + {cost:g} x the share of frames touching an obstacle" if cost else ""
+
+
 def _advice(result: dict) -> str:
     """What to try when a run is not at human level."""
     budget = result.get("budget")
     more = f"--max-evals {2 * budget}" if budget else "a larger --max-evals"
-    example = _ADVICE_EXAMPLES.get(result.get("agent"), _ADVICE_EXAMPLES["cmaes"])
+    agent = result.get("agent")
+    options = (result.get("config") or {}).get("agent_options") or {}
+    if agent == "ga" and options.get("waypoint_share"):
+        example = "ga waypoint_share=0, the default"
+    else:
+        example = _ADVICE_EXAMPLES.get(agent, _ADVICE_EXAMPLES["cmaes"])
     return (f". To try: {more}; another --agent (cmaes, ga); or the agent's options "
             f"(--agent-option KEY=VALUE, e.g. {example}; cgda execute --help-agents lists them)")
 
@@ -496,7 +508,8 @@ def _advice(result: dict) -> str:
 #: an option worth trying per agent, for the advice of a run not at human level
 _ADVICE_EXAMPLES = {
     "cmaes": "cmaes sigma0=0.3",
-    "ga": "ga waypoint_share=0.5, a waypoint's joints moved together, which LIFT's straight line needs",
+    "ga": ("ga waypoint_share=0.5: a waypoint's joints moved together, which a straight line "
+           "such as LIFT's needs and which leaves WAX's circle late"),
 }
 
 

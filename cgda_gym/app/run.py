@@ -357,14 +357,36 @@ def _digest(value) -> str | None:
     return digest.hexdigest()
 
 
-def _digests(spec) -> dict:
-    return {"reference_sha256": _digest(spec.reference), "held_out_sha256": _digest(spec.held_out)}
+def _digests(config: RunConfig, spec) -> dict:
+    return {"reference_sha256": _digest(spec.reference), "held_out_sha256": _digest(spec.held_out),
+            "world_sha256": _world_digest(config, spec)}
+
+
+def _world_digest(config: RunConfig, spec) -> str:
+    """The sha256 of the scene variant the run executes in (its obstacles,
+    start offsets, extra joints and model file name), so that --resume refuses a
+    world that changed under the run (cgda-gym 0.9's blocked box)."""
+    import hashlib
+
+    return hashlib.sha256(repr(_variant_of(config, spec)).encode("utf-8")).hexdigest()
+
+
+def _variant_of(config: RunConfig, spec):
+    """The scene variant the run executes in (its --variant, else its action's)."""
+    from ..world.variants import get_variant
+
+    return get_variant(config.env.get("variant", spec.variant))
+
+
+#: variants whose world changed since run.json began recording it (cgda-gym 0.9): a run
+#: of an older version in one of them does not resume
+_WORLD_CHANGED = ("blocked",)
 
 
 def _copy_inputs(config: RunConfig, spec, out: Path) -> dict:
     """Copy the action's spec (with its reference and held-out repetition)
     into ``out/inputs/`` when it came from a file; what run.json records."""
-    inputs = {"action": config.action, **_digests(spec)}
+    inputs = {"action": config.action, **_digests(config, spec)}
     given = Path(config.action)
     if given.suffix in (".toml", ".json", ".npz") and given.is_file():
         inputs["action_path"] = os.fspath(given.resolve())
@@ -419,14 +441,17 @@ def _changed_inputs(config: RunConfig, out: Path, spec) -> str | None:
     recorded = _recorded_inputs(out)
     if recorded is None:
         return None
-    now = _digests(spec)
+    now = _digests(config, spec)
+    if "world_sha256" not in recorded and _variant_of(config, spec).name not in _WORLD_CHANGED:
+        now.pop("world_sha256")   # run.json of an older version records no world: nothing to check
     changed = [key.removesuffix("_sha256").replace("_", "-") for key in now
                if recorded.get(key) != now[key]]
     if not changed:
         return None
     where = {"reference": spec.reference, "held-out": spec.held_out}
     return " and ".join(
-        f"the {name}" + (f" {os.fspath(where[name])}" if isinstance(where[name], (str, os.PathLike)) else "")
+        f"the {name}" + (f" {os.fspath(where[name])}" if isinstance(where.get(name), (str, os.PathLike))
+                         else f" ({_variant_of(config, spec).name} scene)" if name == "world" else "")
         + " changed (its sha256 is not the one run.json records)" for name in changed)
 
 
@@ -438,7 +463,14 @@ def _recorded_spec(config: RunConfig, out: Path):
     recorded = _recorded_inputs(out) or {}
     copy = recorded.get("copy")
     if not isinstance(copy, str):
-        return get_action(config.action)
+        spec = get_action(config.action)
+        # the same action (another name: the checkpoint's check says which) whose reference or
+        # scene changed under the run (another version of cgda-gym)
+        changed = _changed_inputs(config, out, spec) if recorded.get("action") == config.action else None
+        if changed:
+            raise ConfigError(f"{out}: since the run began, {changed}: the run continues only in "
+                              "the world it began in; start it again with --overwrite")
+        return spec
     path = out / copy
     if not path.is_file() or Path(copy).parts[0] != INPUTS or ".." in Path(copy).parts:
         raise ConfigError(f"{out}: run.json names the copy {copy!r} of its action, which is not in "
@@ -529,7 +561,9 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
             config=json.loads(config.to_json()), provenance=provenance())
         title = f"{spec.name}: {config.agent}, seed {config.seed}"
         plot_convergence(result.history, out / PLOTS[0], human=human_objective, title=title,
-                         ylabel=f"best {_objective_label(env.objective)} so far", last=result.evaluations)
+                         ylabel=f"best {_objective_label(env.objective)}"
+                                + (" + obstacle cost" if env.obstacle_cost else "") + " so far",
+                         last=result.evaluations)
         human = judge.human_samples
         plot_features(env.sample_times, env.reference_samples, executed.times, executed.values,
                       env.features, out / PLOTS[1],

@@ -165,13 +165,15 @@ class CGDAEnv(gym.Env, EzPickle):
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
     | `camera_name` | **str** | `"overview"` | the camera rendered: `"overview"` (robot, table and camera), `"closeup"` (follows the object) or `"kinect"` (what the depth camera sees) |
     | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"human-level+excess"` (what `cgda execute` optimizes), `"human-level"`, `"dependent"`, `"paper+dependent"`, `"human-units"` or `"goal-only"` (the first and last frames alone; see Rewards) |
+    | `obstacle_cost` | **float** | `0.0` | added to the objective: this times the share of the episode's camera frames that end with the arm or the object touching an obstacle (`info["obstacle_frames"]` of them); 0: the objective sees the effect alone. The score (`env.judge`) never sees it |
     | `variant` | **str or None** | `None` | a scene variant (`cgda_gym.world.variants`, `cgda variants`): `"blocked"` (a box in the elbow's way; every action also drives the shoulder's yaw), `"shifted-start"` (the arm starts elsewhere), `"other-arm"` (a seven-joint arm of other link lengths; not PAINT); None: the nominal scene. The reference stays the demonstrations' |
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
     * v0 (cgda-gym 0.9): `variant="blocked"`'s box is 30 cm long (was 18)
       and stands 2 cm nearer the arm, so that it holds the forearm as well as
-      the elbow (rewards in the other scenes unchanged).
+      the elbow (rewards in the other scenes unchanged); `obstacle_cost`
+      (its default, 0, changes nothing).
     * v0 (cgda-gym 0.8): a waypoint's frames run in one compiled call without
       the GIL (`cgda_gym.world.engine`; episodes bit for bit the frame loop's,
       which PAINT and the `"..._list"` render modes keep); with
@@ -217,11 +219,12 @@ class CGDAEnv(gym.Env, EzPickle):
                  reward_mode: str = "dense", reset_noise_scale: float = 0.0,
                  ground_truth: bool = False, tracked_body: str | None = None,
                  render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360),
-                 objective: str = "paper", camera_name: str = "overview", variant: str | None = None):
+                 objective: str = "paper", camera_name: str = "overview", variant: str | None = None,
+                 obstacle_cost: float = 0.0):
         EzPickle.__init__(self, action, features, joints, n_waypoints, camera_backend,
                           camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
                           reset_noise_scale, ground_truth, tracked_body, render_mode,
-                          render_resolution, objective, camera_name, variant)
+                          render_resolution, objective, camera_name, variant, obstacle_cost)
         self.action_spec = spec = get_action(action)
         self.features = check_features(spec.features if features is None else features, "CGDAEnv")
         self.reference = spec.generalization
@@ -241,6 +244,7 @@ class CGDAEnv(gym.Env, EzPickle):
                     or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size):
                 raise ValueError(f"{name} must be (width, height), two integers, got {size!r}")
         check_float(reset_noise_scale, "reset_noise_scale (radians)", 0, math.pi)
+        self.obstacle_cost = check_float(obstacle_cost, "obstacle_cost", 0)
         if reward_mode not in REWARD_MODES:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
         if objective not in OBJECTIVES:
@@ -429,12 +433,15 @@ class CGDAEnv(gym.Env, EzPickle):
         if self._unstable:
             per_feature = self.unstable_discrepancy.copy()
             self._d = float(per_feature.sum())
-            self._value = self.judge.objective_bound(per_feature)
+            self._value = self.judge.objective_bound(per_feature) + self.obstacle_cost
         else:
             self._d, per_feature = self._running_d.update(self._observed, self._frames)
             # sparse rewards need the objective at the end only (the paper's, D, costs nothing)
             if done or self.reward_mode == "dense" or self.objective == "paper":
                 self._value = self.judge.objective_value(self._observed[:self._frames], self._d, per_feature)
+                if self.obstacle_cost:   # the share of the episode's frames that end touching an obstacle
+                    self._value += self.obstacle_cost * self._obstacle_frames / (self.n_waypoints *
+                                                                                 self.frames_per_waypoint)
         r, terms = reward(self._value, previous, self.reward_mode, done)
         info = self._info(visible, self.frames_per_waypoint * self.steps_per_frame, per_feature)
         info["reward_terms"] = terms

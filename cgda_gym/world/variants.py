@@ -78,7 +78,8 @@ class Variant:
 #: MOVE's D 5.2 times the person's and WAX's 3.3, against 0.63 and 0.89 in
 #: the nominal scene. cgda-gym 0.6 to 0.8's box, (0.06, -0.45, 1.05) of
 #: half-size (0.09, 0.08, 0.09), held the elbow alone: WAX's forearm swung
-#: past it and replay's D was only 1.7 times the person's.
+#: past it and replay's D was only 1.7 times the person's. PAINT's replayed
+#: arm, which starts from another pose, runs into this box too.
 BLOCK = Obstacle("block", (0.12, -0.43, 1.05), (0.15, 0.08, 0.09))
 
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
