@@ -58,8 +58,9 @@ every gene, a stride-or-step choice by success (probability matching), the
 mutation, a mutation smoothing one gene to its neighbours' mean, smaller
 first steps, and half the mutations moving a waypoint's joints together.
 None was as good on every action. The last is the option
-``waypoint_share``: at 0.5 it puts LIFT at human level in 4 of 5 seeds and
-leaves WAX late (time error 1.5 and 2.0 times the person's in 2 of 3); the
+``waypoint_share``: at 0.5 it puts LIFT at human level in 4 of 5 seeds,
+MOVE in 5 and PAINT in 4, and leaves WAX late (time error 1.5 and 2.0
+times the person's in 2 of 3) and ROTATE's block carried (stray 2.42); the
 1/5 rule left ROTATE's turn short.
 
 The algorithm is sequential; ``batch`` > 1 runs that many independent
@@ -119,7 +120,8 @@ class TournamentGA(Agent):
             ``problem.waypoint_size`` when above 0 (0: every mutation is
             ``mutation``'s, as up to cgda-gym 0.8). 0.5 puts LIFT (a
             user's action: the block raised on a straight line) at human
-            level in 4 of 5 seeds, and leaves WAX late.
+            level in 4 of 5 seeds, and leaves WAX late and ROTATE's block
+            carried.
         restarts: new populations about the best genome on stagnation before
             stopping (0: stop at the first stagnation, as the paper's GA);
             None (the default): as many as ``budget`` allows, or 0 without one.

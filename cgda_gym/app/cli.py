@@ -509,7 +509,7 @@ def _advice(result: dict) -> str:
 _ADVICE_EXAMPLES = {
     "cmaes": "cmaes sigma0=0.3",
     "ga": ("ga waypoint_share=0.5: a waypoint's joints moved together, which a straight line "
-           "such as LIFT's needs and which leaves WAX's circle late"),
+           "such as LIFT's needs and which leaves WAX's circle late and ROTATE's turn off its place"),
 }
 
 
