@@ -2,6 +2,8 @@
 does not; the blocked scene's box is in the replayed arm's way and off the
 object's path; the shifted start starts elsewhere, the object in the hand."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -64,6 +66,17 @@ def test_the_nominal_motion_hits_the_block_and_the_block_is_off_the_objects_path
     assert nominal.judge.score(free["trajectory"]).ratios["D"] < 1.0
 
 
+def test_a_variants_fingerprint_is_its_world_not_its_words():
+    """Variant.fingerprint changes with the world (a box moved) and not with
+    the name or description; each shipped variant has its own."""
+    blocked = get_variant("blocked")
+    reworded = dataclasses.replace(blocked, name="other", description="the same box, other words")
+    old_box = dataclasses.replace(BLOCK, position=(0.06, -0.45, 1.05))
+    moved = dataclasses.replace(blocked, obstacles=(old_box,))
+    assert reworded.fingerprint == blocked.fingerprint != moved.fingerprint
+    assert len({v.fingerprint for v in VARIANTS.values()}) == len(VARIANTS)
+
+
 def test_obstacle_cost_adds_the_share_of_frames_touching_to_the_objective_alone():
     """obstacle_cost=c: the objective grows by c times the share of the
     episode's camera frames that end touching the box, at the end of a
@@ -124,7 +137,6 @@ def test_variants_are_named_and_a_wrong_name_is_refused_everywhere(tmp_path):
     assert get_variant(None).name == "nominal" and get_variant("blocked").obstacles == (BLOCK,)
     with pytest.raises(ValueError, match="variant must be one of nominal, blocked, shifted-start, other-arm"):
         CGDAEnv(action="wax", variant="walled")
-    import dataclasses
     with pytest.raises(ValueError, match="action 'wax2': variant must be one of"):
         dataclasses.replace(cgda_gym.get_action("wax"), name="wax2", variant="walled")
     spec = dataclasses.replace(cgda_gym.get_action("move"), name="move-blocked", variant="blocked")

@@ -359,16 +359,7 @@ def _digest(value) -> str | None:
 
 def _digests(config: RunConfig, spec) -> dict:
     return {"reference_sha256": _digest(spec.reference), "held_out_sha256": _digest(spec.held_out),
-            "world_sha256": _world_digest(config, spec)}
-
-
-def _world_digest(config: RunConfig, spec) -> str:
-    """The sha256 of the scene variant the run executes in (its obstacles,
-    start offsets, extra joints and model file name), so that --resume refuses a
-    world that changed under the run (cgda-gym 0.9's blocked box)."""
-    import hashlib
-
-    return hashlib.sha256(repr(_variant_of(config, spec)).encode("utf-8")).hexdigest()
+            "world_sha256": _variant_of(config, spec).fingerprint}
 
 
 def _variant_of(config: RunConfig, spec):
@@ -442,17 +433,19 @@ def _changed_inputs(config: RunConfig, out: Path, spec) -> str | None:
     if recorded is None:
         return None
     now = _digests(config, spec)
-    if "world_sha256" not in recorded and _variant_of(config, spec).name not in _WORLD_CHANGED:
+    variant = _variant_of(config, spec).name
+    if "world_sha256" not in recorded and variant not in _WORLD_CHANGED:
         now.pop("world_sha256")   # run.json of an older version records no world: nothing to check
     changed = [key.removesuffix("_sha256").replace("_", "-") for key in now
                if recorded.get(key) != now[key]]
     if not changed:
         return None
-    where = {"reference": spec.reference, "held-out": spec.held_out}
-    return " and ".join(
-        f"the {name}" + (f" {os.fspath(where[name])}" if isinstance(where.get(name), (str, os.PathLike))
-                         else f" ({_variant_of(config, spec).name} scene)" if name == "world" else "")
-        + " changed (its sha256 is not the one run.json records)" for name in changed)
+    # what each input is, for the message: a file's path, the scene's variant
+    where = {name: f" {os.fspath(value)}" if isinstance(value, (str, os.PathLike)) else ""
+             for name, value in (("reference", spec.reference), ("held-out", spec.held_out))}
+    where["world"] = f" ({variant} scene)"
+    return " and ".join(f"the {name}{where[name]} changed (its sha256 is not the one run.json records)"
+                        for name in changed)
 
 
 def _recorded_spec(config: RunConfig, out: Path):

@@ -61,6 +61,17 @@ class Variant:
         """Whether the variant's robot is not the TEO-like arm of ``scene.xml``."""
         return self.scene != "scene.xml"
 
+    @property
+    def fingerprint(self) -> str:
+        """The sha256 of the world this variant makes (its obstacles, start
+        offsets, extra joints and model file name; not its name or
+        description): what a run records, so that a resumed run refuses a
+        world changed under it."""
+        import hashlib
+
+        world = (self.obstacles, self.arm_offset, self.extra_joints, self.scene)
+        return hashlib.sha256(repr(world).encode("utf-8")).hexdigest()
+
     def joints_of(self, joints: tuple[str, ...]) -> tuple[str, ...]:
         """An action's ``joints`` in their order, then the extra ones it does
         not drive already (so the genome's first columns keep their meaning)."""
