@@ -57,6 +57,16 @@ class Problem:
             genome is ``dimension // waypoint_size`` waypoints one after the
             other, for the agents that vary a waypoint's genes together (None:
             not known).
+        demonstration: the genome of the demonstrated motion, replayed through
+            the arm's inverse kinematics (``replay`` plays it; None: there is
+            none, e.g. a reference without x, y and z); within the bounds,
+            stored read-only like ``x0``.
+        refine: ``x0`` is a start to refine (the run starts from the replayed
+            demonstration), and this is the step, as a fraction of the box's
+            width, that the run expects refining it to need: agents that take
+            a step size start with it rather than explore (CMA-ES's
+            ``sigma0``; the GA refines with steps of its own). None: ``x0`` is
+            a mere first guess.
     """
 
     dimension: int
@@ -66,6 +76,8 @@ class Problem:
     make_env: Callable[[], gymnasium.Env] | None = None
     batch: int | None = None
     waypoint_size: int | None = None
+    demonstration: np.ndarray | None = field(default=None, repr=False)
+    refine: float | None = None
 
     def __post_init__(self):
         put = object.__setattr__  # the dataclass is frozen
@@ -78,17 +90,17 @@ class Problem:
         if not (math.isfinite(low) and math.isfinite(high) and low < high):
             raise ValueError(f"Problem.bounds must be finite with low < high, got {self.bounds!r}")
         put(self, "bounds", (low, high))
-        if self.x0 is not None:
-            x0 = np.array(self.x0, dtype=np.float64)
-            if x0.shape != (self.dimension,):
-                raise ValueError(f"Problem.x0 must have shape ({self.dimension},), got {x0.shape}")
-            if not np.isfinite(x0).all():
-                raise ValueError("Problem.x0 must be finite")
-            if x0.min() < low or x0.max() > high:
-                raise ValueError(f"Problem.x0 must lie within the bounds {self.bounds}, got values "
-                                 f"from {x0.min():g} to {x0.max():g}")
-            x0.flags.writeable = False
-            put(self, "x0", x0)
+        for name in ("x0", "demonstration"):
+            if getattr(self, name) is not None:
+                put(self, name, self._genome(name, low, high))
+        if self.refine is not None:
+            if isinstance(self.refine, bool) or not isinstance(self.refine, (int, float, np.floating)) \
+                    or not 0.0 < self.refine <= 1.0:
+                raise ValueError(f"Problem.refine must be None or a step in (0, 1] of the box's width, "
+                                 f"got {self.refine!r}")
+            if self.x0 is None:
+                raise ValueError("Problem.refine needs an x0 to refine")
+            put(self, "refine", float(self.refine))
         if self.make_env is not None and not callable(self.make_env):
             raise ValueError(f"Problem.make_env must be None or a callable making an environment, "
                              f"got {self.make_env!r}")
@@ -99,6 +111,19 @@ class Problem:
             if self.dimension % self.waypoint_size:
                 raise ValueError(f"Problem.waypoint_size must divide the dimension {self.dimension}, "
                                  f"got {self.waypoint_size}")
+
+    def _genome(self, name: str, low: float, high: float) -> np.ndarray:
+        """The genome field ``name`` checked (shape, finite, within the bounds), read-only."""
+        genome = np.array(getattr(self, name), dtype=np.float64)
+        if genome.shape != (self.dimension,):
+            raise ValueError(f"Problem.{name} must have shape ({self.dimension},), got {genome.shape}")
+        if not np.isfinite(genome).all():
+            raise ValueError(f"Problem.{name} must be finite")
+        if genome.min() < low or genome.max() > high:
+            raise ValueError(f"Problem.{name} must lie within the bounds {self.bounds}, got values "
+                             f"from {genome.min():g} to {genome.max():g}")
+        genome.flags.writeable = False
+        return genome
 
 
 @dataclass

@@ -1,6 +1,8 @@
 """``cmaes``: CMA-ES through pycma, with bounds, seed and budget.
 
-The mean starts at ``problem.x0`` (else the centre of the box); the
+The mean starts at ``problem.x0`` (else the centre of the box), with a
+small step when the problem asks to refine it (``problem.refine``: the
+replayed demonstration); the
 population (pycma's ``popsize``) is the ``population`` option, else
 ``problem.batch``, else pycma's own 4 + 3 ln n. pycma draws its samples from
 ``numpy.random`` unless told otherwise; here it is given a sampler bound to
@@ -45,15 +47,19 @@ class CMAES(Agent):
             initial mean, and the first candidate asked; ``cgda execute``
             passes the genome that holds the robot's home pose).
         population: pycma's ``popsize`` (default: ``problem.batch``, else pycma's).
-        sigma0: initial step size, in genome units (the default box is 2 wide).
+        sigma0: initial step size, in genome units (the default box is 2 wide;
+            default ``SIGMA0``, or the problem's ``refine`` step times the
+            box's width when it has one).
         options: further pycma options.
     """
 
-    def __init__(self, problem: Problem, *, population: int | None = None, sigma0: float = SIGMA0,
+    def __init__(self, problem: Problem, *, population: int | None = None, sigma0: float | None = None,
                  options: dict | None = None):
         import cma
 
         super().__init__(problem)
+        if sigma0 is None:
+            sigma0 = SIGMA0 if problem.refine is None else problem.refine * (self.bounds[1] - self.bounds[0])
         sigma0 = check_float(sigma0, "cmaes: sigma0 (the initial step size)", above=0,
                              maximum=self.bounds[1] - self.bounds[0])
         population = check_int(population, "cmaes: population", 2, limits.MAX_POPULATION, optional=True)

@@ -91,6 +91,12 @@ BATCH = 1
 INITS = ("uniform", "x0")
 INIT_SIGMA = 0.15
 SHRINK = 0.5
+#: ``sigma`` and ``init_sigma`` when the problem's x0 is to be refined
+#: (``problem.refine`` given: the run starts from the replayed demonstration);
+#: the GA keeps its best, so one step serves a start near human level and
+#: one far from it (PAINT's).
+SIGMA_REFINE = 0.03
+INIT_SIGMA_REFINE = 0.03
 
 
 class TournamentGA(Agent):
@@ -104,14 +110,16 @@ class TournamentGA(Agent):
         crossover: a name of ``CROSSOVERS``: ``"blx"`` or ``"arithmetic"``.
         alpha: BLX-alpha's widening.
         mutation: a name of ``MUTATIONS``: ``"gauss"`` or ``"uniform"``.
-        sigma: the Gaussian mutation's standard deviation, in units of the range.
+        sigma: the Gaussian mutation's standard deviation, in units of the range
+            (default ``SIGMA``, or ``SIGMA_REFINE`` when ``problem.refine`` is given).
         mutation_probability: 0.7 in the paper.
         stagnation: generations without improvement before stopping (10).
         batch: independent tournaments per ask (default: ``problem.batch``, else 1).
         init: the first population: ``"x0"`` about the problem's first guess
             (the default when it has one), or ``"uniform"`` in the bounds.
         init_sigma: with ``init="x0"``, the spread about it, in units of the range
-            (and that of a restart's population about the best genome).
+            (and that of a restart's population about the best genome; default
+            ``INIT_SIGMA``, or ``INIT_SIGMA_REFINE`` when ``problem.refine`` is given).
         shrink: on each restart, ``sigma`` and ``init_sigma`` are multiplied by
             this (0.5; 1: the same steps every time, cgda-gym 0.6's GA).
         waypoint_share: the share of mutations that move one waypoint's
@@ -133,13 +141,17 @@ class TournamentGA(Agent):
     takes_budget = True
 
     def __init__(self, problem: Problem, *, population: int | None = None, crossover: str = "blx",
-                 alpha: float = ALPHA, mutation: str = "gauss", sigma: float = SIGMA,
+                 alpha: float = ALPHA, mutation: str = "gauss", sigma: float | None = None,
                  mutation_probability: float = MUTATION_PROBABILITY,
                  stagnation: int = STAGNATION_GENERATIONS, batch: int | None = None,
-                 init: str | None = None, init_sigma: float = INIT_SIGMA, shrink: float = SHRINK,
+                 init: str | None = None, init_sigma: float | None = None, shrink: float = SHRINK,
                  restarts: int | None = None, budget: int | None = None,
                  waypoint_share: float = 0.0):
         super().__init__(problem)
+        if sigma is None:
+            sigma = SIGMA if problem.refine is None else SIGMA_REFINE
+        if init_sigma is None:
+            init_sigma = INIT_SIGMA if problem.refine is None else INIT_SIGMA_REFINE
         if init is None:
             init = "uniform" if problem.x0 is None else "x0"
         if init not in INITS:

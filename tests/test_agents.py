@@ -24,7 +24,7 @@ from agents.operators import (CROSSOVERS, MUTATIONS, arithmetic_crossover, blx_c
 
 GENOME_AGENTS = ["ga", "cmaes", "random"]
 RL_AGENTS = ["ppo", "sac"]
-#: agents that read their environment (make_env) instead of searching: kinematic imitation
+#: agents that play the problem's demonstration instead of searching: kinematic imitation
 ENV_AGENTS = ["replay"]
 #: the families' representatives that agents.names() lists, and more members of each
 FAMILY_AGENTS = ["ng:NGOpt", "optuna:TPE"]
@@ -66,7 +66,8 @@ def episode():
     with TrajectoryEvaluator(CONFORMANCE_ENV) as evaluate:
         def problem(seed):
             return Problem(dimension=evaluate.genome_size, seed=seed, x0=evaluate.home_genome,
-                           make_env=functools.partial(CGDAEnv, ground_truth=False, **CONFORMANCE_ENV))
+                           make_env=functools.partial(CGDAEnv, ground_truth=False, **CONFORMANCE_ENV),
+                           demonstration=evaluate.demonstration)
         yield evaluate, problem
 
 
@@ -642,28 +643,29 @@ def test_an_rl_state_that_does_not_fit_is_refused_by_name(episode, tmp_path):
 
 
 def test_replay_imitates_the_demonstrated_motion_once():
-    """replay reproduces the demonstrator's nominal motion through inverse
-    kinematics: one candidate, the same for every seed, then it stops; on
-    ROTATE the kinematics reach every waypoint (the block turned about its
-    centre, where the robot holds it) within 2 mm and 3 degrees, and the
-    block turns in place: its stray at most the human's (the unit, 5 mm)."""
+    """replay plays the problem's demonstration (the demonstrator's nominal
+    motion through inverse kinematics, which the task layer computes): one
+    candidate, the same for every seed, then it stops; on ROTATE the
+    kinematics reach every waypoint (the block turned about its centre,
+    where the robot holds it) within 2 mm and 3 degrees, and the block turns
+    in place: its stray at most the human's (the unit, 5 mm)."""
     from cgda_gym.task.env import CGDAEnv
     from cgda_gym.task.evaluation import TrajectoryEvaluator, rollout
 
     with TrajectoryEvaluator({"action": "rotate"}) as evaluate:
-        # the evaluator's make_env carries a portable spec (no demonstrator: it holds code), as
-        # cgda execute and cgda bench give it; replay finds the registered action's demonstrator
-        make_env, size = evaluate.make_env, evaluate.genome_size
-        runs = [optimize(agents.make("replay", Problem(dimension=size, seed=seed, make_env=make_env)),
+        # the evaluator's env carries a portable spec (no demonstrator: it holds code), as
+        # cgda execute and cgda bench give it; the imitation finds the registered action's demonstrator
+        size, demonstration, imitation = evaluate.genome_size, evaluate.demonstration, evaluate.imitation
+        runs = [optimize(agents.make("replay", Problem(dimension=size, seed=seed, demonstration=demonstration)),
                          evaluate) for seed in (0, 1)]
     (first, second) = (run.agent for run in runs)
     assert first.result.evaluations == 1 and "replayed" in runs[0].stop
     np.testing.assert_array_equal(first.result.genome, second.result.genome)
-    imitation = first.imitation
+    np.testing.assert_array_equal(first.result.genome, demonstration)
     assert "demonstrator" in imitation.source
     assert imitation.position_errors.max() < 0.002 and np.degrees(imitation.angle_errors.max()) < 3.0
     env = CGDAEnv(action="rotate", objective="human-level+excess")
     score = env.judge.score(rollout(env, first.result.genome)[1]["trajectory"])
     assert score.ratios["stray"] <= 1.0 and score.ratios["D[angle]"] <= 1.0
-    with pytest.raises(ValueError, match="replay: the problem has no make_env"):
+    with pytest.raises(ValueError, match="replay: the problem has no demonstration"):
         agents.make("replay", Problem(dimension=size))

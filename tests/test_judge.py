@@ -9,7 +9,8 @@ import pytest
 import cgda_gym
 from cgda_gym import FeatureTrajectory, Generalization
 from cgda_gym.core.paths import feature_scales
-from cgda_gym.task.judge import EXECUTION_OBJECTIVE, Judge, aligned_error, resample, stray, time_error
+from cgda_gym.task.judge import (EXECUTION_OBJECTIVE, UNIT_FLOOR, Judge, aligned_error, resample, stray,
+                                 time_error)
 
 TAU = np.linspace(0.0, 1.0, 61)
 
@@ -269,12 +270,64 @@ def test_the_excess_objective_adds_each_measure_above_the_humans_its_excess():
         ratios = [score.discrepancy / y.discrepancy, *(np.array(list(score.per_feature.values())) / excess.units),
                   score.time_error / y.time_error, score.path_error / y.path_error,
                   score.stray / excess.stray_unit]
+        # per feature, the mean and the largest gap of displacements, in the human's (floored) unit
+        ratios += _displacement_ratios(observed, excess.reference_samples, excess.human_samples, names, np.mean)
+        ratios += _displacement_ratios(observed, excess.reference_samples, excess.human_samples, names, np.max)
         np.testing.assert_allclose(ratios, list(score.ratios.values()), rtol=1e-12)
         paid = sum(r - 1 for r in ratios if r > 1)
         assert excess.objective_value(observed, d, d_f) == pytest.approx(
             level.objective_value(observed, d, d_f) + paid, rel=1e-12)
     assert excess.human_objective() == pytest.approx(level.human_objective(), rel=1e-12)
     assert "stray" in excess.score(carried).above_human   # 2 cm against the human's few mm
+
+
+def _displacement_ratios(observed, reference, human, names, over) -> list[float]:
+    """Per feature, ``over`` frames (mean: the time error, max: the largest
+    gap) of |(x(t) - x(0)) - (r(t) - r(0))|, over the human's, floored at
+    the feature's sensor floor: a plain loop."""
+    from cgda_gym.core.feature_space import FEATURE_FLOORS
+
+    ratios = []
+    for f, name in enumerate(names):
+        def gaps(series):
+            return [abs((series[t, f] - series[0, f]) - (reference[t, f] - reference[0, f]))
+                    for t in range(len(reference))]
+        unit = max(over(gaps(human)), 2 * UNIT_FLOOR * FEATURE_FLOORS[name])
+        ratios.append(over(gaps(observed)) / unit)
+    return ratios
+
+
+def test_a_late_turn_is_above_the_humans_time_error_on_the_angle():
+    """A turn that comes late (the angle held, then turned in the second
+    half) is above the human's per-feature time error on the angle, though
+    the combined time error, in which a start offset of the person's
+    centroid weighs, is below the human's; and a brief excursion of x, which
+    every mean forgives, is above the human's largest gap on x."""
+    rng = np.random.default_rng(3)
+    tau = np.linspace(0, 1, 51)
+    names = ["x", "y", "z", "angle"]
+    start = np.array([0.4, -0.2, 1.0, 0.0])
+    turn = np.column_stack([0 * tau, 0 * tau, 0 * tau, 90 * tau])
+    demos = [FeatureTrajectory(tau * 5, start + turn + rng.normal(0, [0.002, 0.002, 0.002, 1.0], (51, 4)),
+                               names) for _ in range(4)]
+    reference = cgda_gym.generalize(demos, n_intervals=5, anchor_ends=True)
+    # the person's repetition turns on time, but starts 1.5 cm aside (the combined time error sees that)
+    human = FeatureTrajectory(tau * 5, start + [0.015, 0.0, 0.0, 0.0] + turn
+                              + rng.normal(0, [0.002, 0.002, 0.002, 2.0], (51, 4)), names)
+    judge = Judge(reference, names, tau, human=human, objective="human-level+excess", in_place=True)
+    late = judge.reference_samples.copy()
+    late[:, 3] = 90 * np.clip((tau - 0.5) / 0.5, 0, 1)   # unturned until half way, then turned twice as fast
+    score = judge.score(late)
+    assert score.ratios["time error"] < 1.0             # what 0.9's score said of a late turn
+    assert score.ratios["time error[angle]"] > 2.0
+    assert "time error[angle]" in score.above_human and not score.at_human_level
+    assert score.worst_of("time error")[0] == "angle"
+    on_time = judge.score(judge.reference_samples)
+    assert all(on_time.ratios[f"time error[{f}]"] <= 1.0 for f in names)
+    excursion = judge.reference_samples.copy()
+    excursion[-3:, 0] += 0.04                           # x leaves by 4 cm in the last frames
+    brief = judge.score(excursion)
+    assert brief.ratios["gap[x]"] > 2.0 and brief.ratios["time error[x]"] < 1.0
 
 
 def test_the_goal_only_objective_sees_the_first_and_last_frames_alone():
@@ -334,7 +387,7 @@ def test_a_run_folder_is_self_contained_and_cgda_score_rescores_it(tmp_path, cap
     from cgda_gym.app.run import execute
 
     result = execute(action="rotate", agent="random", max_evals=20, out=tmp_path / "run", progress=False,
-                     env_kwargs={"n_waypoints": 4})
+                     env_kwargs={"n_waypoints": 4}, init="home")   # from home: far from human level
     run = tmp_path / "run"
     reference = Generalization.load(run / "reference.npz")
     executed = FeatureTrajectory.load(run / "executed.npz")

@@ -289,7 +289,8 @@ def test_a_bench_into_a_folder_of_other_files_is_refused(tmp_path, capsys):
 @pytest.fixture
 def unfinished(spec_folder, tmp_path, capsys, monkeypatch):
     """A run of d/act.toml interrupted (Ctrl-C, as KeyboardInterrupt) during its
-    third batch of four: two tells in its checkpoint, no result.json."""
+    third batch of four: two tells in its checkpoint, no result.json (the run's
+    first call evaluates the two starts it chooses from)."""
     from cgda_gym.task.evaluation import TrajectoryEvaluator
 
     calls = []
@@ -297,7 +298,7 @@ def unfinished(spec_folder, tmp_path, capsys, monkeypatch):
 
     def interrupted(self, genomes):
         calls.append(len(genomes))
-        if len(calls) == 3:
+        if len(calls) == 4:
             raise KeyboardInterrupt
         return evaluate(self, genomes)
 

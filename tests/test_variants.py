@@ -169,7 +169,7 @@ def test_bench_variant_is_refused_where_actions_set_their_own():
     from cgda_gym.app.bench import BenchError, config_from_args
 
     args = SimpleNamespace(preset="robustness", config=None, actions=None, agents=None, seeds=None,
-                           budget=None, workers=None, jobs=None, out=None, env=None,
+                           budget=None, workers=None, jobs=None, out=None, env=None, init=None, until=None,
                            variant="shifted-start")
     with pytest.raises(BenchError, match="actions set their own variant .*wax-blocked: blocked"):
         config_from_args(args)

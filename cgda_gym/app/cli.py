@@ -395,7 +395,7 @@ class _GivenAppend(argparse.Action):
 
 #: RunConfig fields that are plain command-line options of cgda execute.
 _EXECUTE_FIELDS = ("action", "agent", "seed", "max_evals", "batch", "workers", "backend",
-                   "ray_address", "out", "video")
+                   "ray_address", "out", "video", "init", "until")
 
 
 def cmd_variants(args) -> int:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .. import limits
 from ..task.judge import EXECUTION_OBJECTIVE
-from ..validation import (check_bool, check_format_version, check_int, check_unknown_keys, differences,
+from ..validation import (check_bool, check_choice, check_format_version, check_int, check_unknown_keys, differences,
                           parse_document)
 
 __all__ = ["RunConfig", "RUN_FORMAT_VERSION", "ConfigError", "WHERE_AND_HOW"]
@@ -31,6 +31,13 @@ WHERE_AND_HOW = ("out", "workers", "backend", "ray_address")
 #: The key of run.json that records a run's inputs (:mod:`cgda_gym.app.run`):
 #: not a setting, so a RunConfig read from run.json leaves it out.
 INPUTS = "inputs"
+#: Where a run's search starts (:mod:`cgda_gym.app.start`).
+INITS = ("best", "replay", "home")
+#: What a run may stop at besides its budget and its agent's own stop.
+UNTILS = ("human-level",)
+#: The value of a setting that a run.json or checkpoint of an older version
+#: lacks: what that version did (0.9 searched from the home pose).
+_BEFORE = {"init": "home"}
 #: Environment options a run may not set: the run sets them itself.
 _RUN_OWNED_ENV = ("action", "ground_truth", "render_mode")
 
@@ -64,6 +71,12 @@ class RunConfig:
                                     "Ray for the run)", default=None)
     out: str | None = _help("output folder (default runs/ACTION-AGENT-SEED)", default=None)
     video: bool = _help("also record video/best.mp4: the best execution at the camera's 10 frames per second, from the env's camera_name (--env camera_name=closeup for a close-up of the object)", default=False)
+    init: str = _help("where the search starts: best (the default: evaluate the home pose and the "
+                      "replayed demonstration, start from the better), replay (the demonstrated "
+                      "motion through inverse kinematics, refined with small steps) or home (the "
+                      "home pose, cgda-gym 0.9's start)", default="best")
+    until: str | None = _help("stop early: human-level (when the best execution first reaches "
+                              "human level on every measure)", default=None)
     agent_options: Mapping = _help("the agent's own options, KEY=VALUE", default_factory=dict)
     env: Mapping = _help("CGDA-v0 options, KEY=VALUE (e.g. n_waypoints=12; objective defaults to "
                          f"{EXECUTION_OBJECTIVE!r} here)", default_factory=dict)
@@ -84,6 +97,9 @@ class RunConfig:
         if self.out is not None and (not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out)):
             raise ConfigError(f"out must be a folder's path, got {self.out!r}")
         check_bool(self.video, "video", error=ConfigError)
+        check_choice(self.init, "init", INITS, error=ConfigError)
+        if self.until is not None:
+            check_choice(self.until, "until", UNTILS, error=ConfigError)
         for name in ("agent_options", "env"):
             value = getattr(self, name)
             if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
@@ -108,17 +124,24 @@ class RunConfig:
         scene = f"-{variant}" if isinstance(variant, str) and variant != "nominal" else ""
         return Path("runs") / f"{stem}{scene}-{self.agent}-{self.seed}"
 
-    def settings(self) -> dict:
+    def settings(self, recorded: Mapping | None = None) -> dict:
         """The settings a run's result depends on, as run.json holds them: every
         field but where and how it is evaluated (:data:`WHERE_AND_HOW`). A
-        checkpoint records them; a folder's run is the same run if they agree."""
-        return {k: v for k, v in json.loads(self.to_json()).items()
-                if k not in WHERE_AND_HOW and k != "format_version"}
+        checkpoint records them; a folder's run is the same run if they agree.
+        Given the ``recorded`` settings of an older version's run, those it
+        lacks are left out (:meth:`differences` takes them as that version's)."""
+        settings = {k: v for k, v in json.loads(self.to_json()).items()
+                    if k not in WHERE_AND_HOW and k != "format_version"}
+        if recorded is not None:
+            settings = {k: v for k, v in settings.items()
+                        if k in recorded or (k not in _BEFORE and k != "until")}
+        return settings
 
     def differences(self, recorded: Mapping) -> list[tuple[str, object, object]]:
         """(name, recorded value, this config's value) for each of :meth:`settings`
         on which ``recorded`` (another config's settings) disagrees."""
         ignored = (*WHERE_AND_HOW, "format_version")
+        recorded = {**_BEFORE, **recorded}
         return differences({k: v for k, v in recorded.items() if k not in ignored}, self.settings())
 
     def to_json(self) -> str:
@@ -135,6 +158,8 @@ class RunConfig:
                              hint=" (a run.json of cgda-gym 0.1 has none: start that run again)",
                              error=ConfigError)
         raw.pop(INPUTS, None)
+        for key, value in _BEFORE.items():   # an older version's run.json: what it did
+            raw.setdefault(key, value)
         check_unknown_keys(raw, [f.name for f in fields(cls)], where, error=ConfigError)
         try:
             return cls(**raw)

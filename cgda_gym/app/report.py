@@ -90,6 +90,9 @@ def collect(jobs, outcomes: dict) -> list[dict]:
                 "wall_time_s": result.wall_time_s,
                 "history": history,
                 "episodes_to_human": _episodes_to(history, target) if target else None,
+                # the run's episodes when its best was first at human level on every measure
+                "episodes_to_human_level": (result.first_at_human_level or {}).get("evaluations"),
+                "start": (result.start or {}).get("source"),
             })
         records.append(record)
     return records
@@ -131,6 +134,8 @@ def table(records: list[dict]) -> list[dict]:
             row = {"action": action, "agent": agent, "seeds": len(runs), "finished": len(done)}
             if done:
                 reached = [r["episodes_to_human"] for r in done if r["episodes_to_human"] is not None]
+                leveled = [r["episodes_to_human_level"] for r in done
+                           if r.get("episodes_to_human_level") is not None]
                 row.update({
                     "best_discrepancy": _median_iqr(r["best_discrepancy"] for r in done),
                     "path_error": _median_iqr(r["path_error"] for r in done),
@@ -144,6 +149,8 @@ def table(records: list[dict]) -> list[dict]:
                     "episodes_to_human": _median_iqr(reached),
                     "reached_human": f"{len(reached)}/{len(done)}",
                     "reached_human_fraction": len(reached) / len(done),
+                    "episodes_to_human_level": _median_iqr(leveled),
+                    "reached_human_level": f"{len(leveled)}/{len(done)}",
                     "wall_time_s": _median_iqr(r["wall_time_s"] for r in done),
                     "episodes_per_s": _median_iqr(r["evaluations"] / r["wall_time_s"]
                                                   for r in done if r["wall_time_s"] > 0),
@@ -155,7 +162,7 @@ def table(records: list[dict]) -> list[dict]:
 
 #: The score's measures in the report's order (Judge's ratios; "worst D[f]"
 #: is the largest per-feature ratio of each run).
-MEASURES = ("D", "worst D[f]", "time error", "path error", "stray")
+MEASURES = ("D", "worst D[f]", "time error", "path error", "stray", "worst time error[f]", "worst gap[f]")
 
 
 def _measures(done: list[dict]) -> dict:
@@ -168,8 +175,9 @@ def _measures(done: list[dict]) -> dict:
         return {}
     ratios = {}
     for measure in MEASURES:
-        if measure == "worst D[f]":
-            values = [max((v for k, v in r["ratios"].items() if k.startswith("D[")), default=None)
+        if measure.startswith("worst "):   # the largest of the per-feature ratios KIND[f]
+            kind = measure[len("worst "):-len("[f]")] + "["
+            values = [max((v for k, v in r["ratios"].items() if k.startswith(kind)), default=None)
                       for r in scored]
         else:
             values = [r["ratios"].get(measure) for r in scored]
@@ -357,6 +365,47 @@ def plot_convergence(records, path: Path) -> None:
     plt.close(fig)
 
 
+def plot_human_level_ecdf(records, path: Path) -> None:
+    """Per agent, the fraction of runs whose best was at human level on every
+    measure by each number of episodes (``first_at_human_level``), one panel
+    per action and one over all of them: COCO's runtime distribution with
+    human level as the one target."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    done = [r for r in records if r.get("history") is not None and "episodes_to_human_level" in r]
+    actions, agents = _labels(done, "action"), _labels(done, "agent")
+    if not actions:
+        return
+    colours = _colours(agents)
+    groups = [(a, [r for r in done if r["action"] == a]) for a in actions]
+    if len(actions) > 1:
+        groups.append(("all actions", done))
+    fig, axes = _panels(len(groups))
+    top = max(r["evaluations"] for r in done)
+    for ax, (title, runs) in zip(axes, groups):
+        for agent in agents:
+            mine = [r for r in runs if r["agent"] == agent]
+            if not mine:
+                continue
+            hits = sorted(r["episodes_to_human_level"] for r in mine if r["episodes_to_human_level"] is not None)
+            x = [1] + hits + [max([top, *hits])]
+            y = [0.0] + [(i + 1) / len(mine) for i in range(len(hits))] + [len(hits) / len(mine)]
+            ax.step(x, y, where="post", color=colours[agent], lw=1.8, label=agent)
+        ax.set_xscale("log")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(title)
+        ax.set_xlabel("episodes")
+        ax.set_ylabel("fraction of runs at human level")
+        ax.grid(True, which="both", alpha=0.25)
+        ax.legend(fontsize=8, loc="upper left")
+    fig.suptitle("Episodes until the best is at human level on every measure")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_ecdf(records, path: Path) -> None:
     """COCO/BBOB-style runtime distributions: per agent, the fraction of
     (seed, target) pairs whose target (TARGETS x human D) was reached by each
@@ -456,7 +505,7 @@ def markdown(summary: dict) -> str:
     head = ["action", "agent", "final D", "ratio to human"] + \
         (["path error", "human's"] if has_path else []) + \
         ([f"{next(iter(objectives)) if one else 'objective'}, ratio to human's"] if has_objective else []) + \
-        ["episodes to human (reached)", "wall s", "episodes/s"]
+        ["episodes to human (reached)", "episodes to human level (reached)", "wall s", "episodes/s"]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in summary["table"]:
         if not row["finished"]:
@@ -469,6 +518,7 @@ def markdown(summary: dict) -> str:
                     ([("" if one else f"{row['objective']}: ") + _fmt(row["objective_ratio_to_human"], 3)]
                      if has_objective else []) + \
                     [f"{_fmt(row['episodes_to_human'])} ({row['reached_human']})",
+                     f"{_fmt(row['episodes_to_human_level'])} ({row['reached_human_level']})",
                      _fmt(row["wall_time_s"], 3), _fmt(row["episodes_per_s"], 3)]
         lines.append("| " + " | ".join(cells) + " |")
     scored = [row for row in summary["table"] if row.get("measure_ratios")]
@@ -523,6 +573,7 @@ def write_report(root: Path, jobs, outcomes: dict, *, description: str = "",
     plots = []
     for name, draw in (("convergence.png", lambda p: plot_convergence(records, p)),
                        ("ecdf.png", lambda p: plot_ecdf(records, p)),
+                       ("ecdf-human-level.png", lambda p: plot_human_level_ecdf(records, p)),
                        ("profiles.png", lambda p: plot_profiles(agg, p))):
         (root / name).unlink(missing_ok=True)  # never a stale plot of an earlier report
         draw(root / name)

@@ -58,6 +58,9 @@ class RunResult:
     config: dict                      # the RunConfig's settings
     provenance: dict
     format_version: int = RESULT_FORMAT_VERSION
+    # from cgda-gym 0.10 (absent from older files: None)
+    first_at_human_level: dict | None = None  # {"evaluations", "seconds"} when the best first was
+    start: dict | None = None         # where the search started (cgda_gym.app.start.Start.to_dict)
 
     @property
     def at_human_level(self) -> bool | None:
@@ -91,14 +94,14 @@ class RunResult:
                               f"{RESULT_FORMAT_VERSION} (a run of cgda-gym 0.4 or earlier: run it "
                               "again with --overwrite)")
         names = {f.name for f in fields(cls)}
-        missing = sorted(names - set(raw) - {"format_version"})
+        missing = sorted(names - set(raw) - set(_OPTIONAL) - {"format_version"})
         if missing:
             raise ResultError(f"{where}: missing {missing}")
         unknown = sorted(set(raw) - names)
         if unknown:
             raise ResultError(f"{where}: unknown fields {unknown}")
         for name, kind in _SCHEMA.items():
-            _check(raw[name], kind, f"{where}: {name}")
+            _check(raw.get(name), kind, f"{where}: {name}")
         for name in ("best_objective", "best_discrepancy", "wall_time_s"):
             if raw[name] < 0:
                 raise ResultError(f"{where}: {name} is {raw[name]!r}, below 0")
@@ -112,6 +115,12 @@ class RunResult:
                 raise ResultError(f"{where}: history[{i}] must be [evaluations, best objective]")
             _check(entry[0], "int", f"{where}: history[{i}][0]")
             _check(entry[1], "float", f"{where}: history[{i}][1]")
+        first = raw.get("first_at_human_level")
+        if first is not None:
+            if set(first) != {"evaluations", "seconds"}:
+                raise ResultError(f"{where}: first_at_human_level must hold evaluations and seconds")
+            _check(first["evaluations"], "int", f"{where}: first_at_human_level.evaluations")
+            _check(first["seconds"], "float", f"{where}: first_at_human_level.seconds")
         for i, gene in enumerate(raw["best_genome"]):
             _check(gene, "float", f"{where}: best_genome[{i}]")
         score = raw["score"]
@@ -148,7 +157,10 @@ _SCHEMA = {"action": "str", "agent": "str", "seed": "int", "objective": "str",
            "reference_discrepancy": "float|None", "ratio_to_reference": "float|None",
            "evaluations": "int", "budget": "int|None", "wall_time_s": "float", "history": "list",
            "best_genome": "list", "stop": "dict", "score": "dict", "features": "list",
-           "joints": "list", "reference_sha256": "str", "config": "dict", "provenance": "dict"}
+           "joints": "list", "reference_sha256": "str", "config": "dict", "provenance": "dict",
+           "first_at_human_level": "dict|None", "start": "dict|None"}
+#: Fields an older result.json may lack (added after format 2 began).
+_OPTIONAL = ("first_at_human_level", "start")
 
 
 def _check(value, kind: str, where: str) -> None:

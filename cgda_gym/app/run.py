@@ -63,7 +63,10 @@ from pathlib import Path
 from ..validation import parse_document, read_text
 from .config import INPUTS, ConfigError, RunConfig
 from .folders import LOCK
+from .milestones import MILESTONES, HumanLevelWatch
 from .results import RESULT_FILE
+from ..task.checks import check_start
+from .start import choose_start
 
 __all__ = ["run", "execute", "resume", "provenance", "CHECKPOINT", "RESULT", "SETTINGS"]
 
@@ -91,6 +94,7 @@ FILES = {
     VIDEO: "with --video: best.mp4, the best genome's episode at the camera's rate (--env camera_name=closeup "
            "for a close-up)",
     INPUTS: "for an action given as a file: copies of its spec, reference and held-out repetition",
+    MILESTONES: "when the best execution first reached human level on every measure (episodes, seconds)",
 }
 #: What a run writes into its folder (besides checkpoint-part*.npz and
 #: checkpoint-state*.npz): a fresh run never writes into a folder holding any of
@@ -196,10 +200,21 @@ def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwr
         spec = _spec_of(config)
     evaluate = _evaluator(config, spec)
     with evaluate:
-        evaluate.env.reset(seed=0)  # an episode can start (the camera sees the object)
-        problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
-                                 x0=evaluate.home_genome, make_env=evaluate.make_env,
-                                 batch=config.batch, waypoint_size=evaluate.waypoint_size)
+        features = evaluate.env.reset(seed=0)[1]["features"]  # an episode can start (the camera sees it)
+        if config.env.get("variant", spec.variant) == spec.variant:   # the scene the action was made in
+            check_start(spec, features, evaluate.env.unwrapped.features)
+        plays_once = getattr(agents.factory(config.agent), "max_episodes", None) == 1
+        elapsed = 0.0 if checkpoint is None else checkpoint.wall_time_s
+        watch = HumanLevelWatch(evaluate.env, stop=config.until == "human-level", folder=out,
+                                elapsed=elapsed)
+        start = choose_start("home" if plays_once else config.init, evaluate)
+        if plays_once and evaluate.demonstration is None:
+            raise ConfigError(f"{config.agent}: no demonstration to replay ({evaluate.demonstration_error})")
+        watch.episodes_before = start.episodes
+        problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed, x0=start.x0,
+                                 make_env=evaluate.make_env, batch=config.batch,
+                                 waypoint_size=evaluate.waypoint_size,
+                                 demonstration=evaluate.demonstration, refine=start.refine)
         try:
             options = dict(config.agent_options)
             if getattr(agents.factory(config.agent), "takes_budget", False) and config.max_evals is not None:
@@ -212,13 +227,20 @@ def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwr
                               "not fit in memory; give a smaller population or batch") from None
         if not resume:
             _start(config, spec, out, overwrite)
+        for note in (start.note, start.reach):
+            if note and progress:
+                print(note)
         outcome = agents.optimize(agent, evaluate, max_evals=config.max_evals, progress=progress,
                                   checkpoint=out / CHECKPOINT if agent.checkpointable else None,
-                                  settings=config.settings(), resume=checkpoint is not None)
+                                  settings=config.settings(None if checkpoint is None else checkpoint.settings),
+                                  resume=checkpoint is not None, callback=watch)
     if outcome.agent.result.genome is None:
         raise ConfigError(f"the budget of {config.max_evals} evaluations is smaller than "
                           f"{config.agent}'s first batch of candidates: give more --max-evals")
-    return _report(config, spec, outcome, out)
+    if outcome.stop.pop("callback", None):
+        outcome.stop["human_level"] = (f"at human level on every measure after "
+                                       f"{watch.first['evaluations']} episodes (--until human-level)")
+    return _report(config, spec, outcome, out, start=start, first=watch.first)
 
 
 def _spec_of(config: RunConfig):
@@ -518,7 +540,7 @@ def _checkpoint_of(config: RunConfig, out: Path):
     return checkpoint
 
 
-def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
+def _report(config: RunConfig, spec, outcome, out: Path, *, start, first) -> dict:
     from agents.checkpoint import write_atomically
 
     from ..core.io import fingerprint
@@ -551,7 +573,8 @@ def _report(config: RunConfig, spec, outcome, out: Path) -> dict:
             stop={k: str(v) for k, v in outcome.stop.items()}, score=score.to_dict(),
             features=list(env.features), joints=list(env.joints),
             reference_sha256=fingerprint(env.reference.select(list(env.features))),
-            config=json.loads(config.to_json()), provenance=provenance())
+            config=json.loads(config.to_json()), provenance=provenance(),
+            first_at_human_level=first, start=start.to_dict())
         title = f"{spec.name}: {config.agent}, seed {config.seed}"
         plot_convergence(result.history, out / PLOTS[0], human=human_objective, title=title,
                          ylabel=f"best {_objective_label(env.objective)}"

@@ -14,7 +14,7 @@ import numpy as np
 from ..validation import check_names
 
 __all__ = ["FEATURES", "UNITS", "FEATURE_BOUNDS", "FEATURE_FLOORS", "SPATIAL_FRAMES", "check_features",
-           "to_camera_frame"]
+           "check_metres", "to_camera_frame"]
 
 FEATURES = ("x", "y", "z", "area", "hue", "saturation", "value", "angle")
 UNITS = {"x": "m", "y": "m", "z": "m", "area": "px (640x480)", "hue": "deg",
@@ -41,6 +41,26 @@ def check_features(features: Sequence[str], where: str) -> tuple[str, ...]:
     if len(set(features)) != len(features):
         raise ValueError(f"{where}: features {list(features)} name a feature twice")
     return features
+
+
+def check_metres(values, names: Sequence[str], where: str) -> None:
+    """ValueError naming ``where`` unless the x, y and z columns of
+    ``values`` (samples x features, in ``names``) are metres of the world
+    frame: within :data:`FEATURE_BOUNDS`. Values a thousand times too large
+    are named as millimetres (where the camera would clip them silently)."""
+    values = np.asarray(values, dtype=np.float64)
+    for f in ("x", "y", "z"):
+        if f not in names:
+            continue
+        column = values[:, list(names).index(f)]
+        low, high = FEATURE_BOUNDS[f]
+        if column.size and (column.min() < low or column.max() > high):
+            far = float(column[np.argmax(np.abs(column))])
+            millimetres = low <= far / 1000.0 <= high
+            raise ValueError(
+                f"{where}: {f} reaches {far:g}, outside the scene's {low:g} to {high:g} m: "
+                + ("these look like millimetres; metres are expected (divide x, y and z by 1000)"
+                   if millimetres else "x, y and z are metres in the world frame"))
 
 
 #: How x, y, z are reported: the world frame in metres (the default), or the

@@ -89,6 +89,11 @@ class TrajectoryEvaluator:
         genome_size, home_genome: of the :class:`GenomeSpace`; bounds are
             [-1, 1] for every value.
         waypoint_size: the genes of one waypoint (the env's joints).
+        demonstration: the genome of the demonstrated motion through the
+            arm's inverse kinematics (:func:`~cgda_gym.task.imitation.imitate`,
+            computed on first use), clipped to the genome's bounds; None when
+            the action has no motion to imitate (:attr:`demonstration_error`
+            says why).
         make_env: a picklable factory of the environment being evaluated
             (with the rewards given: dense unless ``env_kwargs`` say otherwise).
         env: this process's own evaluating environment (it plays single genomes).
@@ -128,6 +133,28 @@ class TrajectoryEvaluator:
             except BaseException:
                 self._local.close()
                 raise
+
+    @functools.cached_property
+    def imitation(self):
+        """The :class:`~cgda_gym.task.imitation.Imitation` of the action (None,
+        with :attr:`demonstration_error` saying why, when it has no motion to
+        imitate)."""
+        from .imitation import imitate
+
+        try:
+            return imitate(self.env)
+        except ValueError as err:
+            self.demonstration_error = str(err)
+            return None
+
+    #: why the action has no :attr:`demonstration` (None while it has one, or before it is asked)
+    demonstration_error: str | None = None
+
+    @property
+    def demonstration(self) -> np.ndarray | None:
+        """The imitation's genome within [-1, 1] (None: see :attr:`demonstration_error`)."""
+        imitation = self.imitation
+        return None if imitation is None else np.clip(imitation.genome, -1.0, 1.0)
 
     @property
     def backend(self):

@@ -18,6 +18,14 @@ The score (:meth:`Judge.score`) gives, beside the paper's D:
   between, which DTW forgives and this does not;
 * ``path error``: the discrete Fréchet distance in the same units (the shape
   of the path, whatever the timing);
+* ``time error[f]``: per feature, the mean over frames of the gap between
+  the displacements from the first frame (:func:`aligned_error`), in the
+  feature's own unit: the human's, never below the feature's floor. A turn
+  that comes late shows on the angle alone, and a start offset of the
+  person's repetition neither excuses nor inflates it (cgda-gym 0.10);
+* ``gap[f]``: per feature, the largest such gap over frames
+  (:func:`peak_gaps`), in the same unit: a brief excursion that every mean
+  forgives (0.10);
 * ``stray``: for an action that keeps the object in place (``in_place``)
   with x, y and z among the features (ROTATE; PAINT observes colour only),
   the centroid's largest distance from where it started, metres.
@@ -43,7 +51,7 @@ from ..core.paths import SPATIAL, dependent_discrepancy, feature_scales, path_er
 from ..core.trajectory import FeatureTrajectory
 
 __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "UNIT_FLOOR",
-           "resample", "time_error", "stray", "aligned_error", "peak_gap"]
+           "resample", "time_error", "stray", "aligned_error", "peak_gap", "peak_gaps"]
 
 #: What an episode's return is minus (``CGDA-v0``'s ``objective``):
 #:
@@ -68,7 +76,8 @@ __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "
 #:   ``benchmarks/results/objectives-0.5.md`` measures it (0.5's default);
 #: * ``human-level+excess``: ``human-level`` plus, for every measure of the
 #:   score (:meth:`Judge.score`: D, D per feature, time error, path error,
-#:   stray) above the human's, its excess (ratio - 1): "at human level" is
+#:   stray, and from cgda-gym 0.10 the time error and the largest gap per
+#:   feature) above the human's, its excess (ratio - 1): "at human level" is
 #:   every ratio at most 1, and a mean lets one measure far above pay for
 #:   the others below (0.5's CMA-ES held ROTATE's objective below that of
 #:   the block turned in place by inverse kinematics, while it strayed 1.5
@@ -113,6 +122,15 @@ def aligned_error(observed: np.ndarray, reference: np.ndarray) -> np.ndarray:
     offset)."""
     observed, reference = np.asarray(observed), np.asarray(reference)
     return np.abs((observed - observed[0]) - (reference - reference[0])).mean(axis=0)
+
+
+def peak_gaps(observed: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Per feature, the largest gap over frames between the displacements
+    from the first frame (arrays (N, n) of equal shape):
+    max_t |(x(t) - x(0)) - (r(t) - r(0))|, the peak of what
+    :func:`aligned_error` averages."""
+    observed, reference = np.asarray(observed), np.asarray(reference)
+    return np.abs((observed - observed[0]) - (reference - reference[0])).max(axis=0)
 
 
 def time_error(observed: np.ndarray, reference: np.ndarray, scales: np.ndarray) -> float:
@@ -163,6 +181,8 @@ class Yardstick:
         aligned: its time-aligned error per feature, (n,) (the spread's:
             twice its D, the aligned error of a D on the diagonal).
         time_error, path_error, stray: its measures (None when not known).
+        gaps: its largest gap of displacements per feature, (n,)
+            (:func:`peak_gaps`; None when not known).
     """
 
     source: str
@@ -172,14 +192,16 @@ class Yardstick:
     time_error: float | None = None
     path_error: float | None = None
     stray: float | None = None
+    gaps: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
 class Score:
     """An execution's score (see the module docstring). ``ratios`` maps each
     measure (``D``, ``D[f]`` per feature, ``time error``, ``path error``,
-    ``stray``) to the execution's value over the yardstick's, for those the
-    yardstick has."""
+    ``stray``, ``time error[f]`` and ``gap[f]`` per feature) to the
+    execution's value over the yardstick's, for those the yardstick has.
+    ``time_errors`` and ``gaps`` are per feature, in the feature's units."""
 
     discrepancy: float
     per_feature: dict[str, float]
@@ -189,6 +211,8 @@ class Score:
     stray: float | None
     yardstick: Yardstick | None
     ratios: dict[str, float] = field(default_factory=dict)
+    time_errors: dict[str, float] = field(default_factory=dict)
+    gaps: dict[str, float] = field(default_factory=dict)
 
     @property
     def above_human(self) -> list[str]:
@@ -199,6 +223,18 @@ class Score:
     def at_human_level(self) -> bool | None:
         """Every measure at or below the yardstick's (None without one)."""
         return None if self.yardstick is None else not self.above_human
+
+    def worst_of(self, kind: str) -> tuple[str, float] | None:
+        """The feature whose ratio of ``kind`` (``"D"``, ``"time error"``,
+        ``"gap"``: the per-feature measures ``KIND[f]``) is the largest, and
+        the ratio (None when the yardstick has none)."""
+        prefix = f"{kind}["
+        per_feature = {name[len(prefix):-1]: ratio for name, ratio in self.ratios.items()
+                       if name.startswith(prefix)}
+        if not per_feature:
+            return None
+        name = max(per_feature, key=per_feature.get)
+        return name, per_feature[name]
 
     @property
     def worst(self) -> tuple[str, float] | None:
@@ -226,9 +262,12 @@ class Score:
         human = None if y is None else {
             "source": y.source, "discrepancy": y.discrepancy,
             "per_feature": dict(zip(self.per_feature, map(float, y.per_feature))),
-            "time_error": y.time_error, "path_error": y.path_error, "stray": y.stray}
+            "time_error": y.time_error, "path_error": y.path_error, "stray": y.stray,
+            "time_error_per_feature": dict(zip(self.per_feature, map(float, y.aligned))),
+            "gap_per_feature": None if y.gaps is None else dict(zip(self.per_feature, map(float, y.gaps)))}
         return {"discrepancy": self.discrepancy, "discrepancy_per_feature": dict(self.per_feature),
                 "time_error": self.time_error, "path_error": self.path_error,
+                "time_error_per_feature": dict(self.time_errors), "gap_per_feature": dict(self.gaps),
                 "path_features": list(self.path_features), "stray_m": self.stray, "human": human,
                 "ratios": dict(self.ratios), "above_human": self.above_human,
                 "at_human_level": self.at_human_level, "verdict": self.verdict()}
@@ -259,7 +298,11 @@ class Judge:
         yardstick: a :class:`Yardstick`, or None.
         units: per feature, the yardstick's D (at least :data:`UNIT_FLOOR` of
             the feature's floor): the units of the human objectives.
-        aligned_units: per feature, the yardstick's time-aligned error, floored alike.
+        aligned_units: per feature, the yardstick's time-aligned error, floored
+            at the feature's floor: the unit of ``time error[f]``.
+        gap_units: per feature, the yardstick's largest gap of displacements,
+            floored alike: the unit of ``gap[f]`` (None without a held-out
+            repetition).
         scales: per path feature, the reference's spread (the units of the
             time and path errors).
     """
@@ -290,9 +333,12 @@ class Judge:
             np.clip(resample(human, self.tau, self.features), *self.bounds)
         self.yardstick = self._yardstick()
         floors = UNIT_FLOOR * np.array([FEATURE_FLOORS[f] for f in self.features])
+        self.gap_units = None
         if self.yardstick is not None:
             self.units = np.maximum(self.yardstick.per_feature, floors)
             self.aligned_units = np.maximum(self.yardstick.aligned, 2.0 * floors)
+            if self.yardstick.gaps is not None:
+                self.gap_units = np.maximum(self.yardstick.gaps, 2.0 * floors)
         else:
             self.units = self.aligned_units = None
             if objective in _HUMAN_OBJECTIVES:
@@ -333,7 +379,7 @@ class Judge:
             return Yardstick("held-out repetition", float(d), per_feature, aligned_error(h, ref),
                              time_error(h[:, self._path], ref[:, self._path], self.scales),
                              path_error(h[:, self._path], ref[:, self._path], scales=self.scales),
-                             stray(h, self.features) if self.in_place else None)
+                             stray(h, self.features) if self.in_place else None, peak_gaps(h, ref))
         spread = self.reference.demo_discrepancies
         if spread is None or not len(spread):
             return None
@@ -417,7 +463,9 @@ class Judge:
         measures, ratios = self._measures(values, self.reference_samples, d, per_feature)
         return Score(float(d), dict(zip(self.features, map(float, per_feature))),
                      measures["time error"], measures["path error"], self.path_features,
-                     measures["stray"], self.yardstick, ratios)
+                     measures["stray"], self.yardstick, ratios,
+                     dict(zip(self.features, map(float, measures["time errors"]))),
+                     dict(zip(self.features, map(float, measures["gaps"]))))
 
     def _measures(self, values: np.ndarray, ref: np.ndarray, d: float,
                   per_feature: np.ndarray) -> tuple[dict, dict]:
@@ -427,7 +475,8 @@ class Judge:
         cols = self._path
         measures = {"time error": time_error(values[:, cols], ref[:, cols], self.scales),
                     "path error": path_error(values[:, cols], ref[:, cols], scales=self.scales),
-                    "stray": stray(values, self.features) if self.in_place else None}
+                    "stray": stray(values, self.features) if self.in_place else None,
+                    "time errors": aligned_error(values, ref), "gaps": peak_gaps(values, ref)}
         y = self.yardstick
         ratios = {}
         if y is not None:
@@ -438,6 +487,11 @@ class Judge:
             for name, human in self._human_measures():
                 if measures[name] is not None:
                     ratios[name] = measures[name] / max(human, 1e-12)
+            for kind, key, units in (("time error", "time errors", self.aligned_units),
+                                     ("gap", "gaps", self.gap_units)):
+                if units is not None:
+                    for f, value, unit in zip(self.features, measures[key], units):
+                        ratios[f"{kind}[{f}]"] = float(value) / unit
         return measures, ratios
 
     def _human_measures(self) -> list[tuple[str, float]]:
@@ -459,4 +513,7 @@ class Judge:
         ratios = [float(bound.sum()) / max(y.discrepancy, 1e-12), *(bound / self.units)]
         ratios += [largest[name] / max(human, 1e-12) for name, human in self._human_measures()
                    if largest[name] is not None]
+        ratios += list(2.0 * bound / self.aligned_units)   # every gap of displacements is at most twice the range
+        if self.gap_units is not None:
+            ratios += list(2.0 * bound / self.gap_units)
         return ratios

@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import limits
-from ..core.feature_space import check_features
+from ..core.feature_space import check_features, check_metres
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
 from ..validation import (check_bool, check_format_version, check_names, check_path_within,
@@ -133,6 +133,11 @@ class Demonstration:
 
     motion: Callable
     stream: int | None = None
+
+
+def _from(given) -> str:
+    """`` (FILE)`` for data given as a file's path, else nothing: where an error points."""
+    return f" ({os.fspath(given)})" if isinstance(given, (str, os.PathLike)) else ""
 
 
 def _as_tuple(value, name: str, where: str) -> tuple[str, ...]:
@@ -228,14 +233,19 @@ class ActionSpec:
         if missing:
             raise ValueError(f"action {self.name!r}: its reference has no {missing} "
                              f"(it has {list(ref.names)})")
+        check_metres(ref.points, ref.names, f"action {self.name!r}: its reference{_from(self.reference)}")
         return ref
 
     @cached_property
     def human(self) -> FeatureTrajectory | None:
         """The held-out human repetition, or None."""
-        if self.held_out is None or isinstance(self.held_out, FeatureTrajectory):
-            return self.held_out
-        return FeatureTrajectory.load(self.held_out)
+        human = self.held_out
+        if human is not None and not isinstance(human, FeatureTrajectory):
+            human = FeatureTrajectory.load(human)
+        if human is not None:
+            check_metres(human.values, human.names,
+                         f"action {self.name!r}: its held-out repetition{_from(self.held_out)}")
+        return human
 
     @property
     def gym_id(self) -> str:

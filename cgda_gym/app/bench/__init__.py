@@ -82,6 +82,11 @@ def add_arguments(p) -> None:
                    help="agents, each with its options, e.g. ga ga:population=10 ng:NGOpt ga-lab")
     p.add_argument("--seeds", nargs="+", type=int, metavar="SEED")
     p.add_argument("--budget", type=int, help="episodes per run")
+    p.add_argument("--init", choices=("best", "replay", "home"),
+                   help="where every run's search starts (default best: the better of the home pose "
+                        "and the replayed demonstration)")
+    p.add_argument("--until", choices=("human-level",),
+                   help="stop each run when its best first reaches human level on every measure")
     p.add_argument("--workers", type=int, help="evaluation workers per run")
     p.add_argument("--jobs", type=int, help="runs at once")
     p.add_argument("--env", action="append", metavar="KEY=VALUE", help="CGDA-v0 options of every run")
@@ -114,7 +119,7 @@ def config_from_args(args) -> BenchConfig:
         parsed = [parse_agent(a) for a in args.agents]
         changes["agents"] = {label: _agent_table(label, table, variants, "--agents")
                              for label, table in parsed}
-    for name in ("budget", "workers", "jobs", "out"):  # checked as the config's own
+    for name in ("budget", "workers", "jobs", "out", "init", "until"):  # checked as the config's own
         if getattr(args, name) is not None:
             changes[name] = getattr(args, name)
     if args.seeds:

@@ -9,7 +9,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from ... import limits
-from ...validation import check_int, check_unknown_keys, parse_document, read_text
+from ...validation import check_choice, check_int, check_unknown_keys, parse_document, read_text
+from ..config import INITS, UNTILS
 from ..options import key_values
 
 __all__ = ["BenchConfig", "BenchError", "load_config", "preset", "preset_names", "parse_agent",
@@ -50,6 +51,10 @@ class BenchConfig:
         workers: evaluation workers per run.
         jobs: runs at once.
         env: CGDA-v0 options of every run (an action's own win).
+        init: where every run's search starts (``best``, ``replay``, ``home``;
+            :mod:`cgda_gym.app.start`).
+        until: ``"human-level"``: every run stops when its best first reaches
+            human level on every measure (None: at its budget or its agent's stop).
         out: the output folder.
         description: one line saying what it is.
     """
@@ -61,6 +66,8 @@ class BenchConfig:
     workers: int = 1
     jobs: int = 1
     env: dict = field(default_factory=dict)
+    init: str = "best"
+    until: str | None = None
     out: str = "runs/bench"
     description: str = ""
 
@@ -82,6 +89,9 @@ class BenchConfig:
         if not isinstance(self.description, str):
             raise BenchError(f"description must be text, got {self.description!r}")
         check_int(self.budget, "budget", 1, limits.MAX_BUDGET, optional=True, error=BenchError)
+        check_choice(self.init, "init", INITS, error=BenchError)
+        if self.until is not None:
+            check_choice(self.until, "until", UNTILS, error=BenchError)
         check_int(self.workers, "workers", 1, error=BenchError)
         check_int(self.jobs, "jobs", 1, limits.MAX_CONCURRENT_JOBS, error=BenchError)
         planned = len(self.actions) * len(self.agents) * len(self.seeds)
@@ -144,7 +154,8 @@ def config_from_dict(raw: dict, where: str = "the bench config") -> BenchConfig:
     env = raw.get("env", {})
     if not isinstance(env, dict):
         raise BenchError(f"{where}: env must be a table of CGDA-v0 options")
-    settings = {k: raw[k] for k in ("budget", "workers", "jobs", "out", "description") if k in raw}
+    settings = {k: raw[k] for k in ("budget", "workers", "jobs", "out", "description", "init", "until")
+                if k in raw}
     tables = {"actions": {label: _action_table(label, t, where) for label, t in actions.items()},
               "agents": {label: _agent_table(label, t, variants, where) for label, t in agents.items()}}
     try:

@@ -82,7 +82,7 @@ def plan(bench: BenchConfig, out: str | os.PathLike | None = None) -> list[Job]:
                     config = RunConfig(action=action["action"], agent=agent["agent"], seed=seed,
                                        max_evals=episodes, workers=bench.workers,
                                        out=os.fspath(root / JOBS_FOLDER / name), agent_options=options,
-                                       env=env)
+                                       env=env, init=bench.init, until=bench.until)
                 except ConfigError as err:
                     raise BenchError(f"job {name}: {err}") from None
                 jobs.append(Job(action_label, agent_label, seed, config))

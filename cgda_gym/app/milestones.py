@@ -1,0 +1,79 @@
+"""When a run's best execution first reached human level on every measure
+(``result.json``'s ``first_at_human_level``), and ``--until human-level``.
+
+:class:`HumanLevelWatch` is the loop's callback: after every tell that
+improved the best objective, it plays the new best once (on the run's own
+environment: an episode outside the budget, never told to the agent) and
+scores it; the first at human level is recorded, with the run's episodes so
+far and its wall time, in ``milestones.json`` at once, so that a run
+interrupted later keeps it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+__all__ = ["HumanLevelWatch", "MILESTONES"]
+
+MILESTONES = "milestones.json"
+
+
+class HumanLevelWatch:
+    """The callback of :func:`agents.optimize` that finds the first best at human level.
+
+    Args:
+        env: the environment a genome is played on (its ``judge`` scores it).
+        episodes_before: episodes the run played before the agent's (choosing its start).
+        stop: return True (stop the run) once it is reached (``--until human-level``).
+        folder: the run's folder, where ``milestones.json`` is written (None: nowhere).
+        elapsed: wall time the run had spent before this watch began (a resumed run's).
+
+    Attributes:
+        first: ``{"evaluations": int, "seconds": float}`` once reached, else None.
+    """
+
+    def __init__(self, env, *, episodes_before: int = 0, stop: bool = False,
+                 folder: Path | None = None, elapsed: float = 0.0):
+        self.env = env
+        self.episodes_before = int(episodes_before)
+        self.stop = bool(stop)
+        self.path = None if folder is None else Path(folder) / MILESTONES
+        self._start = time.perf_counter() - elapsed
+        self._best = math.inf
+        self.first = self._recorded()
+
+    def _recorded(self) -> dict | None:
+        """What an earlier part of this run recorded (a resumed run)."""
+        if self.path is None or not self.path.is_file():
+            return None
+        from ..validation import parse_document, read_text
+
+        raw = parse_document(read_text(self.path, what=MILESTONES), str(self.path))
+        first = raw.get("first_at_human_level") if isinstance(raw, dict) else None
+        if first is None:
+            return None
+        if not (isinstance(first, dict) and isinstance(first.get("evaluations"), int)
+                and isinstance(first.get("seconds"), (int, float))):
+            raise ValueError(f"{self.path}: first_at_human_level must be an object of evaluations "
+                             f"(an integer) and seconds (a number), got {first!r}")
+        return {"evaluations": first["evaluations"], "seconds": float(first["seconds"])}
+
+    def __call__(self, agent) -> bool:
+        result = agent.result
+        if self.first is None and result.genome is not None and result.value < self._best:
+            self._best = result.value
+            from ..task.rollout import rollout
+
+            info = rollout(self.env, result.genome)[1]
+            if self.env.unwrapped.judge.score(info["trajectory"]).at_human_level:
+                self.first = {"evaluations": self.episodes_before + result.evaluations,
+                              "seconds": round(time.perf_counter() - self._start, 3)}
+                if self.path is not None:
+                    from agents.checkpoint import write_atomically
+
+                    text = json.dumps({"first_at_human_level": self.first}, indent=2) + "\n"
+                    write_atomically(self.path, lambda f: f.write(text.encode("utf-8")))
+        return self.stop and self.first is not None
