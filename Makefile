@@ -30,7 +30,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/cgda execute --action wax --agent ga --seed 0 --max-evals 2000
+	$(BIN)/cgda execute --action wax --agent ga --seed 0 --max-evals 2000 --until human-level
 
 loo: $(STAMP)
 	$(BIN)/cgda loo

@@ -170,6 +170,10 @@ class CGDAEnv(gym.Env, EzPickle):
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.10): `objective="human-level+excess"` also pays the
+      excess of the score's new measures, the time error and the largest gap
+      of the displacements per feature (`env.judge.score`); the default
+      reward (`"paper"`) and every other objective are unchanged.
     * v0 (cgda-gym 0.9): `variant="blocked"`'s box is 30 cm long (was 18)
       and stands 2 cm nearer the arm, so that it holds the forearm as well as
       the elbow (rewards in the other scenes unchanged); `obstacle_cost`

@@ -1,0 +1,132 @@
+"""A run that starts from the demonstration: --init, the time to human
+level, --until human-level, and the action's data held against the scene
+(millimetres, another frame) before anything runs."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cgda_gym as cg
+from cgda_gym.app.run import execute
+from small_runs import cgda
+
+JOINTS = ("shoulder_pitch", "shoulder_roll", "elbow_pitch")
+
+
+def _push(folder, *, scale=1.0, offset=(0.0, 0.0, 0.0), n=5):
+    """A user's push built here: the block carried 10 cm along +x in about
+    3 s by a minimum-jerk profile, five repetitions with 2 mm of noise, the
+    fifth held out; in metres from where the camera sees the block at reset
+    (``scale`` 1000: millimetres; ``offset``: another origin). The spec file's path."""
+    start = gym.make("CGDA-v0").reset(seed=0)[1]["features"][:3]
+    rng = np.random.default_rng(7)
+    demos = []
+    for i in range(n):
+        t = np.linspace(0.0, rng.uniform(2.7, 3.3), 45)
+        s = t / t[-1]
+        xyz = start + np.asarray(offset) + np.outer(0.10 * (10 * s**3 - 15 * s**4 + 6 * s**5), [1.0, 0, 0]) \
+            + rng.normal(0.0, 0.002, (len(t), 3))
+        path = folder / f"push-{i}.csv"
+        np.savetxt(path, np.column_stack([t, scale * xyz]), fmt="%.6f", delimiter=",",
+                   header="time,x,y,z", comments="")
+        demos.append(cg.FeatureTrajectory.load(path))
+    reference = cg.generalize(demos[:-1], interval=1.0, anchor_ends=True)
+    spec = cg.ActionSpec(name="push", reference=reference, features=("x", "y", "z"),
+                         held_out=folder / f"push-{n - 1}.csv", joints=JOINTS)
+    return spec.save(folder / "push.toml")
+
+
+def test_a_push_of_our_own_reaches_human_level_from_the_replay_within_300_evaluations(tmp_path):
+    """The default start (the better of home and the replayed demonstration)
+    takes the replay for a push, and CMA-ES and the GA both reach human level
+    on every measure within 300 episodes, where from home neither does."""
+    spec = _push(tmp_path)
+    for agent in ("cmaes", "ga"):
+        result = execute(action=spec, agent=agent, max_evals=300, out=tmp_path / agent, progress=False,
+                         until="human-level")
+        assert result["start"]["source"] == "replay" and result["start"]["episodes"] == 2
+        assert result["start"]["objectives"]["replay"] < result["start"]["objectives"]["home"]
+        first = result["first_at_human_level"]
+        assert first is not None and first["evaluations"] <= 300, (agent, first)
+        assert result["score"]["at_human_level"] and "human_level" in result["stop"]
+        # stopped where it got there: the agent's evaluations and the two that chose the start
+        assert result["evaluations"] + 2 == first["evaluations"]
+        stored = json.loads((tmp_path / agent / "milestones.json").read_text())
+        assert stored["first_at_human_level"] == first
+    home = execute(action=spec, agent="cmaes", max_evals=300, out=tmp_path / "home", progress=False,
+                   init="home")
+    assert home["start"] == {"init": "home", "source": "home", "objectives": {}, "episodes": 0,
+                             "note": None, "reach": None, "refine": None}
+    assert home["first_at_human_level"] is None and not home["score"]["at_human_level"]
+
+
+def test_millimetre_demonstrations_are_refused_naming_millimetres(tmp_path, capsys):
+    (tmp_path / "mm").mkdir()
+    spec = _push(tmp_path / "mm", scale=1000.0)
+    code, _, err = cgda(capsys, "execute", "--action", spec, "--agent", "cmaes", "--max-evals", "10",
+                        "--out", tmp_path / "run")
+    assert code != 0 and "millimetres" in err and "push-reference.npz" in err, err
+    assert not (tmp_path / "run").exists()   # refused before anything was written
+
+
+def test_demonstrations_in_another_frame_are_refused_naming_both_positions(tmp_path, capsys):
+    """Demonstrations relative to their start, (0, 0, 0), are 60 cm and more
+    from where the camera sees the block: refused, both positions named."""
+    start = gym.make("CGDA-v0").reset(seed=0)[1]["features"][:3]
+    spec = _push(tmp_path, offset=-start)
+    code, _, err = cgda(capsys, "execute", "--action", spec, "--agent", "cmaes", "--max-evals", "10",
+                        "--out", tmp_path / "run")
+    assert code != 0 and "starts at x, y, z = (" in err, err
+    assert "from where the camera sees the object" in err and f"{start[0]:.3f}" in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_resumed_run_keeps_its_first_time_at_human_level(tmp_path):
+    """first_at_human_level is written as soon as it is found, so a run that
+    goes on after it (interrupted or not) reports the same one."""
+    spec = _push(tmp_path)
+    whole = execute(action=spec, agent="ga", max_evals=120, out=tmp_path / "whole", progress=False)
+    first = whole["first_at_human_level"]
+    assert first is not None and first["evaluations"] <= whole["evaluations"] + 2
+    assert (tmp_path / "whole" / "milestones.json").is_file()
+    again = execute(action=spec, agent="ga", max_evals=120, out=tmp_path / "whole", progress=False)
+    assert again["first_at_human_level"] == first   # the finished run reported, as stored
+
+
+def test_init_and_until_are_checked_where_they_enter():
+    from cgda_gym.app.config import ConfigError, RunConfig
+
+    with pytest.raises(ConfigError, match="init must be one of 'best', 'replay', 'home'"):
+        RunConfig(init="demo")
+    with pytest.raises(ConfigError, match="until must be one of 'human-level'"):
+        RunConfig(until="forever")
+    # a run.json of 0.9 has neither: it searched from home, and resumes as it was
+    old = RunConfig.from_json(json.dumps({"format_version": 1, "action": "wax"}))
+    assert old.init == "home" and old.until is None
+    assert RunConfig(init="home").differences({"action": "wax", "agent": "ga", "seed": 0, "max_evals": None,
+                                                "batch": None, "video": False, "agent_options": {},
+                                                "env": {"objective": "human-level+excess"}}) == []
+
+
+def test_the_problem_checks_the_demonstration_and_the_refining_step():
+    import agents
+
+    with pytest.raises(ValueError, match="Problem.demonstration must have shape"):
+        agents.Problem(dimension=3, demonstration=[0.0, 0.0])
+    with pytest.raises(ValueError, match="Problem.demonstration must lie within the bounds"):
+        agents.Problem(dimension=2, demonstration=[0.0, 2.0])
+    with pytest.raises(ValueError, match="Problem.refine needs an x0"):
+        agents.Problem(dimension=2, refine=0.01)
+    with pytest.raises(ValueError, match=r"Problem.refine must be None or a step in \(0, 1\]"):
+        agents.Problem(dimension=2, x0=[0.0, 0.0], refine=float("nan"))
+    problem = agents.Problem(dimension=2, x0=[0.1, 0.2], refine=0.005, seed=1)
+    cmaes = agents.make("cmaes", problem)
+    assert cmaes.es.sigma0 == pytest.approx(0.01)     # the step, times the box's width of 2
+    assert agents.make("cmaes", agents.Problem(dimension=2, x0=[0.1, 0.2])).es.sigma0 == pytest.approx(0.3)
+    from agents.ga import INIT_SIGMA_REFINE, SIGMA, SIGMA_REFINE
+
+    ga = agents.make("ga", problem)
+    assert (ga.sigma, ga.init_sigma) == (SIGMA_REFINE, INIT_SIGMA_REFINE)
+    assert agents.make("ga", agents.Problem(dimension=2, x0=[0.1, 0.2])).sigma == SIGMA
