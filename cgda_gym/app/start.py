@@ -22,7 +22,9 @@ demonstration beside it.
 The steps are measured (CMA-ES from the replay, seeds 0 to 2, until human
 level): a step of 0.005 of the box's width reached human level on WAX in
 28 to 42 episodes, MOVE 28 to 56 and a LIFT 196 to 322, where 0.01 took
-MOVE 154 to 518 and 0.025 took 798 and 994 (seeds 3 and 2); PAINT's replay,
+MOVE 154 to 518 and 0.025 took 798 and 994 (seeds 3 and 2), the LIFT of
+``benchmarks/own_actions.py`` (its replay 3.0 times the human's objective)
+714 to 924; PAINT's replay,
 23 times the human's objective, needed 0.025 (360 episodes at seed 0;
 2,715 at 0.005, and none within 3,000 at 0.15, seeds 0 and 1).
 """
@@ -37,8 +39,9 @@ from ..task.checks import reach_note
 
 __all__ = ["Start", "choose_start", "NEAR", "NEAR_STEP", "FAR_STEP"]
 
-#: A start within this many times the human's objective is refined with NEAR_STEP.
-NEAR = 2.0
+#: A start within this many times the human's objective is refined with NEAR_STEP
+#: (measured between: a LIFT's replay at 3 times went faster with it, PAINT's at 23 slower).
+NEAR = 5.0
 #: The refining steps, as fractions of the genome box's width (``Problem.refine``).
 NEAR_STEP = 0.005
 FAR_STEP = 0.025
