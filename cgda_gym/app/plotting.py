@@ -163,8 +163,10 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
         ax.set_aspect("equal", adjustable="datalim")
         ax.locator_params(axis="x", nbins=3)
         ax.grid(alpha=0.3)
-    if title:
-        fig.suptitle(title)
+    if title:   # wrapped to the figure's width (about 10 characters an inch at this size)
+        import textwrap
+
+        fig.suptitle("\n".join(textwrap.wrap(title, width=int(10 * fig.get_figwidth()))))
     fig.tight_layout()
     _save(plt, fig, path)
     return fig
