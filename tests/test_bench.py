@@ -25,6 +25,7 @@ REPO = Path(__file__).resolve().parents[1]
 #: a small bench: two agents that work, one that rejects its option, two seeds, 4-waypoint episodes
 CONFIG = """\
 description = "test bench"
+init = "home"   # from home: random search is the floor of the normalized scores
 seeds = [0, 1]
 budget = 30
 jobs = 2
@@ -145,7 +146,7 @@ def test_a_bench_interrupted_resumes_skips_what_finished_and_survives_a_failing_
     low, high = aggregate["iqm"]["cmaes"]["low"], aggregate["iqm"]["cmaes"]["high"]
     assert low <= aggregate["iqm"]["cmaes"]["value"] <= high
     assert "random,cmaes" in aggregate["probability_of_improvement"]
-    assert set(summary["plots"]) == {"convergence.png", "ecdf.png", "profiles.png"}
+    assert set(summary["plots"]) == {"convergence.png", "ecdf.png", "ecdf-human-level.png", "profiles.png"}
     assert all((out / p).stat().st_size > 10_000 for p in summary["plots"])
     text = (out / "summary.md").read_text()
     assert "| wax | cmaes |" in text and "Failed jobs" in text and "Human-normalized score" in text
