@@ -253,9 +253,11 @@ class Checkpoint:
                  evaluations=np.array([self.evaluations_after[i] for i in tells], dtype=np.int64))
         return buffer.getvalue()
 
-    def check_settings(self, settings: Mapping | None) -> None:
-        """CheckpointError naming every difference unless ``settings`` are the recorded ones."""
-        wrong = differences(self.settings, canonical_settings(settings, self.name))
+    def check_settings(self, settings: Mapping | None, *, may_differ: tuple[str, ...] = ()) -> None:
+        """CheckpointError naming every difference unless ``settings`` are the
+        recorded ones, but in the keys ``may_differ``."""
+        wrong = [w for w in differences(self.settings, canonical_settings(settings, self.name))
+                 if w[0] not in may_differ]
         if wrong:
             raise CheckpointError(f"{self.name} was written for " + "; ".join(
                 f"{key} {old!r}, not {new!r}" for key, old, new in wrong))

@@ -92,11 +92,13 @@ INITS = ("uniform", "x0")
 INIT_SIGMA = 0.15
 SHRINK = 0.5
 #: ``sigma`` and ``init_sigma`` when the problem's x0 is to be refined
-#: (``problem.refine`` given: the run starts from the replayed demonstration);
-#: the GA keeps its best, so one step serves a start near human level and
-#: one far from it (PAINT's).
-SIGMA_REFINE = 0.03
-INIT_SIGMA_REFINE = 0.03
+#: (``problem.refine`` given: the run starts from the replayed demonstration):
+#: this many times the refining step, and never above ``SIGMA`` (refining
+#: takes no longer strides than exploring). From a replay near human level
+#: (a step of 0.005) that is 0.03 of the range; from PAINT's, 23 times the
+#: human's objective (0.025), 0.1: at 0.03 the GA reached human level in 2
+#: of 5 seeds, at 0.1 in seeds 2 to 4 too (343 to 1,133 episodes).
+REFINE_STEPS = 6.0
 
 
 class TournamentGA(Agent):
@@ -111,7 +113,7 @@ class TournamentGA(Agent):
         alpha: BLX-alpha's widening.
         mutation: a name of ``MUTATIONS``: ``"gauss"`` or ``"uniform"``.
         sigma: the Gaussian mutation's standard deviation, in units of the range
-            (default ``SIGMA``, or ``SIGMA_REFINE`` when ``problem.refine`` is given).
+            (default ``SIGMA``; with ``problem.refine``, ``REFINE_STEPS`` times it, at most ``SIGMA``).
         mutation_probability: 0.7 in the paper.
         stagnation: generations without improvement before stopping (10).
         batch: independent tournaments per ask (default: ``problem.batch``, else 1).
@@ -119,7 +121,7 @@ class TournamentGA(Agent):
             (the default when it has one), or ``"uniform"`` in the bounds.
         init_sigma: with ``init="x0"``, the spread about it, in units of the range
             (and that of a restart's population about the best genome; default
-            ``INIT_SIGMA``, or ``INIT_SIGMA_REFINE`` when ``problem.refine`` is given).
+            ``INIT_SIGMA``; with ``problem.refine``, as ``sigma``).
         shrink: on each restart, ``sigma`` and ``init_sigma`` are multiplied by
             this (0.5; 1: the same steps every time, cgda-gym 0.6's GA).
         waypoint_share: the share of mutations that move one waypoint's
@@ -148,10 +150,11 @@ class TournamentGA(Agent):
                  restarts: int | None = None, budget: int | None = None,
                  waypoint_share: float = 0.0):
         super().__init__(problem)
+        refining = None if problem.refine is None else min(SIGMA, REFINE_STEPS * problem.refine)
         if sigma is None:
-            sigma = SIGMA if problem.refine is None else SIGMA_REFINE
+            sigma = SIGMA if refining is None else refining
         if init_sigma is None:
-            init_sigma = INIT_SIGMA if problem.refine is None else INIT_SIGMA_REFINE
+            init_sigma = INIT_SIGMA if refining is None else refining
         if init is None:
             init = "uniform" if problem.x0 is None else "x0"
         if init not in INITS:

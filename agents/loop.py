@@ -56,7 +56,8 @@ def budget_reason(max_evals: int, done: int, cost: int | None = None) -> str:
 def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: int | None = None,
              callback: Callable[[object], bool | None] | None = None, progress: bool = False,
              checkpoint: str | os.PathLike | None = None, elapsed: float = 0.0,
-             settings: Mapping | None = None, resume: bool = False) -> Run:
+             settings: Mapping | None = None, resume: bool = False,
+             may_differ: tuple[str, ...] = ()) -> Run:
     """Ask, evaluate, tell until the agent stops or the budget is spent.
 
     Args:
@@ -73,6 +74,10 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
         settings: a record of the run (JSON values: for ``cgda execute``, its
             RunConfig) written into the checkpoint; on resume the checkpoint's
             must equal these (CheckpointError naming the differences).
+        may_differ: on resume, the keys of ``settings`` that may differ from
+            the checkpoint's (a finished run given a larger budget: its
+            ``max_evals``); the checkpoint then records the new ones. The
+            replay still checks that the agent retraces the log bit for bit.
         resume: ``agent`` is fresh, made as the checkpointed one was: replay
             the log in ``checkpoint`` into it (ReplayError if it does not
             retrace it bit for bit), or give it the saved state, and go on
@@ -93,7 +98,9 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
         if not agent.checkpointable:
             raise ValueError(f"{type(agent).__name__} is not checkpointable: its runs cannot be resumed")
         log = read_checkpoint(checkpoint)
-        log.check_settings(settings)
+        log.check_settings(settings, may_differ=may_differ)
+        if may_differ:
+            log.settings = canonical_settings(settings, "optimize(settings=...)")
         log.restore(agent)
         elapsed = log.wall_time_s
     path = Path(checkpoint) if log is not None else None

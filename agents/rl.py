@@ -1,7 +1,7 @@
 """``ppo``, ``sac``: stable-baselines3 on the problem's environment.
 
 They train on ``problem.make_env()`` (``n_envs`` copies, vectorized: PPO's
-stepped on threads, :class:`~cgda_gym.task.sb3.ThreadVecEnv`, SAC's one after
+stepped on threads, :class:`~cgda_gym.sb3_threads.ThreadVecEnv`, SAC's one after
 another, ``DummyVecEnv``, the faster for each; the same results) and fit
 the genome agents' outer interface: each :meth:`ask` trains for
 ``chunk_episodes`` more episodes, then plays the deterministic policy once on
@@ -9,8 +9,9 @@ one more ``problem.make_env()`` and returns the actions it took, waypoint
 after waypoint, as a genome; the loop evaluates that genome like any other, so
 every agent is compared on D per episode spent (``cost`` and
 ``result.evaluations`` count training episodes too). The environment must
-have ``unwrapped.n_waypoints`` steps per episode and a Box action space, with
-``problem.dimension`` = n_waypoints x actions per step; they learn from its
+have a Box action space and episodes of ``problem.dimension`` / its size
+steps (the agents read nothing else of it, and import nothing of the task
+layer); they learn from its
 reward as it is (for ``CGDA-v0``, the dense one). ``problem.x0`` and
 ``problem.batch`` are not used (an ask is always one genome).
 
@@ -125,17 +126,16 @@ class _StableBaselinesAgent(Agent):
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import VecNormalize
 
-        from cgda_gym.task.sb3 import ThreadVecEnv
+        from cgda_gym.sb3_threads import ThreadVecEnv
 
         super().__init__(problem)
         torch.set_num_threads(1)  # the same seed gives the same policy
         self.eval_env = problem.make_env()
-        self.n_waypoints = int(self.eval_env.unwrapped.n_waypoints)
         per_step = int(np.prod(self.eval_env.action_space.shape))
-        if problem.dimension != self.n_waypoints * per_step:
-            raise ValueError(f"{name}: the environment's episodes have {self.n_waypoints} steps of "
-                             f"{per_step} actions = {self.n_waypoints * per_step} values, but "
-                             f"problem.dimension is {problem.dimension}")
+        if problem.dimension % per_step:
+            raise ValueError(f"{name}: the environment's steps take {per_step} actions each, which "
+                             f"do not divide problem.dimension {problem.dimension} into whole steps")
+        self.n_waypoints = problem.dimension // per_step
         self.seed = problem.seed
         self.chunk_episodes = int(chunk_episodes)
         self.episodes: list[EpisodeLog] = []  # the training environments, in the vector's order
@@ -172,10 +172,17 @@ class _StableBaselinesAgent(Agent):
         for _ in range(self.n_waypoints):
             action, _ = self.model.predict(self.venv.normalize_obs(obs), deterministic=True)
             genome.append(np.clip(action, *self.bounds))
-            obs, _, terminated, truncated, _ = self.eval_env.step(genome[-1])
+            obs, _, terminated, truncated, info = self.eval_env.step(genome[-1])
             if terminated or truncated:
                 break
-        genome += [genome[-1]] * (self.n_waypoints - len(genome))
+        unstable = bool(info.get("unstable")) if isinstance(info, dict) else False
+        if not unstable and (len(genome) != self.n_waypoints or not (terminated or truncated)):
+            ended = f"end after {len(genome)} steps" if terminated or truncated else \
+                f"go on past {len(genome)} steps"
+            raise ValueError(f"{self.algorithm.lower()}: the environment's episodes {ended}, but "
+                             f"problem.dimension {self.dimension} is {self.n_waypoints} steps of "
+                             f"{self.dimension // self.n_waypoints} actions")
+        genome += [genome[-1]] * (self.n_waypoints - len(genome))   # an episode cut short by a blow-up
         return np.concatenate(genome)[None]
 
     def ask(self) -> np.ndarray:

@@ -565,8 +565,11 @@ def test_rl_agents_need_an_environment_that_fits(name, episode):
     with pytest.raises(ValueError, match=f"{name} needs a problem with make_env"):
         agents.make(name, Problem(dimension=12))
     problem = episode[1](0)
-    with pytest.raises(ValueError, match="4 steps of 3 actions = 12 values, but problem.dimension is 13"):
+    with pytest.raises(ValueError, match="steps take 3 actions each, which do not divide problem.dimension 13"):
         agents.make(name, Problem(dimension=13, make_env=problem.make_env))
+    longer = agents.make(name, Problem(dimension=15, make_env=problem.make_env), chunk_episodes=1)
+    with pytest.raises(ValueError, match="episodes end after 4 steps, but problem.dimension 15 is 5 steps"):
+        longer.ask()
 
 
 def test_execute_with_a_budget_below_the_first_batch_says_so(tmp_path):

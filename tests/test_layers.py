@@ -52,3 +52,23 @@ def test_each_layer_imports_only_the_layers_before_it(layer):
             if layer == "core" and module.split(".")[0] in SIMULATORS:
                 wrong.append(f"{path.relative_to(PACKAGE)}:{line} imports {module}")
     assert wrong == []
+
+
+#: what the agents may import of cgda_gym: the shared checks, limits and SB3 threads, nothing of a layer
+AGENTS_MAY_IMPORT = {"cgda_gym", "cgda_gym.limits", "cgda_gym.validation", "cgda_gym.sb3_threads"}
+
+
+def test_the_agents_see_only_their_problem():
+    """agents/ (lazy imports included) imports no layer of cgda_gym: an agent
+    is told everything through its Problem (replay's demonstration, the RL
+    agents' make_env), so no agent reads the task layer."""
+    wrong = []
+    for path in sorted((PACKAGE.parent / "agents").glob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module] if isinstance(node, ast.ImportFrom) and not node.level else []
+            for name in names:
+                if name and name.split(".")[0] == "cgda_gym" and name not in AGENTS_MAY_IMPORT:
+                    wrong.append(f"agents/{path.name}:{node.lineno} imports {name}")
+    assert wrong == []

@@ -125,8 +125,58 @@ def test_the_problem_checks_the_demonstration_and_the_refining_step():
     cmaes = agents.make("cmaes", problem)
     assert cmaes.es.sigma0 == pytest.approx(0.01)     # the step, times the box's width of 2
     assert agents.make("cmaes", agents.Problem(dimension=2, x0=[0.1, 0.2])).es.sigma0 == pytest.approx(0.3)
-    from agents.ga import INIT_SIGMA_REFINE, SIGMA, SIGMA_REFINE
+    from agents.ga import SIGMA
 
     ga = agents.make("ga", problem)
-    assert (ga.sigma, ga.init_sigma) == (SIGMA_REFINE, INIT_SIGMA_REFINE)
+    assert (ga.sigma, ga.init_sigma) == pytest.approx((0.03, 0.03))   # 6 times the step
+    far = agents.make("ga", agents.Problem(dimension=2, x0=[0.1, 0.2], refine=0.025))
+    assert (far.sigma, far.init_sigma) == (SIGMA, SIGMA)                # never above exploring's
     assert agents.make("ga", agents.Problem(dimension=2, x0=[0.1, 0.2])).sigma == SIGMA
+
+
+def test_resume_with_a_larger_budget_extends_a_finished_run(tmp_path, capsys):
+    """--resume DIR --max-evals N goes on where the run stopped: the log is
+    replayed, the search continues to N, and the run ends as one run of N
+    from the start would (same history, same best)."""
+    spec = _push(tmp_path)
+    small = ["--action", str(spec), "--agent", "ga", "--seed", "3", "--init", "home"]
+    code, _, err = cgda(capsys, "execute", *small, "--max-evals", "30", "--out", tmp_path / "short")
+    assert code == 0, err
+    code, out, err = cgda(capsys, "execute", "--resume", tmp_path / "short", "--max-evals", "60")
+    assert code == 0, err
+    extended = json.loads((tmp_path / "short" / "result.json").read_text())
+    assert extended["evaluations"] == 60 and extended["config"]["max_evals"] == 60
+    assert json.loads((tmp_path / "short" / "run.json").read_text())["max_evals"] == 60
+    code, _, err = cgda(capsys, "execute", *small, "--max-evals", "60", "--out", tmp_path / "whole")
+    whole = json.loads((tmp_path / "whole" / "result.json").read_text())
+    assert extended["history"] == whole["history"] and extended["best_genome"] == whole["best_genome"]
+    # a budget that does not grow, and other options, are refused
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "short", "--max-evals", "40")
+    assert code != 0 and "must be above the run's 60" in err
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "short", "--seed", "1")
+    assert code != 0 and "takes no other run options but a larger --max-evals (got --seed)" in err
+
+
+def test_cgda_spec_makes_an_action_from_csv_files_one_held_out(tmp_path, capsys):
+    _push(tmp_path)
+    files = [str(tmp_path / f"push-{i}.csv") for i in range(5)]
+    code, out, err = cgda(capsys, "spec", *files, "-o", tmp_path / "made" / "shove.toml")
+    assert code == 0, err
+    spec = cg.get_action(tmp_path / "made" / "shove.toml")
+    assert spec.name == "shove" and spec.features == ("x", "y", "z") and spec.human is not None
+    held = cg.FeatureTrajectory.load(files[-1])
+    np.testing.assert_allclose(spec.human.values, held.values)     # the last file, held out
+    expected = cg.generalize([cg.FeatureTrajectory.load(f) for f in files[:-1]], interval=1.0,
+                             anchor_ends=True)
+    np.testing.assert_allclose(spec.generalization.points, expected.points)
+    code, _, err = cgda(capsys, "spec", *files, "-o", tmp_path / "made" / "shove.toml")
+    assert code != 0 and "exist already" in err                   # never over what it wrote, unasked
+    mm = tmp_path / "mm"
+    mm.mkdir()
+    for i, f in enumerate(files):
+        data = np.loadtxt(f, delimiter=",", skiprows=1)
+        data[:, 1:] *= 1000.0
+        np.savetxt(mm / f"push-{i}.csv", data, delimiter=",", header="time,x,y,z", comments="")
+    code, _, err = cgda(capsys, "spec", *sorted(map(str, mm.glob("*.csv"))), "-o", tmp_path / "mm.toml")
+    assert code != 0 and "push-0.csv" in err and "millimetres" in err
+    assert not (tmp_path / "mm.toml").exists()

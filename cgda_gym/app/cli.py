@@ -17,6 +17,7 @@ line (and, for a run, how to resume it) and status 130.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -133,6 +134,47 @@ def cmd_generalize(args) -> int:
         from .plotting import plot_generalization
         plot_generalization(gen, demos, args.plot, title=Path(args.output).stem)
         print(f"plot -> {args.plot}")
+    return 0
+
+
+def cmd_spec(args) -> int:
+    """``cgda spec``: an action spec file from demonstration files, one of
+    them held out as the yardstick, checked against the scene."""
+    import gymnasium as gym
+
+    from ..core.feature_space import check_metres
+    from ..task.checks import check_start
+    from ..task.spec import DEFAULT_JOINTS, ActionSpec
+
+    _check_output(args.output, "-o", {".toml", ".json"}, "action spec", "push.toml")
+    output = Path(args.output)
+    name = output.stem
+    held = args.held_out if args.held_out is not None else args.files[-1]
+    train = [f for f in args.files if f != held]
+    if len(train) < 2:
+        raise ValueError(f"cgda spec: {len(train)} demonstration(s) besides the held-out {held}; give at "
+                         "least two to generalize and one more to hold out")
+    writes = [output, output.with_name(f"{name}-reference.npz"), output.with_name(f"{name}-held-out.npz")]
+    taken = [os.fspath(w) for w in writes if w.exists()]
+    if taken and not args.overwrite:
+        raise ValueError(f"cgda spec: {', '.join(taken)} exist already; give another -o, or --overwrite "
+                         "to replace them")
+    demos = _load(train, args)
+    human = _load([held], args)[0]
+    for path, demo in zip([*train, held], [*demos, human]):
+        check_metres(demo.values, demo.names, f"{path}")
+    reference = _generalize(demos, args)
+    features = tuple(args.features.split(",")) if args.features else tuple(reference.names)
+    joints = tuple(args.joints.split(",")) if args.joints else DEFAULT_JOINTS
+    spec = ActionSpec(name=name, reference=reference, features=features, held_out=human, joints=joints)
+    env = gym.make("CGDA-v0", action=spec)
+    try:
+        check_start(spec, env.reset(seed=0)[1]["features"], env.unwrapped.features)
+    finally:
+        env.close()
+    path = spec.save(output)
+    print(f"{name}: {reference} from {len(demos)} demonstrations, {held} held out -> {path}")
+    print(f"execute it: cgda execute --action {path} --agent cmaes --until human-level")
     return 0
 
 
@@ -326,20 +368,23 @@ def cmd_execute(args) -> int:
     if args.resume is not None:
         if not args.resume.strip():
             raise ValueError("--resume needs a folder: the output folder of the run to continue")
-        if given:
-            flags = ", ".join("--" + name.replace("_", "-") for name in given)
+        others = [name for name in given if name != "max_evals"]
+        if others:
+            flags = ", ".join("--" + name.replace("_", "-") for name in others)
             raise ValueError(f"--resume {args.resume} continues that run with the settings in its "
-                             f"run.json; it takes no other run options (got {flags}): to change "
-                             "them, start a new run with --out")
+                             f"run.json; it takes no other run options but a larger --max-evals "
+                             f"(got {flags}): to change them, start a new run with --out")
         where = Path(args.resume)
     else:
         settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}
         config = RunConfig(**settings, agent_options=key_values(args.agent_option, "--agent-option"),
                            env=with_variant(key_values(args.env, "--env"), args.variant))
         where = config.out_dir
-    reported = (where / RESULT).is_file() and not args.overwrite
+    extend = args.max_evals if args.resume is not None and "max_evals" in given else None
+    reported = (where / RESULT).is_file() and not args.overwrite and extend is None
     try:
-        result = resume(where) if args.resume is not None else run(config, overwrite=args.overwrite)
+        result = resume(where, max_evals=extend) if args.resume is not None \
+            else run(config, overwrite=args.overwrite)
     except KeyboardInterrupt:
         _quiet_interrupt()
         hint = f"; continue with: cgda execute --resume {where}" if (where / CHECKPOINT).is_file() else ""
@@ -542,6 +587,20 @@ def build_parser() -> argparse.ArgumentParser:
     _add_load_options(p)
     _add_generalize_options(p)
     p.set_defaults(run=cmd_generalize)
+
+    p = sub.add_parser("spec", help="make an action (a spec file) from demonstration files, one held out")
+    p.add_argument("files", nargs="+", metavar="FILE", help="demonstration trajectories (CSV, text or .npz)")
+    p.add_argument("-o", "--output", required=True,
+                   help="the spec file to write (.toml or .json); its name is the action's, and its "
+                        "reference and held-out repetition are written beside it")
+    p.add_argument("--held-out", metavar="FILE",
+                   help="the demonstration kept aside as the yardstick (default: the last FILE)")
+    p.add_argument("--features", help="comma-separated features compared (default: all the files have)")
+    p.add_argument("--joints", help="comma-separated arm joints driven (default: the shoulder and elbow)")
+    p.add_argument("--overwrite", action="store_true", help="replace a spec and its files written before")
+    _add_load_options(p)
+    _add_generalize_options(p)
+    p.set_defaults(run=cmd_spec, anchor_ends=True)
 
     p = sub.add_parser("recognize", help="classify trajectories against generalized actions")
     p.add_argument("--reference", action="append", required=True, metavar="ACTION|NAME=FILE[,FILE...]",

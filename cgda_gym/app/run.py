@@ -60,13 +60,12 @@ import subprocess
 from dataclasses import replace
 from pathlib import Path
 
-from ..validation import parse_document, read_text
+from .. import limits
+from ..validation import check_int, parse_document, read_text
 from .config import INPUTS, ConfigError, RunConfig
 from .folders import LOCK
 from .milestones import MILESTONES, HumanLevelWatch
 from .results import RESULT_FILE
-from ..task.checks import check_start
-from .start import choose_start
 
 __all__ = ["run", "execute", "resume", "provenance", "CHECKPOINT", "RESULT", "SETTINGS"]
 
@@ -119,10 +118,12 @@ def execute(action: str = "wax", agent: str = "ga", seed: int = 0, max_evals: in
     return run(config, progress=progress, overwrite=overwrite)
 
 
-def resume(out: str | os.PathLike, progress: bool = True) -> dict:
+def resume(out: str | os.PathLike, progress: bool = True, *, max_evals: int | None = None) -> dict:
     """Continue the run in ``out`` from its checkpoint (its result, if it
     finished), on the folder's own copies of its inputs: the folder it is
-    started from does not matter."""
+    started from does not matter. ``max_evals`` larger than the run's budget
+    extends it, finished or not: its checkpoint is replayed and the search
+    goes on to the new budget (run.json then records it)."""
     if not isinstance(out, (str, os.PathLike)) or not os.fspath(out):
         raise ConfigError(f"resume needs a run's folder, got {out!r}")
     out = Path(out)
@@ -132,11 +133,21 @@ def resume(out: str | os.PathLike, progress: bool = True) -> dict:
     config = RunConfig.from_json(_read_text(settings), where=str(settings))
     if config.out_dir.resolve() != out.resolve():
         config = replace(config, out=os.fspath(out))  # the folder moved since
-    return run(config, progress=progress, resume=True)
+    if max_evals is not None:
+        check_int(max_evals, "max_evals", 1, limits.MAX_BUDGET, error=ConfigError)
+        if config.max_evals is None or max_evals <= config.max_evals:
+            raise ConfigError(f"--max-evals {max_evals} on --resume extends a run's budget, so it must "
+                              f"be above the run's {config.max_evals}" if config.max_evals is not None
+                              else f"{out}: the run has no budget (it ran to its agent's own stop); "
+                              "start a new run with --max-evals")
+        if config.until is not None:
+            raise ConfigError(f"{out}: the run stops at --until {config.until}, so a larger budget "
+                              "would stop where it did; start a new run without --until")
+    return run(config, progress=progress, resume=True, extend_to=max_evals)
 
 
 def run(config: RunConfig, *, progress: bool = True, resume: bool = False,
-        overwrite: bool = False) -> dict:
+        overwrite: bool = False, extend_to: int | None = None) -> dict:
     """Run ``config``: optimize, then report into its folder; returns the
     result dictionary (also in ``result.json``).
 
@@ -172,13 +183,15 @@ def run(config: RunConfig, *, progress: bool = True, resume: bool = False,
             raise ConfigError(f"--out {out}: cannot create the folder ({err.strerror or err})") from None
     try:
         with FolderLock(out, "cgda execute"):
-            return _run_held(config, out, progress, resume, overwrite)
+            return _run_held(config, out, progress=progress, resume=resume, overwrite=overwrite,
+                             extend_to=extend_to)
     finally:
         _drop_if_empty(out, made)  # a run that could not start leaves no folder behind
 
 
-def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwrite: bool) -> dict:
-    """:func:`run` once the folder is held."""
+def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, overwrite: bool,
+              extend_to: int | None) -> dict:
+    """:func:`run` once the folder is held (``extend_to``: a resumed run's new budget)."""
     import agents
 
     if resume:
@@ -187,9 +200,11 @@ def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwr
                               "resumed; start the run again")
         spec = _recorded_spec(config, out)
         finished = _finished(config, out)
-        if finished is not None:
+        if finished is not None and extend_to is None:
             return finished
         checkpoint = _checkpoint_of(config, out)
+        if extend_to is not None:   # the run goes on to a larger budget: it is unfinished again
+            config = _extend(config, out, extend_to)
     else:
         finished = _claim(config, out, overwrite)
         if finished is not None:
@@ -200,6 +215,9 @@ def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwr
         spec = _spec_of(config)
     evaluate = _evaluator(config, spec)
     with evaluate:
+        from ..task.checks import check_start
+        from .start import choose_start
+
         features = evaluate.env.reset(seed=0)[1]["features"]  # an episode can start (the camera sees it)
         if config.env.get("variant", spec.variant) == spec.variant:   # the scene the action was made in
             check_start(spec, features, evaluate.env.unwrapped.features)
@@ -233,7 +251,8 @@ def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwr
         outcome = agents.optimize(agent, evaluate, max_evals=config.max_evals, progress=progress,
                                   checkpoint=out / CHECKPOINT if agent.checkpointable else None,
                                   settings=config.settings(None if checkpoint is None else checkpoint.settings),
-                                  resume=checkpoint is not None, callback=watch)
+                                  resume=checkpoint is not None, callback=watch,
+                                  may_differ=("max_evals",) if extend_to is not None else ())
     if outcome.agent.result.genome is None:
         raise ConfigError(f"the budget of {config.max_evals} evaluations is smaller than "
                           f"{config.agent}'s first batch of candidates: give more --max-evals")
@@ -241,6 +260,20 @@ def _run_held(config: RunConfig, out: Path, progress: bool, resume: bool, overwr
         outcome.stop["human_level"] = (f"at human level on every measure after "
                                        f"{watch.first['evaluations']} episodes (--until human-level)")
     return _report(config, spec, outcome, out, start=start, first=watch.first)
+
+
+def _extend(config: RunConfig, out: Path, max_evals: int) -> RunConfig:
+    """``config`` with the budget ``max_evals``, recorded in the folder's
+    run.json; the folder's result.json, of the smaller budget, is removed
+    (the checkpoint holds every evaluation it reported)."""
+    from agents.checkpoint import write_atomically
+
+    raw = json.loads(_read_text(out / SETTINGS))
+    raw["max_evals"] = max_evals
+    text = json.dumps(raw, indent=2) + "\n"
+    write_atomically(out / SETTINGS, lambda f: f.write(text.encode("utf-8")))
+    (out / RESULT).unlink(missing_ok=True)
+    return replace(config, max_evals=max_evals)
 
 
 def _spec_of(config: RunConfig):

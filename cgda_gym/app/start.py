@@ -35,8 +35,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..task.checks import reach_note
-
 __all__ = ["Start", "choose_start", "NEAR", "NEAR_STEP", "FAR_STEP"]
 
 #: A start within this many times the human's objective is refined with NEAR_STEP
@@ -91,6 +89,8 @@ def choose_start(init: str, evaluate) -> Start:
         note = None if init == "home" else \
             f"no demonstration to start from ({evaluate.demonstration_error}); the search starts from home"
         return Start(init, "home", home, None, note=note)
+    from ..task.checks import reach_note
+
     base = evaluate.env.unwrapped
     reach = reach_note(evaluate.imitation, float(base.sample_times[-1]))
     starts = {"replay": demonstration} if init == "replay" else {"home": home, "replay": demonstration}
