@@ -403,7 +403,7 @@ def cmd_execute(args) -> int:
           + (f", the human's ({source}) {human:.5g}" if human else
              " (the action has no held-out repetition and no recorded spread)"))
     print(_measures(score))
-    print(score["verdict"] + ("" if score["at_human_level"] in (True, None) else _advice(result)))
+    print(score["verdict"] + ("" if score["at_human_level"] in (True, None) else _advice(result, where)))
     if reported:
         print(f"(this run had finished: its {RESULT} reported, nothing run again; "
               "--overwrite runs it again)")
@@ -536,18 +536,35 @@ def _cost_label(result: dict) -> str:
     return f" + {cost:g} x the share of frames touching an obstacle" if cost else ""
 
 
-def _advice(result: dict) -> str:
-    """What to try when a run is not at human level."""
+def _advice(result: dict, where=None) -> str:
+    """What to try when a run is not at human level, from what the run measured:
+    where it started, whether the reference leaves the arm's reach, its agent."""
     budget = result.get("budget")
-    more = f"--max-evals {2 * budget}" if budget else "a larger --max-evals"
     agent = result.get("agent")
-    options = (result.get("config") or {}).get("agent_options") or {}
-    if agent == "ga" and options.get("waypoint_share"):
-        example = "ga waypoint_share=0, the default"
-    else:
-        example = _ADVICE_EXAMPLES.get(agent, _ADVICE_EXAMPLES["cmaes"])
-    return (f". To try: {more}; another --agent (cmaes, ga); or the agent's options "
-            f"(--agent-option KEY=VALUE, e.g. {example}; cgda execute --help-agents lists them)")
+    config = result.get("config") or {}
+    start = result.get("start") or {}
+    options = config.get("agent_options") or {}
+    tips = []
+    if start.get("reach"):
+        tips.append(f"first, demonstrations the arm can follow ({start['reach']})")
+    if agent == "replay":
+        tips.append("a search from the replay: --agent cmaes or --agent ga (they start from it)")
+    elif start.get("init") == "home":
+        tips.append("--init best (the default): the search starts from the demonstration replayed "
+                    "through the arm's kinematics when it scores better than home")
+    if budget and agent != "replay":
+        tips.append(f"a larger budget: cgda execute --resume {where} --max-evals {2 * budget} goes on "
+                    "where this run stopped" if where is not None else f"--max-evals {2 * budget}")
+    elif agent != "replay":
+        tips.append("a larger --max-evals than the agent's own stop")
+    other = {"ga": "cmaes", "cmaes": "ga"}.get(agent, "cmaes")
+    tips.append(f"--agent {other}")
+    if agent in ("ga", "cmaes"):
+        example = "ga waypoint_share=0, the default" if agent == "ga" and options.get("waypoint_share") \
+            else _ADVICE_EXAMPLES[agent]
+        tips.append(f"the agent's options (--agent-option KEY=VALUE, e.g. {example}; cgda execute "
+                    "--help-agents lists them)")
+    return ". To try: " + "; ".join(tips)
 
 
 #: an option worth trying per agent, for the advice of a run not at human level

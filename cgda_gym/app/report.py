@@ -370,51 +370,40 @@ def plot_human_level_ecdf(records, path: Path) -> None:
     measure by each number of episodes (``first_at_human_level``), one panel
     per action and one over all of them: COCO's runtime distribution with
     human level as the one target."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     done = [r for r in records if r.get("history") is not None and "episodes_to_human_level" in r]
-    actions, agents = _labels(done, "action"), _labels(done, "agent")
-    if not actions:
-        return
-    colours = _colours(agents)
-    groups = [(a, [r for r in done if r["action"] == a]) for a in actions]
-    if len(actions) > 1:
-        groups.append(("all actions", done))
-    fig, axes = _panels(len(groups))
-    top = max(r["evaluations"] for r in done)
-    for ax, (title, runs) in zip(axes, groups):
-        for agent in agents:
-            mine = [r for r in runs if r["agent"] == agent]
-            if not mine:
-                continue
-            hits = sorted(r["episodes_to_human_level"] for r in mine if r["episodes_to_human_level"] is not None)
-            x = [1] + hits + [max([top, *hits])]
-            y = [0.0] + [(i + 1) / len(mine) for i in range(len(hits))] + [len(hits) / len(mine)]
-            ax.step(x, y, where="post", color=colours[agent], lw=1.8, label=agent)
-        ax.set_xscale("log")
-        ax.set_ylim(-0.02, 1.02)
-        ax.set_title(title)
-        ax.set_xlabel("episodes")
-        ax.set_ylabel("fraction of runs at human level")
-        ax.grid(True, which="both", alpha=0.25)
-        ax.legend(fontsize=8, loc="upper left")
-    fig.suptitle("Episodes until the best is at human level on every measure")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+
+    def hits(runs):
+        return [r["episodes_to_human_level"] for r in runs if r["episodes_to_human_level"] is not None], \
+            len(runs)
+
+    _plot_runtimes(done, hits, path, ylabel="fraction of runs at human level",
+                   title="Episodes until the best is at human level on every measure")
 
 
 def plot_ecdf(records, path: Path) -> None:
     """COCO/BBOB-style runtime distributions: per agent, the fraction of
     (seed, target) pairs whose target (TARGETS x human D) was reached by each
     number of episodes; one panel per action and one over all of them."""
+    done = [r for r in records if r.get("history") and r.get("human_objective")]
+
+    def hits(runs):
+        return [e for r in runs for t in TARGETS
+                if (e := _episodes_to(r["history"], t * r["human_objective"])) is not None], \
+            len(runs) * len(TARGETS)
+
+    _plot_runtimes(done, hits, path, ylabel="fraction of (seed, target) pairs reached",
+                   title="Episodes to reach " + ", ".join(f"{t:g}" for t in TARGETS)
+                   + " x the human's value of the objective")
+
+
+def _plot_runtimes(done: list[dict], hits, path: Path, *, ylabel: str, title: str) -> None:
+    """The runtime distributions of ``done`` per agent, a panel per action and
+    one over all of them; ``hits(runs)`` gives the episodes at which the
+    runs' trials succeeded and the number of trials."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    done = [r for r in records if r.get("history") and r.get("human_objective")]
     actions, agents = _labels(done, "action"), _labels(done, "agent")
     if not actions:
         return
@@ -424,26 +413,24 @@ def plot_ecdf(records, path: Path) -> None:
         groups.append(("all actions", done))
     fig, axes = _panels(len(groups))
     top = max(r["evaluations"] for r in done)
-    for ax, (title, runs) in zip(axes, groups):
+    for ax, (panel, runs) in zip(axes, groups):
         for agent in agents:
             mine = [r for r in runs if r["agent"] == agent]
             if not mine:
                 continue
-            hits = sorted(e for r in mine for t in TARGETS
-                          if (e := _episodes_to(r["history"], t * r["human_objective"])) is not None)
-            trials = len(mine) * len(TARGETS)
-            x = [1] + hits + [top]
-            y = [0.0] + [(i + 1) / trials for i in range(len(hits))] + [len(hits) / trials]
+            episodes, trials = hits(mine)
+            episodes = sorted(episodes)
+            x = [1] + episodes + [max([top, *episodes])]
+            y = [0.0] + [(i + 1) / trials for i in range(len(episodes))] + [len(episodes) / trials]
             ax.step(x, y, where="post", color=colours[agent], lw=1.8, label=agent)
         ax.set_xscale("log")
         ax.set_ylim(-0.02, 1.02)
-        ax.set_title(title)
+        ax.set_title(panel)
         ax.set_xlabel("episodes")
-        ax.set_ylabel("fraction of (seed, target) pairs reached")
+        ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(fontsize=8, loc="upper left")
-    fig.suptitle("Episodes to reach " + ", ".join(f"{t:g}" for t in TARGETS)
-                 + " x the human's value of the objective")
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
