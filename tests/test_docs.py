@@ -45,7 +45,10 @@ def _run(argv, cwd: Path, **kwargs) -> subprocess.CompletedProcess:
 
 
 def _small(command: str) -> str:
-    return re.sub(r"--max-evals \d+", f"--max-evals {SMALL_BUDGET}", command)
+    """``command`` with its budgets scaled down, SMALL_BUDGET per 300 (the
+    cheat sheet's budget), so that a budget extended to a larger one stays larger."""
+    return re.sub(r"--max-evals (\d+)",
+                  lambda m: f"--max-evals {max(SMALL_BUDGET, SMALL_BUDGET * int(m.group(1)) // 300)}", command)
 
 
 PYTHON_BLOCKS = [pytest.param(path, line, code, id=f"{path.relative_to(ROOT)}:{line}")
