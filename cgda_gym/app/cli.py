@@ -398,7 +398,8 @@ def cmd_execute(args) -> int:
     source = (score["human"] or {}).get("source", "held-out repetition")
     print(f"{result['action']} by {result['agent']} (seed {result['seed']}): "
           f"{result['objective']} objective{_cost_label(result)} {result['best_objective']:.5g} "
-          f"after {result['evaluations']} evaluations{short}, {result['wall_time_s']:.1f} s; "
+          f"after {result['evaluations']} evaluations{short}{_start_note(result)}, "
+          f"{result['wall_time_s']:.1f} s; "
           f"D = {result['best_discrepancy']:.5g}"
           + (f", the human's ({source}) {human:.5g}" if human else
              " (the action has no held-out repetition and no recorded spread)"))
@@ -409,6 +410,16 @@ def cmd_execute(args) -> int:
               "--overwrite runs it again)")
     print(f"results, plots -> {where}")
     return 0
+
+
+def _start_note(result: dict) -> str:
+    """`` from the replay (2 more episodes chose the start)``: where the search began."""
+    start = result.get("start") or {}
+    if not start or start.get("source") is None:
+        return ""
+    chose = start.get("episodes") or 0
+    where = {"replay": "the replayed demonstration", "home": "the home pose"}.get(start["source"], start["source"])
+    return f" from {where}" + (f" ({chose} more episodes chose it)" if chose else "")
 
 
 def _quiet_interrupt() -> None:

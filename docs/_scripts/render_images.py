@@ -7,10 +7,11 @@ a headless machine)::
 
 * ``scene.png``: the scene from the ``overview`` camera at the start of an episode;
 * ``variants/<name>.png``: the same in each scene variant (``cgda variants``);
-* ``actions/<name>-execution.png``: six moments of the best of ``--evals``
-  CMA-ES episodes (seed 0, the execution objective
-  :data:`~cgda_gym.task.judge.EXECUTION_OBJECTIVE`, ``human-level+excess``), from a
-  close free camera on the object;
+* ``actions/<name>-execution.png``: six moments of CMA-ES's execution as
+  ``cgda execute --agent cmaes --until human-level`` gives it (seed 0, at most
+  ``--evals`` episodes, from the better of home and the replayed demonstration,
+  the execution objective :data:`~cgda_gym.task.judge.EXECUTION_OBJECTIVE`,
+  ``human-level+excess``), from a close free camera on the object;
 * ``actions/<name>-reference.png``: the action's reference generalization and
   its held-out human repetition, per feature.
 """
@@ -38,15 +39,16 @@ def render_execution(name: str, evals: int, out: Path) -> None:
     import imageio.v3 as iio
     import mujoco
 
-    import agents
+    import tempfile
+
     import gymnasium as gym
-    from cgda_gym.task.evaluation import TrajectoryEvaluator
+    from cgda_gym.app.run import execute
     from cgda_gym.task.judge import EXECUTION_OBJECTIVE
 
-    with TrajectoryEvaluator({"action": name, "objective": EXECUTION_OBJECTIVE}) as evaluate:
-        problem = agents.Problem(dimension=evaluate.genome_size, seed=0, x0=evaluate.home_genome)
-        run = agents.optimize(agents.make("cmaes", problem), evaluate, max_evals=evals)
-    genome = run.agent.result.genome
+    with tempfile.TemporaryDirectory() as folder:   # as cgda execute runs it: from the better start
+        result = execute(action=name, agent="cmaes", seed=0, max_evals=evals, out=Path(folder) / "run",
+                         progress=False, until="human-level")
+    genome = np.asarray(result["best_genome"])
     env = gym.make("CGDA-v0", action=name)
     base = env.unwrapped
     env.reset(seed=0)
@@ -66,8 +68,10 @@ def render_execution(name: str, evals: int, out: Path) -> None:
     strip = np.concatenate([x for f in frames for x in (f, gap)][:-1], axis=1)
     iio.imwrite(out / f"{name}-execution.png", strip)
     score = base.judge.score(info["trajectory"])
-    print(f"{name}: best {EXECUTION_OBJECTIVE} objective {run.agent.result.value:.4g} after "
-          f"{run.agent.result.evaluations} episodes, D {score.discrepancy:.4g}; {score.verdict()}")
+    print(f"{name}: best {EXECUTION_OBJECTIVE} objective {result['best_objective']:.4g} after "
+          f"{result['evaluations']} episodes from {result['start']['source']}, first at human level "
+          f"after {(result['first_at_human_level'] or {}).get('evaluations')}, D {score.discrepancy:.4g}; "
+          f"{score.verdict()}")
 
 
 def render_reference(name: str, out: Path) -> None:
