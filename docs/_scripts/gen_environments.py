@@ -109,8 +109,11 @@ def action_page(spec) -> str:
     if (STATIC / f"{spec.name}-execution.png").is_file():
         lines += ["## An execution", "",
                   f"![{spec.name} executed](../../_static/actions/{spec.name}-execution.png)", "",
-                  "Six moments of the best of 1,500 CMA-ES episodes (seed 0, objective "
-                  f"`{EXECUTION_OBJECTIVE}`), from a free camera near the object "
+                  "Six moments of CMA-ES's execution as `cgda execute --agent cmaes --until "
+                  "human-level` gives it (seed 0, objective "
+                  f"`{EXECUTION_OBJECTIVE}`, from the better of home and the replayed "
+                  "demonstration, stopped when first at human level on every measure; drawn by "
+                  "cgda-gym 0.10), from a free camera near the object "
                   "(`docs/_scripts/render_images.py`).", ""]
     if (STATIC / f"{spec.name}-reference.png").is_file():
         lines += ["## The reference and the human yardstick", "",
