@@ -180,3 +180,15 @@ def test_cgda_spec_makes_an_action_from_csv_files_one_held_out(tmp_path, capsys)
     code, _, err = cgda(capsys, "spec", *sorted(map(str, mm.glob("*.csv"))), "-o", tmp_path / "mm.toml")
     assert code != 0 and "push-0.csv" in err and "millimetres" in err
     assert not (tmp_path / "mm.toml").exists()
+
+
+@pytest.mark.parametrize("text", ['{"first_at_human_level": {"evaluations": true, "seconds": 1}}',
+                                  '{"first_at_human_level": {"evaluations": 0, "seconds": 1}}',
+                                  '{"first_at_human_level": {"evaluations": 5, "seconds": -1}}',
+                                  '{"first_at_human_level": "soon"}', "not json"])
+def test_a_tampered_milestones_file_is_refused_naming_it(tmp_path, text):
+    from cgda_gym.app.milestones import MILESTONES, HumanLevelWatch
+
+    (tmp_path / MILESTONES).write_text(text)
+    with pytest.raises(ValueError, match=MILESTONES):
+        HumanLevelWatch(None, folder=tmp_path)

@@ -55,10 +55,13 @@ class HumanLevelWatch:
         first = raw.get("first_at_human_level") if isinstance(raw, dict) else None
         if first is None:
             return None
-        if not (isinstance(first, dict) and isinstance(first.get("evaluations"), int)
-                and isinstance(first.get("seconds"), (int, float))):
+        evaluations = first.get("evaluations") if isinstance(first, dict) else None
+        seconds = first.get("seconds") if isinstance(first, dict) else None
+        if not (type(evaluations) is int and evaluations >= 1 and type(seconds) in (int, float)
+                and math.isfinite(seconds) and seconds >= 0):
             raise ValueError(f"{self.path}: first_at_human_level must be an object of evaluations "
-                             f"(an integer) and seconds (a number), got {first!r}")
+                             f"(an integer >= 1) and seconds (a finite number >= 0), got {first!r}"[:300]
+                             + "; remove the file to find it again from the run's next improvement")
         return {"evaluations": first["evaluations"], "seconds": float(first["seconds"])}
 
     def __call__(self, agent) -> bool:

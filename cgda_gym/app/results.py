@@ -121,6 +121,9 @@ class RunResult:
                 raise ResultError(f"{where}: first_at_human_level must hold evaluations and seconds")
             _check(first["evaluations"], "int", f"{where}: first_at_human_level.evaluations")
             _check(first["seconds"], "float", f"{where}: first_at_human_level.seconds")
+            if first["evaluations"] < 1 or first["seconds"] < 0:
+                raise ResultError(f"{where}: first_at_human_level must count at least one evaluation "
+                                  f"and no negative seconds, got {first!r}")
         for i, gene in enumerate(raw["best_genome"]):
             _check(gene, "float", f"{where}: best_genome[{i}]")
         score = raw["score"]
