@@ -130,9 +130,11 @@ def test_a_checkpoint_of_another_run_is_refused(finished, capsys, changes, messa
 
 
 def test_a_result_of_another_run_is_refused(finished, capsys):
-    _set(finished, max_evals=30)
+    """A result.json of other settings than run.json's is refused (a larger
+    budget in run.json is a run extended, which goes on: test_start.py)."""
+    _set(finished, max_evals=10)
     code, _, err = cgda(capsys, "execute", "--resume", finished)
-    assert code == 2 and "result.json was written for max_evals 20, run.json says 30" in err
+    assert code == 2 and "result.json was written for max_evals 20, run.json says 10" in err
 
 
 class _Payload:

@@ -192,3 +192,35 @@ def test_a_tampered_milestones_file_is_refused_naming_it(tmp_path, text):
     (tmp_path / MILESTONES).write_text(text)
     with pytest.raises(ValueError, match=MILESTONES):
         HumanLevelWatch(None, folder=tmp_path)
+
+
+def test_an_extension_interrupted_keeps_the_result_and_resumes(tmp_path, capsys, monkeypatch):
+    """Ctrl-C during an extension leaves the run unfinished, its earlier
+    result.json in place; a plain --resume then finishes the extended run,
+    as one run of the larger budget would."""
+    from cgda_gym.task.evaluation import TrajectoryEvaluator
+
+    spec = _push(tmp_path)
+    small = ["--action", str(spec), "--agent", "ga", "--seed", "3", "--init", "home"]
+    assert cgda(capsys, "execute", *small, "--max-evals", "30", "--out", tmp_path / "run")[0] == 0
+    before = (tmp_path / "run" / "result.json").read_bytes()
+    calls, evaluate = [], TrajectoryEvaluator.__call__
+
+    def interrupted(self, genomes):
+        calls.append(len(genomes))
+        if sum(calls) > 15:   # half way through the 30 more episodes
+            raise KeyboardInterrupt
+        return evaluate(self, genomes)
+
+    monkeypatch.setattr(TrajectoryEvaluator, "__call__", interrupted)
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "run", "--max-evals", "60")
+    monkeypatch.setattr(TrajectoryEvaluator, "__call__", evaluate)
+    assert code == 130 and (tmp_path / "run" / "result.json").read_bytes() == before, err
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["max_evals"] == 60
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "run", "--max-evals", "60")
+    assert code != 0 and "a plain --resume continues a run extended before" in err
+    assert cgda(capsys, "execute", "--resume", tmp_path / "run")[0] == 0
+    extended = json.loads((tmp_path / "run" / "result.json").read_text())
+    assert cgda(capsys, "execute", *small, "--max-evals", "60", "--out", tmp_path / "whole")[0] == 0
+    whole = json.loads((tmp_path / "whole" / "result.json").read_text())
+    assert extended["evaluations"] == 60 and extended["history"] == whole["history"]

@@ -137,7 +137,8 @@ def resume(out: str | os.PathLike, progress: bool = True, *, max_evals: int | No
         check_int(max_evals, "max_evals", 1, limits.MAX_BUDGET, error=ConfigError)
         if config.max_evals is None or max_evals <= config.max_evals:
             raise ConfigError(f"--max-evals {max_evals} on --resume extends a run's budget, so it must "
-                              f"be above the run's {config.max_evals}" if config.max_evals is not None
+                              f"be above the run's {config.max_evals} (a plain --resume continues a run "
+                              "extended before)" if config.max_evals is not None
                               else f"{out}: the run has no budget (it ran to its agent's own stop); "
                               "start a new run with --max-evals")
         if config.until is not None:
@@ -199,12 +200,12 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
             raise ConfigError(f"{out}: {config.agent} runs are not checkpointed and cannot be "
                               "resumed; start the run again")
         spec = _recorded_spec(config, out)
+        if extend_to is not None:   # the run goes on to a larger budget: it is unfinished again
+            config = replace(config, max_evals=extend_to)
         finished = _finished(config, out)
-        if finished is not None and extend_to is None:
+        if finished is not None:
             return finished
         checkpoint = _checkpoint_of(config, out)
-        if extend_to is not None:   # the run goes on to a larger budget: it is unfinished again
-            config = _extend(config, out, extend_to)
     else:
         finished = _claim(config, out, overwrite)
         if finished is not None:
@@ -245,6 +246,8 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
                               "not fit in memory; give a smaller population or batch") from None
         if not resume:
             _start(config, spec, out, overwrite)
+        elif extend_to is not None:
+            _record_budget(out, extend_to)
         for note in (start.note, start.reach):
             if note and progress:
                 print(note)
@@ -252,7 +255,7 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
                                   checkpoint=out / CHECKPOINT if agent.checkpointable else None,
                                   settings=config.settings(None if checkpoint is None else checkpoint.settings),
                                   resume=checkpoint is not None, callback=watch,
-                                  may_differ=("max_evals",) if extend_to is not None else ())
+                                  may_differ=("max_evals",))   # a budget may grow: _checkpoint_of checked it
     if outcome.agent.result.genome is None:
         raise ConfigError(f"the budget of {config.max_evals} evaluations is smaller than "
                           f"{config.agent}'s first batch of candidates: give more --max-evals")
@@ -262,18 +265,17 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
     return _report(config, spec, outcome, out, start=start, first=watch.first)
 
 
-def _extend(config: RunConfig, out: Path, max_evals: int) -> RunConfig:
-    """``config`` with the budget ``max_evals``, recorded in the folder's
-    run.json; the folder's result.json, of the smaller budget, is removed
-    (the checkpoint holds every evaluation it reported)."""
+def _record_budget(out: Path, max_evals: int) -> None:
+    """The folder's run.json with the budget ``max_evals`` (a run extended,
+    once every check has passed). Its result.json of the smaller budget stays
+    until the extended run writes its own: a run interrupted meanwhile is
+    unfinished (``--resume`` goes on), and nothing it reported is lost."""
     from agents.checkpoint import write_atomically
 
     raw = json.loads(_read_text(out / SETTINGS))
     raw["max_evals"] = max_evals
     text = json.dumps(raw, indent=2) + "\n"
     write_atomically(out / SETTINGS, lambda f: f.write(text.encode("utf-8")))
-    (out / RESULT).unlink(missing_ok=True)
-    return replace(config, max_evals=max_evals)
 
 
 def _spec_of(config: RunConfig):
@@ -546,11 +548,20 @@ def _finished(config: RunConfig, out: Path) -> dict | None:
     except ResultError as err:
         raise ConfigError(f"{err}: {again}") from None
     recorded = result["config"]
-    wrong = config.differences(recorded)
+    wrong = _beyond_a_larger_budget(config.differences(recorded))
+    if len(wrong) < len(config.differences(recorded)):
+        return None   # the run was given a larger budget since (--resume --max-evals): unfinished again
     if wrong:
         raise ConfigError(f"{path} was written for " + "; ".join(
             f"{key} {old!r}, {SETTINGS} says {new!r}" for key, old, new in wrong) + f": {again}")
     return result
+
+
+def _beyond_a_larger_budget(wrong: list) -> list:
+    """The differences ``wrong`` (of :meth:`RunConfig.differences`) but for a
+    budget that grew (a run extended by ``--resume --max-evals``)."""
+    return [(key, old, new) for key, old, new in wrong
+            if not (key == "max_evals" and isinstance(old, int) and isinstance(new, int) and new > old)]
 
 
 def _checkpoint_of(config: RunConfig, out: Path):
@@ -565,7 +576,7 @@ def _checkpoint_of(config: RunConfig, out: Path):
                               f"with cgda execute ... --out {out} --overwrite")
         return None
     checkpoint = read_checkpoint(out / CHECKPOINT)
-    wrong = config.differences(checkpoint.settings)
+    wrong = _beyond_a_larger_budget(config.differences(checkpoint.settings))
     if wrong:
         raise ConfigError(f"{CHECKPOINT} was written for " + "; ".join(
             f"{key} {old!r}, {SETTINGS} says {new!r}" for key, old, new in wrong)
