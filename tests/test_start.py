@@ -224,3 +224,14 @@ def test_an_extension_interrupted_keeps_the_result_and_resumes(tmp_path, capsys,
     assert cgda(capsys, "execute", *small, "--max-evals", "60", "--out", tmp_path / "whole")[0] == 0
     whole = json.loads((tmp_path / "whole" / "result.json").read_text())
     assert extended["evaluations"] == 60 and extended["history"] == whole["history"]
+
+
+def test_an_overwritten_run_finds_its_own_first_time_at_human_level(tmp_path):
+    """--overwrite starts the run afresh: the milestones.json of the run it
+    replaces is not taken for its own."""
+    spec = _push(tmp_path)
+    first = execute(action=spec, agent="cmaes", max_evals=30, out=tmp_path / "run", progress=False)
+    assert first["first_at_human_level"] is not None          # the replay is at human level at once
+    home = execute(action=spec, agent="cmaes", max_evals=30, out=tmp_path / "run", progress=False,
+                   init="home", overwrite=True)
+    assert home["first_at_human_level"] is None and not (tmp_path / "run" / "milestones.json").exists()

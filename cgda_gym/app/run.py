@@ -57,6 +57,7 @@ import os
 import platform
 import shutil
 import subprocess
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -223,13 +224,10 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         if config.env.get("variant", spec.variant) == spec.variant:   # the scene the action was made in
             check_start(spec, features, evaluate.env.unwrapped.features)
         plays_once = getattr(agents.factory(config.agent), "max_episodes", None) == 1
-        elapsed = 0.0 if checkpoint is None else checkpoint.wall_time_s
-        watch = HumanLevelWatch(evaluate.env, stop=config.until == "human-level", folder=out,
-                                elapsed=elapsed)
+        began = time.perf_counter()
         start = choose_start("home" if plays_once else config.init, evaluate)
         if plays_once and evaluate.demonstration is None:
             raise ConfigError(f"{config.agent}: no demonstration to replay ({evaluate.demonstration_error})")
-        watch.episodes_before = start.episodes
         problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed, x0=start.x0,
                                  make_env=evaluate.make_env, batch=config.batch,
                                  waypoint_size=evaluate.waypoint_size,
@@ -248,6 +246,10 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
             _start(config, spec, out, overwrite)
         elif extend_to is not None:
             _record_budget(out, extend_to)
+        # after _start, which removes an overwritten run's milestones.json
+        elapsed = (0.0 if checkpoint is None else checkpoint.wall_time_s) + time.perf_counter() - began
+        watch = HumanLevelWatch(evaluate.env, episodes_before=start.episodes, folder=out, elapsed=elapsed,
+                                stop=config.until == "human-level")
         for note in (start.note, start.reach):
             if note and progress:
                 print(note)
