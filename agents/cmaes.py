@@ -4,7 +4,8 @@ The mean starts at ``problem.x0`` (else the centre of the box), with a
 small step when the problem asks to refine it (``problem.refine``: the
 replayed demonstration); the
 population (pycma's ``popsize``) is the ``population`` option, else
-``problem.batch``, else pycma's own 4 + 3 ln n. pycma draws its samples from
+``problem.batch``, else ``REFINE_POPULATION`` when refining a start near a
+solution, else pycma's own 4 + 3 ln n. pycma draws its samples from
 ``numpy.random`` unless told otherwise; here it is given a sampler bound to
 this agent's own Generator and ``seed=nan`` (pycma's "leave numpy's global
 state alone"), so runs are reproducible and never touch the global random
@@ -25,6 +26,14 @@ from .base import Agent, Problem, check_told
 __all__ = ["CMAES"]
 
 SIGMA0 = 0.3
+#: The population when refining a start near a solution (``problem.refine``
+#: at most REFINE_NEAR of the box's width): more generations for the same
+#: episodes. From the replay (seeds 0 to 4, until human level), 8 against
+#: pycma's 14 on 30 genes: a LIFT in 162 episodes (median) against 324, WAX
+#: 26 against 30, MOVE 66 against 44; PAINT's far start (0.025) did worse
+#: with 8 (378 against 317), and keeps pycma's.
+REFINE_POPULATION = 8
+REFINE_NEAR = 0.01
 #: pycma's tolflatfitness: iterations of flat fitness before it stops.
 FLAT_FITNESS_ITERATIONS = 10
 
@@ -46,7 +55,8 @@ class CMAES(Agent):
         problem: dimension, bounds, seed (it seeds the sampler) and x0 (the
             initial mean, and the first candidate asked; ``cgda execute``
             passes the genome that holds the robot's home pose).
-        population: pycma's ``popsize`` (default: ``problem.batch``, else pycma's).
+        population: pycma's ``popsize`` (default: ``problem.batch``, else
+            ``REFINE_POPULATION`` when refining a start near a solution, else pycma's).
         sigma0: initial step size, in genome units (the default box is 2 wide;
             default ``SIGMA0``, or the problem's ``refine`` step times the
             box's width when it has one).
@@ -73,6 +83,8 @@ class CMAES(Agent):
                 "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": "",
                 "tolflatfitness": FLAT_FITNESS_ITERATIONS, **(options or {})}
         popsize = population if population is not None else problem.batch
+        if popsize is None and problem.refine is not None and problem.refine <= REFINE_NEAR:
+            popsize = REFINE_POPULATION
         if popsize is not None:
             opts["popsize"] = int(popsize)
         centre = np.full(self.dimension, sum(self.bounds) / 2)

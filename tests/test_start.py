@@ -125,6 +125,13 @@ def test_the_problem_checks_the_demonstration_and_the_refining_step():
     cmaes = agents.make("cmaes", problem)
     assert cmaes.es.sigma0 == pytest.approx(0.01)     # the step, times the box's width of 2
     assert agents.make("cmaes", agents.Problem(dimension=2, x0=[0.1, 0.2])).es.sigma0 == pytest.approx(0.3)
+    from agents.cmaes import REFINE_POPULATION
+
+    genes = agents.Problem(dimension=30, x0=np.zeros(30), refine=0.005)
+    assert agents.make("cmaes", genes).population == REFINE_POPULATION       # near: more generations
+    far = agents.Problem(dimension=30, x0=np.zeros(30), refine=0.025)
+    assert agents.make("cmaes", far).population == 14                        # pycma's 4 + 3 ln 30
+    assert agents.make("cmaes", genes, population=20).population == 20
     from agents.ga import SIGMA
 
     ga = agents.make("ga", problem)

@@ -89,11 +89,6 @@ class TrajectoryEvaluator:
         genome_size, home_genome: of the :class:`GenomeSpace`; bounds are
             [-1, 1] for every value.
         waypoint_size: the genes of one waypoint (the env's joints).
-        demonstration: the genome of the demonstrated motion through the
-            arm's inverse kinematics (:func:`~cgda_gym.task.imitation.imitate`,
-            computed on first use), clipped to the genome's bounds; None when
-            the action has no motion to imitate (:attr:`demonstration_error`
-            says why).
         make_env: a picklable factory of the environment being evaluated
             (with the rewards given: dense unless ``env_kwargs`` say otherwise).
         env: this process's own evaluating environment (it plays single genomes).
@@ -152,7 +147,10 @@ class TrajectoryEvaluator:
 
     @property
     def demonstration(self) -> np.ndarray | None:
-        """The imitation's genome within [-1, 1] (None: see :attr:`demonstration_error`)."""
+        """The genome of the demonstrated motion through the arm's inverse
+        kinematics (:func:`~cgda_gym.task.imitation.imitate`, computed on first
+        use), clipped to the genome's bounds [-1, 1]; None when the action has
+        no motion to imitate (:attr:`demonstration_error` says why)."""
         imitation = self.imitation
         return None if imitation is None else np.clip(imitation.genome, -1.0, 1.0)
 
