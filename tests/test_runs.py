@@ -268,8 +268,8 @@ def test_an_atomic_write_killed_midway_leaves_the_previous_file(tmp_path):
 
 
 def test_a_budget_says_why_fewer_evaluations_were_run(tmp_path, capsys):
-    code, out, err = cgda(capsys, "execute", "--agent", "cmaes", "--max-evals", "40",
-                          "--out", tmp_path / "c")
+    code, out, err = cgda(capsys, "execute", "--agent", "cmaes", "--max-evals", "40", "--init", "home",
+                          "--out", tmp_path / "c")   # from home: pycma's own population
     assert code == 0, err
     result = json.loads((tmp_path / "c" / "result.json").read_text())
     popsize, run = 14, 28  # pycma's 4 + 3 ln 30 for wax's 10 waypoints of 3 joints: two asks fit
