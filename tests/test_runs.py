@@ -315,7 +315,7 @@ def test_ctrl_c_then_resume_finishes_the_run_as_if_never_interrupted(tmp_path, c
     """CMA-ES (its ask depends on what it was told) stopped by SIGINT at its
     first checkpoint, then --resume: the best genome and history of the run
     that was never interrupted."""
-    argv = ["--agent", "cmaes", "--max-evals", "300", "--env", "n_waypoints=3"]
+    argv = ["--agent", "cmaes", "--max-evals", "300", "--env", "n_waypoints=3", "--init", "home"]
     out = tmp_path / "interrupted"
     code, stdout, stderr = _interrupt_at_the_first_checkpoint(argv, out)
     assert code == 130 and stdout == "" and "Traceback" not in stderr
