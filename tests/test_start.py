@@ -49,10 +49,10 @@ def test_a_push_of_our_own_reaches_human_level_from_the_replay_within_300_evalua
         assert result["start"]["source"] == "replay" and result["start"]["episodes"] == 2
         assert result["start"]["objectives"]["replay"] < result["start"]["objectives"]["home"]
         first = result["first_at_human_level"]
-        assert first is not None and first["evaluations"] <= 300, (agent, first)
+        assert first is not None and first["evaluations"] + 2 <= 300, (agent, first)
         assert result["score"]["at_human_level"] and "human_level" in result["stop"]
-        # stopped where it got there: the agent's evaluations and the two that chose the start
-        assert result["evaluations"] + 2 == first["evaluations"]
+        # stopped where it got there: the agent's evaluations, in the unit of its history
+        assert result["evaluations"] == first["evaluations"] == result["history"][-1][0]
         stored = json.loads((tmp_path / agent / "milestones.json").read_text())
         assert stored["first_at_human_level"] == first
     home = execute(action=spec, agent="cmaes", max_evals=300, out=tmp_path / "home", progress=False,
@@ -89,7 +89,7 @@ def test_a_resumed_run_keeps_its_first_time_at_human_level(tmp_path):
     spec = _push(tmp_path)
     whole = execute(action=spec, agent="ga", max_evals=120, out=tmp_path / "whole", progress=False)
     first = whole["first_at_human_level"]
-    assert first is not None and first["evaluations"] <= whole["evaluations"] + 2
+    assert first is not None and first["evaluations"] <= whole["evaluations"]
     assert (tmp_path / "whole" / "milestones.json").is_file()
     again = execute(action=spec, agent="ga", max_evals=120, out=tmp_path / "whole", progress=False)
     assert again["first_at_human_level"] == first   # the finished run reported, as stored
@@ -242,3 +242,43 @@ def test_an_overwritten_run_finds_its_own_first_time_at_human_level(tmp_path):
     home = execute(action=spec, agent="cmaes", max_evals=30, out=tmp_path / "run", progress=False,
                    init="home", overwrite=True)
     assert home["first_at_human_level"] is None and not (tmp_path / "run" / "milestones.json").exists()
+
+
+def test_the_hostile_passs_findings_on_the_new_commands(tmp_path, capsys):
+    """What a hostile pass found in 0.10's new paths, each refused or right:
+    a file given twice, empty --features, a held-out repetition in another
+    time unit, an -o name that is no action's name, a forged milestones.json,
+    a run that cannot start leaving its files, an --until run that never got
+    there refused its extension, and a folder for milestones.json."""
+    _push(tmp_path)
+    files = [str(tmp_path / f"push-{i}.csv") for i in range(5)]
+    code, _, err = cgda(capsys, "spec", files[0], *files, "-o", tmp_path / "a.toml")
+    assert code != 0 and "given more than once" in err
+    code, _, err = cgda(capsys, "spec", *files, "--features", "", "-o", tmp_path / "a.toml")
+    assert code != 0 and "--features '': give the features to compare" in err
+    data = np.loadtxt(files[-1], delimiter=",", skiprows=1)
+    data[:, 0] *= 1000.0
+    np.savetxt(tmp_path / "ms.csv", data, delimiter=",", header="time,x,y,z", comments="")
+    code, _, err = cgda(capsys, "spec", *files[:4], "--held-out", tmp_path / "ms.csv", "-o", tmp_path / "a.toml")
+    assert code != 0 and "milliseconds?" in err
+    code, _, err = cgda(capsys, "spec", *files, "-o", tmp_path / "my push.toml")
+    assert code != 0 and "the action is named after the file ('my push')" in err
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(("a.", "a-", "my push"))]
+    spec = tmp_path / "push.toml"
+    # a run whose budget cannot hold its first batch leaves nothing behind, so the retry runs
+    code, _, err = cgda(capsys, "execute", "--action", spec, "--agent", "cmaes", "--max-evals", "1",
+                        "--out", tmp_path / "r")
+    assert code != 0 and "first batch of candidates (8)" in err and not (tmp_path / "r").exists()
+    args = ["--action", str(spec), "--agent", "ga", "--init", "home", "--until", "human-level"]
+    assert cgda(capsys, "execute", *args, "--max-evals", "20", "--out", tmp_path / "r")[0] == 0
+    assert json.loads((tmp_path / "r" / "result.json").read_text())["first_at_human_level"] is None
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r", "--max-evals", "30")
+    assert code == 0, err                               # it never got there: it may go on
+    (tmp_path / "r" / "milestones.json").write_text('{"first_at_human_level": {"evaluations": 999, '
+                                                     '"seconds": 1}}')
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r", "--max-evals", "40")
+    assert code != 0 and "more than its checkpoint's 30: not this run's" in err
+    (tmp_path / "r" / "milestones.json").unlink()
+    (tmp_path / "r" / "milestones.json").mkdir()
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r", "--max-evals", "40")
+    assert code != 0 and "milestones.json: not a regular file" in err

@@ -137,10 +137,17 @@ def cmd_generalize(args) -> int:
     return 0
 
 
+#: The longest demonstration cgda spec takes, seconds (an hour: longer, the times are not seconds).
+MAX_DEMONSTRATION_S = 3600.0
+#: How much longer or shorter than the others a held-out repetition may last.
+SAME_ACTION_SPAN = 3.0
+
+
 def cmd_spec(args) -> int:
     """``cgda spec``: an action spec file from demonstration files, one of
     them held out as the yardstick, checked against the scene."""
     import gymnasium as gym
+    import numpy as np
 
     from ..core.feature_space import check_metres
     from ..task.checks import check_start
@@ -149,6 +156,12 @@ def cmd_spec(args) -> int:
     _check_output(args.output, "-o", {".toml", ".json"}, "action spec", "push.toml")
     output = Path(args.output)
     name = output.stem
+    twice = sorted({f for f in args.files if args.files.count(f) > 1})
+    if twice:
+        raise ValueError(f"cgda spec: {', '.join(twice)} given more than once; give each demonstration once")
+    if args.features is not None and not all(f.strip() for f in args.features.split(",")):
+        raise ValueError(f"--features {args.features!r}: give the features to compare, separated by "
+                         "commas (e.g. --features x,y,z), or leave the option out for all of them")
     held = args.held_out if args.held_out is not None else args.files[-1]
     train = [f for f in args.files if f != held]
     if len(train) < 2:
@@ -163,10 +176,22 @@ def cmd_spec(args) -> int:
     human = _load([held], args)[0]
     for path, demo in zip([*train, held], [*demos, human]):
         check_metres(demo.values, demo.names, f"{path}")
+        if demo.duration > MAX_DEMONSTRATION_S:
+            raise ValueError(f"{path}: lasts {demo.duration:g} s; times are seconds (milliseconds? "
+                             "divide the time column by 1000)")
+    typical = float(np.median([d.duration for d in demos]))
+    if not typical / SAME_ACTION_SPAN <= human.duration <= typical * SAME_ACTION_SPAN:
+        unit = " (milliseconds? divide its time column by 1000)" if human.duration > 100 * typical else ""
+        raise ValueError(f"--held-out {held}: lasts {human.duration:g} s, the other demonstrations "
+                         f"{typical:g} s (median): not a repetition of the same action in the same "
+                         f"time unit{unit}")
     reference = _generalize(demos, args)
     features = tuple(args.features.split(",")) if args.features else tuple(reference.names)
     joints = tuple(args.joints.split(",")) if args.joints else DEFAULT_JOINTS
-    spec = ActionSpec(name=name, reference=reference, features=features, held_out=human, joints=joints)
+    try:
+        spec = ActionSpec(name=name, reference=reference, features=features, held_out=human, joints=joints)
+    except ValueError as err:
+        raise ValueError(f"-o {args.output}: the action is named after the file ({name!r}): {err}") from None
     env = gym.make("CGDA-v0", action=spec)
     try:
         check_start(spec, env.reset(seed=0)[1]["features"], env.unwrapped.features)
@@ -381,7 +406,7 @@ def cmd_execute(args) -> int:
                            env=with_variant(key_values(args.env, "--env"), args.variant))
         where = config.out_dir
     extend = args.max_evals if args.resume is not None and "max_evals" in given else None
-    reported = (where / RESULT).is_file() and not args.overwrite and extend is None
+    stored = (where / RESULT).read_bytes() if (where / RESULT).is_file() and not args.overwrite else None
     try:
         result = resume(where, max_evals=extend) if args.resume is not None \
             else run(config, overwrite=args.overwrite)
@@ -405,7 +430,7 @@ def cmd_execute(args) -> int:
              " (the action has no held-out repetition and no recorded spread)"))
     print(_measures(score))
     print(score["verdict"] + ("" if score["at_human_level"] in (True, None) else _advice(result, where)))
-    if reported:
+    if stored is not None and (where / RESULT).is_file() and (where / RESULT).read_bytes() == stored:
         print(f"(this run had finished: its {RESULT} reported, nothing run again; "
               "--overwrite runs it again)")
     print(f"results, plots -> {where}")

@@ -4,8 +4,10 @@
 :class:`HumanLevelWatch` is the loop's callback: after every tell that
 improved the best objective, it plays the new best once (on the run's own
 environment: an episode outside the budget, never told to the agent) and
-scores it; the first at human level is recorded, with the run's episodes so
-far and its wall time, in ``milestones.json`` at once, so that a run
+scores it; the first at human level is recorded, with the agent's
+evaluations so far (the unit of ``result.json``'s ``evaluations`` and
+``history``: the episodes that chose the start are ``start.episodes``) and
+the run's wall time, in ``milestones.json`` at once, so that a run
 interrupted later keeps it.
 """
 
@@ -26,7 +28,6 @@ class HumanLevelWatch:
 
     Args:
         env: the environment a genome is played on (its ``judge`` scores it).
-        episodes_before: episodes the run played before the agent's (choosing its start).
         stop: return True (stop the run) once it is reached (``--until human-level``).
         folder: the run's folder, where ``milestones.json`` is written (None: nowhere).
         elapsed: wall time the run had spent before this watch began (a resumed run's).
@@ -35,10 +36,8 @@ class HumanLevelWatch:
         first: ``{"evaluations": int, "seconds": float}`` once reached, else None.
     """
 
-    def __init__(self, env, *, episodes_before: int = 0, stop: bool = False,
-                 folder: Path | None = None, elapsed: float = 0.0):
+    def __init__(self, env, *, stop: bool = False, folder: Path | None = None, elapsed: float = 0.0):
         self.env = env
-        self.episodes_before = int(episodes_before)
         self.stop = bool(stop)
         self.path = None if folder is None else Path(folder) / MILESTONES
         self._start = time.perf_counter() - elapsed
@@ -47,8 +46,11 @@ class HumanLevelWatch:
 
     def _recorded(self) -> dict | None:
         """What an earlier part of this run recorded (a resumed run)."""
-        if self.path is None or not self.path.is_file():
+        if self.path is None or not (self.path.exists() or self.path.is_symlink()):
             return None
+        if not self.path.is_file():
+            raise ValueError(f"{self.path}: not a regular file; a run writes its milestones.json "
+                             "there: remove or rename it")
         from ..validation import parse_document, read_text
 
         raw = parse_document(read_text(self.path, what=MILESTONES), str(self.path))
@@ -72,7 +74,7 @@ class HumanLevelWatch:
 
             info = rollout(self.env, result.genome)[1]
             if self.env.unwrapped.judge.score(info["trajectory"]).at_human_level:
-                self.first = {"evaluations": self.episodes_before + result.evaluations,
+                self.first = {"evaluations": result.evaluations,
                               "seconds": round(time.perf_counter() - self._start, 3)}
                 if self.path is not None:
                     from agents.checkpoint import write_atomically

@@ -91,7 +91,9 @@ def collect(jobs, outcomes: dict) -> list[dict]:
                 "history": history,
                 "episodes_to_human": _episodes_to(history, target) if target else None,
                 # the run's episodes when its best was first at human level on every measure
-                "episodes_to_human_level": (result.first_at_human_level or {}).get("evaluations"),
+                # (the agent's evaluations, and those that chose where it started)
+                "episodes_to_human_level": None if result.first_at_human_level is None else
+                result.first_at_human_level["evaluations"] + (result.start or {}).get("episodes", 0),
                 "start": (result.start or {}).get("source"),
             })
         records.append(record)

@@ -142,9 +142,16 @@ def resume(out: str | os.PathLike, progress: bool = True, *, max_evals: int | No
                               "extended before)" if config.max_evals is not None
                               else f"{out}: the run has no budget (it ran to its agent's own stop); "
                               "start a new run with --max-evals")
-        if config.until is not None:
-            raise ConfigError(f"{out}: the run stops at --until {config.until}, so a larger budget "
-                              "would stop where it did; start a new run without --until")
+        reached = HumanLevelWatch(None, folder=out).first
+        if reached is not None and (out / CHECKPOINT).is_file():
+            from agents.checkpoint import read_checkpoint
+
+            if reached["evaluations"] > read_checkpoint(out / CHECKPOINT).evaluations:
+                reached = None   # not this run's: the run itself refuses it, naming the file
+        if config.until is not None and reached is not None:
+            raise ConfigError(f"{out}: the run stopped at --until {config.until} (after "
+                              f"{reached['evaluations']} evaluations), so a larger budget would stop "
+                              "where it did; start a new run without --until")
     return run(config, progress=progress, resume=True, extend_to=max_evals)
 
 
@@ -244,12 +251,17 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
                               "not fit in memory; give a smaller population or batch") from None
         if not resume:
             _start(config, spec, out, overwrite)
-        elif extend_to is not None:
-            _record_budget(out, extend_to)
         # after _start, which removes an overwritten run's milestones.json
         elapsed = (0.0 if checkpoint is None else checkpoint.wall_time_s) + time.perf_counter() - began
-        watch = HumanLevelWatch(evaluate.env, episodes_before=start.episodes, folder=out, elapsed=elapsed,
-                                stop=config.until == "human-level")
+        watch = HumanLevelWatch(evaluate.env, folder=out, elapsed=elapsed, stop=config.until == "human-level")
+        if watch.first is not None and watch.first["evaluations"] > (0 if checkpoint is None
+                                                                     else checkpoint.evaluations):
+            raise ConfigError(f"{out / MILESTONES}: it says the run was at human level after "
+                              f"{watch.first['evaluations']} evaluations, more than its checkpoint's "
+                              f"{0 if checkpoint is None else checkpoint.evaluations}: not this run's; "
+                              "remove it (the run finds it again) or start again with --overwrite")
+        if resume and extend_to is not None:   # every check has passed
+            _record_budget(out, extend_to)
         for note in (start.note, start.reach):
             if note and progress:
                 print(note)
@@ -259,11 +271,17 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
                                   resume=checkpoint is not None, callback=watch,
                                   may_differ=("max_evals",))   # a budget may grow: _checkpoint_of checked it
     if outcome.agent.result.genome is None:
+        if not resume:   # nothing was run: the folder keeps none of this run's files
+            for name in _ours(out):
+                path = out / name
+                shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
+        first = getattr(outcome.agent, "population", None)
         raise ConfigError(f"the budget of {config.max_evals} evaluations is smaller than "
-                          f"{config.agent}'s first batch of candidates: give more --max-evals")
+                          f"{config.agent}'s first batch of candidates"
+                          + (f" ({first})" if isinstance(first, int) else "") + ": give more --max-evals")
     if outcome.stop.pop("callback", None):
         outcome.stop["human_level"] = (f"at human level on every measure after "
-                                       f"{watch.first['evaluations']} episodes (--until human-level)")
+                                       f"{watch.first['evaluations']} evaluations (--until human-level)")
     return _report(config, spec, outcome, out, start=start, first=watch.first)
 
 

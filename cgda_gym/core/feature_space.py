@@ -56,11 +56,12 @@ def check_metres(values, names: Sequence[str], where: str) -> None:
         low, high = FEATURE_BOUNDS[f]
         if column.size and (column.min() < low or column.max() > high):
             far = float(column[np.argmax(np.abs(column))])
-            millimetres = low <= far / 1000.0 <= high
+            scaled = low <= far / 1000.0 <= high
             raise ValueError(
                 f"{where}: {f} reaches {far:g}, outside the scene's {low:g} to {high:g} m: "
-                + ("these look like millimetres; metres are expected (divide x, y and z by 1000)"
-                   if millimetres else "x, y and z are metres in the world frame"))
+                + ("these look like millimetres or centimetres; metres are expected (divide x, y and "
+                   "z by 1000 for millimetres, by 100 for centimetres)"
+                   if scaled else "x, y and z are metres in the world frame"))
 
 
 #: How x, y, z are reported: the world frame in metres (the default), or the
