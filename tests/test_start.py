@@ -282,3 +282,14 @@ def test_the_hostile_passs_findings_on_the_new_commands(tmp_path, capsys):
     (tmp_path / "r" / "milestones.json").mkdir()
     code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r", "--max-evals", "40")
     assert code != 0 and "milestones.json: not a regular file" in err
+
+
+def test_an_until_run_that_got_there_is_not_extended(tmp_path, capsys):
+    """A run stopped at --until human-level would stop where it did with a
+    larger budget: --resume --max-evals refuses it, and run.json keeps its budget."""
+    spec = _push(tmp_path)
+    argv = ["--action", str(spec), "--agent", "cmaes", "--until", "human-level", "--max-evals", "30"]
+    assert cgda(capsys, "execute", *argv, "--out", tmp_path / "r")[0] == 0
+    code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r", "--max-evals", "60")
+    assert code != 0 and "stopped at --until human-level (after" in err
+    assert json.loads((tmp_path / "r" / "run.json").read_text())["max_evals"] == 30

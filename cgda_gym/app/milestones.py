@@ -18,9 +18,45 @@ import math
 import time
 from pathlib import Path
 
-__all__ = ["HumanLevelWatch", "MILESTONES"]
+__all__ = ["HumanLevelWatch", "MILESTONES", "recorded", "check_first"]
 
 MILESTONES = "milestones.json"
+
+
+def check_first(first, where: str, error: type[Exception] = ValueError) -> dict:
+    """``first`` (``first_at_human_level`` as milestones.json and result.json
+    hold it) as ``{"evaluations": int >= 1, "seconds": float >= 0}``, or
+    ``error`` naming ``where``."""
+    evaluations = first.get("evaluations") if isinstance(first, dict) else None
+    seconds = first.get("seconds") if isinstance(first, dict) else None
+    if not (isinstance(first, dict) and set(first) == {"evaluations", "seconds"}
+            and type(evaluations) is int and evaluations >= 1 and type(seconds) in (int, float)
+            and math.isfinite(seconds) and seconds >= 0):
+        raise error(f"{where}: first_at_human_level must be an object of evaluations (an integer >= 1) "
+                    f"and seconds (a finite number >= 0), got {first!r}"[:300])
+    return {"evaluations": evaluations, "seconds": float(seconds)}
+
+
+def recorded(folder) -> dict | None:
+    """What ``folder/milestones.json`` records of the run's first time at
+    human level (None: no file, or not reached); ValueError naming the file
+    when it is not a regular file or not a record of one."""
+    path = Path(folder) / MILESTONES
+    if not (path.exists() or path.is_symlink()):
+        return None
+    if not path.is_file():
+        raise ValueError(f"{path}: not a regular file; a run writes its milestones.json there: "
+                         "remove or rename it")
+    from ..validation import parse_document, read_text
+
+    raw = parse_document(read_text(path, what=MILESTONES), str(path))
+    first = raw.get("first_at_human_level") if isinstance(raw, dict) else None
+    if first is None:
+        return None
+    try:
+        return check_first(first, str(path))
+    except ValueError as err:
+        raise ValueError(f"{err}; remove the file to find it again from the run's next improvement") from None
 
 
 class HumanLevelWatch:
@@ -42,29 +78,7 @@ class HumanLevelWatch:
         self.path = None if folder is None else Path(folder) / MILESTONES
         self._start = time.perf_counter() - elapsed
         self._best = math.inf
-        self.first = self._recorded()
-
-    def _recorded(self) -> dict | None:
-        """What an earlier part of this run recorded (a resumed run)."""
-        if self.path is None or not (self.path.exists() or self.path.is_symlink()):
-            return None
-        if not self.path.is_file():
-            raise ValueError(f"{self.path}: not a regular file; a run writes its milestones.json "
-                             "there: remove or rename it")
-        from ..validation import parse_document, read_text
-
-        raw = parse_document(read_text(self.path, what=MILESTONES), str(self.path))
-        first = raw.get("first_at_human_level") if isinstance(raw, dict) else None
-        if first is None:
-            return None
-        evaluations = first.get("evaluations") if isinstance(first, dict) else None
-        seconds = first.get("seconds") if isinstance(first, dict) else None
-        if not (type(evaluations) is int and evaluations >= 1 and type(seconds) in (int, float)
-                and math.isfinite(seconds) and seconds >= 0):
-            raise ValueError(f"{self.path}: first_at_human_level must be an object of evaluations "
-                             f"(an integer >= 1) and seconds (a finite number >= 0), got {first!r}"[:300]
-                             + "; remove the file to find it again from the run's next improvement")
-        return {"evaluations": first["evaluations"], "seconds": float(first["seconds"])}
+        self.first = None if folder is None else recorded(folder)
 
     def __call__(self, agent) -> bool:
         result = agent.result

@@ -115,15 +115,10 @@ class RunResult:
                 raise ResultError(f"{where}: history[{i}] must be [evaluations, best objective]")
             _check(entry[0], "int", f"{where}: history[{i}][0]")
             _check(entry[1], "float", f"{where}: history[{i}][1]")
-        first = raw.get("first_at_human_level")
-        if first is not None:
-            if set(first) != {"evaluations", "seconds"}:
-                raise ResultError(f"{where}: first_at_human_level must hold evaluations and seconds")
-            _check(first["evaluations"], "int", f"{where}: first_at_human_level.evaluations")
-            _check(first["seconds"], "float", f"{where}: first_at_human_level.seconds")
-            if first["evaluations"] < 1 or first["seconds"] < 0:
-                raise ResultError(f"{where}: first_at_human_level must count at least one evaluation "
-                                  f"and no negative seconds, got {first!r}")
+        if raw.get("first_at_human_level") is not None:
+            from .milestones import check_first
+
+            check_first(raw["first_at_human_level"], where, ResultError)
         for i, gene in enumerate(raw["best_genome"]):
             _check(gene, "float", f"{where}: best_genome[{i}]")
         score = raw["score"]

@@ -142,16 +142,6 @@ def resume(out: str | os.PathLike, progress: bool = True, *, max_evals: int | No
                               "extended before)" if config.max_evals is not None
                               else f"{out}: the run has no budget (it ran to its agent's own stop); "
                               "start a new run with --max-evals")
-        reached = HumanLevelWatch(None, folder=out).first
-        if reached is not None and (out / CHECKPOINT).is_file():
-            from agents.checkpoint import read_checkpoint
-
-            if reached["evaluations"] > read_checkpoint(out / CHECKPOINT).evaluations:
-                reached = None   # not this run's: the run itself refuses it, naming the file
-        if config.until is not None and reached is not None:
-            raise ConfigError(f"{out}: the run stopped at --until {config.until} (after "
-                              f"{reached['evaluations']} evaluations), so a larger budget would stop "
-                              "where it did; start a new run without --until")
     return run(config, progress=progress, resume=True, extend_to=max_evals)
 
 
@@ -260,6 +250,10 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
                               f"{watch.first['evaluations']} evaluations, more than its checkpoint's "
                               f"{0 if checkpoint is None else checkpoint.evaluations}: not this run's; "
                               "remove it (the run finds it again) or start again with --overwrite")
+        if extend_to is not None and config.until is not None and watch.first is not None:
+            raise ConfigError(f"{out}: the run stopped at --until {config.until} (after "
+                              f"{watch.first['evaluations']} evaluations), so a larger budget would "
+                              "stop where it did; start a new run without --until")
         if resume and extend_to is not None:   # every check has passed
             _record_budget(out, extend_to)
         for note in (start.note, start.reach):
@@ -568,8 +562,9 @@ def _finished(config: RunConfig, out: Path) -> dict | None:
     except ResultError as err:
         raise ConfigError(f"{err}: {again}") from None
     recorded = result["config"]
-    wrong = _beyond_a_larger_budget(config.differences(recorded))
-    if len(wrong) < len(config.differences(recorded)):
+    differences = config.differences(recorded)
+    wrong = _beyond_a_larger_budget(differences)
+    if len(wrong) < len(differences):
         return None   # the run was given a larger budget since (--resume --max-evals): unfinished again
     if wrong:
         raise ConfigError(f"{path} was written for " + "; ".join(

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.paths import SPATIAL
+from .judge import _spatial_columns
+from .spec import _from
 
 __all__ = ["check_start", "reach_note", "START_TOLERANCE_M", "REACH_TOLERANCE_M"]
 
@@ -33,24 +34,22 @@ def check_start(spec, start: np.ndarray, names) -> None:
     """ValueError unless ``spec``'s reference and held-out repetition begin
     within :data:`START_TOLERANCE_M` of ``start``, the camera's features at
     reset (in ``names``); an action without x, y and z is not checked."""
-    if not set(SPATIAL) <= set(names):
+    cols = _spatial_columns(names)
+    if cols is None:
         return
-    seen = np.asarray(start, dtype=np.float64)[[list(names).index(f) for f in SPATIAL]]
-    reference = spec.generalization
+    seen = np.asarray(start, dtype=np.float64)[cols]
     firsts = []
-    if set(SPATIAL) <= set(reference.names):
-        firsts.append(("reference", reference.g(np.zeros(1))[0][[reference.names.index(f) for f in SPATIAL]],
-                       spec.reference))
+    reference = spec.generalization
+    if (ref_cols := _spatial_columns(reference.names)) is not None:
+        firsts.append(("reference", reference.g(np.zeros(1))[0][ref_cols], spec.reference))
     human = spec.human
-    if human is not None and set(SPATIAL) <= set(human.names):
-        firsts.append(("held-out repetition", human.values[0][[human.names.index(f) for f in SPATIAL]],
-                       spec.held_out))
+    if human is not None and (human_cols := _spatial_columns(human.names)) is not None:
+        firsts.append(("held-out repetition", human.values[0][human_cols], spec.held_out))
     for what, first, given in firsts:
         gap = float(np.linalg.norm(first - seen))
         if gap > START_TOLERANCE_M:
-            where = f" ({given})" if isinstance(given, str) or hasattr(given, "__fspath__") else ""
             raise ValueError(
-                f"action {spec.name!r}: its {what}{where} starts at x, y, z = {_xyz(first)} m, "
+                f"action {spec.name!r}: its {what}{_from(given)} starts at x, y, z = {_xyz(first)} m, "
                 f"{100 * gap:.1f} cm from where the camera sees the object when an episode starts, "
                 f"{_xyz(seen)} m: demonstrations are the object's positions in the world frame, from "
                 "where it starts (add that start to data recorded from (0, 0, 0); "
