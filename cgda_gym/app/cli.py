@@ -17,6 +17,7 @@ line (and, for a run, how to resume it) and status 130.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
@@ -40,6 +41,23 @@ def _integer(minimum: int, maximum: int | None = None):
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
         return check_int(value, "", minimum, maximum, error=argparse.ArgumentTypeError)
     return parse
+
+
+def _positive_number(text: str) -> float:
+    """An argparse type: a positive finite number."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
+    return value
+
+
+#: the acceptance thresholds' default factor (cgda_gym.core.online.ACCEPT; a test keeps them equal)
+ACCEPT_DEFAULT = 4.0
 
 
 def _columns(text: str | None):
@@ -103,6 +121,14 @@ def _generalize(demos, args):
         raise ValueError(f"{option}: more intervals than the {samples} samples of the "
                          f"demonstrations; K must be at most {samples}")
     return generalize(demos, n_intervals=k, kernel=args.kernel, anchor_ends=args.anchor_ends)
+
+
+def _generalize_options(args) -> dict:
+    """The command line's generalization options, for leave-one-out's sets of
+    demonstrations: K as --n-intervals gives it, else from each set's mean
+    duration and --interval."""
+    k = {"n_intervals": args.n_intervals} if args.n_intervals is not None else {"interval": args.interval}
+    return {**k, "kernel": args.kernel, "anchor_ends": args.anchor_ends}
 
 
 def _check_output(path: str, option: str, suffixes, what: str, usual: str) -> None:
@@ -205,20 +231,22 @@ def cmd_spec(args) -> int:
 
 def _reference(spec: str, args):
     """ACTION (a registered action's name or a spec file) or NAME=FILE[,FILE...]:
-    a saved generalization (.npz holding points) or demonstrations to generalize."""
+    a saved generalization (.npz holding points) or demonstrations to generalize.
+    Returns (name, generalization, the demonstrations or None)."""
     from ..core.generalization import Generalization
 
     name, sep, files = spec.partition("=")
     if not sep:
         from ..task.spec import get_action
         action = get_action(spec)  # an action by name, or its spec file
-        return action.name, action.generalization
+        return action.name, action.generalization, None
     if not name or not files:
         raise ValueError(f"--reference {spec!r}: expected ACTION or NAME=FILE[,FILE...]")
     paths = [f for f in files.split(",") if f]
     if len(paths) == 1 and paths[0].endswith(".npz") and _holds_points(paths[0]):
-        return name, Generalization.load(paths[0])
-    return name, _generalize(_load(paths, args), args)
+        return name, Generalization.load(paths[0]), None
+    demos = _load(paths, args)
+    return name, _generalize(demos, args), demos
 
 
 def _holds_points(path: str) -> bool:
@@ -239,24 +267,86 @@ def _holds_points(path: str) -> bool:
 def cmd_recognize(args) -> int:
     from ..core.recognition import confusion_table
 
-    refs = {}
+    refs, demos = {}, {}
     for spec in args.reference:
-        name, reference = _reference(spec, args)
+        name, reference, shown = _reference(spec, args)
         if name in refs:
             raise ValueError(f"--reference {spec!r}: an action named {name!r} is given twice; "
                              "give each action once (NAME=FILE,FILE,... for several files)")
-        refs[name] = reference
+        refs[name], demos[name] = reference, shown
     queries = _load(args.queries, args)
     features = args.features.split(",") if args.features else None
     for query in queries:
         for name, reference in refs.items():
             _check_same_features(query, name, reference, features)
+    if args.online or args.open_set:
+        return _recognize_open(refs, demos, queries, features, args)
     table = confusion_table([(None, q) for q in queries], refs,
                             features=features, window=args.window)
+    if args.json:
+        print(json.dumps({"queries": [
+            {"source": q.source, "label": label, "scores": dict(zip(table.columns, map(float, row)))}
+            for q, label, row in zip(queries, table.predicted, table.scores)]}))
+        return 0
     for row, label in zip(table.rows, table.predicted):
         print(f"{row}: {label}")
     print()
     print(table.format())
+    return 0
+
+
+def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> int:
+    """``cgda recognize --online`` and ``--open-set``: each query fed frame by
+    frame (online) or whole, with each action's acceptance thresholds."""
+    import numpy as np
+
+    from ..core.online import StreamingRecognizer, acceptance_thresholds, recognize_open, stream
+
+    if args.window is not None:
+        raise ValueError("--window is for whole-query recognition; --online and --open-set align "
+                         "without a band")
+    names = features or list(next(iter(refs.values())).names)
+    refs = {a: r.select(names) for a, r in refs.items()}
+    queries = [q.select(names) for q in queries]
+    shown = {a: [d.select(names) for d in demos[a]] for a in refs if demos[a] is not None}
+    few = [a for a in refs if len(shown.get(a, ())) < 2]
+    if few:
+        raise ValueError(f"--reference {few[0]!r}: --online and --open-set set each action's "
+                         "acceptance thresholds from its demonstrations (leave-one-out): give it as "
+                         "NAME=FILE,FILE,... with 2 or more demonstrations, not a saved "
+                         "generalization or an action's name")
+    thresholds = acceptance_thresholds(shown, accept=args.accept,
+                                       **_generalize_options(args))
+    out = []
+    for query in queries:
+        if args.online:
+            rate = 1.0 / float(np.median(np.diff(query.times)))
+            recognizer = StreamingRecognizer(refs, rate=rate, thresholds=thresholds,
+                                             open_set=args.open_set)
+            result = stream(query, recognizer)
+            out.append({"source": query.source, "label": result.label,
+                        "decided_at": result.decided_at, "decision": result.decision,
+                        "labels_at": {f: result.label_at(float(f)) for f in ("0.25", "0.5", "0.75", "1.0")},
+                        "scores": result.scores})
+        else:
+            label, scores = recognize_open(query, refs, thresholds)
+            out.append({"source": query.source, "label": label, "scores": scores})
+    if args.json:
+        print(json.dumps({"queries": out, "thresholds": {a: dict(zip(names, map(float, t)))
+                                                         for a, t in thresholds.items()}}))
+        return 0
+    for action in refs:
+        print(f"{action}: accepts a query whose every feature's displacement is within {args.accept:g} "
+              f"times the largest leave-one-out D over its {len(shown[action])} demonstrations")
+    print()
+    for item in out:
+        line = f"{item['source']}: {item['label']}"
+        if args.online:
+            decided = ("never decided" if item["decided_at"] is None else
+                       f"decided {item['decision']} at {100 * item['decided_at']:.0f} %")
+            labels = ", ".join(f"{label} at {float(f):.0%}" for f, label in item["labels_at"].items())
+            line += f" ({decided}; {labels})"
+        print(line)
     return 0
 
 
@@ -662,6 +752,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("queries", nargs="+", metavar="QUERY", help="trajectories to recognize")
     p.add_argument("--features", help="compare only these comma-separated feature names")
     p.add_argument("--window", type=int, help="Sakoe-Chiba radius in samples (default: none)")
+    p.add_argument("--online", action="store_true",
+                   help="feed each query frame by frame, as a camera gives them: the label as it "
+                        "unfolds, when it was decided, and the labels at 25, 50, 75 and 100 %% of it")
+    p.add_argument("--open-set", action="store_true",
+                   help="label 'none' a query beyond every action's acceptance thresholds (set from "
+                        "each action's demonstrations, leave-one-out: give each as NAME=FILE,FILE,...)")
+    p.add_argument("--accept", type=_positive_number, default=ACCEPT_DEFAULT,
+                   help=f"with --online or --open-set: the thresholds, in units of the largest "
+                        f"leave-one-out D of each feature's displacement (default {ACCEPT_DEFAULT:g})")
+    p.add_argument("--json", action="store_true", help="the result as one JSON object")
     _add_load_options(p)
     _add_generalize_options(p)
     p.set_defaults(run=cmd_recognize)

@@ -292,3 +292,23 @@ class IncrementalDiscrepancy:
             raise _overflow(total)
         self.n, self._m = n_new, m_new
         return total, self._out.copy()
+
+    def open_end(self, lo: int = 0, hi: int | None = None) -> tuple[float, np.ndarray, int]:
+        """The open-end discrepancy of the query so far: the smallest D over
+        the reference's prefixes, ``min over j`` in ``[lo, hi]`` (default:
+        every sample) of the summed accumulated costs ``A_d(n - 1, j) / (n +
+        j + 1)``, with one end ``j`` for every feature (the query has come to
+        one point of the reference). Returns ``(D, D per feature, j)``; ``j +
+        1`` samples of the reference are matched. Needs ``prefix=False`` and
+        at least one frame."""
+        if self.prefix:
+            raise ValueError("open_end compares with every prefix of the whole reference: "
+                             "make the IncrementalDiscrepancy with prefix=False")
+        if not self.n:
+            raise ValueError("open_end before any frame: extend the query first")
+        m = self._yt.shape[1]
+        hi = m - 1 if hi is None else min(int(hi), m - 1)
+        lo = min(max(int(lo), 0), hi)
+        costs = self._row[:, lo:hi + 1].sum(axis=0) / (self.n + 1.0 + np.arange(lo, hi + 1))
+        j = lo + int(np.argmin(costs))
+        return float(costs[j - lo]), self._row[:, j] / (self.n + 1.0 + j), j

@@ -357,6 +357,15 @@ class CGDAEnv(gym.Env, EzPickle):
     def action_name(self) -> str:
         return self.action_spec.name
 
+    @property
+    def frames_seen(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(times, features)`` of the camera's frames so far this episode
+        (seconds from the reset; one row per frame, :attr:`features` in
+        order): read-only views, valid until the next step or reset."""
+        times, values = self.sample_times[:self._frames], self._observed[:self._frames]
+        times.flags.writeable = values.flags.writeable = False
+        return times, values
+
     # ------------------------------------------------------------ gymnasium
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

@@ -1,0 +1,404 @@
+"""Recognition while an action unfolds, and "none of these" (open-set).
+
+The paper recognizes a finished trajectory: the action whose generalization
+is nearest by D (:func:`~cgda_gym.core.recognition.recognize`). A
+:class:`StreamingRecognizer` is fed one frame at a time, as a camera gives
+them, and after each frame scores the prefix seen so far against every
+action:
+
+* ``alignment="open-end"`` (the default): the prefix against the
+  best-matching prefix of each reference, the smallest ``sum_d A_d(N - 1, j)
+  / (N + j + 1)`` over the reference's samples ``j`` (open-end DTW), one end
+  for all the features, and ``j`` within a band: the prefix may be at most
+  ``speed`` times faster or slower than the reference (1.5; without the
+  band, a still prefix matches the first, still samples of any action, as
+  well after 5 s as after 0.5);
+* ``alignment="whole"``: the prefix against the whole reference (the paper's
+  D of an unfinished query, which counts against it all that is to come).
+
+Each reference is sampled at the query's frame rate over its own duration
+(the demonstrations' mean), and scored by one
+:class:`~cgda_gym.core.dtw.IncrementalDiscrepancy` (O(M) a frame and feature).
+
+**Open set.** An action accepts a query when every feature's displacement
+from the query's first frame is near the reference's from its start: its D
+(:func:`moved_discrepancy`) within the action's threshold for the feature
+(:func:`acceptance_thresholds`: ``accept`` times the largest leave-one-out
+value of the feature over the action's demonstrations, each against the
+generalization of the others, and at least ``floor`` standard deviations of
+the feature's displacements over every action's demonstrations). On
+displacements, because a person's start is 1 to 1.5 cm off the reference's,
+as much as a 15 cm LIFT's mean departure from a block held still; per
+feature, because a sum hides the one feature that differs; with a floor,
+because a feature that barely varies between one action's demonstrations (a
+painted block's angle) would otherwise reject a new repetition for a jitter
+far below anything that tells actions apart. Beyond every taught action's
+acceptance, the label is ``none``. The defaults are measured
+(``benchmarks/online_recognition.py``, the docs' online recognition page).
+
+**The rule.** After each frame the candidate is the best-scoring action
+among those that accept the prefix (``none`` if none does). A candidate
+held for ``hold`` seconds (0.5) is the label: what the recognizer says now, to
+be revised by another held as long. The decision is the first label that
+leads the runner-up by ``gap`` (0.1) times the sum of its own thresholds: a
+lead measured in the action's own spread means the same for an action of
+large and of small D, and is small at the first frames, where actions start
+alike (a ratio of two tiny scores would not be). :attr:`StreamingRecognizer.decision`
+records it with its frame and time. When the query ends, :meth:`~StreamingRecognizer.finish`
+gives the paper's recognition of the whole query, open-set
+(:func:`recognize_open`): the label at 100 %.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..validation import check_choice
+from .dtw import IncrementalDiscrepancy, discrepancy
+from .generalization import Generalization, generalize
+from .trajectory import FeatureTrajectory
+
+__all__ = ["StreamingRecognizer", "OnlineState", "Streamed", "stream", "acceptance_thresholds",
+           "moved_discrepancy", "open_set_label", "recognize_open", "ALIGNMENTS", "UNDECIDED", "NONE",
+           "GAP", "HOLD", "ACCEPT", "FLOOR", "SPEED"]
+
+#: The labels that are no action's.
+UNDECIDED = "undecided"
+NONE = "none"
+ALIGNMENTS = ("open-end", "whole")
+
+#: The decision's lead over the runner-up, in the sum of the candidate's thresholds.
+GAP = 0.1
+#: Seconds a candidate must hold to be the label.
+HOLD = 0.5
+#: The open-end match's band: the query is at most this many times faster or slower than the
+#: reference (None: any prefix of the reference may match).
+SPEED = 1.5
+#: The acceptance thresholds, in units of the largest leave-one-out D of each feature.
+ACCEPT = 4.0
+#: ... and at least this many standard deviations of the feature over every action's demonstrations.
+FLOOR = 0.1
+
+
+def _positive(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or value <= 0:
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return float(value)
+
+
+def _non_negative(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+def moved_discrepancy(query: FeatureTrajectory, reference: Generalization) -> np.ndarray:
+    """Per feature, the D of the query's displacement from its first frame
+    against the reference's from its start (the reference sampled at the
+    query's own times): what the acceptance thresholds bound."""
+    y = reference.g(query.tau)
+    return discrepancy(query.values - query.values[0], y - y[0], per_feature=True)[1]
+
+
+def acceptance_thresholds(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
+                          accept: float = ACCEPT, floor: float = FLOOR,
+                          **generalize_options) -> dict[str, np.ndarray]:
+    """Each action's acceptance thresholds, one per feature: ``accept`` times
+    the largest leave-one-out :func:`moved_discrepancy` of the feature over its
+    demonstrations (each against the generalization of the others, made with
+    ``generalize_options``, each of which may be a mapping action -> value,
+    as the lab's intervals are), and at least ``floor`` times the standard
+    deviation of the feature's displacements over every demonstration given
+    (of every action). Needs 2 or more demonstrations an action."""
+    accept = _positive(accept, "accept")
+    floor = _non_negative(floor, "floor")
+    demos = {a: list(trajs) for a, trajs in demos.items()}
+    if not demos:
+        raise ValueError("acceptance_thresholds needs the demonstrations of at least one action")
+    spread = np.concatenate([t.values - t.values[0] for trajs in demos.values() for t in trajs]).std(axis=0)
+    out = {}
+    for action, trajs in demos.items():
+        if len(trajs) < 2:
+            raise ValueError(f"the acceptance thresholds of {action!r} need 2 or more demonstrations "
+                             f"(leave-one-out), got {len(trajs)}")
+        options = {k: v[action] if isinstance(v, Mapping) else v for k, v in generalize_options.items()}
+        loo = [moved_discrepancy(t, generalize(trajs[:k] + trajs[k + 1:], **options))
+               for k, t in enumerate(trajs)]
+        out[action] = np.maximum(accept * np.max(loo, axis=0), floor * spread)
+    return out
+
+
+def open_set_label(scores: Mapping[str, float], moved: Mapping[str, np.ndarray] | None = None,
+                   thresholds: Mapping[str, np.ndarray] | None = None) -> str:
+    """The best-scoring action among those that accept the query (every
+    feature's displacement D, ``moved``, within its threshold; every action,
+    without thresholds); :data:`NONE` when none does."""
+    accepted = [a for a in scores if thresholds is None or bool(np.all(moved[a] <= thresholds[a]))]
+    return min(accepted, key=scores.get) if accepted else NONE
+
+
+def recognize_open(query: FeatureTrajectory, references: Mapping[str, Generalization],
+                   thresholds: Mapping[str, np.ndarray] | None) -> tuple[str, dict]:
+    """The paper's recognition of a whole query (D against each
+    generalization at the query's own times), open-set with ``thresholds``
+    (per action, one per feature, on :func:`moved_discrepancy`; None:
+    closed-set): ``(label, scores)``."""
+    scores = {a: float(discrepancy(query, ref)) for a, ref in references.items()}
+    moved = None if thresholds is None else {a: moved_discrepancy(query, ref)
+                                             for a, ref in references.items()}
+    return open_set_label(scores, moved, thresholds), scores
+
+
+@dataclass(frozen=True)
+class OnlineState:
+    """The recognition after one frame.
+
+    Attributes:
+        frames: frames seen.
+        time: the last frame's time, seconds from the first.
+        scores: per action, the prefix's score (see ``alignment``).
+        moved: per action, the open-end D of the prefix's displacement from
+            its first frame, one per feature (what the thresholds bound).
+        progress: per action, the fraction of its reference matched (open-end;
+            1.0 with ``alignment="whole"``).
+        candidate: the best-scoring action that accepts the prefix, or ``none``.
+        label: the last candidate held for ``hold`` seconds (``undecided``
+            until one is): what the recognizer says now.
+    """
+
+    frames: int
+    time: float
+    scores: dict
+    moved: dict
+    progress: dict
+    candidate: str
+    label: str
+
+
+class StreamingRecognizer:
+    """Recognizes a trajectory frame by frame (see the module's docstring).
+
+    Args:
+        references: action name -> :class:`Generalization` (the same features,
+            in order).
+        rate: the query's frames per second (the references are sampled at it).
+        thresholds: action name -> acceptance thresholds, one per feature
+            (:func:`acceptance_thresholds`); None only with ``open_set=False``.
+        gap: the decision's lead over the runner-up, in the sum of the
+            candidate's thresholds.
+        hold: seconds a candidate must hold to be the label.
+        alignment: one of :data:`ALIGNMENTS`.
+        open_set: label a query that no action accepts ``none``; without
+            it, the best-scoring action is the candidate, and the thresholds
+            (if given) only scale the gap, else the candidate's score does.
+        speed: the open-end band (:data:`SPEED`; None: no band).
+
+    Attributes:
+        decision: ``(label, frames, seconds)`` of the first label that led
+            by ``gap`` (later labels may revise it), or None.
+        history: the :class:`OnlineState` of every frame.
+    """
+
+    def __init__(self, references: Mapping[str, Generalization], *, rate: float,
+                 thresholds: Mapping[str, Sequence[float]] | None = None, gap: float = GAP,
+                 hold: float = HOLD, alignment: str = "open-end", open_set: bool = True,
+                 speed: float | None = SPEED):
+        if not references:
+            raise ValueError("a StreamingRecognizer needs at least one reference")
+        self.rate = _positive(rate, "rate (frames per second)")
+        self.gap = _non_negative(gap, "gap")
+        self.hold = _non_negative(hold, "hold (seconds)")
+        self.alignment = check_choice(alignment, "alignment", ALIGNMENTS)
+        self.open_set = bool(open_set)
+        self.speed = None if speed is None else _positive(speed, "speed")
+        if self.speed is not None and self.speed < 1:
+            raise ValueError(f"speed is a factor of 1 or more (a query at most that many times "
+                             f"faster or slower than the reference), got {speed!r}")
+        self.references = dict(references)
+        names = None
+        for action, ref in self.references.items():
+            if not isinstance(ref, Generalization):
+                raise TypeError(f"the reference of {action!r} is a {type(ref).__name__}, not a Generalization")
+            if names is not None and ref.names != names:
+                raise ValueError(f"the references' features differ: {action!r} has {ref.names}, "
+                                 f"the first {names}")
+            names = ref.names
+        self.names = names
+        if thresholds is None:
+            if self.open_set:
+                raise ValueError("an open-set StreamingRecognizer needs each action's acceptance "
+                                 "thresholds (acceptance_thresholds(demonstrations)), or open_set=False")
+            self.thresholds = None
+        else:
+            missing = [a for a in self.references if a not in thresholds]
+            if missing:
+                raise ValueError(f"no acceptance thresholds for {', '.join(map(repr, missing))}")
+            self.thresholds = {a: self._thresholds(thresholds[a], a) for a in self.references}
+        self._samples = {a: self._sampled(ref) for a, ref in self.references.items()}
+        self._hold_frames = max(1, int(round(self.hold * self.rate)))
+        self._scorers = {}
+        self.reset()
+
+    def _thresholds(self, value, action: str) -> np.ndarray:
+        value = np.array(value, dtype=np.float64).reshape(-1)
+        if value.shape != (len(self.names),) or not np.isfinite(value).all() or (value < 0).any() \
+                or not value.sum() > 0:
+            raise ValueError(f"the thresholds of {action!r} must be {len(self.names)} finite numbers "
+                             f">= 0, not all 0, one per feature ({', '.join(self.names)}), got {value.tolist()}")
+        return value
+
+    def _sampled(self, reference: Generalization) -> np.ndarray:
+        m = max(2, int(round(reference.duration * self.rate)) + 1)
+        return reference.g(np.linspace(0.0, 1.0, m))
+
+    def reset(self) -> None:
+        """Forget the query (a new one begins)."""
+        self._frames = []
+        self._times = []
+        self.history: list[OnlineState] = []
+        self.decision = None
+        self._label = UNDECIDED
+        self._streak = (None, 0)
+        self._scorers = {}
+
+    def _grow(self, n: int) -> None:
+        """Scorers long enough for ``n`` frames (they double, keeping what was seen)."""
+        size = next(iter(self._scorers.values()))[0].n_max if self._scorers else 0
+        if n <= size:
+            return
+        size = max(n, 2 * size, 64)
+        seen = np.array(self._frames[:-1]) if len(self._frames) > 1 else None
+        self._scorers = {a: (IncrementalDiscrepancy(y, size, prefix=False),
+                             IncrementalDiscrepancy(y - y[0], size, prefix=False))
+                         for a, y in self._samples.items()}
+        if seen is not None:
+            for absolute, moved in self._scorers.values():
+                absolute.extend(seen)
+                moved.extend(seen - seen[0])
+
+    def update(self, frame, time: float | None = None) -> OnlineState:
+        """Add one frame (its features in the references' order) seen at
+        ``time`` seconds (None: one frame after the last, at ``rate``); returns
+        the recognition so far."""
+        frame = np.asarray(frame, dtype=np.float64).reshape(-1)
+        if frame.shape != (len(self.names),):
+            raise ValueError(f"a frame has {len(self.names)} features ({', '.join(self.names)}), "
+                             f"got {frame.size} values")
+        if not np.isfinite(frame).all():
+            raise ValueError(f"frame {len(self._frames)} has a non-finite value: {frame.tolist()}")
+        if time is None:
+            time = self._times[-1] + 1.0 / self.rate if self._times else 0.0
+        elif self._times and not time > self._times[-1]:
+            raise ValueError(f"frame {len(self._frames)} at {time!r} s does not follow the last "
+                             f"one's {self._times[-1]} s")
+        self._frames.append(frame)
+        self._times.append(float(time))
+        self._grow(len(self._frames))
+        scores, moved, progress = {}, {}, {}
+        shift = frame - self._frames[0]
+        for action, (absolute, displaced) in self._scorers.items():
+            whole, _ = absolute.extend(frame[None])
+            _, moved_whole = displaced.extend(shift[None])
+            if self.alignment == "open-end":
+                lo, hi = self._band(len(self._frames), len(self._samples[action]))
+                scores[action], _, j = absolute.open_end(lo, hi)
+                _, moved[action], _ = displaced.open_end(lo, hi)
+                progress[action] = (j + 1) / len(self._samples[action])
+            else:
+                scores[action], moved[action], progress[action] = whole, moved_whole, 1.0
+        candidate, lead = self._candidate(scores, moved)
+        held, count = self._streak
+        self._streak = (candidate, count + 1 if candidate == held else 1)
+        elapsed = self._times[-1] - self._times[0]
+        if self._streak[1] >= self._hold_frames:
+            self._label = candidate
+            if self.decision is None and lead >= self.gap:
+                self.decision = (candidate, len(self._frames), elapsed)
+        state = OnlineState(len(self._frames), elapsed, scores, moved, progress, candidate,
+                            self._label)
+        self.history.append(state)
+        return state
+
+    def _band(self, n: int, m: int) -> tuple[int, int]:
+        """The reference samples (first, last) a query of ``n`` frames may end
+        at, out of ``m``: those that make it at most ``speed`` times faster or
+        slower; the last when it is slower still."""
+        if self.speed is None:
+            return 0, m - 1
+        lo = min(m, math.ceil(n / self.speed)) - 1
+        return lo, max(lo, min(m, math.floor(n * self.speed)) - 1)
+
+    def _candidate(self, scores: dict, moved: dict) -> tuple[str, float]:
+        """(the best action that accepts the frame, or NONE; its lead over the
+        runner-up in its thresholds (closed-set, without them: in its score),
+        inf for NONE or a single reference)."""
+        best = open_set_label(scores, moved, self.thresholds if self.open_set else None)
+        others = [s for a, s in scores.items() if a != best]
+        if best == NONE or not others:
+            return best, math.inf
+        scale = self.thresholds[best].sum() if self.thresholds is not None else scores[best]
+        return best, (min(others) - scores[best]) / scale if scale > 0 else math.inf
+
+    def finish(self) -> tuple[str, dict]:
+        """The whole query, recognized as the paper does (D against each
+        generalization at the query's own times), with the thresholds when
+        ``open_set``: ``(label, scores)``."""
+        if len(self._frames) < 2:
+            raise ValueError(f"finish needs a query of 2 or more frames, got {len(self._frames)}")
+        query = FeatureTrajectory(np.array(self._times), np.array(self._frames), self.names)
+        return recognize_open(query, self.references, self.thresholds if self.open_set else None)
+
+
+@dataclass(frozen=True)
+class Streamed:
+    """A whole query fed to a :class:`StreamingRecognizer`, frame by frame.
+
+    Attributes:
+        source: the query's source.
+        candidates, labels: per frame, as in :class:`OnlineState`.
+        decided_at: the fraction of the query seen when the decision was
+            made (None: no decision before it ended).
+        decision: the decision (``undecided`` if none).
+        label: the label of the whole query (:meth:`StreamingRecognizer.finish`).
+        scores: the whole query's D per action.
+    """
+
+    source: str | None
+    candidates: list
+    labels: list
+    decided_at: float | None
+    decision: str
+    label: str
+    scores: dict
+
+    def label_at(self, fraction: float) -> str:
+        """The label when ``fraction`` of the query's frames were seen: the
+        decision so far, and at 1.0 the whole query's label."""
+        if not 0.0 < fraction <= 1.0:
+            raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
+        if fraction == 1.0:
+            return self.label
+        return self.labels[max(0, int(math.ceil(fraction * len(self.labels))) - 1)]
+
+
+def stream(query: FeatureTrajectory, recognizer: StreamingRecognizer) -> Streamed:
+    """Feed ``query`` to ``recognizer`` (reset first) frame by frame, at its
+    own times; returns what it said along the way and at the end."""
+    if tuple(query.names) != tuple(recognizer.names):
+        raise ValueError(f"{query.source or 'the query'} has features {list(query.names)}, the "
+                         f"references {list(recognizer.names)}")
+    recognizer.reset()
+    for t, frame in zip(query.times, query.values):
+        recognizer.update(frame, float(t))
+    label, scores = recognizer.finish()
+    decision = recognizer.decision
+    return Streamed(query.source, [s.candidate for s in recognizer.history],
+                    [s.label for s in recognizer.history],
+                    None if decision is None else decision[1] / len(query),
+                    UNDECIDED if decision is None else decision[0], label, scores)
