@@ -13,6 +13,8 @@ limit                              value            what it bounds
 ``MAX_TRAJECTORY_SAMPLES``         200,000          samples of one trajectory (a text or ``.npz``
                                                     file; DTW costs samples x samples)
 ``MAX_FEATURES``                   1,000            features (columns) of a trajectory or reference
+``MAX_STREAM_REFERENCE_SAMPLES``   10,000           a reference sampled at an online query's frame
+                                                    rate (every frame costs this many cells a feature)
 ``MAX_TEXT_FILE_BYTES``            256 MiB          size of a text trajectory file, before it is read
 ``MAX_ARRAY_BYTES``                1 GiB            one array of an ``.npz`` file, from its header,
                                                     before it is inflated
@@ -50,6 +52,7 @@ __all__ = ["MAX_REFERENCE_POINTS", "MAX_TRAJECTORY_SAMPLES", "MAX_FEATURES", "MA
 MAX_REFERENCE_POINTS = 1_000
 MAX_TRAJECTORY_SAMPLES = 200_000
 MAX_FEATURES = 1_000
+MAX_STREAM_REFERENCE_SAMPLES = 10_000
 MAX_TEXT_FILE_BYTES = 256 * 2 ** 20
 MAX_ARRAY_BYTES = 2 ** 30
 MAX_NPZ_BYTES = 2 * 2 ** 30

@@ -12,7 +12,7 @@ import pytest
 from cgda_gym import FeatureTrajectory, discrepancy, generalize, recognize
 from cgda_gym.app.cli import ACCEPT_DEFAULT, main
 from cgda_gym.core.dtw import IncrementalDiscrepancy
-from cgda_gym.core.online import (ACCEPT, FLOOR, NONE, UNDECIDED, StreamingRecognizer,
+from cgda_gym.core.online import (ACCEPT, FLOOR, NONE, RESOLUTION, UNDECIDED, StreamingRecognizer,
                                   acceptance_thresholds, moved_discrepancy, open_set_label,
                                   recognize_open, stream)
 
@@ -160,6 +160,7 @@ def test_thresholds_are_the_largest_leave_one_out_displacement_d_per_feature(tau
     demos, refs, thresholds = taught
     training = {a: d[:-1] for a, d in demos.items()}
     moves = np.concatenate([t.values - t.values[0] for ds in training.values() for t in ds])
+    level = np.max([np.abs(t.values).max(axis=0) for ds in training.values() for t in ds], axis=0)
     for action, trajs in training.items():
         plain = np.zeros(2)
         for k in range(len(trajs)):
@@ -170,14 +171,14 @@ def test_thresholds_are_the_largest_leave_one_out_displacement_d_per_feature(tau
             for f in range(2):
                 d = plain_last_row(x[:, [f]], y[:, [f]])[0, -1] / (len(tau) + len(y))
                 plain[f] = max(plain[f], d)
-        expected = np.maximum(ACCEPT * plain, FLOOR * moves.std(axis=0))
+        expected = np.maximum(ACCEPT * plain, np.maximum(FLOOR * moves.std(axis=0), RESOLUTION * level))
         assert thresholds[action] == pytest.approx(expected, rel=1e-9)
     # a start offset is no displacement
     query = demos["rise"][-1]
     shifted = FeatureTrajectory(query.times, query.values + [0.3, -0.2], query.names)
     assert moved_discrepancy(shifted, refs["rise"]) == pytest.approx(moved_discrepancy(query, refs["rise"]))
     assert discrepancy(shifted, refs["rise"]) > discrepancy(query, refs["rise"]) + 0.1
-    with pytest.raises(ValueError, match="2 or more"):
+    with pytest.raises(ValueError, match="at least 2 demonstrations"):
         acceptance_thresholds({"rise": demos["rise"][:1]})
     per_action = acceptance_thresholds(training, interval={"rise": 1.0, "still": 0.5})
     assert per_action["rise"] == pytest.approx(thresholds["rise"])
@@ -222,6 +223,42 @@ def test_bad_frames_are_named(taught):
         recognizer.finish()
 
 
+def test_what_a_hostile_pass_found_is_refused_or_right(taught):
+    demos, refs, thresholds = taught
+    query = demos["rise"][-1]
+    recognizer = StreamingRecognizer(refs, rate=np.int64(20), thresholds=thresholds)   # numpy numbers
+    for bad in (math.nan, math.inf):
+        with pytest.raises(ValueError, match="finite number of seconds"):
+            recognizer.update(query.values[0], bad)
+    recognizer.reset()
+    with pytest.raises(ValueError, match="frames come every"):   # times at 1 Hz, made for 20
+        for k in range(3):
+            recognizer.update(query.values[k], float(k))
+    other = acceptance_thresholds({a: [FeatureTrajectory(d.times, d.values, ["p", "q"]) for d in ds[:-1]]
+                                   for a, ds in demos.items()})
+    with pytest.raises(ValueError, match="thresholds are of the features"):
+        StreamingRecognizer(refs, rate=RATE, thresholds=other)
+    mixed = [demos["rise"][0], FeatureTrajectory(demos["rise"][1].times, demos["rise"][1].values, ["a", "c"])]
+    with pytest.raises(ValueError, match="has features"):
+        acceptance_thresholds({"rise": mixed})
+    with pytest.raises(ValueError, match="no acceptance thresholds for 'still'"):
+        recognize_open(query, refs, {"rise": thresholds["rise"]})
+    with pytest.raises(TypeError, match="map each action"):
+        StreamingRecognizer(refs, rate=RATE, thresholds=[thresholds["rise"], thresholds["still"]])
+    with pytest.raises(ValueError, match="MAX_STREAM_REFERENCE_SAMPLES"):
+        StreamingRecognizer(refs, rate=1e5, thresholds=thresholds)
+    # a feature no demonstration moves: a camera's jitter on it is no reason to reject
+    rng = np.random.default_rng(1)
+    flat = {a: [FeatureTrajectory(d.times, np.column_stack([d.values[:, 0], np.full(len(d), 124.0)]),
+                                  ["a", "hue"]) for d in ds] for a, ds in demos.items()}
+    flat_refs = {a: generalize(ds[:-1]) for a, ds in flat.items()}
+    flat_thresholds = acceptance_thresholds({a: ds[:-1] for a, ds in flat.items()})
+    jitter = flat["rise"][-1]
+    jitter = FeatureTrajectory(jitter.times, jitter.values + [0.0, 1.0] * rng.normal(0, 0.01, jitter.values.shape),
+                               jitter.names)
+    assert recognize_open(jitter, flat_refs, flat_thresholds)[0] == "rise"
+
+
 def test_a_long_query_grows_the_scorers_and_keeps_its_scores(taught):
     demos, refs, thresholds = taught
     slow = demos["rise"][-1]
@@ -254,6 +291,17 @@ def test_the_command_line_recognizes_online_and_open_set(tmp_path, taught, capsy
     assert main(["recognize", *references, *queries, "--open-set"]) == 0
     text = capsys.readouterr().out
     assert "side-0.csv: none" in text and "leave-one-out D over its 4 demonstrations" in text
+    assert main(["recognize", *references, queries[0], "--accept", "2"]) == 2    # without --open-set
+    assert "--accept" in capsys.readouterr().err
+    assert main(["recognize", *references, queries[0], "--open-set", "--features", ""]) == 2
+    assert "--features" in capsys.readouterr().err
+    twice = f"--reference=rise={files['rise'][0]},{files['rise'][0]}"
+    assert main(["recognize", twice, references[1], queries[0], "--open-set"]) == 2
+    assert "given twice" in capsys.readouterr().err
+    slow = demos["rise"][-1]
+    ms = FeatureTrajectory(slow.times * 1000, slow.values, slow.names).save(tmp_path / "ms.csv")
+    assert main(["recognize", *references, str(ms), "--online"]) == 2
+    assert "milliseconds" in capsys.readouterr().err
     saved = generalize(demos["rise"][:-1]).save(tmp_path / "rise.npz")   # thresholds need demonstrations
     assert main(["recognize", f"--reference=rise={saved}", references[1], queries[0], "--open-set"]) == 2
     assert "'rise'" in capsys.readouterr().err

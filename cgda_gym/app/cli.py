@@ -56,6 +56,19 @@ def _positive_number(text: str) -> float:
     return value
 
 
+def _finite_number(text: str) -> float:
+    """An argparse type: a finite number."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
 #: the acceptance thresholds' default factor (cgda_gym.core.online.ACCEPT; a test keeps them equal)
 ACCEPT_DEFAULT = 4.0
 
@@ -159,6 +172,46 @@ def cmd_generalize(args) -> int:
     if args.plot:
         from .plotting import plot_generalization
         plot_generalization(gen, demos, args.plot, title=Path(args.output).stem)
+        print(f"plot -> {args.plot}")
+    return 0
+
+
+def cmd_select(args) -> int:
+    """``cgda select``: which features and demonstrations are consistent (the
+    lab's Dissimilarity Mapping Filtering)."""
+    from ..core.selection import select
+
+    if args.plot:
+        _check_output(args.plot, "--plot", _figure_suffixes(), "figure", "selection.png")
+    if bool(args.files) == bool(args.xgnitive):
+        raise ValueError("cgda select takes demonstration FILEs or --xgnitive ACTION:SENSOR, one of them")
+    if args.xgnitive:
+        from ..core.datasets import load_xgnitive
+
+        action, sep, sensor = args.xgnitive.partition(":")
+        if not sep:
+            raise ValueError(f"--xgnitive {args.xgnitive!r}: expected ACTION:SENSOR, e.g. iron:teo/rightArm")
+        demos = load_xgnitive(action, sensor, args.dataset)
+        where = f"xgnitive {action} {sensor}"
+    else:
+        demos = _load(args.files, args)
+        where = f"{len(demos)} demonstrations"
+    result = select(demos, alpha=args.alpha, normalization=args.normalize)
+    if args.plot:
+        from .plotting import plot_selection
+        plot_selection(result, args.plot, title=f"{where}: normalization {args.normalize}, "
+                                                f"alpha {args.alpha:g}")
+    if args.json:
+        print(json.dumps(result.to_dict()))
+        return 0
+    print(f"{where}, normalization {args.normalize}: a z-score above {args.alpha:g} is dropped")
+    for name, d, z, kept in zip(result.names, result.feature_dissimilarity, result.feature_z,
+                                result.feature_kept):
+        print(f"  feature {name:<16} dissimilarity {d:<12.6g} z {z:+.2f}  {'kept' if kept else 'DROPPED'}")
+    for source, d, z, kept in zip(result.sources, result.demo_dissimilarity, result.demo_z,
+                                  result.demo_kept):
+        print(f"  demonstration {source}: dissimilarity {d:.4f} z {z:+.2f}  {'kept' if kept else 'DROPPED'}")
+    if args.plot:
         print(f"plot -> {args.plot}")
     return 0
 
@@ -275,10 +328,16 @@ def cmd_recognize(args) -> int:
                              "give each action once (NAME=FILE,FILE,... for several files)")
         refs[name], demos[name] = reference, shown
     queries = _load(args.queries, args)
+    if args.features is not None and not all(f.strip() for f in args.features.split(",")):
+        raise ValueError(f"--features {args.features!r}: give the names of the features to compare, "
+                         "separated by commas (e.g. --features x,y,z)")
     features = args.features.split(",") if args.features else None
     for query in queries:
         for name, reference in refs.items():
             _check_same_features(query, name, reference, features)
+    if args.accept is not None and not (args.online or args.open_set):
+        raise ValueError("--accept scales the acceptance thresholds of --open-set (and the decision's "
+                         "lead of --online): give one of them, or leave --accept out")
     if args.online or args.open_set:
         return _recognize_open(refs, demos, queries, features, args)
     table = confusion_table([(None, q) for q in queries], refs,
@@ -308,6 +367,18 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
     names = features or list(next(iter(refs.values())).names)
     refs = {a: r.select(names) for a, r in refs.items()}
     queries = [q.select(names) for q in queries]
+    longest = max(r.duration for r in refs.values())
+    for query in queries:
+        if query.duration > min(MAX_DEMONSTRATION_S, 100 * longest):
+            raise ValueError(f"{query.source}: lasts {query.duration:g} s, the references at most "
+                             f"{longest:g} s; times are seconds (milliseconds? divide the time column "
+                             "by 1000)")
+    for action, given in demos.items():
+        sources = [d.source for d in given or ()]
+        twice = sorted({s for s in sources if sources.count(s) > 1})
+        if twice:
+            raise ValueError(f"--reference {action!r}: {twice[0]} is given twice; its thresholds come "
+                             "from how its demonstrations differ: give each file once")
     shown = {a: [d.select(names) for d in demos[a]] for a in refs if demos[a] is not None}
     few = [a for a in refs if len(shown.get(a, ())) < 2]
     if few:
@@ -315,8 +386,8 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
                          "acceptance thresholds from its demonstrations (leave-one-out): give it as "
                          "NAME=FILE,FILE,... with 2 or more demonstrations, not a saved "
                          "generalization or an action's name")
-    thresholds = acceptance_thresholds(shown, accept=args.accept,
-                                       **_generalize_options(args))
+    accept = ACCEPT_DEFAULT if args.accept is None else args.accept
+    thresholds = acceptance_thresholds(shown, accept=accept, **_generalize_options(args))
     out = []
     for query in queries:
         if args.online:
@@ -335,10 +406,11 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
         print(json.dumps({"queries": out, "thresholds": {a: dict(zip(names, map(float, t)))
                                                          for a, t in thresholds.items()}}))
         return 0
-    for action in refs:
-        print(f"{action}: accepts a query whose every feature's displacement is within {args.accept:g} "
-              f"times the largest leave-one-out D over its {len(shown[action])} demonstrations")
-    print()
+    if args.open_set:
+        for action in refs:
+            print(f"{action}: accepts a query whose every feature's displacement is within {accept:g} "
+                  f"times the largest leave-one-out D over its {len(shown[action])} demonstrations")
+        print()
     for item in out:
         line = f"{item['source']}: {item['label']}"
         if args.online:
@@ -731,6 +803,24 @@ def build_parser() -> argparse.ArgumentParser:
     _add_generalize_options(p)
     p.set_defaults(run=cmd_generalize)
 
+    p = sub.add_parser("select", help="which features and demonstrations are consistent "
+                                      "(the lab's dissimilarity mapping filtering)")
+    p.add_argument("files", nargs="*", metavar="FILE", help="demonstration trajectories")
+    p.add_argument("--xgnitive", metavar="ACTION:SENSOR",
+                   help="the lab's ICRA 2018 recordings instead of files, e.g. iron:teo/rightArm")
+    p.add_argument("--dataset", help="with --xgnitive: the xgnitive-icra2018 folder (default: "
+                   "$CGDA_XGNITIVE, else ../shared/datasets/xgnitive-icra2018)")
+    p.add_argument("--alpha", type=_finite_number, default=0.5,
+                   help="drop what has a z-score of its dissimilarity above this (default 0.5, the lab's)")
+    p.add_argument("--normalize", choices=("none", "minmax", "standardize", "whole"), default="none",
+                   help="the columns first: each demonstration's to [0, 1] (minmax), to mean 0 and "
+                        "variance 1 (standardize), or all divided by the column's maximum (whole); "
+                        "default none")
+    p.add_argument("--plot", help="also save the z-scores as bars with the threshold (.png)")
+    p.add_argument("--json", action="store_true", help="the result as one JSON object")
+    _add_load_options(p)
+    p.set_defaults(run=cmd_select)
+
     p = sub.add_parser("spec", help="make an action (a spec file) from demonstration files, one held out")
     p.add_argument("files", nargs="+", metavar="FILE", help="demonstration trajectories (CSV, text or .npz)")
     p.add_argument("-o", "--output", required=True,
@@ -758,7 +848,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--open-set", action="store_true",
                    help="label 'none' a query beyond every action's acceptance thresholds (set from "
                         "each action's demonstrations, leave-one-out: give each as NAME=FILE,FILE,...)")
-    p.add_argument("--accept", type=_positive_number, default=ACCEPT_DEFAULT,
+    p.add_argument("--accept", type=_positive_number,
                    help=f"with --online or --open-set: the thresholds, in units of the largest "
                         f"leave-one-out D of each feature's displacement (default {ACCEPT_DEFAULT:g})")
     p.add_argument("--json", action="store_true", help="the result as one JSON object")

@@ -16,7 +16,7 @@ import numpy as np
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
 
-__all__ = ["plot_generalization", "plot_convergence", "plot_features", "path_plane"]
+__all__ = ["plot_generalization", "plot_convergence", "plot_features", "path_plane", "plot_selection"]
 
 SPATIAL = ("x", "y", "z")
 
@@ -183,6 +183,42 @@ def path_plane(reference, names: Sequence[str], path_features: Sequence[str]) ->
     spread = {f: np.ptp(reference[:, list(names).index(f)]) for f in spatial}
     top = sorted(spatial, key=lambda f: -spread[f])[:2]
     return tuple(f for f in SPATIAL if f in top)
+
+
+def plot_selection(selection, path: str | os.PathLike | None = None, title: str = ""):
+    """The z-scores of a :class:`~cgda_gym.core.selection.Selection` as bars,
+    features and demonstrations side by side, with the threshold ``alpha``
+    as a line (as the lab draws them); dropped bars are hatched. Returns the
+    Figure; also saves it when ``path`` is given."""
+    from pathlib import Path
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6),
+                             gridspec_kw={"width_ratios": [max(2, len(selection.names)),
+                                                           max(2, len(selection.sources))]})
+    panels = ((axes[0], "features", list(selection.names), selection.feature_z, selection.feature_kept),
+              (axes[1], "demonstrations", [Path(s).name for s in selection.sources], selection.demo_z,
+               selection.demo_kept))
+    for ax, what, labels, z, kept in panels:
+        x = np.arange(len(labels))
+        ax.bar(x, z, color=["C0" if k else "C3" for k in kept],
+               hatch=[None if k else "//" for k in kept], edgecolor="k", lw=0.5)
+        ax.axhline(selection.alpha, color="k", ls="--", lw=1, label=f"alpha = {selection.alpha:g}")
+        ax.axhline(0.0, color="0.5", lw=0.5)
+        ax.set_xticks(x, labels, rotation=30 if max(map(len, labels)) > 6 else 0, ha="right"
+                      if max(map(len, labels)) > 6 else "center", fontsize=8)
+        dropped = [label for label, k in zip(labels, kept) if not k]
+        ax.set_title(f"{what}: {len(dropped)} of {len(labels)} dropped"
+                     + (f" ({', '.join(dropped)})" if dropped and len(', '.join(dropped)) < 28 else ""),
+                     fontsize=10)
+        ax.set_ylabel("z-score of the dissimilarity")
+        ax.legend(fontsize=8, loc="upper left")
+    fig.suptitle(title or f"Dissimilarity mapping filtering, normalization {selection.normalization}",
+                 fontsize=11)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig
 
 
 def _label(feature: str) -> str:

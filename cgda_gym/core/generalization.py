@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..validation import check_int
-from .trajectory import FeatureTrajectory, feature_indices
+from .trajectory import FeatureTrajectory, check_demonstrations, feature_indices
 
 __all__ = ["Generalization", "generalize", "KERNELS"]
 
@@ -236,15 +236,7 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
     """
     if isinstance(demos, FeatureTrajectory):
         demos = [demos]
-    demos = list(demos)
-    if not demos:
-        raise ValueError("generalize needs at least one demonstration")
-    for i, demo in enumerate(demos):
-        if not isinstance(demo, FeatureTrajectory):
-            raise TypeError(f"demos[{i}] is a {type(demo).__name__}, not a FeatureTrajectory")
-        if demo.names != demos[0].names:
-            raise ValueError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
-                             f"but demos[0] has {demos[0].names}")
+    demos = check_demonstrations(demos, "generalize")
     durations = [d.duration for d in demos]
     if n_intervals is None:
         k = n_intervals_for(durations, interval)

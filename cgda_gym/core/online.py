@@ -52,19 +52,21 @@ gives the paper's recognition of the whole query, open-set
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..limits import MAX_STREAM_REFERENCE_SAMPLES
 from ..validation import check_choice
 from .dtw import IncrementalDiscrepancy, discrepancy
 from .generalization import Generalization, generalize
-from .trajectory import FeatureTrajectory
+from .trajectory import FeatureTrajectory, check_demonstrations
 
 __all__ = ["StreamingRecognizer", "OnlineState", "Streamed", "stream", "acceptance_thresholds",
            "moved_discrepancy", "open_set_label", "recognize_open", "ALIGNMENTS", "UNDECIDED", "NONE",
-           "GAP", "HOLD", "ACCEPT", "FLOOR", "SPEED"]
+           "GAP", "HOLD", "ACCEPT", "FLOOR", "RESOLUTION", "SPEED", "Thresholds"]
 
 #: The labels that are no action's.
 UNDECIDED = "undecided"
@@ -80,22 +82,57 @@ HOLD = 0.5
 SPEED = 1.5
 #: The acceptance thresholds, in units of the largest leave-one-out D of each feature.
 ACCEPT = 4.0
-#: ... and at least this many standard deviations of the feature over every action's demonstrations.
+#: ... and at least this many standard deviations of the feature's displacements over every
+#: action's demonstrations,
 FLOOR = 0.1
+#: ... and at least this share of the feature's largest magnitude (for a feature none moves).
+RESOLUTION = 1e-3
 
 
 def _positive(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or value <= 0:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value) or value <= 0:
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
     return float(value)
 
 
 def _non_negative(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or value < 0:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value) or value < 0:
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     return float(value)
+
+
+class Thresholds(dict):
+    """Acceptance thresholds: action name -> one threshold per feature (an
+    array), with the features' ``names`` (:func:`acceptance_thresholds` makes
+    them), so that they are never applied to other features."""
+
+    def __init__(self, values: Mapping, names: Sequence[str]):
+        super().__init__(values)
+        self.names = tuple(names)
+
+
+def _checked_thresholds(thresholds, actions, names) -> dict:
+    """``thresholds`` for ``actions`` over the features ``names``, checked."""
+    if not isinstance(thresholds, Mapping):
+        raise TypeError(f"thresholds must map each action to its thresholds, got a "
+                        f"{type(thresholds).__name__}")
+    own = getattr(thresholds, "names", None)
+    if own is not None and tuple(own) != tuple(names):
+        raise ValueError(f"the thresholds are of the features {list(own)}, the references' are "
+                         f"{list(names)}: make them from demonstrations of the same features")
+    missing = [a for a in actions if a not in thresholds]
+    if missing:
+        raise ValueError(f"no acceptance thresholds for {', '.join(map(repr, missing))}")
+    out = {}
+    for action in actions:
+        value = np.array(thresholds[action], dtype=np.float64).reshape(-1)
+        if value.shape != (len(names),) or not np.isfinite(value).all() or (value < 0).any():
+            raise ValueError(f"the thresholds of {action!r} must be {len(names)} finite numbers >= 0, "
+                             f"one per feature ({', '.join(names)}), got {value.tolist()}")
+        out[action] = value
+    return out
 
 
 def moved_discrepancy(query: FeatureTrajectory, reference: Generalization) -> np.ndarray:
@@ -115,23 +152,32 @@ def acceptance_thresholds(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
     ``generalize_options``, each of which may be a mapping action -> value,
     as the lab's intervals are), and at least ``floor`` times the standard
     deviation of the feature's displacements over every demonstration given
-    (of every action). Needs 2 or more demonstrations an action."""
+    (of every action), and at least :data:`RESOLUTION` of the feature's
+    largest magnitude (for a feature no demonstration moves). Needs 2 or
+    more demonstrations an action, all of the same features. Returns
+    :class:`Thresholds` (they know their features' names)."""
     accept = _positive(accept, "accept")
     floor = _non_negative(floor, "floor")
-    demos = {a: list(trajs) for a, trajs in demos.items()}
-    if not demos:
-        raise ValueError("acceptance_thresholds needs the demonstrations of at least one action")
-    spread = np.concatenate([t.values - t.values[0] for trajs in demos.values() for t in trajs]).std(axis=0)
+    if not isinstance(demos, Mapping) or not demos:
+        raise ValueError("acceptance_thresholds needs a mapping of each action to its demonstrations")
+    demos = {a: check_demonstrations(trajs, f"the acceptance thresholds of {a!r} (leave-one-out)", 2)
+             for a, trajs in demos.items()}
+    names = next(iter(demos.values()))[0].names
+    for action, trajs in demos.items():
+        if trajs[0].names != names:
+            raise ValueError(f"the demonstrations of {action!r} have features {list(trajs[0].names)}, "
+                             f"the first action's {list(names)}")
+    moves = np.concatenate([t.values - t.values[0] for trajs in demos.values() for t in trajs])
+    level = np.max([np.abs(t.values).max(axis=0) for trajs in demos.values() for t in trajs], axis=0)
+    # a feature no demonstration moves has no spread: a part in RESOLUTION of its size stands in
+    least = np.maximum(floor * moves.std(axis=0), RESOLUTION * level)
     out = {}
     for action, trajs in demos.items():
-        if len(trajs) < 2:
-            raise ValueError(f"the acceptance thresholds of {action!r} need 2 or more demonstrations "
-                             f"(leave-one-out), got {len(trajs)}")
         options = {k: v[action] if isinstance(v, Mapping) else v for k, v in generalize_options.items()}
         loo = [moved_discrepancy(t, generalize(trajs[:k] + trajs[k + 1:], **options))
                for k, t in enumerate(trajs)]
-        out[action] = np.maximum(accept * np.max(loo, axis=0), floor * spread)
-    return out
+        out[action] = np.maximum(accept * np.max(loo, axis=0), least)
+    return Thresholds(out, names)
 
 
 def open_set_label(scores: Mapping[str, float], moved: Mapping[str, np.ndarray] | None = None,
@@ -149,6 +195,10 @@ def recognize_open(query: FeatureTrajectory, references: Mapping[str, Generaliza
     generalization at the query's own times), open-set with ``thresholds``
     (per action, one per feature, on :func:`moved_discrepancy`; None:
     closed-set): ``(label, scores)``."""
+    if not references:
+        raise ValueError("recognize_open needs at least one reference")
+    if thresholds is not None:
+        thresholds = _checked_thresholds(thresholds, references, next(iter(references.values())).names)
     scores = {a: float(discrepancy(query, ref)) for a, ref in references.items()}
     moved = None if thresholds is None else {a: moved_discrepancy(query, ref)
                                              for a, ref in references.items()}
@@ -236,25 +286,19 @@ class StreamingRecognizer:
                                  "thresholds (acceptance_thresholds(demonstrations)), or open_set=False")
             self.thresholds = None
         else:
-            missing = [a for a in self.references if a not in thresholds]
-            if missing:
-                raise ValueError(f"no acceptance thresholds for {', '.join(map(repr, missing))}")
-            self.thresholds = {a: self._thresholds(thresholds[a], a) for a in self.references}
+            self.thresholds = _checked_thresholds(thresholds, self.references, names)
         self._samples = {a: self._sampled(ref) for a, ref in self.references.items()}
         self._hold_frames = max(1, int(round(self.hold * self.rate)))
         self._scorers = {}
         self.reset()
 
-    def _thresholds(self, value, action: str) -> np.ndarray:
-        value = np.array(value, dtype=np.float64).reshape(-1)
-        if value.shape != (len(self.names),) or not np.isfinite(value).all() or (value < 0).any() \
-                or not value.sum() > 0:
-            raise ValueError(f"the thresholds of {action!r} must be {len(self.names)} finite numbers "
-                             f">= 0, not all 0, one per feature ({', '.join(self.names)}), got {value.tolist()}")
-        return value
-
     def _sampled(self, reference: Generalization) -> np.ndarray:
         m = max(2, int(round(reference.duration * self.rate)) + 1)
+        if m > MAX_STREAM_REFERENCE_SAMPLES:
+            raise ValueError(f"a reference of {reference.duration:g} s at {self.rate:g} frames a second "
+                             f"is {m} samples, more than cgda_gym.limits.MAX_STREAM_REFERENCE_SAMPLES "
+                             f"({MAX_STREAM_REFERENCE_SAMPLES}): resample the queries to at most "
+                             f"{MAX_STREAM_REFERENCE_SAMPLES / reference.duration:.0f} Hz")
         return reference.g(np.linspace(0.0, 1.0, m))
 
     def reset(self) -> None:
@@ -294,9 +338,19 @@ class StreamingRecognizer:
             raise ValueError(f"frame {len(self._frames)} has a non-finite value: {frame.tolist()}")
         if time is None:
             time = self._times[-1] + 1.0 / self.rate if self._times else 0.0
+        elif isinstance(time, (bool, np.bool_)) or not isinstance(time, numbers.Real) \
+                or not math.isfinite(time):
+            raise ValueError(f"frame {len(self._frames)}'s time must be a finite number of seconds, "
+                             f"got {time!r}")
         elif self._times and not time > self._times[-1]:
             raise ValueError(f"frame {len(self._frames)} at {time!r} s does not follow the last "
                              f"one's {self._times[-1]} s")
+        elif len(self._times) >= 2:   # the band and the hold count frames at `rate`
+            spacing = (time - self._times[0]) / len(self._times)
+            if not 0.5 / self.rate <= spacing <= 2.0 / self.rate:
+                raise ValueError(f"frames come every {spacing:.4g} s on average, the recognizer was "
+                                 f"made for {self.rate:g} a second ({1 / self.rate:.4g} s apart): "
+                                 "give rate the query's own frames per second")
         self._frames.append(frame)
         self._times.append(float(time))
         self._grow(len(self._frames))

@@ -138,6 +138,23 @@ class FeatureTrajectory:
         return save_trajectory(self, path)
 
 
+def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTrajectory]:
+    """``demos`` as a list, unless they are fewer than ``minimum``, not all
+    :class:`FeatureTrajectory`, or of different features (ValueError or
+    TypeError naming the one at fault; ``what`` names the caller)."""
+    demos = list(demos)
+    if len(demos) < minimum:
+        count = "one demonstration" if minimum == 1 else f"{minimum} demonstrations"
+        raise ValueError(f"{what} needs at least {count}, got {len(demos)}")
+    for i, demo in enumerate(demos):
+        if not isinstance(demo, FeatureTrajectory):
+            raise TypeError(f"demos[{i}] is a {type(demo).__name__}, not a FeatureTrajectory")
+        if demo.names != demos[0].names:
+            raise ValueError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
+                             f"but demos[0] has {demos[0].names}")
+    return demos
+
+
 def feature_indices(names: Sequence[str], features: Sequence[str | int], where: str) -> list[int]:
     """Indices of ``features`` (names or indices) among ``names``, checked."""
     if isinstance(features, (str, int)):

@@ -9,8 +9,8 @@ After every ``reset`` and ``step``, ``info["recognition"]`` holds the
 frames so far: ``label`` (an action, ``none`` or ``undecided``),
 ``candidate``, ``decision`` (``[label, frames, seconds]`` or None) and each
 action's open-end ``scores``. Frames are fed as the camera gives them (several
-a step), at the environment's ``sample_rate``; the references' features are
-read from the environment's by name.
+a step, at the environment's camera rate, ``1 / frame_dt``); the references'
+features are read from the environment's by name.
 """
 
 from __future__ import annotations

@@ -1,0 +1,163 @@
+"""The lab's Dissimilarity Mapping Filtering (cgda_gym.core.selection): on
+the real ICRA 2018 recordings against a plain implementation written here
+(its DTW row by row as a prefix-sum minimum, not the kernels' recurrence),
+and on simulated demonstrations: another action among them, a noise column."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cgda_gym import FeatureTrajectory
+from cgda_gym.app.cli import main
+from cgda_gym.core.datasets import XGNITIVE_ACTIONS, XGNITIVE_SENSORS, load_xgnitive
+from cgda_gym.core.selection import NORMALIZATIONS, normalize, select, zscores
+
+
+def plain_d(x, y):
+    """The paper's D of two 1-D series: A(i, j) = |x_i - y_j| + min(A(i-1, j),
+    A(i-1, j-1), A(i, j-1)), each row as C + cummin(B - C) with C the prefix
+    sum of the row's local costs and B the costs from the row above."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    row = np.cumsum(np.abs(x[0] - y))
+    for xi in x[1:]:
+        cost = np.abs(xi - y)
+        above = np.minimum(row, np.concatenate([[np.inf], row[:-1]]))
+        b = cost + above
+        c = np.cumsum(cost)
+        row = c + np.minimum.accumulate(b - c)
+    return row[-1] / (len(x) + len(y))
+
+
+def plain_normalize(values_list, how):
+    if how == "none":
+        return values_list
+    if how == "whole":
+        top = np.max([v.max(axis=0) for v in values_list], axis=0)
+        return [v / np.where(top == 0, 1.0, top) for v in values_list]
+    out = []
+    for v in values_list:
+        w = np.zeros_like(v)
+        for f in range(v.shape[1]):
+            col = v[:, f]
+            if how == "minmax" and col.max() > col.min():
+                w[:, f] = (col - col.min()) / (col.max() - col.min())
+            elif how == "standardize" and col.std() > 0:
+                w[:, f] = (col - col.mean()) / col.std()
+        out.append(w)
+    return out
+
+
+def plain_select(values_list, how, alpha=0.5):
+    """(features dropped, demonstrations dropped) by the lab's rule."""
+    values_list = plain_normalize(values_list, how)
+    n, f = len(values_list), values_list[0].shape[1]
+    per_feature = np.zeros(f)
+    for k in range(f):
+        for i in range(n):
+            for j in range(n):
+                if i != j:
+                    per_feature[k] += plain_d(values_list[i][:, k], values_list[j][:, k])
+    series = [v.sum(axis=1) for v in values_list]
+    dist = np.array([[plain_d(series[i], series[j]) if i != j else 0.0 for j in range(n)]
+                     for i in range(n)])
+    # identical demonstrations (iron's painted share: all 0) share the dissimilarity equally
+    demo = dist.sum(axis=0) / dist.sum() if dist.sum() > 0 else np.full(n, 1.0 / n)
+
+    def z(v):
+        return (v - v.mean()) / v.std() if v.std() > 0 else np.zeros_like(v)
+    return per_feature, demo, z(per_feature) > alpha, z(demo) > alpha
+
+
+def _cases():
+    return [(a, s, n) for a in XGNITIVE_ACTIONS for s in XGNITIVE_SENSORS for n in NORMALIZATIONS]
+
+
+def _check(action, sensor, how):
+    demos = load_xgnitive(action, sensor)
+    features, demo, features_out, demos_out = plain_select([d.values for d in demos], how)
+    result = select(demos, normalization=how)
+    assert result.feature_dissimilarity == pytest.approx(features, rel=1e-9)
+    assert result.demo_dissimilarity == pytest.approx(demo, rel=1e-9)
+    assert list(~result.feature_kept) == list(features_out)
+    assert list(~result.demo_kept) == list(demos_out)
+
+
+@pytest.mark.parametrize("action, sensor, how", [("iron", "teo/rightArm", "none"),
+                                                 ("iron", "jr3", "minmax"),
+                                                 ("paint", "teo/rightArm", "standardize"),
+                                                 ("iron", "teo/leftArm", "whole")])
+def test_the_real_recordings_are_selected_as_the_labs_rule_says(action, sensor, how):
+    _check(action, sensor, how)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("action, sensor, how", _cases())
+def test_every_sensor_and_normalization_as_the_labs_rule_says(action, sensor, how):
+    _check(action, sensor, how)
+
+
+def test_the_angle_in_degrees_is_dropped_raw_and_kept_standardized():
+    demos = load_xgnitive("iron", "teo/rightArm")
+    assert select(demos).dropped_features == ("angle",)
+    assert "angle" in select(demos, normalization="standardize").features
+
+
+def test_normalizations_and_their_constant_columns():
+    t = np.arange(5.0)
+    a = FeatureTrajectory(t, np.column_stack([t, np.full(5, 3.0)]), ["up", "flat"])
+    b = FeatureTrajectory(t, np.column_stack([2 * t, np.full(5, -1.0)]), ["up", "flat"])
+    minmax = normalize([a, b], "minmax")
+    assert minmax[1].values[:, 0] == pytest.approx(t / 4) and not minmax[0].values[:, 1].any()
+    std = normalize([a, b], "standardize")
+    assert std[0].values[:, 0].mean() == pytest.approx(0) and std[0].values[:, 0].std() == pytest.approx(1)
+    assert not std[1].values[:, 1].any()
+    whole = normalize([a, b], "whole")
+    assert whole[1].values[:, 0] == pytest.approx(2 * t / 8) and whole[1].values[:, 1] == pytest.approx(-1 / 3)
+    zero = FeatureTrajectory(t, np.zeros((5, 2)), ["up", "flat"])
+    assert not normalize([zero, zero], "whole")[0].values.any()     # nothing to divide by
+    assert zscores([2.0, 2.0, 2.0]).tolist() == [0.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match="normalization must be one of"):
+        normalize([a, b], "physical")
+    with pytest.raises(ValueError, match="at least 2 demonstrations"):
+        select([a])
+
+
+def _recorded(action, n, seed):
+    from cgda_gym.task.demos import record_demos
+    return [d.select(["x", "y", "z"]) for d in record_demos(action, n, seed)]
+
+
+def test_a_move_among_wax_demonstrations_is_dropped():
+    demos = _recorded("wax", 4, 0) + _recorded("move", 1, 0)
+    result = select(demos)
+    assert result.demo_kept.tolist() == [True, True, True, True, False]
+    assert len(result.apply(demos)) == 4
+
+
+def test_a_random_walk_column_is_dropped_and_the_position_kept():
+    rng = np.random.default_rng(0)
+    demos = []
+    for d in _recorded("wax", 5, 1):
+        walk = np.cumsum(rng.normal(0.0, 0.02, len(d)))
+        demos.append(FeatureTrajectory(d.times, np.column_stack([d.values, walk]),
+                                       [*d.names, "walk"], source=d.source))
+    result = select(demos)
+    assert result.dropped_features == ("walk",)
+    assert result.features == ("x", "y", "z")
+
+
+def test_the_command_line_selects_writes_json_and_a_plot(tmp_path, capsys):
+    files = []
+    for d in _recorded("wax", 4, 0) + _recorded("move", 1, 0):
+        files.append(str(d.save(tmp_path / f"{d.source}.csv")))
+    plot = tmp_path / "z.png"
+    assert main(["select", *files, "--json", "--plot", str(plot)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [d["kept"] for d in out["demonstrations"]] == [True] * 4 + [False]
+    assert [f["name"] for f in out["features"]] == ["x", "y", "z"]
+    assert set(out["features"][0]) == {"name", "dissimilarity", "z", "kept"}
+    assert plot.stat().st_size > 0
+    assert main(["select", files[0]]) == 2
+    assert "at least 2 demonstrations" in capsys.readouterr().err
+    assert main(["select"]) == 2
