@@ -161,3 +161,19 @@ def test_the_command_line_selects_writes_json_and_a_plot(tmp_path, capsys):
     assert main(["select", files[0]]) == 2
     assert "at least 2 demonstrations" in capsys.readouterr().err
     assert main(["select"]) == 2
+
+
+def test_a_spec_with_features_auto_keeps_what_the_selection_keeps(tmp_path, capsys):
+    from cgda_gym.task.demos import record_demos
+    from cgda_gym.task.spec import ActionSpec
+
+    demos = record_demos("wax", 6, 2)
+    files = [str(d.save(tmp_path / f"{d.source}.csv")) for d in demos]
+    expected = select([FeatureTrajectory.load(f) for f in files[:-1]])
+    assert main(["spec", *files, "-o", str(tmp_path / "autowax.toml"), "--features", "auto"]) == 0
+    spec = ActionSpec.load(tmp_path / "autowax.toml")
+    assert spec.features == expected.features and expected.dropped_features
+    for name in expected.dropped_features:
+        assert name in spec.description.split("dropped")[1]
+    assert spec.generalization.n_demos == len(expected.demonstrations)
+    assert "features by cgda select" in capsys.readouterr().out

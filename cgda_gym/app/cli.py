@@ -240,7 +240,8 @@ def cmd_spec(args) -> int:
         raise ValueError(f"cgda spec: {', '.join(twice)} given more than once; give each demonstration once")
     if args.features is not None and not all(f.strip() for f in args.features.split(",")):
         raise ValueError(f"--features {args.features!r}: give the features to compare, separated by "
-                         "commas (e.g. --features x,y,z), or leave the option out for all of them")
+                         "commas (e.g. --features x,y,z), auto, or leave the option out for all of them")
+    auto = args.features == "auto"
     held = args.held_out if args.held_out is not None else args.files[-1]
     train = [f for f in args.files if f != held]
     if len(train) < 2:
@@ -264,11 +265,16 @@ def cmd_spec(args) -> int:
         raise ValueError(f"--held-out {held}: lasts {human.duration:g} s, the other demonstrations "
                          f"{typical:g} s (median): not a repetition of the same action in the same "
                          f"time unit{unit}")
+    description = ""
+    if auto:    # the lab's selection picks the features and the demonstrations
+        demos, features, description = _auto_features(demos, args)
     reference = _generalize(demos, args)
-    features = tuple(args.features.split(",")) if args.features else tuple(reference.names)
+    if not auto:
+        features = tuple(args.features.split(",")) if args.features else tuple(reference.names)
     joints = tuple(args.joints.split(",")) if args.joints else DEFAULT_JOINTS
     try:
-        spec = ActionSpec(name=name, reference=reference, features=features, held_out=human, joints=joints)
+        spec = ActionSpec(name=name, reference=reference, features=features, held_out=human, joints=joints,
+                          description=description)
     except ValueError as err:
         raise ValueError(f"-o {args.output}: the action is named after the file ({name!r}): {err}") from None
     env = gym.make("CGDA-v0", action=spec)
@@ -277,9 +283,35 @@ def cmd_spec(args) -> int:
     finally:
         env.close()
     path = spec.save(output)
+    if description:
+        print(description)
     print(f"{name}: {reference} from {len(demos)} demonstrations, {held} held out -> {path}")
     print(f"execute it: cgda execute --action {path} --agent cmaes --until human-level")
     return 0
+
+
+def _auto_features(demos: list, args) -> tuple[list, tuple, str]:
+    """``--features auto``: the demonstrations and features that the lab's
+    selection keeps (at --alpha, after --normalize), and a line saying what
+    it dropped and why (the spec's description records it)."""
+    from ..core.selection import select
+
+    result = select(demos, alpha=args.alpha, normalization=args.normalize)
+    kept = [demos[i] for i in result.demonstrations]
+    if len(kept) < 2:
+        raise ValueError(f"--features auto: the selection keeps {len(kept)} of the {len(demos)} "
+                         "demonstrations; give more, or a larger --alpha")
+    if not result.features:
+        raise ValueError("--features auto: the selection drops every feature; give a larger --alpha")
+    drops = [f"{n} (z {z:+.2f})" for n, z, k in zip(result.names, result.feature_z, result.feature_kept)
+             if not k]
+    gone = [f"{Path(s).name} (z {z:+.2f})" for s, z, k in zip(result.sources, result.demo_z,
+                                                               result.demo_kept) if not k]
+    line = (f"features by cgda select (alpha {args.alpha:g}, normalization {args.normalize}): "
+            f"kept {', '.join(result.features)}; dropped {', '.join(drops) or 'none'}; "
+            f"demonstrations dropped {', '.join(gone) or 'none'} (a z-score of the dissimilarity "
+            "above alpha)")
+    return kept, result.features, line
 
 
 def _reference(spec: str, args):
@@ -828,7 +860,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "reference and held-out repetition are written beside it")
     p.add_argument("--held-out", metavar="FILE",
                    help="the demonstration kept aside as the yardstick (default: the last FILE)")
-    p.add_argument("--features", help="comma-separated features compared (default: all the files have)")
+    p.add_argument("--features", help="comma-separated features compared (default: all the files have); "
+                   "auto: those and the demonstrations that cgda select keeps (the spec records what "
+                   "it dropped)")
+    p.add_argument("--alpha", type=_finite_number, default=0.5,
+                   help="with --features auto: cgda select's --alpha (default 0.5)")
+    p.add_argument("--normalize", choices=("none", "minmax", "standardize", "whole"), default="none",
+                   help="with --features auto: cgda select's --normalize (default none)")
     p.add_argument("--joints", help="comma-separated arm joints driven (default: the shoulder and elbow)")
     p.add_argument("--overwrite", action="store_true", help="replace a spec and its files written before")
     _add_load_options(p)
