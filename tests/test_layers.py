@@ -44,7 +44,7 @@ def layer_of(module: str):
 def test_each_layer_imports_only_the_layers_before_it(layer):
     allowed = set(LAYERS[:LAYERS.index(layer) + 1])
     wrong = []
-    for path in sorted((PACKAGE / layer).glob("*.py")):
+    for path in sorted((PACKAGE / layer).rglob("*.py")):     # subpackages too (app/bench, ...)
         for module, line in imports(path):
             target = layer_of(module)
             if target is not None and target not in allowed:
@@ -63,12 +63,74 @@ def test_the_agents_see_only_their_problem():
     is told everything through its Problem (replay's demonstration, the RL
     agents' make_env), so no agent reads the task layer."""
     wrong = []
-    for path in sorted((PACKAGE.parent / "agents").glob("*.py")):
+    for path in sorted((PACKAGE.parent / "agents").rglob("*.py")):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in ast.walk(tree):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
                 [node.module] if isinstance(node, ast.ImportFrom) and not node.level else []
             for name in names:
                 if name and name.split(".")[0] == "cgda_gym" and name not in AGENTS_MAY_IMPORT:
-                    wrong.append(f"agents/{path.name}:{node.lineno} imports {name}")
+                    wrong.append(f"agents/{path.relative_to(PACKAGE.parent / 'agents')}:{node.lineno} "
+                                 f"imports {name}")
     assert wrong == []
+
+
+def _graph(lazy: bool) -> dict:
+    """module -> the cgda_gym modules it imports (at module level, or anywhere with ``lazy``)."""
+    modules = {".".join(p.relative_to(PACKAGE.parent).with_suffix("").parts).removesuffix(".__init__"): p
+               for p in PACKAGE.rglob("*.py")}
+    graph = {}
+    for name, path in modules.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        top = {node.lineno for node in tree.body if isinstance(node, (ast.Import, ast.ImportFrom))}
+        targets = set()
+        for module, line in imports(path):
+            if not lazy and line not in top:
+                continue
+            parts = module.split(".")
+            for k in range(len(parts), 1, -1):   # the longest known module it names
+                if ".".join(parts[:k]) in modules:
+                    targets.add(".".join(parts[:k]))
+                    break
+        graph[name] = targets - {name}
+    return graph
+
+
+def _cycles(graph: dict) -> list:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = set()
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                component.add(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                out.append(sorted(component))
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(out)
+
+
+def test_no_import_circle():
+    """No two modules import each other at import time; counting the lazy
+    imports inside functions too, the one circle left is core's I/O
+    (FeatureTrajectory.load and Generalization.save hand over to io, which
+    builds both), and none may join it or appear beside it."""
+    assert _cycles(_graph(lazy=False)) == []
+    assert _cycles(_graph(lazy=True)) == [["cgda_gym.core.dtw", "cgda_gym.core.generalization",
+                                           "cgda_gym.core.io", "cgda_gym.core.trajectory"]]

@@ -66,14 +66,28 @@ def test_colour_blends_towards_the_paint_and_reset_cleans(world):
     assert painter.fraction == 0.0
 
 
-def test_a_hidden_tile_gets_no_paint(world):
-    """From below the object, the top face is behind the object's own box."""
-    scene, painter = world
+def test_a_tile_facing_the_nozzle_behind_an_occluder_gets_no_paint():
+    """The same spray from above the top face: the tiles it paints in the
+    open get none once a box stands between the nozzle and them (the
+    'blocked' variant's box, moved there)."""
+    scene = Scene(variant="blocked")
+    scene.reset()
     centre, normal = top(scene)
-    below = centre - 0.15 * normal
-    painter.spray(scene.data, below, normal, dt=1.0, exclude_body=scene.model.body("hand").id)
-    names = [scene.model.geom(g).name for g in painter.tiles]
-    assert all(painter.deposit[i] == 0 for i, n in enumerate(names) if n.startswith("paint_top"))
+    nozzle = centre + 0.12 * normal
+    open_air = Painter(scene.model)
+    open_air.spray(scene.data, nozzle, -normal, dt=1.0)
+    painted = open_air.deposit > 0
+    assert painted.sum() >= 4                      # the spray reaches the top face in the open
+    model = scene.model        # the box, made a 10 x 10 x 1 cm plate halfway between them
+    plate = model.geom("obstacle_block").id
+    model.geom_size[plate] = (0.05, 0.05, 0.005)
+    model.geom_rbound[plate] = float(np.linalg.norm(model.geom_size[plate]))
+    model.body_pos[model.body("obstacle_block").id] = centre + 0.06 * normal
+    mujoco.mj_kinematics(model, scene.data)
+    shielded = Painter(scene.model)
+    shielded.spray(scene.data, nozzle, -normal, dt=1.0)
+    assert (shielded.deposit[painted] == 0).all()  # what faced the nozzle is hidden now
+    assert shielded.deposit.sum() == 0.0
 
 
 def test_the_camera_sees_the_hue_move_towards_blue(world):

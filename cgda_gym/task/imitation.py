@@ -31,7 +31,7 @@ import numpy as np
 from ..core.paths import SPATIAL
 from ..world.kinematics import frame_in_body, rotation_matrix, solve
 from .demos import min_jerk
-from .evaluation import GenomeSpace
+from .genome import GenomeSpace
 
 __all__ = ["Imitation", "imitate"]
 
