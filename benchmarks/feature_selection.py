@@ -15,7 +15,7 @@ elbow, wrist and hand tip, x y z) side by side. Per action, the selection
 over the first six repetitions (standardized; and raw); then recognition of
 the seventh against the generalizations of the first six, on the object's
 features (Table II), the arm's (Table IV), all twenty, and the twenty less
-what the selection dropped for every action (``auto``), raw and
+what any action's selection dropped (``auto``), raw and
 standardized: correct / 4 and the smallest margin (second-best D over best).
 
 With ``--out``, writes the real recordings' bar plots there.

@@ -1,6 +1,6 @@
 """Online and open-set recognition, measured (the docs' online recognition guide).
 
-    python benchmarks/online_recognition.py [--seeds 0 1 2] [--out FOLDER]
+    python benchmarks/online_recognition.py [--seeds 0 1 ... 8] [--out FOLDER] [--quick]
 
 **Simulated** (the paper's Tables II/III set-up, all eight features,
 standardized with the training repetitions' statistics): per seed, ten
@@ -12,8 +12,8 @@ the built-ins' variability; random motions of the robot's arm holding the
 block (``CGDA-v0``, a uniformly drawn genome a seed, four a seed); and each
 built-in action's queries with that action left out of the references.
 
-**Real** (the xgnitive ICRA 2018 recordings, the right arm's seven columns,
-standardized): leave-one-out, each demonstration against its action
+**Real** (the xgnitive ICRA 2018 recordings, the right arm's x, y, z, and
+its seven columns with the defaults only, standardized): leave-one-out, each demonstration against its action
 generalized from the other three and the other action from all four; the
 thresholds from the training demonstrations. Not taught: each action's
 demonstrations against the other action alone.
@@ -243,7 +243,7 @@ def plot(sets: dict, path: Path, **options) -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4, 5])
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(9)))
     parser.add_argument("--out", type=Path, help="write scores-over-time.png here")
     parser.add_argument("--quick", action="store_true", help="the defaults only")
     args = parser.parse_args(argv)
@@ -256,7 +256,7 @@ def main(argv=None) -> int:
         settings += [(f"speed {v}", {**default, "speed": v}) for v in (None, 1.0, 3.0)]
         settings += [(f"accept {a}", {**default, "accept": a}) for a in (2.0, 3.0, 5.0)]
         settings += [(f"floor {f}", {**default, "floor": f}) for f in (0.0, 0.05, 0.2)]
-        settings += [(f"gap {g}", {**default, "gap": g}) for g in (0.0, 0.05, 0.2, 0.3)]
+        settings += [(f"gap {g}", {**default, "gap": g}) for g in (0.0, 0.05, 0.1, 0.3)]
         settings += [(f"hold {h} s", {**default, "hold": h}) for h in (0.0, 0.25, 1.0)]
     seeds = " ".join(map(str, args.seeds))
     for title, features, chosen in (("all eight features (Table II)", FEATURES, settings),

@@ -109,8 +109,10 @@ def test_a_rising_query_is_rise_and_the_decision_follows_the_rule(taught):
     assert 0.0 < result.decided_at == frames / len(demos["rise"][-1]) < 1.0
     held = recognizer.history[frames - round(0.25 * RATE):frames]
     assert all(s.candidate == label for s in held)
-    scores = held[-1].scores
-    lead = (min(v for a, v in scores.items() if a != label) - scores[label]) / thresholds[label].sum()
+    state = held[-1]
+    rivals = [v for a, v in state.scores.items()
+              if a != label and np.all(state.moved[a] <= thresholds[a])]      # those accepting too
+    lead = (min(rivals) - state.scores[label]) / thresholds[label].sum() if rivals else math.inf
     assert lead >= recognizer.gap
     assert seconds == pytest.approx(held[-1].time)
     # a label is what was held last, so it changes only after `hold`
@@ -119,8 +121,13 @@ def test_a_rising_query_is_rise_and_the_decision_follows_the_rule(taught):
         assert all(s.candidate == result.labels[k] for s in recognizer.history[k - 4:k + 1])
     late = StreamingRecognizer(refs, rate=RATE, thresholds=thresholds, hold=1.0)
     assert stream(demos["rise"][-1], late).decided_at > result.decided_at
-    never = StreamingRecognizer(refs, rate=RATE, thresholds=thresholds, gap=1e6)
-    assert stream(demos["rise"][-1], never).decided_at is None
+    alone = StreamingRecognizer(refs, rate=RATE, thresholds=thresholds, gap=1e6)
+    stream(demos["rise"][-1], alone)      # decided only once no other action accepts
+    if alone.decision is not None:
+        at = alone.history[alone.decision[1] - 1]
+        assert not np.all(at.moved["still"] <= thresholds["still"])
+    closed = StreamingRecognizer(refs, rate=RATE, thresholds=thresholds, gap=1e6, open_set=False)
+    assert stream(demos["rise"][-1], closed).decided_at is None        # every action is a rival
 
 
 def test_a_still_query_is_still_and_the_speed_band_keeps_rise_moving(taught):
@@ -260,12 +267,35 @@ def test_what_a_hostile_pass_found_is_refused_or_right(taught):
 
 
 def test_a_long_query_grows_the_scorers_and_keeps_its_scores(taught):
+    """Past the scorers' first size they are rebuilt from the frames seen: the
+    streaming score of the whole long prefix is still its D (not finish()'s)."""
     demos, refs, thresholds = taught
     slow = demos["rise"][-1]
     slow = FeatureTrajectory(np.arange(3 * len(slow)) / RATE, np.repeat(slow.values, 3, axis=0), slow.names)
-    result = stream(slow, StreamingRecognizer(refs, rate=RATE, thresholds=thresholds))
-    label, scores = recognize(slow, refs)
-    assert result.scores == pytest.approx(scores, rel=1e-12)
+    assert len(slow) > 128                       # grown at least twice (64, then 128)
+    recognizer = StreamingRecognizer(refs, rate=RATE, thresholds=thresholds, alignment="whole")
+    stream(slow, recognizer)
+    for k in (63, 64, 130, len(slow) - 1):
+        for action, ref in refs.items():
+            samples = ref.g(np.linspace(0, 1, len(recognizer._samples[action])))
+            assert recognizer.history[k].scores[action] == pytest.approx(
+                discrepancy(slow.values[:k + 1], samples), rel=1e-12)
+
+
+def test_the_hold_is_measured_in_seconds_by_the_frames_times(taught):
+    demos, refs, thresholds = taught
+    recognizer = StreamingRecognizer(refs, rate=RATE, thresholds=thresholds, hold=0.5)
+    stream(demos["rise"][-1], recognizer)
+    history = recognizer.history
+    first = next(k for k, s in enumerate(history) if s.label != UNDECIDED)
+    start = first
+    while start > 0 and history[start - 1].candidate == history[first].candidate:
+        start -= 1
+    assert history[first].time - history[start].time >= 0.5 - 1e-9      # held half a second
+    assert history[first - 1].time - history[start].time < 0.5           # and no longer
+    instant = StreamingRecognizer(refs, rate=RATE, thresholds=thresholds, hold=0.0)
+    stream(demos["rise"][-1], instant)
+    assert instant.history[0].label == instant.history[0].candidate
 
 
 def test_the_command_line_recognizes_online_and_open_set(tmp_path, taught, capsys):

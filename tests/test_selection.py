@@ -161,6 +161,14 @@ def test_the_command_line_selects_writes_json_and_a_plot(tmp_path, capsys):
     assert main(["select", files[0]]) == 2
     assert "at least 2 demonstrations" in capsys.readouterr().err
     assert main(["select"]) == 2
+    assert main(["select", *files, "--dataset", str(tmp_path)]) == 2       # --dataset is --xgnitive's
+    assert "--xgnitive" in capsys.readouterr().err
+    assert main(["select", *files, "--alpha", "-1"]) == 2
+    assert "alpha" in capsys.readouterr().err
+    assert main(["spec", *files, "-o", str(tmp_path / "w.toml"), "--alpha", "1"]) == 2
+    assert "--features auto" in capsys.readouterr().err
+    from cgda_gym.app.cli import NORMALIZATIONS as CLI_NORMALIZATIONS
+    assert CLI_NORMALIZATIONS == NORMALIZATIONS
 
 
 def test_a_spec_with_features_auto_keeps_what_the_selection_keeps(tmp_path, capsys):

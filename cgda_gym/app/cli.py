@@ -69,6 +69,8 @@ def _finite_number(text: str) -> float:
     return value
 
 
+#: cgda select's normalizations (cgda_gym.core.selection.NORMALIZATIONS; a test keeps them equal)
+NORMALIZATIONS = ("none", "minmax", "standardize", "whole")
 #: the acceptance thresholds' default factor (cgda_gym.core.online.ACCEPT; a test keeps them equal)
 ACCEPT_DEFAULT = 4.0
 
@@ -183,8 +185,13 @@ def cmd_select(args) -> int:
 
     if args.plot:
         _check_output(args.plot, "--plot", _figure_suffixes(), "figure", "selection.png")
+    from ..core.selection import ALPHA
+
     if bool(args.files) == bool(args.xgnitive):
         raise ValueError("cgda select takes demonstration FILEs or --xgnitive ACTION:SENSOR, one of them")
+    if args.dataset is not None and not args.xgnitive:
+        raise ValueError("--dataset names the folder of --xgnitive's recordings: give --xgnitive too")
+    args.alpha = ALPHA if args.alpha is None else args.alpha
     if args.xgnitive:
         from ..core.datasets import load_xgnitive
 
@@ -242,6 +249,9 @@ def cmd_spec(args) -> int:
         raise ValueError(f"--features {args.features!r}: give the features to compare, separated by "
                          "commas (e.g. --features x,y,z), auto, or leave the option out for all of them")
     auto = args.features == "auto"
+    if not auto and (args.alpha is not None or args.normalize is not None):
+        raise ValueError("--alpha and --normalize are for --features auto (cgda select's): give "
+                         "--features auto, or leave them out")
     held = args.held_out if args.held_out is not None else args.files[-1]
     train = [f for f in args.files if f != held]
     if len(train) < 2:
@@ -294,20 +304,20 @@ def _auto_features(demos: list, args) -> tuple[list, tuple, str]:
     """``--features auto``: the demonstrations and features that the lab's
     selection keeps (at --alpha, after --normalize), and a line saying what
     it dropped and why (the spec's description records it)."""
-    from ..core.selection import select
+    from ..core.selection import ALPHA, select
 
-    result = select(demos, alpha=args.alpha, normalization=args.normalize)
+    alpha = ALPHA if args.alpha is None else args.alpha
+    normalize = args.normalize or "none"
+    result = select(demos, alpha=alpha, normalization=normalize)
     kept = [demos[i] for i in result.demonstrations]
     if len(kept) < 2:
         raise ValueError(f"--features auto: the selection keeps {len(kept)} of the {len(demos)} "
                          "demonstrations; give more, or a larger --alpha")
-    if not result.features:
-        raise ValueError("--features auto: the selection drops every feature; give a larger --alpha")
     drops = [f"{n} (z {z:+.2f})" for n, z, k in zip(result.names, result.feature_z, result.feature_kept)
              if not k]
     gone = [f"{Path(s).name} (z {z:+.2f})" for s, z, k in zip(result.sources, result.demo_z,
                                                                result.demo_kept) if not k]
-    line = (f"features by cgda select (alpha {args.alpha:g}, normalization {args.normalize}): "
+    line = (f"features by cgda select (alpha {alpha:g}, normalization {normalize}): "
             f"kept {', '.join(result.features)}; dropped {', '.join(drops) or 'none'}; "
             f"demonstrations dropped {', '.join(gone) or 'none'} (a z-score of the dissimilarity "
             "above alpha)")
@@ -367,9 +377,9 @@ def cmd_recognize(args) -> int:
     for query in queries:
         for name, reference in refs.items():
             _check_same_features(query, name, reference, features)
-    if args.accept is not None and not (args.online or args.open_set):
-        raise ValueError("--accept scales the acceptance thresholds of --open-set (and the decision's "
-                         "lead of --online): give one of them, or leave --accept out")
+    if args.accept is not None and not args.open_set:
+        raise ValueError("--accept scales the acceptance thresholds of --open-set: give --open-set, "
+                         "or leave --accept out")
     if args.online or args.open_set:
         return _recognize_open(refs, demos, queries, features, args)
     table = confusion_table([(None, q) for q in queries], refs,
@@ -388,11 +398,7 @@ def cmd_recognize(args) -> int:
 
 def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> int:
     """``cgda recognize --online`` and ``--open-set``: each query fed frame by
-    frame (online) or whole, with each action's acceptance thresholds."""
-    import numpy as np
-
-    from ..core.online import StreamingRecognizer, acceptance_thresholds, recognize_open, stream
-
+    frame (online) or whole; open-set with each action's acceptance thresholds."""
     if args.window is not None:
         raise ValueError("--window is for whole-query recognition; --online and --open-set align "
                          "without a band")
@@ -405,43 +411,17 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
             raise ValueError(f"{query.source}: lasts {query.duration:g} s, the references at most "
                              f"{longest:g} s; times are seconds (milliseconds? divide the time column "
                              "by 1000)")
-    for action, given in demos.items():
-        sources = [d.source for d in given or ()]
-        twice = sorted({s for s in sources if sources.count(s) > 1})
-        if twice:
-            raise ValueError(f"--reference {action!r}: {twice[0]} is given twice; its thresholds come "
-                             "from how its demonstrations differ: give each file once")
-    shown = {a: [d.select(names) for d in demos[a]] for a in refs if demos[a] is not None}
-    few = [a for a in refs if len(shown.get(a, ())) < 2]
-    if few:
-        raise ValueError(f"--reference {few[0]!r}: --online and --open-set set each action's "
-                         "acceptance thresholds from its demonstrations (leave-one-out): give it as "
-                         "NAME=FILE,FILE,... with 2 or more demonstrations, not a saved "
-                         "generalization or an action's name")
-    accept = ACCEPT_DEFAULT if args.accept is None else args.accept
-    thresholds = acceptance_thresholds(shown, accept=accept, **_generalize_options(args))
-    out = []
-    for query in queries:
-        if args.online:
-            rate = 1.0 / float(np.median(np.diff(query.times)))
-            recognizer = StreamingRecognizer(refs, rate=rate, thresholds=thresholds,
-                                             open_set=args.open_set)
-            result = stream(query, recognizer)
-            out.append({"source": query.source, "label": result.label,
-                        "decided_at": result.decided_at, "decision": result.decision,
-                        "labels_at": {f: result.label_at(float(f)) for f in ("0.25", "0.5", "0.75", "1.0")},
-                        "scores": result.scores})
-        else:
-            label, scores = recognize_open(query, refs, thresholds)
-            out.append({"source": query.source, "label": label, "scores": scores})
+    thresholds, shown = _open_set_thresholds(refs, demos, names, args) if args.open_set else (None, {})
+    out = [_recognized(query, refs, thresholds, args) for query in queries]
     if args.json:
-        print(json.dumps({"queries": out, "thresholds": {a: dict(zip(names, map(float, t)))
-                                                         for a, t in thresholds.items()}}))
+        print(json.dumps({"queries": out, "thresholds": None if thresholds is None else
+                          {a: dict(zip(names, map(float, t))) for a, t in thresholds.items()}}))
         return 0
     if args.open_set:
         for action in refs:
-            print(f"{action}: accepts a query whose every feature's displacement is within {accept:g} "
-                  f"times the largest leave-one-out D over its {len(shown[action])} demonstrations")
+            print(f"{action}: accepts a query whose every feature's displacement is within "
+                  f"{args.accept or ACCEPT_DEFAULT:g} times the largest leave-one-out D over its "
+                  f"{len(shown[action])} demonstrations (and a small floor)")
         print()
     for item in out:
         line = f"{item['source']}: {item['label']}"
@@ -452,6 +432,48 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
             line += f" ({decided}; {labels})"
         print(line)
     return 0
+
+
+def _open_set_thresholds(refs: dict, demos: dict, names, args):
+    """(each action's acceptance thresholds from its demonstrations, the
+    demonstrations), for --open-set."""
+    from ..core.online import acceptance_thresholds
+
+    for action, given in demos.items():
+        sources = [d.source for d in given or ()]
+        twice = sorted({s for s in sources if sources.count(s) > 1})
+        if twice:
+            raise ValueError(f"--reference {action!r}: {twice[0]} is given twice; its thresholds come "
+                             "from how its demonstrations differ: give each file once")
+    shown = {a: [d.select(names) for d in demos[a]] for a in refs if demos[a] is not None}
+    few = [a for a in refs if len(shown.get(a, ())) < 2]
+    if few:
+        raise ValueError(f"--reference {few[0]!r}: --open-set sets each action's acceptance thresholds "
+                         "from its demonstrations (leave-one-out): give it as NAME=FILE,FILE,... with 2 "
+                         "or more demonstrations, not a saved generalization or an action's name")
+    accept = ACCEPT_DEFAULT if args.accept is None else args.accept
+    return acceptance_thresholds(shown, accept=accept, **_generalize_options(args)), shown
+
+
+def _recognized(query, refs: dict, thresholds, args) -> dict:
+    """One query's entry of ``cgda recognize --online/--open-set``."""
+    import numpy as np
+
+    from ..core.online import StreamingRecognizer, recognize_open, stream
+
+    if not args.online:
+        label, scores = recognize_open(query, refs, thresholds)
+        return {"source": query.source, "label": label, "scores": scores}
+    rate = 1.0 / float(np.median(np.diff(query.times)))
+    recognizer = StreamingRecognizer(refs, rate=rate, thresholds=thresholds, open_set=args.open_set)
+    try:
+        result = stream(query, recognizer)
+    except ValueError as err:
+        raise ValueError(f"{query.source}: {err}") from None
+    return {"source": query.source, "label": result.label, "decided_at": result.decided_at,
+            "decision": result.decision,
+            "labels_at": {f: result.label_at(float(f)) for f in ("0.25", "0.5", "0.75", "1.0")},
+            "scores": result.scores}
 
 
 def _check_same_features(query, name: str, reference, features) -> None:
@@ -842,9 +864,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the lab's ICRA 2018 recordings instead of files, e.g. iron:teo/rightArm")
     p.add_argument("--dataset", help="with --xgnitive: the xgnitive-icra2018 folder (default: "
                    "$CGDA_XGNITIVE, else ../shared/datasets/xgnitive-icra2018)")
-    p.add_argument("--alpha", type=_finite_number, default=0.5,
+    p.add_argument("--alpha", type=_finite_number,
                    help="drop what has a z-score of its dissimilarity above this (default 0.5, the lab's)")
-    p.add_argument("--normalize", choices=("none", "minmax", "standardize", "whole"), default="none",
+    p.add_argument("--normalize", choices=NORMALIZATIONS, default="none",
                    help="the columns first: each demonstration's to [0, 1] (minmax), to mean 0 and "
                         "variance 1 (standardize), or all divided by the column's maximum (whole); "
                         "default none")
@@ -863,9 +885,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--features", help="comma-separated features compared (default: all the files have); "
                    "auto: those and the demonstrations that cgda select keeps (the spec records what "
                    "it dropped)")
-    p.add_argument("--alpha", type=_finite_number, default=0.5,
+    p.add_argument("--alpha", type=_finite_number,
                    help="with --features auto: cgda select's --alpha (default 0.5)")
-    p.add_argument("--normalize", choices=("none", "minmax", "standardize", "whole"), default="none",
+    p.add_argument("--normalize", choices=NORMALIZATIONS,
                    help="with --features auto: cgda select's --normalize (default none)")
     p.add_argument("--joints", help="comma-separated arm joints driven (default: the shoulder and elbow)")
     p.add_argument("--overwrite", action="store_true", help="replace a spec and its files written before")
@@ -887,8 +909,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="label 'none' a query beyond every action's acceptance thresholds (set from "
                         "each action's demonstrations, leave-one-out: give each as NAME=FILE,FILE,...)")
     p.add_argument("--accept", type=_positive_number,
-                   help=f"with --online or --open-set: the thresholds, in units of the largest "
-                        f"leave-one-out D of each feature's displacement (default {ACCEPT_DEFAULT:g})")
+                   help=f"with --open-set: the thresholds, in units of the largest leave-one-out D "
+                        f"of each feature's displacement (default {ACCEPT_DEFAULT:g})")
     p.add_argument("--json", action="store_true", help="the result as one JSON object")
     _add_load_options(p)
     _add_generalize_options(p)

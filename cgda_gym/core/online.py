@@ -38,9 +38,10 @@ acceptance, the label is ``none``. The defaults are measured
 
 **The rule.** After each frame the candidate is the best-scoring action
 among those that accept the prefix (``none`` if none does). A candidate
-held for ``hold`` seconds (0.5) is the label: what the recognizer says now, to
-be revised by another held as long. The decision is the first label that
-leads the runner-up by ``gap`` (0.1) times the sum of its own thresholds: a
+held for ``hold`` seconds (0.5, by the frames' times) is the label: what the
+recognizer says now, to be revised by another held as long. The decision is
+the first label that leads the runner-up (among the actions that accept the
+prefix too) by ``gap`` (0.2) times the sum of its own thresholds: a
 lead measured in the action's own spread means the same for an action of
 large and of small D, and is small at the first frames, where actions start
 alike (a ratio of two tiny scores would not be). :attr:`StreamingRecognizer.decision`
@@ -59,7 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..limits import MAX_STREAM_REFERENCE_SAMPLES
-from ..validation import check_choice
+from ..validation import check_bool, check_choice, check_float
 from .dtw import IncrementalDiscrepancy, discrepancy
 from .generalization import Generalization, generalize
 from .trajectory import FeatureTrajectory, check_demonstrations
@@ -74,7 +75,7 @@ NONE = "none"
 ALIGNMENTS = ("open-end", "whole")
 
 #: The decision's lead over the runner-up, in the sum of the candidate's thresholds.
-GAP = 0.1
+GAP = 0.2
 #: Seconds a candidate must hold to be the label.
 HOLD = 0.5
 #: The open-end match's band: the query is at most this many times faster or slower than the
@@ -90,17 +91,11 @@ RESOLUTION = 1e-3
 
 
 def _positive(value, name: str) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) \
-            or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return float(value)
+    return check_float(value, name, above=0.0)
 
 
 def _non_negative(value, name: str) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) \
-            or not math.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return float(value)
+    return check_float(value, name, 0.0)
 
 
 class Thresholds(dict):
@@ -145,7 +140,7 @@ def moved_discrepancy(query: FeatureTrajectory, reference: Generalization) -> np
 
 def acceptance_thresholds(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
                           accept: float = ACCEPT, floor: float = FLOOR,
-                          **generalize_options) -> dict[str, np.ndarray]:
+                          **generalize_options) -> Thresholds:
     """Each action's acceptance thresholds, one per feature: ``accept`` times
     the largest leave-one-out :func:`moved_discrepancy` of the feature over its
     demonstrations (each against the generalization of the others, made with
@@ -173,6 +168,9 @@ def acceptance_thresholds(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
     least = np.maximum(floor * moves.std(axis=0), RESOLUTION * level)
     out = {}
     for action, trajs in demos.items():
+        missing = [k for k, v in generalize_options.items() if isinstance(v, Mapping) and action not in v]
+        if missing:
+            raise ValueError(f"{missing[0]} is given per action, but not for {action!r}")
         options = {k: v[action] if isinstance(v, Mapping) else v for k, v in generalize_options.items()}
         loo = [moved_discrepancy(t, generalize(trajs[:k] + trajs[k + 1:], **options))
                for k, t in enumerate(trajs)]
@@ -265,7 +263,7 @@ class StreamingRecognizer:
         self.gap = _non_negative(gap, "gap")
         self.hold = _non_negative(hold, "hold (seconds)")
         self.alignment = check_choice(alignment, "alignment", ALIGNMENTS)
-        self.open_set = bool(open_set)
+        self.open_set = check_bool(open_set, "open_set")
         self.speed = None if speed is None else _positive(speed, "speed")
         if self.speed is not None and self.speed < 1:
             raise ValueError(f"speed is a factor of 1 or more (a query at most that many times "
@@ -288,7 +286,6 @@ class StreamingRecognizer:
         else:
             self.thresholds = _checked_thresholds(thresholds, self.references, names)
         self._samples = {a: self._sampled(ref) for a, ref in self.references.items()}
-        self._hold_frames = max(1, int(round(self.hold * self.rate)))
         self._scorers = {}
         self.reset()
 
@@ -349,8 +346,8 @@ class StreamingRecognizer:
             spacing = (time - self._times[0]) / len(self._times)
             if not 0.5 / self.rate <= spacing <= 2.0 / self.rate:
                 raise ValueError(f"frames come every {spacing:.4g} s on average, the recognizer was "
-                                 f"made for {self.rate:g} a second ({1 / self.rate:.4g} s apart): "
-                                 "give rate the query's own frames per second")
+                                 f"made for {self.rate:g} a second ({1 / self.rate:.4g} s apart): its "
+                                 "rate must be the frames' own (are some times missing or repeated?)")
         self._frames.append(frame)
         self._times.append(float(time))
         self._grow(len(self._frames))
@@ -362,15 +359,15 @@ class StreamingRecognizer:
             if self.alignment == "open-end":
                 lo, hi = self._band(len(self._frames), len(self._samples[action]))
                 scores[action], _, j = absolute.open_end(lo, hi)
-                _, moved[action], _ = displaced.open_end(lo, hi)
+                _, moved[action], _ = displaced.open_end(j, j)   # where the score ends
                 progress[action] = (j + 1) / len(self._samples[action])
             else:
                 scores[action], moved[action], progress[action] = whole, moved_whole, 1.0
         candidate, lead = self._candidate(scores, moved)
-        held, count = self._streak
-        self._streak = (candidate, count + 1 if candidate == held else 1)
+        if candidate != self._streak[0]:    # a new candidate, held from this frame's time
+            self._streak = (candidate, self._times[-1])
         elapsed = self._times[-1] - self._times[0]
-        if self._streak[1] >= self._hold_frames:
+        if self._times[-1] - self._streak[1] >= self.hold - 1e-9 * max(1.0, self.hold):
             self._label = candidate
             if self.decision is None and lead >= self.gap:
                 self.decision = (candidate, len(self._frames), elapsed)
@@ -390,11 +387,16 @@ class StreamingRecognizer:
 
     def _candidate(self, scores: dict, moved: dict) -> tuple[str, float]:
         """(the best action that accepts the frame, or NONE; its lead over the
-        runner-up in its thresholds (closed-set, without them: in its score),
-        inf for NONE or a single reference)."""
-        best = open_set_label(scores, moved, self.thresholds if self.open_set else None)
-        others = [s for a, s in scores.items() if a != best]
-        if best == NONE or not others:
+        runner-up among the actions that accept it too, in its thresholds
+        (closed-set, without them: in its score); inf for NONE or when no other
+        action accepts)."""
+        thresholds = self.thresholds if self.open_set else None
+        best = open_set_label(scores, moved, thresholds)
+        if best == NONE:
+            return best, math.inf
+        others = [s for a, s in scores.items() if a != best
+                  and (thresholds is None or bool(np.all(moved[a] <= thresholds[a])))]
+        if not others:
             return best, math.inf
         scale = self.thresholds[best].sum() if self.thresholds is not None else scores[best]
         return best, (min(others) - scores[best]) / scale if scale > 0 else math.inf
@@ -432,8 +434,8 @@ class Streamed:
     scores: dict
 
     def label_at(self, fraction: float) -> str:
-        """The label when ``fraction`` of the query's frames were seen: the
-        decision so far, and at 1.0 the whole query's label."""
+        """The label when ``fraction`` of the query's frames were seen (the
+        last candidate held for ``hold``), and at 1.0 the whole query's label."""
         if not 0.0 < fraction <= 1.0:
             raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
         if fraction == 1.0:

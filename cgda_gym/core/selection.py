@@ -19,7 +19,7 @@ time:
 
 Each set of dissimilarities gets z-scores (population standard deviation;
 all 0 when every value is the same), and whatever has a z-score above
-``alpha`` (0.5, the lab's) is dropped. The columns may be normalized first
+``alpha`` (0.5, the lab's; 0 or more) is dropped. The columns may be normalized first
 (:data:`NORMALIZATIONS`, the lab's four), each demonstration on its own or
 all together:
 
@@ -39,12 +39,12 @@ dissimilarity equally, and nothing is dropped.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import check_choice, check_float
 from .dtw import discrepancy
 from .trajectory import FeatureTrajectory, check_demonstrations
 
@@ -68,9 +68,7 @@ def zscores(values) -> np.ndarray:
 def normalize(demos: Sequence[FeatureTrajectory], how: str = "none") -> list[FeatureTrajectory]:
     """The demonstrations with their columns normalized (see the module's
     docstring; ``how`` one of :data:`NORMALIZATIONS`)."""
-    if how not in NORMALIZATIONS:
-        raise ValueError(f"normalization must be one of {', '.join(map(repr, NORMALIZATIONS))}, "
-                         f"got {how!r}")
+    check_choice(how, "normalization", NORMALIZATIONS)
     demos = list(demos)
     if how == "none":
         return demos
@@ -155,8 +153,7 @@ def select(demos: Sequence[FeatureTrajectory], *, alpha: float = ALPHA,
     """Dissimilarity Mapping Filtering of ``demos`` (2 or more, the same
     features): see the module's docstring."""
     demos = check_demonstrations(demos, "select (it compares demonstrations with each other)", 2)
-    if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not math.isfinite(alpha):
-        raise ValueError(f"alpha must be a finite number (a z-score), got {alpha!r}")
+    alpha = check_float(alpha, "alpha (a z-score)", 0.0)
     scaled = normalize(demos, normalization)
     n = len(scaled)
     per_feature = np.zeros(len(demos[0].names))
