@@ -342,7 +342,7 @@ class StreamingRecognizer:
         elif self._times and not time > self._times[-1]:
             raise ValueError(f"frame {len(self._frames)} at {time!r} s does not follow the last "
                              f"one's {self._times[-1]} s")
-        elif len(self._times) >= 2:   # the band and the hold count frames at `rate`
+        elif len(self._times) >= 2:   # the speed band counts frames at `rate`
             spacing = (time - self._times[0]) / len(self._times)
             if not 0.5 / self.rate <= spacing <= 2.0 / self.rate:
                 raise ValueError(f"frames come every {spacing:.4g} s on average, the recognizer was "
