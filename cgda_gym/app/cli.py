@@ -43,30 +43,22 @@ def _integer(minimum: int, maximum: int | None = None):
     return parse
 
 
-def _positive_number(text: str) -> float:
-    """An argparse type: a positive finite number."""
+def _number(above: float | None = None):
+    """An argparse type: a finite number (greater than ``above`` if given),
+    else a message saying what was expected."""
     import math
 
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
-    return value
+    wanted = "a finite number" if above is None else f"a finite number > {above:g}"
 
-
-def _finite_number(text: str) -> float:
-    """An argparse type: a finite number."""
-    import math
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return value
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not math.isfinite(value) or (above is not None and not value > above):
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
+        return value
+    return parse
 
 
 #: cgda select's normalizations (cgda_gym.core.selection.NORMALIZATIONS; a test keeps them equal)
@@ -138,6 +130,18 @@ def _generalize(demos, args):
     return generalize(demos, n_intervals=k, kernel=args.kernel, anchor_ends=args.anchor_ends)
 
 
+def _repeated(items) -> list:
+    """The items that ``items`` holds more than once, sorted."""
+    return sorted({item for item in items if items.count(item) > 1})
+
+
+def _check_feature_list(text: str | None, otherwise: str) -> None:
+    """ValueError unless ``--features`` (``text``; None: not given) names a feature between every comma."""
+    if text is not None and not all(f.strip() for f in text.split(",")):
+        raise ValueError(f"--features {text!r}: give the features to compare, separated by commas "
+                         f"(e.g. --features x,y,z), {otherwise}")
+
+
 def _generalize_options(args) -> dict:
     """The command line's generalization options, for leave-one-out's sets of
     demonstrations: K as --n-intervals gives it, else from each set's mean
@@ -181,17 +185,15 @@ def cmd_generalize(args) -> int:
 def cmd_select(args) -> int:
     """``cgda select``: which features and demonstrations are consistent (the
     lab's Dissimilarity Mapping Filtering)."""
-    from ..core.selection import select
+    from ..core.selection import ALPHA, select
 
     if args.plot:
         _check_output(args.plot, "--plot", _figure_suffixes(), "figure", "selection.png")
-    from ..core.selection import ALPHA
-
     if bool(args.files) == bool(args.xgnitive):
         raise ValueError("cgda select takes demonstration FILEs or --xgnitive ACTION:SENSOR, one of them")
     if args.dataset is not None and not args.xgnitive:
         raise ValueError("--dataset names the folder of --xgnitive's recordings: give --xgnitive too")
-    args.alpha = ALPHA if args.alpha is None else args.alpha
+    alpha = ALPHA if args.alpha is None else args.alpha
     if args.xgnitive:
         from ..core.datasets import load_xgnitive
 
@@ -203,15 +205,15 @@ def cmd_select(args) -> int:
     else:
         demos = _load(args.files, args)
         where = f"{len(demos)} demonstrations"
-    result = select(demos, alpha=args.alpha, normalization=args.normalize)
+    result = select(demos, alpha=alpha, normalization=args.normalize)
     if args.plot:
         from .plotting import plot_selection
         plot_selection(result, args.plot, title=f"{where}: normalization {args.normalize}, "
-                                                f"alpha {args.alpha:g}")
+                                                f"alpha {alpha:g}")
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
-    print(f"{where}, normalization {args.normalize}: a z-score above {args.alpha:g} is dropped")
+    print(f"{where}, normalization {args.normalize}: a z-score above {alpha:g} is dropped")
     for name, d, z, kept in zip(result.names, result.feature_dissimilarity, result.feature_z,
                                 result.feature_kept):
         print(f"  feature {name:<16} dissimilarity {d:<12.6g} z {z:+.2f}  {'kept' if kept else 'DROPPED'}")
@@ -242,12 +244,10 @@ def cmd_spec(args) -> int:
     _check_output(args.output, "-o", {".toml", ".json"}, "action spec", "push.toml")
     output = Path(args.output)
     name = output.stem
-    twice = sorted({f for f in args.files if args.files.count(f) > 1})
+    twice = _repeated(args.files)
     if twice:
         raise ValueError(f"cgda spec: {', '.join(twice)} given more than once; give each demonstration once")
-    if args.features is not None and not all(f.strip() for f in args.features.split(",")):
-        raise ValueError(f"--features {args.features!r}: give the features to compare, separated by "
-                         "commas (e.g. --features x,y,z), auto, or leave the option out for all of them")
+    _check_feature_list(args.features, "auto, or leave the option out for all of them")
     auto = args.features == "auto"
     if not auto and (args.alpha is not None or args.normalize is not None):
         raise ValueError("--alpha and --normalize are for --features auto (cgda select's): give "
@@ -370,9 +370,7 @@ def cmd_recognize(args) -> int:
                              "give each action once (NAME=FILE,FILE,... for several files)")
         refs[name], demos[name] = reference, shown
     queries = _load(args.queries, args)
-    if args.features is not None and not all(f.strip() for f in args.features.split(",")):
-        raise ValueError(f"--features {args.features!r}: give the names of the features to compare, "
-                         "separated by commas (e.g. --features x,y,z)")
+    _check_feature_list(args.features, "or leave the option out for all of them")
     features = args.features.split(",") if args.features else None
     for query in queries:
         for name, reference in refs.items():
@@ -440,8 +438,7 @@ def _open_set_thresholds(refs: dict, demos: dict, names, args):
     from ..core.online import acceptance_thresholds
 
     for action, given in demos.items():
-        sources = [d.source for d in given or ()]
-        twice = sorted({s for s in sources if sources.count(s) > 1})
+        twice = _repeated([d.source for d in given or ()])
         if twice:
             raise ValueError(f"--reference {action!r}: {twice[0]} is given twice; its thresholds come "
                              "from how its demonstrations differ: give each file once")
@@ -864,7 +861,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the lab's ICRA 2018 recordings instead of files, e.g. iron:teo/rightArm")
     p.add_argument("--dataset", help="with --xgnitive: the xgnitive-icra2018 folder (default: "
                    "$CGDA_XGNITIVE, else ../shared/datasets/xgnitive-icra2018)")
-    p.add_argument("--alpha", type=_finite_number,
+    p.add_argument("--alpha", type=_number(),
                    help="drop what has a z-score of its dissimilarity above this (default 0.5, the lab's)")
     p.add_argument("--normalize", choices=NORMALIZATIONS, default="none",
                    help="the columns first: each demonstration's to [0, 1] (minmax), to mean 0 and "
@@ -885,7 +882,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--features", help="comma-separated features compared (default: all the files have); "
                    "auto: those and the demonstrations that cgda select keeps (the spec records what "
                    "it dropped)")
-    p.add_argument("--alpha", type=_finite_number,
+    p.add_argument("--alpha", type=_number(),
                    help="with --features auto: cgda select's --alpha (default 0.5)")
     p.add_argument("--normalize", choices=NORMALIZATIONS,
                    help="with --features auto: cgda select's --normalize (default none)")
@@ -908,7 +905,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--open-set", action="store_true",
                    help="label 'none' a query beyond every action's acceptance thresholds (set from "
                         "each action's demonstrations, leave-one-out: give each as NAME=FILE,FILE,...)")
-    p.add_argument("--accept", type=_positive_number,
+    p.add_argument("--accept", type=_number(above=0.0),
                    help=f"with --open-set: the thresholds, in units of the largest leave-one-out D "
                         f"of each feature's displacement (default {ACCEPT_DEFAULT:g})")
     p.add_argument("--json", action="store_true", help="the result as one JSON object")

@@ -90,14 +90,6 @@ FLOOR = 0.1
 RESOLUTION = 1e-3
 
 
-def _positive(value, name: str) -> float:
-    return check_float(value, name, above=0.0)
-
-
-def _non_negative(value, name: str) -> float:
-    return check_float(value, name, 0.0)
-
-
 class Thresholds(dict):
     """Acceptance thresholds: action name -> one threshold per feature (an
     array), with the features' ``names`` (:func:`acceptance_thresholds` makes
@@ -151,8 +143,8 @@ def acceptance_thresholds(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
     largest magnitude (for a feature no demonstration moves). Needs 2 or
     more demonstrations an action, all of the same features. Returns
     :class:`Thresholds` (they know their features' names)."""
-    accept = _positive(accept, "accept")
-    floor = _non_negative(floor, "floor")
+    accept = check_float(accept, "accept", above=0.0)
+    floor = check_float(floor, "floor", 0.0)
     if not isinstance(demos, Mapping) or not demos:
         raise ValueError("acceptance_thresholds needs a mapping of each action to its demonstrations")
     demos = {a: check_demonstrations(trajs, f"the acceptance thresholds of {a!r} (leave-one-out)", 2)
@@ -183,8 +175,14 @@ def open_set_label(scores: Mapping[str, float], moved: Mapping[str, np.ndarray] 
     """The best-scoring action among those that accept the query (every
     feature's displacement D, ``moved``, within its threshold; every action,
     without thresholds); :data:`NONE` when none does."""
-    accepted = [a for a in scores if thresholds is None or bool(np.all(moved[a] <= thresholds[a]))]
+    accepted = _accepting(scores, moved, thresholds)
     return min(accepted, key=scores.get) if accepted else NONE
+
+
+def _accepting(actions, moved, thresholds) -> list:
+    """The ``actions`` whose every feature's displacement D (``moved``) is
+    within its threshold (all of them, without thresholds)."""
+    return [a for a in actions if thresholds is None or bool(np.all(moved[a] <= thresholds[a]))]
 
 
 def recognize_open(query: FeatureTrajectory, references: Mapping[str, Generalization],
@@ -259,15 +257,13 @@ class StreamingRecognizer:
                  speed: float | None = SPEED):
         if not references:
             raise ValueError("a StreamingRecognizer needs at least one reference")
-        self.rate = _positive(rate, "rate (frames per second)")
-        self.gap = _non_negative(gap, "gap")
-        self.hold = _non_negative(hold, "hold (seconds)")
+        self.rate = check_float(rate, "rate (frames per second)", above=0.0)
+        self.gap = check_float(gap, "gap", 0.0)
+        self.hold = check_float(hold, "hold (seconds)", 0.0)
         self.alignment = check_choice(alignment, "alignment", ALIGNMENTS)
         self.open_set = check_bool(open_set, "open_set")
-        self.speed = None if speed is None else _positive(speed, "speed")
-        if self.speed is not None and self.speed < 1:
-            raise ValueError(f"speed is a factor of 1 or more (a query at most that many times "
-                             f"faster or slower than the reference), got {speed!r}")
+        self.speed = None if speed is None else check_float(
+            speed, "speed (a query at most that many times faster or slower than the reference)", 1.0)
         self.references = dict(references)
         names = None
         for action, ref in self.references.items():
@@ -286,7 +282,6 @@ class StreamingRecognizer:
         else:
             self.thresholds = _checked_thresholds(thresholds, self.references, names)
         self._samples = {a: self._sampled(ref) for a, ref in self.references.items()}
-        self._scorers = {}
         self.reset()
 
     def _sampled(self, reference: Generalization) -> np.ndarray:
@@ -390,12 +385,11 @@ class StreamingRecognizer:
         runner-up among the actions that accept it too, in its thresholds
         (closed-set, without them: in its score); inf for NONE or when no other
         action accepts)."""
-        thresholds = self.thresholds if self.open_set else None
-        best = open_set_label(scores, moved, thresholds)
-        if best == NONE:
-            return best, math.inf
-        others = [s for a, s in scores.items() if a != best
-                  and (thresholds is None or bool(np.all(moved[a] <= thresholds[a])))]
+        accepted = _accepting(scores, moved, self.thresholds if self.open_set else None)
+        if not accepted:
+            return NONE, math.inf
+        best = min(accepted, key=scores.get)
+        others = [scores[a] for a in accepted if a != best]
         if not others:
             return best, math.inf
         scale = self.thresholds[best].sum() if self.thresholds is not None else scores[best]

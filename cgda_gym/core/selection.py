@@ -72,19 +72,16 @@ def normalize(demos: Sequence[FeatureTrajectory], how: str = "none") -> list[Fea
     demos = list(demos)
     if how == "none":
         return demos
-    out = []
     if how == "whole":
         top = np.max([d.values.max(axis=0) for d in demos], axis=0)
         scale = np.where(top != 0, top, 1.0)
         return [FeatureTrajectory(d.times, d.values / scale, d.names, source=d.source) for d in demos]
-    for d in demos:
+    out = []
+    for d in demos:   # each demonstration's columns on their own: (v - centre) / spread
         v = d.values
-        if how == "minmax":
-            low, span = v.min(axis=0), np.ptp(v, axis=0)
-            scaled = np.where(span > 0, (v - low) / np.where(span > 0, span, 1.0), 0.0)
-        else:
-            mean, std = v.mean(axis=0), v.std(axis=0)
-            scaled = np.where(std > 0, (v - mean) / np.where(std > 0, std, 1.0), 0.0)
+        centre, spread = (v.min(axis=0), np.ptp(v, axis=0)) if how == "minmax" else \
+            (v.mean(axis=0), v.std(axis=0))
+        scaled = np.where(spread > 0, (v - centre) / np.where(spread > 0, spread, 1.0), 0.0)
         out.append(FeatureTrajectory(d.times, scaled, d.names, source=d.source))
     return out
 
@@ -157,13 +154,11 @@ def select(demos: Sequence[FeatureTrajectory], *, alpha: float = ALPHA,
     scaled = normalize(demos, normalization)
     n = len(scaled)
     per_feature = np.zeros(len(demos[0].names))
-    for i in range(n):
-        for j in range(i + 1, n):   # D is symmetric: each unordered pair counts twice
-            per_feature += 2.0 * discrepancy(scaled[i].values, scaled[j].values, per_feature=True)[1]
     series = [d.values.sum(axis=1) for d in scaled]
     dist = np.zeros((n, n))
     for i in range(n):
-        for j in range(i + 1, n):
+        for j in range(i + 1, n):   # D is symmetric: each unordered pair counts twice
+            per_feature += 2.0 * discrepancy(scaled[i].values, scaled[j].values, per_feature=True)[1]
             dist[i, j] = dist[j, i] = discrepancy(series[i], series[j])
     total = dist.sum()
     demo_dis = dist.sum(axis=0) / total if total > 0 else np.full(n, 1.0 / n)

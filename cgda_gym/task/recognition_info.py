@@ -18,7 +18,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import gymnasium as gym
-import numpy as np
 
 from ..core.online import StreamingRecognizer
 
@@ -73,5 +72,5 @@ class RecognitionInfo(gym.Wrapper):
         return obs, self._feed(info)
 
     def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(np.asarray(action))
+        obs, reward, terminated, truncated, info = self.env.step(action)
         return obs, reward, terminated, truncated, self._feed(info)
