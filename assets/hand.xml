@@ -1,5 +1,5 @@
 <!--
-  The hand both arms carry (teo_arm.xml, other_arm.xml), included in their `hand` body after its
+  The hand every arm carries (teo_arm.xml, other_arm.xml; hand_mount.xml for robot files), included in their `hand` body after its
   joint: the palm and fingers, the spray nozzle on its back, and its sites. The `grip` site is the
   centre of the palm surface (a grasped object rests against the palm there; the scene's `grasp`
   weld holds it 0.036 m out along the palm normal and 0.06 m along the hand); the `nozzle` site is

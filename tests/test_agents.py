@@ -142,10 +142,11 @@ def test_genome_agents_respect_other_bounds_and_leave_global_randomness_alone(na
 
 #: (agent, options, function, best D, evaluations, improvements): the implementation before
 #: the operators became functions of agents.operators, Problem(dimension, seed=3), 600
-#: evaluations. CMA-ES's figures also depend on pycma (4.x). The best value is compared
-#: within a relative 1e-6: these figures were recorded on one machine, and another's BLAS
-#: (CMA-ES's eigendecomposition) rounds differently in the last digits; determinism on one
-#: machine is test_conformance's to check, bit for bit.
+#: evaluations. The best value is compared within a relative 1e-6. CMA-ES is not pinned
+#: here: its path runs through BLAS (the eigendecomposition) and pycma's version, so that a
+#: figure recorded on one machine differs on another (Rosenbrock's 2.450 of cgda-gym 0.6 is
+#: 2.172 with numpy 2.4 and pycma 4.6); test_cmaes_is_pycma_with_the_agents_sampler checks it
+#: against pycma itself, on the machine at hand.
 PINNED = [
     ("ga", {"population": 20}, sphere, 4, 0.0001235266415685219, 600, 27),   # 0.5's default population
     ("ga", {"population": 20}, rosenbrock, 6, 4.58613735564956, 600, 33),
@@ -153,8 +154,6 @@ PINNED = [
      0.00114741206949954, 594, 24),
     ("ga", {"crossover": "arithmetic", "mutation": "uniform", "population": 12, "batch": 2}, rosenbrock, 6,
      4.316748936243414, 600, 38),
-    ("cmaes", {}, sphere, 4, 8.883952520790502e-10, 600, 33),
-    ("cmaes", {}, rosenbrock, 6, 2.450145400179109, 594, 38),
     ("random", {}, sphere, 4, 0.08199930035806915, 600, 2),
     ("random", {}, rosenbrock, 6, 59.499291054586905, 600, 5),
 ]
@@ -167,6 +166,34 @@ def test_results_are_those_of_the_previous_implementation(name, options, fn, dim
                       max_evals=600).agent.result
     assert result.value == pytest.approx(value, rel=1e-6)
     assert (result.evaluations, len(result.history)) == (evaluations, improvements)
+
+
+@pytest.mark.parametrize("fn, dimension", [(sphere, 4), (rosenbrock, 6)])
+def test_cmaes_is_pycma_with_the_agents_sampler(fn, dimension):
+    """The cmaes agent is pycma's CMA-ES, started at the box's centre with
+    step 0.3, its samples drawn from default_rng(seed), stopping at pycma's
+    own criteria or before an ask that would exceed the budget: a plain loop
+    over pycma gives the same candidates and values, bit for bit."""
+    import cma
+
+    from agents.cmaes import FLAT_FITNESS_ITERATIONS, SIGMA0
+
+    rng = np.random.default_rng(3)
+    es = cma.CMAEvolutionStrategy(np.zeros(dimension), SIGMA0, {
+        "bounds": [-1.0, 1.0], "seed": float("nan"), "randn": lambda *shape: rng.standard_normal(shape),
+        "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": "",
+        "tolflatfitness": FLAT_FITNESS_ITERATIONS})
+    values, evaluations = [], 0
+    while not es.stop() and evaluations + es.popsize <= 600:
+        candidates = np.array(es.ask())
+        told = fn(candidates)
+        es.tell(list(candidates), list(told))
+        values.extend(told)
+        evaluations += len(candidates)
+    result = optimize(agents.make("cmaes", Problem(dimension=dimension, seed=3)), fn,
+                      max_evals=600).agent.result
+    assert result.evaluations == evaluations
+    assert result.value == min(values)
 
 
 @pytest.mark.parametrize("kwargs, match", [

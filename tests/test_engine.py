@@ -98,7 +98,7 @@ def test_a_mesh_in_view_falls_back_within_an_env_episode(monkeypatch):
     and the episodes are the frame loop's."""
     from cgda_gym.world import scene
 
-    monkeypatch.setattr(scene, "load_model", lambda variant=None: scene_with_mesh([1.0, -0.23, 1.22]))
+    monkeypatch.setattr(scene, "load_model", lambda variant=None, robot=None: scene_with_mesh([1.0, -0.23, 1.22]))
     compiled, loop = CGDAEnv(action="move"), CGDAEnv(action="move")
     loop._engine = None
     genome = np.random.default_rng(4).uniform(-0.5, 0.5, compiled.n_waypoints * len(compiled.joints))

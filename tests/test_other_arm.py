@@ -115,6 +115,6 @@ def test_the_variant_runs_wax_and_refuses_paint():
     ratios = base.judge.score(rollout(env, replayed.genome)[1]["trajectory"]).ratios
     assert ratios["D"] < 1.5 and ratios["path error"] < 1.5, ratios
     env.close()
-    with pytest.raises(ValueError, match="variant 'other-arm' has another robot: an action that starts "
+    with pytest.raises(ValueError, match="the robot 'other-arm' is another: an action that starts "
                                          r"from an arm pose \(such as PAINT\) cannot run there"):
         gym.make("CGDA-v0", action="paint", variant="other-arm").reset(seed=0)

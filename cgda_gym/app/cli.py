@@ -599,7 +599,7 @@ def cmd_demo_recognition(args) -> int:
 
 def cmd_execute(args) -> int:
     from .config import RunConfig
-    from .options import key_values, with_variant
+    from .options import key_values, with_robot, with_variant
     from .run import CHECKPOINT, RESULT, resume, run
 
     given = sorted(getattr(args, "given", set()) | ({"overwrite"} if args.overwrite else set()))
@@ -616,7 +616,8 @@ def cmd_execute(args) -> int:
     else:
         settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}
         config = RunConfig(**settings, agent_options=key_values(args.agent_option, "--agent-option"),
-                           env=with_variant(key_values(args.env, "--env"), args.variant))
+                           env=with_robot(with_variant(key_values(args.env, "--env"), args.variant),
+                                          args.robot))
         where = config.out_dir
     extend = args.max_evals if args.resume is not None and "max_evals" in given else None
     stored = (where / RESULT).read_bytes() if (where / RESULT).is_file() and not args.overwrite else None
@@ -692,6 +693,31 @@ _EXECUTE_FIELDS = ("action", "agent", "seed", "max_evals", "batch", "workers", "
                    "ray_address", "out", "video", "init", "until")
 
 
+def cmd_robots(args) -> int:
+    """``cgda robots [FILE ...]``: the built-in robots, a line each; or each
+    robot file given, composed into the world and checked."""
+    from ..world.robot import ROBOTS, get_robot
+
+    if not args.files:
+        width = max(map(len, ROBOTS))
+        for name in ROBOTS:
+            print(f"{name:<{width}}  {get_robot(name).description}")
+        return 0
+    from ..world.scene import Scene
+
+    for file in args.files:
+        scene = Scene(robot=file)
+        robot, m = scene.robot, scene.model
+        home = scene.home_ctrl(robot.joints)
+        print(f"{file}: robot {robot.name!r}, checked: it reaches the object's start, starts clear "
+              "of collisions, and the camera sees the object")
+        print(f"  drives {len(robot.joints)} joints: " + ", ".join(
+            f"{j[len(robot.prefix):]} {a:+.3f}" for j, a in zip(robot.joints, home)) + " (start, radians)")
+        print(f"  model: {m.nbody} bodies, {m.njnt} joints, {m.nu} actuators; fingerprint "
+              f"{robot.fingerprint[:12]}")
+    return 0
+
+
 def cmd_variants(args) -> int:
     """``cgda variants``: the scene variants, a line each."""
     from ..world.variants import VARIANTS
@@ -719,6 +745,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env", action=_GivenAppend, metavar="KEY=VALUE", help=helps["env"])
     p.add_argument("--variant", action=_Given, metavar="NAME", default=None,
                    help="a scene variant (cgda variants lists them; the same as --env variant=NAME)")
+    p.add_argument("--robot", action=_Given, metavar="NAME|FILE", default=None,
+                   help="the robot: teo (the default), other-arm, or a robot file (.toml) naming "
+                        "any MuJoCo arm (cgda robots lists the built-in ones; the same as --env robot=...)")
 
 
 def _measures(score: dict) -> str:
@@ -965,6 +994,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "holds (without it, a folder holding a run with other settings is refused)")
     p.set_defaults(run=cmd_execute)
 
+    p = sub.add_parser("robots", help="list the built-in robots, or check robot files (--robot of "
+                       "execute and bench)")
+    p.add_argument("files", nargs="*", metavar="FILE", help="robot files (.toml) to compose and check")
+    p.set_defaults(run=cmd_robots)
     p = sub.add_parser("variants", help="list the scene variants (--variant of execute and bench)")
     p.set_defaults(run=cmd_variants)
 

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Iterable
 
-__all__ = ["key_values", "with_variant"]
+__all__ = ["key_values", "with_variant", "with_robot"]
 
 
 def key_values(items: Iterable[str] | None, option: str, error: type[ValueError] = ValueError) -> dict:
@@ -45,3 +46,30 @@ def with_variant(env: dict, variant: str | None, other: str = "--env",
     if name == "nominal":
         return {k: v for k, v in env.items() if k != "variant"}
     return {**env, "variant": name}
+
+
+def with_robot(env: dict, robot: str | None, other: str = "--env",
+               error: type[ValueError] = ValueError) -> dict:
+    """``env`` with ``--robot``'s robot, the same as ``robot=...`` among
+    them: a built-in name (``teo``, the default, is no robot at all), or a
+    robot file, checked and recorded by its absolute path (so that the run
+    folder resumes from anywhere). ``error`` when the robot cannot be read,
+    or when ``env`` (given by ``other``) names another."""
+    if robot is None:
+        robot = env.get("robot")
+        if robot is None:
+            return env
+    elif env.get("robot", robot) != robot:
+        raise error(f"--robot {robot} and {other} robot={env['robot']} disagree; give one")
+    from ..world.robot import ROBOTS, get_robot
+
+    if not isinstance(robot, str):
+        raise error(f"{other} robot: a robot's name or a robot file's path, got {robot!r}")
+    try:
+        found = get_robot(robot)
+    except ValueError as err:
+        raise error(f"--robot: {err}") from None
+    rest = {k: v for k, v in env.items() if k != "robot"}
+    if robot in ROBOTS:
+        return rest if found.name == "teo" else {**rest, "robot": robot}
+    return {**rest, "robot": os.fspath(found.source.resolve())}

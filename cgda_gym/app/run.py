@@ -52,6 +52,7 @@ trajectory, from a :class:`~cgda_gym.app.config.RunConfig`.
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import os
 import platform
@@ -407,8 +408,6 @@ def _start(config: RunConfig, spec, out: Path, overwrite: bool) -> None:
 # ------------------------------------------------------------------ the inputs a run saw
 def _digest(value) -> str | None:
     """The sha256 of a file's bytes, or of a loaded reference or trajectory."""
-    import hashlib
-
     from ..core.generalization import Generalization
     from ..core.io import fingerprint
 
@@ -430,7 +429,19 @@ def _digest(value) -> str | None:
 
 def _digests(config: RunConfig, spec) -> dict:
     return {"reference_sha256": _digest(spec.reference), "held_out_sha256": _digest(spec.held_out),
-            "world_sha256": _variant_of(config, spec).fingerprint}
+            "world_sha256": _world_fingerprint(config, spec)}
+
+
+def _world_fingerprint(config: RunConfig, spec) -> str:
+    """The sha256 of the scene a run executes in: its variant's, and with a
+    robot other than the default, that robot's files too."""
+    from ..world.scene import robot_of
+
+    variant = _variant_of(config, spec)
+    robot = robot_of(variant, config.env.get("robot", spec.robot))
+    if robot.teo:
+        return variant.fingerprint   # the default robot: what 0.9 to 0.11 recorded
+    return hashlib.sha256((variant.fingerprint + robot.fingerprint).encode("ascii")).hexdigest()
 
 
 def _variant_of(config: RunConfig, spec):
@@ -514,7 +525,8 @@ def _changed_inputs(config: RunConfig, out: Path, spec) -> str | None:
     # what each input is, for the message: a file's path, the scene's variant
     where = {name: f" {os.fspath(value)}" if isinstance(value, (str, os.PathLike)) else ""
              for name, value in (("reference", spec.reference), ("held-out", spec.held_out))}
-    where["world"] = f" ({variant} scene)"
+    robot = config.env.get("robot", spec.robot)
+    where["world"] = f" ({variant} scene{f', robot {robot}' if robot not in (None, 'teo') else ''})"
     return " and ".join(f"the {name}{where[name]} changed (its sha256 is not the one run.json records)"
                         for name in changed)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 
 import gymnasium as gym
@@ -167,9 +168,12 @@ class CGDAEnv(gym.Env, EzPickle):
     | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"human-level+excess"` (what `cgda execute` optimizes), `"human-level"`, `"dependent"`, `"paper+dependent"`, `"human-units"` or `"goal-only"` (the first and last frames alone; see Rewards) |
     | `obstacle_cost` | **float** | `0.0` | added to the objective: this times the share of the episode's camera frames that end with the arm or the object touching an obstacle (`info["obstacle_frames"]` of them); 0: the objective sees the effect alone. The score (`env.judge`) never sees it |
     | `variant` | **str or None** | `None` | a scene variant (`cgda_gym.world.variants`, `cgda variants`): `"blocked"` (a box in the elbow's way; every action also drives the shoulder's yaw), `"shifted-start"` (the arm starts elsewhere), `"other-arm"` (a seven-joint arm of other link lengths; not PAINT); None: the nominal scene. The reference stays the demonstrations' |
+    | `robot` | **str, path or None** | `None` | the robot (`cgda_gym.world.robot`, `cgda robots`): `"teo"` (the TEO-like arm the demonstrations were made with), `"other-arm"`, or a robot file (.toml) naming any MuJoCo arm; None: the spec's, else `"teo"`. A robot file's robot drives all its joints (`joints` its `[joints] drive`) |
 
     ## Version History
     Pre-1.0, the id stays `v0`; see CHANGELOG.md for migration notes.
+    * v0 (cgda-gym 0.12): `robot` (a built-in name or a robot file; the
+      default robot's episodes are bit for bit 0.11's).
     * v0 (cgda-gym 0.10): `objective="human-level+excess"` also pays the
       excess of the score's new measures, the time error and the largest gap
       of the displacements per feature (`env.judge.score`); the default
@@ -224,11 +228,11 @@ class CGDAEnv(gym.Env, EzPickle):
                  ground_truth: bool = False, tracked_body: str | None = None,
                  render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360),
                  objective: str = "paper", camera_name: str = "overview", variant: str | None = None,
-                 obstacle_cost: float = 0.0):
+                 obstacle_cost: float = 0.0, robot: str | os.PathLike | None = None):
         EzPickle.__init__(self, action, features, joints, n_waypoints, camera_backend,
                           camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
                           reset_noise_scale, ground_truth, tracked_body, render_mode,
-                          render_resolution, objective, camera_name, variant, obstacle_cost)
+                          render_resolution, objective, camera_name, variant, obstacle_cost, robot)
         self.action_spec = spec = get_action(action)
         self.features = check_features(spec.features if features is None else features, "CGDAEnv")
         self.reference = spec.generalization
@@ -267,10 +271,11 @@ class CGDAEnv(gym.Env, EzPickle):
         self.render_resolution = tuple(render_resolution)
         self.camera_name = camera_name
 
-        self.scene = scene = Scene(timestep, spec.variant if variant is None else variant)
+        self.scene = scene = Scene(timestep, spec.variant if variant is None else variant,
+                                   spec.robot if robot is None else robot)
         self.variant = scene.variant.name
-        self.joints = scene.check_joints(scene.variant.joints_of(scene.check_joints(spec.joints))
-                                         if joints is None else joints)
+        self.robot = scene.robot.name
+        self.joints = scene.action_joints(spec.joints) if joints is None else scene.check_joints(joints)
         scene.check_start(spec.start, f"the {spec.name!r} action's start")
         self._actuators = scene.actuators(self.joints)
         self._qpos_idx = scene.qpos_indices(self.joints)

@@ -45,6 +45,7 @@ import numpy as np
 from .. import limits
 from ..core.feature_space import check_features, check_metres
 from ..core.generalization import Generalization
+from ..core.toml_writer import toml_text
 from ..core.trajectory import FeatureTrajectory
 from ..validation import (check_bool, check_format_version, check_names, check_path_within,
                           check_unknown_keys, parse_document, read_text)
@@ -172,6 +173,10 @@ class ActionSpec:
         variant: the scene variant its episodes run in by default (a name of
             :data:`~cgda_gym.world.variants.VARIANTS`; None: the nominal
             scene); ``CGDA-v0``'s ``variant`` wins.
+        robot: the robot its episodes run with by default (a built-in name of
+            :data:`~cgda_gym.world.robot.ROBOTS` or a robot file's path; in a
+            spec file, relative to its folder; None: ``teo``); ``CGDA-v0``'s
+            ``robot`` wins.
     """
 
     name: str
@@ -187,6 +192,7 @@ class ActionSpec:
     demonstrator: Demonstration | None = field(default=None, compare=False)
     description: str = ""
     variant: str | None = None
+    robot: str | os.PathLike | None = None
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -220,6 +226,12 @@ class ActionSpec:
             from ..world.variants import get_variant
             try:
                 get_variant(self.variant)
+            except ValueError as err:
+                raise ValueError(f"{where}: {err}") from None
+        if self.robot is not None:
+            from ..world.robot import get_robot
+            try:
+                get_robot(self.robot)
             except ValueError as err:
                 raise ValueError(f"{where}: {err}") from None
 
@@ -304,7 +316,11 @@ class ActionSpec:
                 raise ValueError(f"{path}: the field {key!r} is missing")
         kwargs = {k: v for k, v in raw.items() if k != "format_version"}
         named = {}
-        for key in ("reference", "held_out"):
+        from ..world.robot import ROBOTS
+
+        for key in ("reference", "held_out", "robot"):
+            if key == "robot" and kwargs.get(key) in ROBOTS:
+                continue
             if kwargs.get(key) is not None:
                 if not isinstance(kwargs[key], str) or not kwargs[key]:
                     raise ValueError(f"{path}: {key} must be a path (a string)")
@@ -367,6 +383,8 @@ class ActionSpec:
             raw["path_features"] = list(self.path_features)
         if self.variant is not None:
             raw["variant"] = self.variant
+        if self.robot is not None:
+            raw["robot"] = _robot_entry(self.robot, folder)
         raw.update(features=list(self.features), joints=list(self.joints),
                    tracked_body=self.tracked_body, paints=self.paints, in_place=self.in_place,
                    description=self.description)
@@ -376,7 +394,7 @@ class ActionSpec:
         if self.start.arm:
             start["arm"] = dict(self.start.arm)
         raw["start"] = start
-        path.write_text(json.dumps(raw, indent=2) + "\n" if path.suffix == ".json" else _toml(raw),
+        path.write_text(json.dumps(raw, indent=2) + "\n" if path.suffix == ".json" else toml_text(raw),
                         encoding="utf-8")
         return path
 
@@ -407,22 +425,20 @@ class ActionSpec:
         return zlib.crc32(self.name.encode())
 
 
-def _toml(raw: Mapping) -> str:
-    """A flat TOML writer for the spec's own fields (scalars, lists, tables of
-    them, inline tables of numbers)."""
-    def value(v):
-        if isinstance(v, Mapping):
-            return "{" + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + "}"
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, (list, tuple)):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        return json.dumps(v)  # strings and numbers: TOML accepts JSON's forms for these
-    lines = [f"{k} = {value(v)}" for k, v in raw.items() if not isinstance(v, Mapping)]
-    for k, v in raw.items():
-        if isinstance(v, Mapping):
-            lines += ["", f"[{k}]"] + [f"{kk} = {value(vv)}" for kk, vv in v.items()]
-    return "\n".join(lines) + "\n"
+def _robot_entry(robot, folder: Path) -> str:
+    """How a spec file in ``folder`` names ``robot``: a built-in's name, its
+    robot file relative to the folder, or (a robot file elsewhere: a spec
+    reaches only its folder) a copy written there that names its model by
+    its absolute path (:meth:`~cgda_gym.world.robot.Robot.save`)."""
+    from ..world.robot import ROBOTS, get_robot
+
+    found = get_robot(robot)
+    if not found.composed:
+        return found.name
+    source = found.source.resolve() if found.source is not None else None
+    if source is not None and folder in source.parents:
+        return source.relative_to(folder).as_posix()
+    return found.save(folder / f"{found.name}-robot.toml").name
 
 
 # ------------------------------------------------------------------ registry

@@ -7,8 +7,10 @@ the equality ``grasp``, or held still by ``fixture``; paint tiles over its
 faces), the spray nozzle on the back of the hand (site ``nozzle``) and the
 Kinect. The arm's joints are read from the model: the joints its
 actuators drive, in actuator order; its tracked points (:data:`ARM_POINTS`)
-are sites. A variant may name another scene file with another arm
-(``scene_other_arm.xml``); both share ``world.xml`` and ``hand.xml``.
+are sites. A robot (:mod:`~cgda_gym.world.robot`) may be another scene
+file of cgda's with another arm (``scene_other_arm.xml``; both share
+``world.xml`` and ``hand.xml``), or any MuJoCo arm a robot file names,
+composed into ``world.xml`` (:mod:`~cgda_gym.world.compose`).
 """
 
 from __future__ import annotations
@@ -21,26 +23,54 @@ import numpy as np
 
 from ..resources import asset_path
 from .kinematics import BodyFrame, frame_in_body
+from .robot import ROBOTS, Robot, get_robot
 
-__all__ = ["Scene", "load_model", "ARM_POINTS"]
+__all__ = ["Scene", "load_model", "robot_of", "ARM_POINTS"]
 
 #: The arm's points a skeleton tracker follows, shoulder to hand tip (the
 #: model's sites ``shoulder_point`` ... ``hand_point``).
 ARM_POINTS = ("shoulder", "elbow", "wrist", "hand")
 
 
-def load_model(variant=None) -> mujoco.MjModel:
-    """A fresh model of ``assets/scene.xml`` (fresh, since painting changes
-    it), with a :mod:`~cgda_gym.world.variants` variant's obstacles (a name,
-    a ``Variant`` or None for the nominal scene)."""
+def load_model(variant=None, robot=None) -> mujoco.MjModel:
+    """A fresh model of the scene (fresh, since painting changes it): the
+    robot's (:mod:`~cgda_gym.world.robot`: a name, a robot file, a ``Robot``
+    or None for the TEO-like arm of ``assets/scene.xml``), with a
+    :mod:`~cgda_gym.world.variants` variant's obstacles (a name, a
+    ``Variant`` or None for the nominal scene)."""
     from .variants import build, get_variant
 
     variant = get_variant(variant)
+    robot = robot_of(variant, robot)
+    if robot.composed:
+        from .compose import compiled, compose
+
+        spec = compose(robot)
+        build(spec, variant)
+        return compiled(robot, spec)
     if not variant.obstacles:
-        return mujoco.MjModel.from_xml_path(str(asset_path(variant.scene)))
-    spec = mujoco.MjSpec.from_file(str(asset_path(variant.scene)))
+        return mujoco.MjModel.from_xml_path(str(asset_path(robot.scene)))
+    spec = mujoco.MjSpec.from_file(str(asset_path(robot.scene)))
     build(spec, variant)
     return spec.compile()
+
+
+def robot_of(variant, robot=None) -> Robot:
+    """The robot a scene holds: ``robot`` (None: the variant's, whose
+    ``scene`` may be another robot's, else the TEO-like arm); ValueError if
+    the two disagree, or if the variant changes joints the robot lacks."""
+    chosen = get_robot(robot)
+    if variant.scene != "scene.xml":   # a variant of another robot (other-arm)
+        own = next(r for r in ROBOTS if get_robot(r).scene == variant.scene)
+        if robot is not None and chosen.name != own:
+            raise ValueError(f"the variant {variant.name!r} is the robot {own!r}; the robot "
+                             f"{chosen.name!r} was given too: give one of them")
+        return get_robot(own)
+    if chosen.composed and variant.arm_offset:
+        raise ValueError(f"the variant {variant.name!r} shifts the start of TEO's joints "
+                         f"({', '.join(n for n, _ in variant.arm_offset)}), which the robot "
+                         f"{chosen.name!r} ({chosen.where}) does not have")
+    return chosen
 
 
 class Scene:
@@ -51,18 +81,22 @@ class Scene:
         variant: a :mod:`~cgda_gym.world.variants` variant (name, ``Variant``
             or None: the nominal scene): its obstacles are in the model, its
             start-pose offsets in :meth:`start`.
+        robot: a :mod:`~cgda_gym.world.robot` robot (a built-in name, a robot
+            file's path, a ``Robot``; None: the variant's, else ``teo``).
 
     Attributes:
         model, data: MuJoCo's.
         arm_joints: the arm's joint names, shoulder to wrist (those with an actuator).
         variant: the :class:`~cgda_gym.world.variants.Variant`.
+        robot: the :class:`~cgda_gym.world.robot.Robot`.
     """
 
-    def __init__(self, timestep: float | None = None, variant=None):
+    def __init__(self, timestep: float | None = None, variant=None, robot=None):
         from .variants import get_variant
 
         self.variant = get_variant(variant)
-        self.model = load_model(self.variant)
+        self.robot = robot_of(self.variant, robot)
+        self.model = load_model(self.variant, self.robot)
         if timestep is not None:
             self.model.opt.timestep = float(timestep)
         self.data = mujoco.MjData(self.model)
@@ -77,9 +111,26 @@ class Scene:
         self.nozzle_site = m.site("nozzle").id
         self.nozzle_body = int(m.site_bodyid[self.nozzle_site])
         self.hand = int(m.eq_obj1id[self.grasp])
-        self.arm_point_sites = np.array([m.site(f"{point}_point").id for point in ARM_POINTS])
+
+    @cached_property
+    def arm_point_sites(self) -> np.ndarray:
+        """The ids of the sites of :data:`ARM_POINTS` (cgda's own robots have them)."""
+        try:
+            return np.array([self.model.site(f"{point}_point").id for point in ARM_POINTS])
+        except KeyError:
+            raise ValueError(f"the robot {self.robot.name!r} has no sites "
+                             f"{', '.join(p + '_point' for p in ARM_POINTS)}: its arm's points "
+                             "cannot be tracked (the demonstrator's arm is TEO's)") from None
 
     # ------------------------------------------------------------ names
+    def action_joints(self, joints: Sequence[str]) -> tuple[str, ...]:
+        """The joints an action that names ``joints`` drives here: those
+        (checked) and the variant's extra ones on cgda's own robots; every
+        driven joint of a robot file's robot (an action's joints are TEO's)."""
+        if self.robot.composed:
+            return self.robot.joints
+        return self.check_joints(self.variant.joints_of(self.check_joints(joints)))
+
     def check_joints(self, joints: Sequence[str], where: str = "joints") -> tuple[str, ...]:
         """``joints`` as a tuple, or ValueError unless they are distinct arm joints."""
         joints = tuple(joints)
@@ -126,9 +177,9 @@ class Scene:
         """ValueError unless ``start``'s arm pose names arm joints within their ranges."""
         if not start.arm:
             return
-        if self.variant.other_arm:
-            raise ValueError(f"{where}.arm is a pose of the TEO arm's joints, and the variant "
-                             f"{self.variant.name!r} has another robot: an action that starts from "
+        if not self.robot.teo:
+            raise ValueError(f"{where}.arm is a pose of the TEO arm's joints, and the robot "
+                             f"{self.robot.name!r} is another: an action that starts from "
                              "an arm pose (such as PAINT) cannot run there")
         names, angles = zip(*start.arm)
         self.check_joints(names, f"{where}.arm's joints")

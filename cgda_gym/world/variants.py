@@ -46,7 +46,9 @@ class Variant:
         extra_joints: joints every action drives here besides its own.
         scene: the scene's model file in ``assets/`` (another arm's, with its
             own ``home`` keyframe; its joints named as the TEO arm's of the
-            same role, so an action's joint list means the same there).
+            same role, so an action's joint list means the same there): the
+            variant is then that built-in robot (:mod:`cgda_gym.world.robot`;
+            ``other-arm`` is both).
     """
 
     name: str
@@ -55,11 +57,6 @@ class Variant:
     arm_offset: tuple[tuple[str, float], ...] = ()
     extra_joints: tuple[str, ...] = ()
     scene: str = "scene.xml"
-
-    @property
-    def other_arm(self) -> bool:
-        """Whether the variant's robot is not the TEO-like arm of ``scene.xml``."""
-        return self.scene != "scene.xml"
 
     @property
     def fingerprint(self) -> str:

@@ -13,7 +13,10 @@ a headless machine)::
   the execution objective :data:`~cgda_gym.task.judge.EXECUTION_OBJECTIVE`,
   ``human-level+excess``), from a close free camera on the object;
 * ``actions/<name>-reference.png``: the action's reference generalization and
-  its held-out human repetition, per feature.
+  its held-out human repetition, per feature;
+* ``robots/<robot>.png`` and ``robots/<robot>-wax.png``: a robot file's robot
+  (``--robots FILE ...``, default ``examples/robots/pusher.toml``) at the start,
+  and six moments of CMA-ES's WAX on it.
 """
 
 from __future__ import annotations
@@ -35,7 +38,8 @@ def _close_camera(env, mujoco):
     return cam
 
 
-def render_execution(name: str, evals: int, out: Path) -> None:
+def render_execution(name: str, evals: int, out: Path, robot: str | None = None,
+                     image: str | None = None) -> None:
     import imageio.v3 as iio
     import mujoco
 
@@ -47,9 +51,9 @@ def render_execution(name: str, evals: int, out: Path) -> None:
 
     with tempfile.TemporaryDirectory() as folder:   # as cgda execute runs it: from the better start
         result = execute(action=name, agent="cmaes", seed=0, max_evals=evals, out=Path(folder) / "run",
-                         progress=False, until="human-level")
+                         progress=False, until="human-level", env_kwargs={"robot": robot} if robot else {})
     genome = np.asarray(result["best_genome"])
-    env = gym.make("CGDA-v0", action=name)
+    env = gym.make("CGDA-v0", action=name, robot=robot)
     base = env.unwrapped
     env.reset(seed=0)
     cam = _close_camera(env, mujoco)
@@ -66,7 +70,7 @@ def render_execution(name: str, evals: int, out: Path) -> None:
     renderer.close()
     gap = np.full((300, 4, 3), 255, dtype=np.uint8)
     strip = np.concatenate([x for f in frames for x in (f, gap)][:-1], axis=1)
-    iio.imwrite(out / f"{name}-execution.png", strip)
+    iio.imwrite(out / (image or f"{name}-execution.png"), strip)
     score = base.judge.score(info["trajectory"])
     print(f"{name}: best {EXECUTION_OBJECTIVE} objective {result['best_objective']:.4g} after "
           f"{result['evaluations']} episodes from {result['start']['source']}, first at human level "
@@ -103,14 +107,14 @@ def render_reference(name: str, out: Path) -> None:
     plt.close(fig)
 
 
-def render_scene(path: Path, variant: str | None = None) -> None:
+def render_scene(path: Path, variant: str | None = None, robot: str | None = None) -> None:
     import gymnasium as gym
     import imageio.v3 as iio
 
     import cgda_gym  # noqa: F401
 
     env = gym.make("CGDA-v0", action="wax", render_mode="rgb_array", render_resolution=(560, 420),
-                   variant=variant)
+                   variant=variant, robot=robot)
     env.reset(seed=0)
     iio.imwrite(path, env.render())
     env.close()
@@ -119,8 +123,10 @@ def render_scene(path: Path, variant: str | None = None) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--evals", type=int, default=1500)
-    parser.add_argument("--actions", nargs="+", default=["move", "rotate", "wax", "paint"])
+    parser.add_argument("--actions", nargs="*", default=["move", "rotate", "wax", "paint"])
     parser.add_argument("--skip-executions", action="store_true")
+    parser.add_argument("--robots", nargs="*", default=[str(Path(__file__).resolve().parents[2] / "examples"
+                                                            / "robots" / "pusher.toml")])
     args = parser.parse_args()
     (STATIC / "actions").mkdir(parents=True, exist_ok=True)
     (STATIC / "variants").mkdir(parents=True, exist_ok=True)
@@ -128,6 +134,13 @@ def main() -> None:
     from cgda_gym.world.variants import VARIANTS
     for variant in VARIANTS:
         render_scene(STATIC / "variants" / f"{variant}.png", variant)
+    from cgda_gym.world.robot import get_robot
+    for robot in args.robots:
+        (STATIC / "robots").mkdir(parents=True, exist_ok=True)
+        name = get_robot(robot).name
+        render_scene(STATIC / "robots" / f"{name}.png", robot=robot)
+        if not args.skip_executions:
+            render_execution("wax", args.evals, STATIC / "robots", robot, f"{name}-wax.png")
     for name in args.actions:
         render_reference(name, STATIC / "actions")
         if not args.skip_executions:

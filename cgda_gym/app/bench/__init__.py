@@ -92,6 +92,8 @@ def add_arguments(p) -> None:
     p.add_argument("--env", action="append", metavar="KEY=VALUE", help="CGDA-v0 options of every run")
     p.add_argument("--variant", metavar="NAME", help="the scene variant of every run (cgda variants "
                    "lists them; the same as --env variant=NAME)")
+    p.add_argument("--robots", nargs="+", metavar="NAME|FILE", help="the robot axis: every action "
+                   "runs with each robot (teo, other-arm, robot files; cgda robots lists them)")
     p.add_argument("--dry-run", action="store_true", help="print the jobs and an estimate of their time")
     p.set_defaults(run=cmd_bench)
 
@@ -124,6 +126,8 @@ def config_from_args(args) -> BenchConfig:
             changes[name] = getattr(args, name)
     if args.seeds:
         changes["seeds"] = tuple(args.seeds)
+    if getattr(args, "robots", None):
+        changes["robots"] = tuple(args.robots)
     if args.env:
         changes["env"] = {**bench.env, **key_values(args.env, "--env", BenchError)}
     if args.variant is not None:

@@ -51,6 +51,8 @@ class BenchConfig:
         workers: evaluation workers per run.
         jobs: runs at once.
         env: CGDA-v0 options of every run (an action's own win).
+        robots: the robot axis: each action runs with each of these robots
+            (built-in names or robot files; empty: the env's robot, else ``teo``).
         init: where every run's search starts (``best``, ``replay``, ``home``;
             :mod:`cgda_gym.app.start`).
         until: ``"human-level"``: every run stops when its best first reaches
@@ -66,6 +68,7 @@ class BenchConfig:
     workers: int = 1
     jobs: int = 1
     env: dict = field(default_factory=dict)
+    robots: tuple = ()
     init: str = "best"
     until: str | None = None
     out: str = "runs/bench"
@@ -94,9 +97,19 @@ class BenchConfig:
             check_choice(self.until, "until", UNTILS, error=BenchError)
         check_int(self.workers, "workers", 1, error=BenchError)
         check_int(self.jobs, "jobs", 1, limits.MAX_CONCURRENT_JOBS, error=BenchError)
-        planned = len(self.actions) * len(self.agents) * len(self.seeds)
+        if isinstance(self.robots, (str, bytes)) or not isinstance(self.robots, (list, tuple)) \
+                or not all(isinstance(r, str) and r for r in self.robots):
+            raise BenchError(f"robots must be a list of robots' names or robot files, got {self.robots!r}")
+        if len(set(self.robots)) != len(self.robots):
+            raise BenchError(f"robots are repeated: {list(self.robots)}")
+        if self.robots and ("robot" in self.env or any("robot" in a.get("env", {})
+                                                         for a in self.actions.values())):
+            raise BenchError("robots is the bench's robot axis: an action's env or the bench's env "
+                             "names a robot too; give one of them")
+        planned = len(self.actions) * max(1, len(self.robots)) * len(self.agents) * len(self.seeds)
         if planned > limits.MAX_BENCH_JOBS:
-            raise BenchError(f"{len(self.actions)} actions x {len(self.agents)} agents x "
+            raise BenchError(f"{len(self.actions)} actions x {max(1, len(self.robots))} robots x "
+                             f"{len(self.agents)} agents x "
                              f"{len(self.seeds)} seeds make {planned:,} jobs, more than the "
                              f"{limits.MAX_BENCH_JOBS:,} of a bench (cgda_gym.limits.MAX_BENCH_JOBS)")
         for label, agent in self.agents.items():
@@ -139,8 +152,9 @@ def agent_variants() -> dict:
     return _toml(AGENT_VARIANTS)
 
 
-def config_from_dict(raw: dict, where: str = "the bench config") -> BenchConfig:
-    """A BenchConfig from a TOML file's tables; errors name ``where``."""
+def config_from_dict(raw: dict, where: str = "the bench config", base: Path | None = None) -> BenchConfig:
+    """A BenchConfig from a TOML file's tables; errors name ``where``; robot
+    files in ``robots`` are relative to ``base`` (the config's folder)."""
     check_unknown_keys(raw, [f.name for f in fields(BenchConfig)], where, error=BenchError)
     variants = agent_variants()
     actions = raw.get("actions", {})
@@ -156,19 +170,24 @@ def config_from_dict(raw: dict, where: str = "the bench config") -> BenchConfig:
         raise BenchError(f"{where}: env must be a table of CGDA-v0 options")
     settings = {k: raw[k] for k in ("budget", "workers", "jobs", "out", "description", "init", "until")
                 if k in raw}
+    robots = raw.get("robots", ())
+    if isinstance(robots, list) and base is not None:   # robot files relative to the config's folder
+        robots = [os.fspath(base / r) if isinstance(r, str) and r.endswith(".toml") else r
+                  for r in robots]
     tables = {"actions": {label: _action_table(label, t, where) for label, t in actions.items()},
               "agents": {label: _agent_table(label, t, variants, where) for label, t in agents.items()}}
     try:
         seeds = raw.get("seeds", (0,))
         return BenchConfig(**tables, seeds=tuple(seeds) if isinstance(seeds, list) else seeds,
-                           env=dict(env), **settings)
+                           env=dict(env), robots=tuple(robots) if isinstance(robots, list) else robots,
+                           **settings)
     except BenchError as err:
         raise BenchError(f"{where}: {err}") from None
 
 
 def load_config(path: str | os.PathLike) -> BenchConfig:
     """The bench config in a TOML file."""
-    return config_from_dict(_toml(Path(path)), where=str(path))
+    return config_from_dict(_toml(Path(path)), where=str(path), base=Path(path).parent)
 
 
 def preset_names() -> list[str]:

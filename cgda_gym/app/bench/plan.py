@@ -44,6 +44,16 @@ def _default_waypoints() -> int:
     return int(inspect.signature(CGDAEnv).parameters["n_waypoints"].default)
 
 
+def _robot_label(robot: str) -> str:
+    """A robot's name, for a job's label: a built-in's, or its file's ``name``."""
+    from ...world.robot import get_robot
+
+    try:
+        return get_robot(robot).name
+    except ValueError as err:
+        raise BenchError(f"robots: {err}") from None
+
+
 def plan(bench: BenchConfig, out: str | os.PathLike | None = None) -> list[Job]:
     """Every job of ``bench``, actions first, then agents, then seeds, each with
     its folder under ``out`` (default ``bench.out``) and its episode budget."""
@@ -51,8 +61,19 @@ def plan(bench: BenchConfig, out: str | os.PathLike | None = None) -> list[Job]:
 
     root = Path(out if out is not None else bench.out)
     jobs, folders = [], {}
-    for action_label, action in bench.actions.items():
+    from ..options import with_robot
+
+    axis = [(label, action, None) for label, action in bench.actions.items()]
+    if bench.robots:   # the robot axis: each action with each robot, labelled by both
+        named = {robot: _robot_label(robot) for robot in bench.robots}
+        if len(set(named.values())) != len(named):
+            raise BenchError(f"robots {list(bench.robots)} share names: rename a robot file's name")
+        axis = [(f"{label}-{named[robot]}", action, robot) for label, action, _ in axis
+                for robot in bench.robots]
+    for action_label, action, robot in axis:
         env = {**bench.env, **action["env"]}
+        if robot is not None:
+            env = with_robot(env, robot, error=BenchError)
         for agent_label, agent in bench.agents.items():
             try:
                 made_by = agents.factory(agent["agent"])

@@ -1,0 +1,292 @@
+"""A robot file's arm composed into cgda's world with MuJoCo's ``MjSpec``.
+
+:func:`compose` takes the world (``world.xml``: table, Kinect, the tracked
+object, its welds), attaches the arm's subtree of the robot's MJCF file at
+its base (its names prefixed ``"<robot>/"``), mounts cgda's hand
+(``hand_mount.xml``: palm, grasp, spray nozzle) on the body the file names,
+points the world's hand-object contacts and weld at it, makes the actuators
+and compiles. :func:`compiled` adds the ``home`` keyframe: the driven
+joints' angles that put the grasped object where the demonstrations'
+scene starts it (inverse kinematics from the file's ``home`` guess), and
+checks the robot before anything runs:
+
+* every driven joint exists in the arm, is a hinge or a slide with a range,
+  and has an actuator that holds a position;
+* the arm reaches the object's start (to 1 mm and 1 degree);
+* nothing of the arm collides at the start;
+* the camera sees the object at the start, at least half as much of it as
+  with the TEO-like arm.
+
+Each failure is a :class:`~cgda_gym.world.robot.RobotError` naming the
+robot file and what to change.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import mujoco
+import numpy as np
+
+from ..resources import asset_path
+from .robot import Robot, RobotError
+
+__all__ = ["compose", "compiled", "REACH_TOLERANCE_M", "REACH_TOLERANCE_RAD", "MIN_VISIBLE_SHARE"]
+
+#: How near the start pose's kinematics must bring the held object to the
+#: demonstrations' start: metres and radians.
+REACH_TOLERANCE_M = 1e-3
+REACH_TOLERANCE_RAD = np.radians(1.0)
+#: The share of the object's pixels the camera must see at the start, of
+#: those it sees with the TEO-like arm (which hides some of it too).
+MIN_VISIBLE_SHARE = 0.5
+#: Penetration beyond which a contact at the start is a collision, metres.
+COLLISION_DEPTH_M = 1e-3
+
+#: What the hand's elements are attached with (MuJoCo warns of an empty
+#: prefix), then renamed back: the world's weld and the scene name them so.
+_HAND_PREFIX = "cgda_hand/"
+
+#: The physics options a composed scene takes from cgda's own (teo_arm.xml).
+_PHYSICS = ("timestep", "integrator", "iterations", "gravity", "cone", "jacobian", "solver",
+            "tolerance", "ls_iterations", "impratio")
+
+_HINGE_OR_SLIDE = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+
+
+def _quat(euler_degrees) -> list[float]:
+    quat = np.empty(4)
+    mujoco.mju_euler2Quat(quat, np.radians(np.asarray(euler_degrees, dtype=np.float64)), "xyz")
+    return quat.tolist()
+
+
+def _subtree(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
+    """``body`` and every body below it."""
+    return [body] + list(body.find_all(mujoco.mjtObj.mjOBJ_BODY))
+
+
+def compose(robot: Robot) -> mujoco.MjSpec:
+    """The world with ``robot``'s arm, hand and actuators, as an ``MjSpec``
+    (no keyframe yet; :func:`compiled` adds it); RobotError naming what is
+    wrong in the robot file."""
+    where = robot.where
+    world = mujoco.MjSpec.from_file(str(asset_path("world.xml")))
+    try:
+        source = mujoco.MjSpec.from_file(str(robot.model))
+    except ValueError as err:
+        raise RobotError(f"{where}: [model] file {robot.model}: MuJoCo cannot read it: "
+                         f"{str(err).strip().splitlines()[0]}") from None
+    own = mujoco.MjSpec.from_file(str(asset_path("teo_arm.xml"))).option   # cgda's scenes' physics
+    for option in _PHYSICS:
+        setattr(world.option, option, getattr(own, option))
+        setattr(source.option, option, getattr(own, option))   # so that attaching keeps them quietly
+    arm = source.body(robot.arm)
+    if arm is None or arm is source.worldbody:
+        bodies = [b.name for b in source.bodies if b.name and b.name != "world"]
+        raise RobotError(f"{where}: [model] arm {robot.arm!r} is no body of {robot.model.name} "
+                         f"(its bodies: {', '.join(bodies[:20])}{' ...' if len(bodies) > 20 else ''})")
+    joints = {j.name: j for b in _subtree(arm) for j in b.joints}
+    missing = [j for j in robot.drive if j not in joints]
+    if missing:
+        raise RobotError(f"{where}: [joints] drive names {missing}, which the arm {robot.arm!r} of "
+                         f"{robot.model.name} does not have (its joints: {', '.join(joints) or 'none'})")
+    for name in robot.drive:
+        joint = joints[name]
+        if joint.type not in _HINGE_OR_SLIDE:
+            raise RobotError(f"{where}: [joints] drive: {name!r} is a {joint.type.name[6:].lower()} "
+                             "joint; cgda drives hinges and slides")
+    holder_found = any(b.name == robot.hand_body for b in _subtree(arm))
+    if not holder_found:
+        raise RobotError(f"{where}: [hand] body {robot.hand_body!r} is not in the arm {robot.arm!r} "
+                         f"(its bodies: {', '.join(b.name for b in _subtree(arm))})")
+
+    base = world.worldbody.add_frame(pos=list(robot.position), quat=_quat(robot.euler))
+    base.attach_body(arm, robot.prefix, "")
+    attached = world.body(robot.prefix + robot.arm)
+    attached.pos, attached.quat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]   # the base is the file's
+    holder = world.body(robot.prefix + robot.hand_body)
+    hand = mujoco.MjSpec.from_file(str(asset_path("hand_mount.xml")))
+    mount = holder.add_frame(pos=list(robot.hand_position), quat=_quat(robot.hand_euler))
+    mount.attach_body(hand.body("hand"), _HAND_PREFIX, "")
+    for element in (*world.bodies, *world.geoms, *world.sites):   # the names world.xml and code use
+        if element.name.startswith(_HAND_PREFIX):
+            element.name = element.name[len(_HAND_PREFIX):]
+    # the world's contacts and weld between the hand and the object: the holder and its parent
+    # play the TEO arm's wrist and forearm
+    parent = holder.parent
+    stand_ins = {"wrist": holder.name, "forearm": parent.name if parent.name else holder.name}
+    for exclude in world.excludes:
+        exclude.bodyname1 = stand_ins.get(exclude.bodyname1, exclude.bodyname1)
+
+    arm_bodies = _subtree(attached)
+    if robot.gravity_compensation:
+        for body in arm_bodies:
+            body.gravcomp = 1.0
+    arm_joints = [j for b in arm_bodies for j in b.joints if j.type in _HINGE_OR_SLIDE]
+    driven = set(robot.joints)
+    for joint in arm_joints:
+        if joint.name in driven and not (joint.range[0] < joint.range[1]):
+            raise RobotError(f"{where}: [joints] drive: {joint.name[len(robot.prefix):]!r} has no range "
+                             "(limited, range lo hi in its MJCF): cgda maps the genome into it")
+    if robot.actuators == "position":
+        for actuator in list(world.actuators):
+            world.delete(actuator)
+        gains = dict(zip(robot.joints, zip(robot.kp, robot.kv)))
+        for joint in arm_joints:   # every arm joint held: the driven ones moved, the others at home
+            kp, kv = gains.get(joint.name, (max(robot.kp), max(robot.kv)))
+            actuator = world.add_actuator(name=joint.name, target=joint.name,
+                                          trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            actuator.set_to_position(kp=kp, kv=kv)
+            actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            actuator.ctrlrange = joint.range if joint.range[0] < joint.range[1] else [-np.pi, np.pi]
+    else:
+        _adopt_actuators(world, robot)
+    return world
+
+
+def _adopt_actuators(world: mujoco.MjSpec, robot: Robot) -> None:
+    """The model's own actuators, named like the driven joints they hold; a
+    driven joint without a position actuator is an error."""
+    by_joint = {}
+    for actuator in world.actuators:
+        if actuator.trntype == mujoco.mjtTrn.mjTRN_JOINT:
+            by_joint.setdefault(actuator.target, []).append(actuator)
+    missing = [j[len(robot.prefix):] for j in robot.joints if j not in by_joint]
+    if missing:
+        raise RobotError(f"{robot.where}: [joints] drive: {', '.join(map(repr, missing))} "
+                         f"{'has' if len(missing) == 1 else 'have'} no actuator in {robot.model.name}: "
+                         "give each a position actuator there, or make them here ([actuators] make = "
+                         "\"position\")")
+    for joint in robot.joints:
+        found = by_joint[joint]
+        short = joint[len(robot.prefix):]
+        actuator = found[0]
+        servo = actuator.gaintype == mujoco.mjtGain.mjGAIN_FIXED and \
+            actuator.biastype == mujoco.mjtBias.mjBIAS_AFFINE and \
+            actuator.biasprm[1] == -actuator.gainprm[0] and actuator.gainprm[0] > 0
+        if not servo:
+            raise RobotError(f"{robot.where}: [joints] drive: the actuator of {short!r} in "
+                             f"{robot.model.name} does not hold a position (a motor or a velocity "
+                             "servo); cgda's genome is joint targets: make position actuators here "
+                             "([actuators] make = \"position\")")
+        if len(found) > 1:
+            raise RobotError(f"{robot.where}: [joints] drive: {short!r} has {len(found)} actuators "
+                             f"in {robot.model.name}; cgda needs one per driven joint")
+        actuator.name = joint
+
+
+@lru_cache(maxsize=8)
+def _start_pose(fingerprint: str, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """(key qpos, key ctrl) of ``robot``'s ``home``, checked (cached by fingerprint)."""
+    model = _compile(compose(robot), robot)
+    return _home(model, robot)
+
+
+def _compile(spec: mujoco.MjSpec, robot: Robot) -> mujoco.MjModel:
+    try:
+        return spec.compile()
+    except ValueError as err:
+        raise RobotError(f"{robot.where}: the composed model does not compile: "
+                         f"{str(err).strip().splitlines()[0]}") from None
+
+
+def compiled(robot: Robot, spec: mujoco.MjSpec | None = None) -> mujoco.MjModel:
+    """``robot`` in the world, compiled with its checked ``home`` keyframe
+    (``spec``: a composed spec changed since, e.g. with a variant's obstacles)."""
+    qpos, ctrl = _start_pose(robot.fingerprint, robot)
+    spec = compose(robot) if spec is None else spec
+    spec.add_key(name="home", qpos=qpos.tolist(), ctrl=ctrl.tolist())
+    return _compile(spec, robot)
+
+
+@lru_cache(maxsize=1)
+def _demonstrations_start() -> tuple[np.ndarray, np.ndarray, int]:
+    """(position, quaternion, object pixels seen) of the object at the TEO scene's home."""
+    from .camera import DepthCamera
+    from .features import body_geoms
+
+    model = mujoco.MjModel.from_xml_path(str(asset_path("scene.xml")))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    body = model.body("object").id
+    pixels = _object_pixels(model, data, DepthCamera, body_geoms)
+    return data.xpos[body].copy(), data.xquat[body].copy(), pixels
+
+
+def _object_pixels(model, data, camera_type, body_geoms) -> int:
+    camera = camera_type(model, "kinect", 160, 120, "raycast")
+    try:
+        geoms = body_geoms(model, "object")
+        frame = camera.capture(data)
+        return int(np.isin(frame.full()[1], geoms).sum())
+    finally:
+        camera.close()
+
+
+def _home(model: mujoco.MjModel, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """The checked start pose: qpos and ctrl of ``home``."""
+    from .camera import DepthCamera
+    from .features import body_geoms
+    from .kinematics import frame_in_body, rotation_matrix, solve
+
+    where = robot.where
+    position, quat, teo_pixels = _demonstrations_start()
+    data = mujoco.MjData(model)
+    obj = model.body("object").id
+    free = model.jnt_qposadr[model.joint("object_free").id]
+    adr = np.array([model.jnt_qposadr[model.joint(j).id] for j in robot.joints])
+    data.qpos[adr] = np.clip(robot.home, *model.jnt_range[[model.joint(j).id for j in robot.joints]].T)
+    mujoco.mj_kinematics(model, data)
+    grasp = model.equality("grasp").id
+    hand = int(model.eq_obj1id[grasp])
+    relpose = model.eq_data[grasp, 3:10]   # the object's pose in the hand
+    held = frame_in_body(data, hand, data.xpos[hand] + data.xmat[hand].reshape(3, 3) @ relpose[:3],
+                         data.xmat[hand].reshape(3, 3) @ rotation_matrix(relpose[3:]))
+    found = solve(model, data.qpos.copy(), robot.joints, held, position, rotation=rotation_matrix(quat),
+                  iterations=2000)
+    if found.position_error > REACH_TOLERANCE_M or found.angle_error > REACH_TOLERANCE_RAD:
+        data.qpos[adr] = found.angles
+        mujoco.mj_kinematics(model, data)
+        got = held.pose(data)[0]
+        raise RobotError(
+            f"{where}: the arm cannot reach the object's start: the demonstrations start it at "
+            f"({', '.join(f'{v:.3f}' for v in position)}) m, and the nearest the driven joints bring "
+            f"it from [joints] home is ({', '.join(f'{v:.3f}' for v in got)}) m, "
+            f"{found.position_error * 100:.1f} cm and {np.degrees(found.angle_error):.0f} degrees away "
+            "(the object held as the hand holds it): move [model] position nearer, or change "
+            "[joints] home (the inverse kinematics starts there) or [hand]")
+    data.qpos[adr] = found.angles
+    data.qpos[free:free + 3] = position
+    data.qpos[free + 3:free + 7] = quat
+    data.ctrl[:] = 0.0
+    for a in range(model.nu):   # every actuator holds its joint where the start has it
+        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
+            data.ctrl[a] = data.qpos[model.jnt_qposadr[model.actuator_trnid[a, 0]]]
+    mujoco.mj_forward(model, data)
+    _check_collisions(model, data, robot)
+    pixels = _object_pixels(model, data, DepthCamera, body_geoms)
+    if pixels < MIN_VISIBLE_SHARE * teo_pixels:
+        raise RobotError(
+            f"{where}: at the start the camera sees {pixels} pixels of the object, "
+            f"{pixels / max(teo_pixels, 1):.0%} of the {teo_pixels} it sees with the TEO-like arm "
+            f"(at least {MIN_VISIBLE_SHARE:.0%} needed): the arm or the hand is between the camera "
+            "and the object (the camera looks from +x, the far side of the table); change [hand] "
+            "so that the hand holds the object from behind, or [model] position")
+    return data.qpos.copy(), data.ctrl.copy()
+
+
+def _check_collisions(model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
+    """RobotError naming the first contact of the arm deeper than COLLISION_DEPTH_M at the start."""
+    def arm(body: int) -> bool:
+        return model.body(body).name.startswith(robot.prefix) or model.body(body).name == "hand"
+
+    for contact in data.contact[:data.ncon]:
+        b1, b2 = model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]
+        if contact.dist < -COLLISION_DEPTH_M and (arm(b1) or arm(b2)):
+            names = [model.geom(g).name or f"a geom of body {model.body(model.geom_bodyid[g]).name!r}"
+                     for g in (contact.geom1, contact.geom2)]
+            raise RobotError(
+                f"{robot.where}: at the start {names[0]} and {names[1]} collide "
+                f"({-contact.dist * 1000:.0f} mm deep): move [model] position, or change [joints] "
+                "home or [hand] so that the arm starts clear")
