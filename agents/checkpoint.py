@@ -64,7 +64,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cgda_gym.validation import check_format_version, differences, read_npz
+from cgda_gym.validation import check_format_version, check_regular_file, differences, read_npz
 
 from . import snapshot
 
@@ -273,9 +273,10 @@ class Checkpoint:
             raise CheckpointError(f"{self.name} holds an agent's state, but {agent_class(agent)} "
                                   "has no set_state() to take it")
         where = self.path.with_name(self.state["file"])
-        if not where.is_file():
+        if not where.exists():
             raise CheckpointError(f"{self.name}: its state file {where.name} is missing (a checkpoint "
                                   "is the run folder with every file it lists)")
+        check_regular_file(where, "checkpoint state file", error=CheckpointError)
         data = where.read_bytes()
         if hashlib.sha256(data).hexdigest() != self.state["sha256"]:
             raise CheckpointError(f"{where}: not the state {self.name} was written with "
@@ -340,9 +341,7 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
     """The log in the checkpoint file ``path`` (and its parts); CheckpointError
     naming the file when one is missing, damaged, of another format version
     or inconsistent. Nothing is unpickled: object arrays are refused."""
-    path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"{path}: no such checkpoint file")
+    path = check_regular_file(path, "checkpoint file", error=CheckpointError)
     header, log = _read_log(path, path.read_bytes() if _is_zip(path) else None)
     parts = header["parts"]
     candidates, values, counts = [], [], []
@@ -352,9 +351,10 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
                 and isinstance(part.get("sha256"), str)):
             raise CheckpointError(f"{path}: the header's part {k} is invalid ({part!r})")
         where = path.with_name(part["file"])
-        if not where.is_file():
+        if not where.exists():
             raise CheckpointError(f"{path}: its part {where.name} is missing (a checkpoint is "
                                   "the run folder with every part)")
+        check_regular_file(where, "checkpoint part", error=CheckpointError)
         data = where.read_bytes()
         if hashlib.sha256(data).hexdigest() != part["sha256"]:
             raise CheckpointError(f"{where}: not the part {path.name} was written with "
@@ -400,7 +400,7 @@ def _read_log(path: Path, data: bytes | None, dimension: int | None = None):
     dimension = header["dimension"] if dimension is None else dimension
     candidates, values = arrays["candidates"], arrays["values"]
     sizes, counts = arrays["sizes"], arrays["evaluations"]
-    tells = len(sizes)
+    tells = sizes.shape[0] if sizes.ndim else 0   # a 0-d sizes is refused just below
     for key, a, kind, shape in (("candidates", candidates, "f", (None, dimension)),
                                 ("values", values, "f", (None,)), ("sizes", sizes, "iu", (None,)),
                                 ("evaluations", counts, "iu", (tells,))):

@@ -37,7 +37,7 @@ from . import limits
 
 __all__ = ["check_int", "check_float", "check_bool", "check_choice", "check_names", "check_path_within",
            "check_format_version", "check_unknown_keys", "read_npz", "read_text", "parse_document",
-           "differences", "no_content"]
+           "differences", "no_content", "check_regular_file"]
 
 #: What a damaged archive raises somewhere inside zipfile or numpy's reader.
 UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
@@ -187,6 +187,34 @@ def no_content(err: BaseException) -> str:
     return f"{type(err).__name__}"
 
 
+# ------------------------------------------------------------------ files
+def check_regular_file(path: str | os.PathLike, what: str = "file", where: str | None = None, *,
+                       error: type[Exception] = ValueError, missing: type[Exception] | None = None) -> Path:
+    """``path`` unless it is not a regular file one may read: ``missing``
+    (default ``error``) if there is nothing there; ``error`` naming what is
+    there instead: a folder, a loop of symbolic links, a FIFO, a device or a
+    socket (reading one may block forever, or never end). Only ``stat`` is
+    called: nothing is opened."""
+    import stat
+
+    path = Path(path)
+    where = where if where is not None else os.fspath(path)
+    a_what = f"{'an' if what[:1] in 'aeiou' else 'a'} {what}"
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        raise (missing or error)(f"{where}: no such {what}") from None
+    except OSError as err:   # ELOOP, EACCES, ENAMETOOLONG ...
+        raise error(f"{where}: cannot be read as {a_what} ({err.strerror or type(err).__name__})") from None
+    if stat.S_ISDIR(mode):
+        raise error(f"{where}: is a folder, not {a_what}")
+    if not stat.S_ISREG(mode):
+        kind = ("a FIFO" if stat.S_ISFIFO(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+        raise error(f"{where}: is {kind}, not {a_what}: give a regular file")
+    return path
+
+
 # ------------------------------------------------------------------ text files
 def read_text(path: str | os.PathLike, where: str | None = None, *, what: str = "file",
               max_bytes: int = limits.MAX_SPEC_FILE_BYTES, error: type[Exception] = ValueError) -> str:
@@ -196,8 +224,7 @@ def read_text(path: str | os.PathLike, where: str | None = None, *, what: str = 
     reading), not UTF-8. The message never shows the file's content."""
     path = Path(path)
     where = where if where is not None else os.fspath(path)
-    if path.is_dir():
-        raise error(f"{where}: is a folder, not a {what}")
+    check_regular_file(path, what, where, error=error)
     try:
         with open(path, "rb") as f:
             data = f.read(max_bytes + 1)

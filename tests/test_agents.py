@@ -183,17 +183,19 @@ def test_cmaes_is_pycma_with_the_agents_sampler(fn, dimension):
         "bounds": [-1.0, 1.0], "seed": float("nan"), "randn": lambda *shape: rng.standard_normal(shape),
         "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": "",
         "tolflatfitness": FLAT_FITNESS_ITERATIONS})
-    values, evaluations = [], 0
+    plain, evaluations = [], 0
     while not es.stop() and evaluations + es.popsize <= 600:
         candidates = np.array(es.ask())
-        told = fn(candidates)
-        es.tell(list(candidates), list(told))
-        values.extend(told)
+        es.tell(list(candidates), list(fn(candidates)))
+        plain.append(candidates)
         evaluations += len(candidates)
-    result = optimize(agents.make("cmaes", Problem(dimension=dimension, seed=3)), fn,
+    asked = []
+    result = optimize(agents.make("cmaes", Problem(dimension=dimension, seed=3)), recording(fn, asked),
                       max_evals=600).agent.result
-    assert result.evaluations == evaluations
-    assert result.value == min(values)
+    assert result.evaluations == evaluations and len(asked) == len(plain)
+    for ours, theirs in zip(asked, plain):
+        assert ours.tobytes() == theirs.tobytes()
+    assert result.value == fn(np.concatenate(plain)).min()
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -615,3 +615,71 @@ def test_a_window_wider_than_any_series_is_no_band():
 
     query, reference = np.array([[0.0], [1.0], [3.0]]), np.array([[0.0], [2.0]])
     assert discrepancy(query, reference, window=10 ** 20) == discrepancy(query, reference)
+
+
+# ------------------------------------------------------------------ what is not a regular file
+def _readers():
+    from agents.checkpoint import read_checkpoint
+    from cgda_gym.app.bench.config import load_config
+    from cgda_gym.core.io import load_generalization, load_trajectory
+    from cgda_gym.task.spec import ActionSpec
+    from cgda_gym.world.robot import load_robot
+
+    return {"demo.csv": load_trajectory, "demo.npz": load_trajectory, "gen.npz": load_generalization,
+            "spec.toml": ActionSpec.load, "bench.toml": load_config, "robot.toml": load_robot,
+            "checkpoint.npz": read_checkpoint}
+
+
+SPECIAL = {"folder": "is a folder", "fifo": "is a FIFO", "loop": "Too many levels of symbolic links",
+           "device": "is a device"}
+
+
+@pytest.mark.parametrize("kind", sorted(SPECIAL))
+@pytest.mark.parametrize("name", ["demo.csv", "demo.npz", "gen.npz", "spec.toml", "bench.toml", "robot.toml",
+                                  "checkpoint.npz"])
+def test_what_is_not_a_regular_file_is_named_and_never_opened(tmp_path, kind, name):
+    """A folder, a FIFO (opening one blocks until a writer comes: a hang), a
+    loop of symbolic links and a device (/dev/zero never ends) given where a
+    file is read: each reader says what is there, at once, without opening it."""
+    import os
+    import signal
+
+    path = tmp_path / name
+    if kind == "folder":
+        path.mkdir()
+    elif kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "loop":
+        path.symlink_to(path.name)
+    else:
+        path.symlink_to("/dev/zero")
+
+    def hang(signum, frame):
+        raise AssertionError(f"reading the {kind} {name} hangs")
+    previous = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(10)
+    try:
+        with pytest.raises((ValueError, OSError)) as err:
+            _readers()[name](path)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    assert str(path) in str(err.value) and SPECIAL[kind] in str(err.value), str(err.value)
+
+
+def test_a_generalization_is_bounded_when_made_as_when_read(tmp_path):
+    """generalize refuses K above what load_generalization reads, before the
+    dense K x K solve (20,000 one-second intervals would take minutes and
+    gigabytes); K at the limit is written and read back."""
+    import numpy as np
+
+    from cgda_gym import FeatureTrajectory, generalize, limits
+    from cgda_gym.core.io import load_generalization, save_generalization
+
+    def recording(samples, step):
+        times = np.arange(float(samples)) * step
+        return FeatureTrajectory(times, np.c_[np.sin(times / 100.0), np.cos(times / 100.0)], ("x", "y"))
+    with pytest.raises(ValueError, match="K = 19,999 intervals, more than the 1,000 points"):
+        generalize([recording(20_000, 1.0)])
+    at_limit = generalize([recording(2_000, 10.0)], n_intervals=limits.MAX_REFERENCE_POINTS)
+    assert len(load_generalization(save_generalization(at_limit, tmp_path / "g.npz")).points) == 1000

@@ -126,3 +126,28 @@ def test_help_agents_lists_the_gas_options_and_the_advice_names_one_per_agent(ca
     assert "a search from the replay: --agent cmaes" in replayed and "--max-evals" not in replayed
     using = _advice({"agent": "ga", "budget": 3000, "config": {"agent_options": {"waypoint_share": 0.5}}})
     assert "ga waypoint_share=0, the default" in using and "waypoint_share=0.5" not in using
+
+
+def test_an_unexpected_error_is_one_line_and_debug_shows_the_traceback(monkeypatch, capsys):
+    """The last line of defence: a bug of ours (here a command that divides
+    by zero) ends in one line naming the command and where to report it,
+    exit status 70; --debug, before or after the command, lets it raise."""
+    from cgda_gym.app import cli
+
+    monkeypatch.setattr(cli, "cmd_variants", lambda args: 1 / 0)
+    assert main(["variants"]) == 70
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("cgda variants: internal error: ZeroDivisionError")
+    assert "report it" in err and "--debug" in err
+    for argv in (["--debug", "variants"], ["variants", "--debug"]):
+        with pytest.raises(ZeroDivisionError):
+            main(argv)
+
+
+def test_an_error_message_cannot_drive_the_terminal(tmp_path, capsys):
+    """A file's name (or stored text) in a message is shown with its control
+    characters escaped: no terminal escape reaches the user's terminal."""
+    name = tmp_path / "demo\x1b[2J\x07.csv"
+    assert main(["generalize", str(name), "-o", str(tmp_path / "g.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and "\x07" not in err and "\\x1b[2J\\x07" in err

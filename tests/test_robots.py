@@ -5,6 +5,7 @@ checked and executed, and each kind of mistake in a robot file gets its own
 clear error."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -89,7 +90,7 @@ def test_pusher_composed_and_checked(pusher_scene):
     for joint in robot.joints:
         actuator = model.actuator(joint)
         assert actuator.biastype[0] == mujoco.mjtBias.mjBIAS_AFFINE
-        np.testing.assert_array_equal(actuator.ctrlrange, model.joint(joint).range)
+        np.testing.assert_allclose(actuator.ctrlrange, model.joint(joint).range, rtol=0, atol=1e-12)
     # the object starts where the demonstrations' scene starts it, in the hand's grasp
     teo = Scene()
     teo.reset()
@@ -270,7 +271,7 @@ def test_bench_robot_axis(tmp_path):
                         seeds=(0,), budget=10, robots=("teo", str(PUSHER)))
     jobs = plan(bench, tmp_path)
     assert [j.action for j in jobs] == ["move-teo", "move-pusher"]
-    assert "robot" not in jobs[0].config.env and jobs[1].config.env["robot"] == str(PUSHER.resolve())
+    assert jobs[0].config.env["robot"] == "teo" and jobs[1].config.env["robot"] == str(PUSHER.resolve())
     with pytest.raises(BenchError, match="robot axis"):
         BenchConfig(actions={"move": {"action": "move", "env": {"robot": "teo"}}}, agents=bench.agents,
                     robots=("teo",))
@@ -302,3 +303,116 @@ def test_a_run_resumes_only_with_the_robot_it_began_with(tmp_path):
     resumed = subprocess.run(cgda + ["--resume", str(tmp_path / "run"), "--max-evals", "16"],
                              capture_output=True, text=True)
     assert resumed.returncode != 0 and f"robot {robot.resolve()}) changed" in resumed.stderr
+
+
+# ------------------------------------------------------------------ what a review found
+def pusher_xml(**replace) -> str:
+    text = PUSHER_XML.read_text()
+    for old, new in replace.items():
+        assert old in text, old
+        text = text.replace(old, new)
+    return text
+
+
+def test_an_arm_in_degrees_gets_its_ranges_in_radians(tmp_path):
+    """MuJoCo's default unit is the degree: a file in degrees composes to the
+    same ranges, actuators and start as the same arm in radians."""
+    import re
+
+    def degrees(tag):   # a hinge's range in degrees
+        if 'type="slide"' in tag.group(0):
+            return tag.group(0)
+        return re.sub(r'range="([-0-9.]+) ([-0-9.]+)"', lambda r: 'range="{:.9f} {:.9f}"'.format(
+            *np.degrees([float(r.group(1)), float(r.group(2))])), tag.group(0))
+    xml = re.sub(r"<joint [^>]*>", degrees, pusher_xml(**{'angle="radian"': 'angle="degree"'}))
+    radians, in_degrees = Scene(robot=PUSHER), Scene(robot=robot_file(tmp_path, xml=xml))
+    joints = get_robot(PUSHER).joints
+    np.testing.assert_allclose(in_degrees.ctrl_ranges(joints), radians.ctrl_ranges(joints), atol=1e-5)
+    np.testing.assert_allclose(in_degrees.joint_ranges(joints), radians.joint_ranges(joints), atol=1e-5)
+
+
+def test_the_arms_own_pose_in_its_file_is_replaced_whatever_its_form(tmp_path):
+    xml = pusher_xml(**{'<body name="r_shoulder_pan_link" pos="0 -0.6 0">':
+                        '<body name="r_shoulder_pan_link" pos="0 -0.6 0" euler="0 0 1.2">'})
+    turned, plain = Scene(robot=robot_file(tmp_path, xml=xml)), Scene(robot=PUSHER)
+    for scene in (turned, plain):
+        scene.reset()
+    body = "pusher/r_shoulder_pan_link"
+    np.testing.assert_allclose(turned.data.xquat[turned.model.body(body).id],
+                               plain.data.xquat[plain.model.body(body).id], atol=1e-12)
+
+
+def test_an_unnamed_body_of_the_arm_is_checked_for_collisions(tmp_path):
+    xml = pusher_xml(**{'<geom name="e1" ': '<body><geom type="box" size="0.05 0.05 0.3" pos="0.75 0 -0.4" '
+                        'contype="1" conaffinity="1"/></body><geom name="e1" '})
+    message = compose_error(robot_file(tmp_path, xml=xml))
+    assert "collide" in message and "table_top" in message
+
+
+def test_a_model_actuator_without_a_control_range_is_refused(tmp_path):
+    xml = pusher_xml(**{'<motor joint="r_shoulder_pan_joint" ctrlrange="-2.0 2.0" ctrllimited="true" />':
+                        '<position joint="r_shoulder_pan_joint" kp="100"/>'})
+    for joint in ("r_shoulder_lift_joint", "r_upper_arm_roll_joint", "r_elbow_flex_joint",
+                  "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint"):
+        xml = re.sub(f'<motor joint="{joint}"[^>]*>', f'<position joint="{joint}" kp="100" ctrlrange="-1 1"/>', xml)
+    text = PUSHER.read_text().replace('make = "position"\nkp = 300\nkv = 30\n', 'make = "model"\n')
+    message = compose_error(robot_file(tmp_path, text=text, xml=xml))
+    assert "'r_shoulder_pan_joint'" in message and "no control range" in message
+
+
+def test_names_a_robot_may_take_and_a_hand_on_the_base(tmp_path):
+    """A robot named like the hand's own prefix composes; a hand mounted on
+    the arm's root keeps the object's contacts with the world."""
+    named = Scene(robot=robot_file(tmp_path, **{'name = "pusher"': 'name = "cgda_hand"'}))
+    assert named.model.body("hand").id > 0 and named.model.body("cgda_hand/r_wrist_roll_link").id > 0
+    from cgda_gym.world.compose import compose
+
+    spec = compose(get_robot(robot_file(tmp_path, **{'body = "r_wrist_roll_link"': 'body = "r_shoulder_pan_link"'})))
+    assert ("world", "object") not in [(e.bodyname1, e.bodyname2) for e in spec.excludes]
+
+
+def test_teo_named_overrides_a_specs_robot_and_cgda_robots_lists_the_built_in_ones(tmp_path):
+    from cgda_gym.app.options import with_robot
+    from cgda_gym.task.spec import get_action
+
+    assert with_robot({}, "teo") == {"robot": "teo"}
+    spec = get_action("move").with_options(name="push", robot=str(PUSHER), demonstrator=None)
+    assert gym.make("CGDA-v0", action=spec, robot="teo").unwrapped.robot == "teo"
+    with pytest.raises(ValueError, match="give one of them"):
+        gym.make("CGDA-v0", action="wax", variant="other-arm", robot="teo")
+    cgda = [sys.executable, "-m", "cgda_gym", "robots"]
+    for name in ("teo", "other-arm"):
+        shown = subprocess.run(cgda + [name], capture_output=True, text=True, check=True).stdout
+        assert f"robot {name!r}, checked" in shown
+
+
+def test_the_other_arms_world_fingerprint_is_0_11s():
+    """A run of 0.11 on --variant other-arm resumes: its world's sha256 is the variant's alone."""
+    from cgda_gym.app.config import RunConfig
+    from cgda_gym.app.run import _world_fingerprint
+    from cgda_gym.task.spec import get_action
+    from cgda_gym.world.variants import get_variant
+
+    for variant in ("other-arm", "blocked", None):
+        config = RunConfig(action="wax", env={"variant": variant} if variant else {})
+        assert _world_fingerprint(config, get_action("wax")) == get_variant(variant).fingerprint
+
+
+def test_a_spec_naming_a_robot_wrongly_is_refused_clearly(tmp_path):
+    from cgda_gym.task.spec import ActionSpec
+
+    saved = ActionSpec.load(ROOT / "tests" / "fuzz_corpus" / "spec.toml").save(tmp_path / "push.toml")
+    text = saved.read_text()
+    for value, expected in (('["x.toml"]', "robot must be a path"), ('"nosuch"', "nosuch")):
+        saved.write_text(text.replace('format_version = 1\n', f'format_version = 1\nrobot = {value}\n'))
+        with pytest.raises(ValueError, match=expected):
+            ActionSpec.load(saved)
+
+
+def test_robot_files_with_any_text_round_trip(tmp_path):
+    robot = get_robot(PUSHER)
+    from dataclasses import replace
+
+    described = replace(robot, description="arm 🤖 \x7f \x1b \"quoted\" \\ é")
+    again = load_robot(described.save(tmp_path / "copy.toml"))
+    assert again.description == described.description and again.fingerprint == robot.fingerprint

@@ -177,7 +177,11 @@ def test_cgda_spec_makes_an_action_from_csv_files_one_held_out(tmp_path, capsys)
                              anchor_ends=True)
     np.testing.assert_allclose(spec.generalization.points, expected.points)
     code, _, err = cgda(capsys, "spec", *files, "-o", tmp_path / "made" / "shove.toml")
-    assert code != 0 and "exist already" in err                   # never over what it wrote, unasked
+    assert code == 0, err                                         # over what it wrote itself
+    edited = tmp_path / "made" / "shove.toml"
+    edited.write_text(edited.read_text().replace('description = ""', 'description = "mine"'))
+    code, _, err = cgda(capsys, "spec", *files, "-o", edited)
+    assert code != 0 and "cgda did not write it (or it was changed since)" in err   # never over an edit
     mm = tmp_path / "mm"
     mm.mkdir()
     for i, f in enumerate(files):

@@ -113,7 +113,7 @@ def _load(paths, args):
 def _generalize(demos, args):
     """Generalize with the command line's options; K is bounded by the samples
     there are (more intervals than samples leave some empty)."""
-    from ..core.generalization import generalize, n_intervals_for
+    from ..core.generalization import check_intervals, generalize, n_intervals_for
 
     if not demos:
         raise ValueError("generalize needs at least one demonstration")
@@ -127,6 +127,10 @@ def _generalize(demos, args):
     if k > samples:
         raise ValueError(f"{option}: more intervals than the {samples} samples of the "
                          f"demonstrations; K must be at most {samples}")
+    try:
+        check_intervals(k)
+    except ValueError as err:
+        raise ValueError(f"{option}: {err}") from None
     return generalize(demos, n_intervals=k, kernel=args.kernel, anchor_ends=args.anchor_ends)
 
 
@@ -168,17 +172,23 @@ def _figure_suffixes() -> set[str]:
 
 
 def cmd_generalize(args) -> int:
+    from .outputs import Outputs
+
+    outputs = Outputs("cgda generalize", args.files, args.overwrite)
     _check_output(args.output, "-o", {".npz"}, "generalization", "g.npz")
+    outputs.claim(args.output, "-o")
     if args.plot:
         _check_output(args.plot, "--plot", _figure_suffixes(), "figure", "g.png")
+        outputs.claim(args.plot, "--plot")
     demos = _load(args.files, args)
     gen = _generalize(demos, args)
-    gen.save(args.output)
-    print(f"{gen} from {len(demos)} demonstrations -> {args.output}")
+    outputs.write(args.output, gen.save)
+    print(f"{gen} from {len(demos)} demonstrations -> {printable(args.output)}")
     if args.plot:
         from .plotting import plot_generalization
-        plot_generalization(gen, demos, args.plot, title=Path(args.output).stem)
-        print(f"plot -> {args.plot}")
+        outputs.write(args.plot, lambda path: plot_generalization(gen, demos, path,
+                                                                  title=Path(args.output).stem))
+        print(f"plot -> {printable(args.plot)}")
     return 0
 
 
@@ -187,8 +197,12 @@ def cmd_select(args) -> int:
     lab's Dissimilarity Mapping Filtering)."""
     from ..core.selection import ALPHA, select
 
+    from .outputs import Outputs
+
+    outputs = Outputs("cgda select", args.files, args.overwrite)
     if args.plot:
         _check_output(args.plot, "--plot", _figure_suffixes(), "figure", "selection.png")
+        outputs.claim(args.plot, "--plot")
     if bool(args.files) == bool(args.xgnitive):
         raise ValueError("cgda select takes demonstration FILEs or --xgnitive ACTION:SENSOR, one of them")
     if args.dataset is not None and not args.xgnitive:
@@ -208,8 +222,8 @@ def cmd_select(args) -> int:
     result = select(demos, alpha=alpha, normalization=args.normalize)
     if args.plot:
         from .plotting import plot_selection
-        plot_selection(result, args.plot, title=f"{where}: normalization {args.normalize}, "
-                                                f"alpha {alpha:g}")
+        outputs.write(args.plot, lambda path: plot_selection(
+            result, path, title=f"{where}: normalization {args.normalize}, alpha {alpha:g}"))
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
@@ -257,11 +271,12 @@ def cmd_spec(args) -> int:
     if len(train) < 2:
         raise ValueError(f"cgda spec: {len(train)} demonstration(s) besides the held-out {held}; give at "
                          "least two to generalize and one more to hold out")
+    from .outputs import Outputs
+
+    outputs = Outputs("cgda spec", args.files, args.overwrite)
     writes = [output, output.with_name(f"{name}-reference.npz"), output.with_name(f"{name}-held-out.npz")]
-    taken = [os.fspath(w) for w in writes if w.exists()]
-    if taken and not args.overwrite:
-        raise ValueError(f"cgda spec: {', '.join(taken)} exist already; give another -o, or --overwrite "
-                         "to replace them")
+    for write in writes:
+        outputs.claim(write, "-o")
     demos = _load(train, args)
     human = _load([held], args)[0]
     for path, demo in zip([*train, held], [*demos, human]):
@@ -293,6 +308,7 @@ def cmd_spec(args) -> int:
     finally:
         env.close()
     path = spec.save(output)
+    outputs.record(writes)
     if description:
         print(description)
     print(f"{name}: {reference} from {len(demos)} demonstrations, {held} held out -> {path}")
@@ -537,30 +553,41 @@ def cmd_demos(args) -> int:
     from ..core.generalization import generalize
     from .plotting import plot_generalization
 
+    from ..task.spec import get_action
+    from .outputs import Outputs
+
     out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"-o {out}: is a file; give the folder to write the demonstrations into")
+    outputs = Outputs("cgda demos", overwrite=args.overwrite)
+    name = get_action(args.action).name
+    for k in range(1, args.n + 1):
+        outputs.claim(out / f"{name}-{k}.csv", "-o")
+        if args.arm:
+            outputs.claim(out / f"{name}-{k}-arm.csv", "-o")
+    figure = outputs.claim(out / f"{name}.png", "-o")
+    arm_figure = outputs.claim(out / f"{name}-arm.png", "-o") if args.arm else None
     if args.arm:
         recorded = record_arm_demos(args.action, args.n, args.seed, **_camera_kwargs(args))
     else:
         recorded = [(demo, None) for demo in record_demos(args.action, args.n, args.seed,
                                                           **_camera_kwargs(args))]
     for demo, arm in recorded:
-        path = demo.save(out / f"{demo.source}.csv")
+        path = outputs.write(out / f"{demo.source}.csv", demo.save)
         beside = ""
         if arm is not None:
-            beside = f", the arm's -> {arm.save(out / f'{arm.source}.csv').name}"
+            beside = f", the arm's -> {outputs.write(out / f'{arm.source}.csv', arm.save).name}"
         print(f"{path}: {len(demo)} frames over {demo.duration:.2f} s{beside}")
     demos = [demo for demo, _ in recorded]
-    figure = out / f"{args.action}.png"
-    plot_generalization(generalize(demos), demos, figure,
-                        title=f"{args.action}: {args.n} demonstrations (seed {args.seed})")
+    outputs.write(figure, lambda path: plot_generalization(
+        generalize(demos), demos, path, title=f"{args.action}: {args.n} demonstrations (seed {args.seed})"))
     print(f"plot -> {figure}")
     if args.arm:
         arms = [arm for _, arm in recorded]
-        figure = out / f"{args.action}-arm.png"
-        plot_generalization(generalize(arms), arms, figure,
-                            title=f"{args.action}: the arm's points in {args.n} demonstrations "
-                                  f"(seed {args.seed})")
-        print(f"plot -> {figure}")
+        outputs.write(arm_figure, lambda path: plot_generalization(
+            generalize(arms), arms, path,
+            title=f"{args.action}: the arm's points in {args.n} demonstrations (seed {args.seed})"))
+        print(f"plot -> {arm_figure}")
     return 0
 
 
@@ -708,11 +735,12 @@ def cmd_robots(args) -> int:
     for file in args.files:
         scene = Scene(robot=file)
         robot, m = scene.robot, scene.model
-        home = scene.home_ctrl(robot.joints)
+        joints = robot.joints if robot.composed else scene.arm_joints
+        home = scene.home_ctrl(joints)
         print(f"{file}: robot {robot.name!r}, checked: it reaches the object's start, starts clear "
               "of collisions, and the camera sees the object")
-        print(f"  drives {len(robot.joints)} joints: " + ", ".join(
-            f"{j[len(robot.prefix):]} {a:+.3f}" for j, a in zip(robot.joints, home)) + " (start, radians)")
+        print(f"  drives {len(joints)} joints: " + ", ".join(
+            f"{j[len(robot.prefix):]} {a:+.3f}" for j, a in zip(joints, home)) + " (start, radians)")
         print(f"  model: {m.nbody} bodies, {m.njnt} joints, {m.nu} actuators; fingerprint "
               f"{robot.fingerprint[:12]}")
     return 0
@@ -871,14 +899,21 @@ def cmd_score(args) -> int:
     return 0
 
 
+_OVERWRITE_HELP = ("replace files that cgda did not write, or that were changed since (without it "
+                   "they are refused; files cgda wrote are replaced anyway, inputs never)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="cgda", description="Continuous Goal-Directed Actions")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error (cgda COMMAND: error: ... without it)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("generalize", help="generalize demonstrations into one trajectory")
     p.add_argument("files", nargs="+", metavar="FILE", help="demonstration trajectories")
     p.add_argument("-o", "--output", required=True, help="where to save the generalization (.npz)")
     p.add_argument("--plot", help="also save a figure of demos and generalization (.png)")
+    p.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     _add_load_options(p)
     _add_generalize_options(p)
     p.set_defaults(run=cmd_generalize)
@@ -897,6 +932,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "variance 1 (standardize), or all divided by the column's maximum (whole); "
                         "default none")
     p.add_argument("--plot", help="also save the z-scores as bars with the threshold (.png)")
+    p.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     p.add_argument("--json", action="store_true", help="the result as one JSON object")
     _add_load_options(p)
     p.set_defaults(run=cmd_select)
@@ -916,7 +952,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--normalize", choices=NORMALIZATIONS,
                    help="with --features auto: cgda select's --normalize (default none)")
     p.add_argument("--joints", help="comma-separated arm joints driven (default: the shoulder and elbow)")
-    p.add_argument("--overwrite", action="store_true", help="replace a spec and its files written before")
+    p.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     _add_load_options(p)
     _add_generalize_options(p)
     p.set_defaults(run=cmd_spec, anchor_ends=True)
@@ -958,6 +994,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seeds the repetitions' variability (default 0)")
     p.add_argument("-o", "--output", required=True, help="folder for the CSV files (ACTION-1.csv, "
                    "ACTION-2.csv, ...) and the plot")
+    p.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     p.add_argument("--arm", action="store_true", help="perform with the robot's arm, and write "
                    "beside each ACTION-k.csv the arm's ACTION-k-arm.csv: time and x, y, z of "
                    "shoulder, elbow, wrist and hand tip (shoulder_x ... hand_z), and ACTION-arm.png")
@@ -1004,6 +1041,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench import add_arguments as add_bench_arguments  # cgda bench: many runs and a report
     add_bench_arguments(sub.add_parser("bench", help="benchmark agents on actions over seeds, resumable, "
                                        "with a report"))
+    for command in sub.choices.values():   # --debug after the command too (cgda execute ... --debug)
+        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                             help="show the traceback of an error")
     return parser
 
 
@@ -1030,6 +1070,18 @@ def entry() -> None:
     sys.exit(_main(None))
 
 
+#: Where an unexpected error is to be reported (the last line of defence of :func:`_main`).
+REPORT_TO = ("please report it, with the command and this line, to the cgda-gym developers "
+             "(the repository's issues); --debug shows the traceback")
+
+
+def printable(text: str) -> str:
+    """``text`` with its control characters (terminal escapes among them)
+    written as escapes: what a message shows of a file's name or stored text
+    can never drive the terminal."""
+    return "".join(c if c.isprintable() or c == "\n" else repr(c)[1:-1] for c in str(text))
+
+
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -1040,9 +1092,17 @@ def _main(argv: list[str] | None) -> int:
         print(f"\ncgda {args.command}: interrupted", file=sys.stderr)
         return INTERRUPTED
     except (ValueError, KeyError, OSError) as err:
+        if args.debug:
+            raise
         message = err.args[0] if isinstance(err, KeyError) and err.args else err
-        print(f"cgda {args.command}: error: {message}", file=sys.stderr)
+        print(f"cgda {args.command}: error: {printable(message)}", file=sys.stderr)
         return 2
+    except Exception as err:   # the last line of defence: a bug of ours, never a traceback
+        if args.debug:
+            raise
+        print(f"cgda {args.command}: internal error: {type(err).__name__}: {printable(err)}; "
+              f"{REPORT_TO}", file=sys.stderr)
+        return 70   # EX_SOFTWARE
 
 
 if __name__ == "__main__":

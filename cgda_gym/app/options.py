@@ -51,25 +51,27 @@ def with_variant(env: dict, variant: str | None, other: str = "--env",
 def with_robot(env: dict, robot: str | None, other: str = "--env",
                error: type[ValueError] = ValueError) -> dict:
     """``env`` with ``--robot``'s robot, the same as ``robot=...`` among
-    them: a built-in name (``teo``, the default, is no robot at all), or a
-    robot file, checked and recorded by its absolute path (so that the run
-    folder resumes from anywhere). ``error`` when the robot cannot be read,
+    them: a built-in name (kept even for ``teo``, the default: it overrides
+    a spec that names another robot), or a robot file, checked and recorded
+    by its absolute path (so that the run folder resumes from anywhere). ``error`` when the robot cannot be read,
     or when ``env`` (given by ``other``) names another."""
-    if robot is None:
-        robot = env.get("robot")
-        if robot is None:
-            return env
-    elif env.get("robot", robot) != robot:
-        raise error(f"--robot {robot} and {other} robot={env['robot']} disagree; give one")
     from ..world.robot import ROBOTS, get_robot
 
-    if not isinstance(robot, str):
-        raise error(f"{other} robot: a robot's name or a robot file's path, got {robot!r}")
-    try:
-        found = get_robot(robot)
-    except ValueError as err:
-        raise error(f"--robot: {err}") from None
-    rest = {k: v for k, v in env.items() if k != "robot"}
-    if robot in ROBOTS:
-        return rest if found.name == "teo" else {**rest, "robot": robot}
-    return {**rest, "robot": os.fspath(found.source.resolve())}
+    def resolved(value, option):
+        if not isinstance(value, str):
+            raise error(f"{option}: a robot's name or a robot file's path, got {value!r}")
+        try:
+            found = get_robot(value)
+        except ValueError as err:
+            raise error(f"{option}: {err}") from None
+        return value if value in ROBOTS else os.fspath(found.source.resolve())
+
+    if robot is None:
+        if env.get("robot") is None:
+            return env
+        return {**env, "robot": resolved(env["robot"], f"{other} robot")}
+    chosen = resolved(robot, "--robot")
+    if "robot" in env and resolved(env["robot"], f"{other} robot") != chosen:
+        raise error(f"--robot {robot} and {other} robot={env['robot']} disagree; give one")
+    # named, even the default teo: a spec's own robot gives way to it
+    return {**env, "robot": chosen}

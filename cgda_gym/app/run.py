@@ -434,13 +434,13 @@ def _digests(config: RunConfig, spec) -> dict:
 
 def _world_fingerprint(config: RunConfig, spec) -> str:
     """The sha256 of the scene a run executes in: its variant's, and with a
-    robot other than the default, that robot's files too."""
+    robot file's robot, that robot's too."""
     from ..world.scene import robot_of
 
     variant = _variant_of(config, spec)
     robot = robot_of(variant, config.env.get("robot", spec.robot))
-    if robot.teo:
-        return variant.fingerprint   # the default robot: what 0.9 to 0.11 recorded
+    if not robot.composed:
+        return variant.fingerprint   # cgda's own robots (the variant names the scene): as 0.9 to 0.11
     return hashlib.sha256((variant.fingerprint + robot.fingerprint).encode("ascii")).hexdigest()
 
 

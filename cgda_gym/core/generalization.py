@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import limits
 from ..validation import check_int
 from .trajectory import FeatureTrajectory, check_demonstrations, feature_indices
 
@@ -71,6 +72,7 @@ class Generalization:
         if points.ndim != 2 or times.shape != (len(points),) or len(points) < 2:
             raise ValueError(f"a generalization needs points (K, n) and times (K,) with K >= 2, "
                              f"got shapes {points.shape} and {times.shape}")
+        check_intervals(len(points))
         if not (np.isfinite(points).all() and np.isfinite(times).all()):
             raise ValueError("a generalization's points and times must be finite")
         if (np.diff(times) <= 0).any() or times[0] < 0 or times[-1] > 1:
@@ -171,6 +173,19 @@ class Generalization:
         return load_generalization(path)
 
 
+def check_intervals(k: int) -> int:
+    """``k`` unless a generalization of K = ``k`` points is more than cgda-gym
+    fits or reads (``limits.MAX_REFERENCE_POINTS``: fitting solves a dense
+    K x K system), checked before anything is allocated."""
+    if k > limits.MAX_REFERENCE_POINTS:
+        raise ValueError(f"K = {k:,} intervals, more than the {limits.MAX_REFERENCE_POINTS:,} points a "
+                         "generalization may have (cgda_gym.limits.MAX_REFERENCE_POINTS: fitting one "
+                         "solves a dense K x K system): give a longer interval (--interval SECONDS) or "
+                         "fewer intervals (--n-intervals K); demonstrations of more than "
+                         f"{limits.MAX_REFERENCE_POINTS:,} s at one interval a second are not in seconds")
+    return k
+
+
 def n_intervals_for(durations: Sequence[float], interval: float) -> int:
     """The paper's K: the mean duration over ``interval`` seconds, rounded half
     up, and at least 2."""
@@ -189,6 +204,7 @@ def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
     if k > len(tau):
         raise ValueError(f"{float(k):.4g} intervals for {len(tau)} samples in all: an interval would hold no "
                          "sample; ask for fewer intervals (a longer interval)")
+    check_intervals(k)
     values = np.concatenate([d.values for d in demos])
     bins = np.minimum((tau * k).astype(np.int64), k - 1)
     counts = np.bincount(bins, minlength=k)

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import limits
-from ..validation import read_npz
+from ..validation import check_regular_file, read_npz
 from .generalization import Generalization
 from .trajectory import FeatureTrajectory, TrajectoryError, feature_indices
 
@@ -73,9 +73,7 @@ def load_trajectory(path: str | os.PathLike, time_column: int | str | None = Non
         TrajectoryError: the file is not UTF-8 text or not a readable archive,
             a field is not a finite number, or the data are not a trajectory.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such trajectory file")
+    path = check_regular_file(path, "trajectory file", error=TrajectoryError, missing=FileNotFoundError)
     if path.suffix == ".npz":
         if time_column is not None:
             raise TrajectoryError(f"{path}: time_column applies to text files; "
@@ -113,8 +111,8 @@ def _load_trajectory_npz(path: Path, columns, names) -> FeatureTrajectory:
     missing = {"times", "values"} - set(arrays)
     if missing:
         raise TrajectoryError(f"{path}: missing arrays {sorted(missing)} (it holds {sorted(arrays)})")
-    times = _numbers(arrays, "times", path, TrajectoryError)
-    values = _numbers(arrays, "values", path, TrajectoryError)
+    times = _numbers(arrays, "times", path, TrajectoryError, ndims=(1,))
+    values = _numbers(arrays, "values", path, TrajectoryError, ndims=(1, 2))
     if values.ndim == 1:
         values = values[:, None]
     _check_extent(path, "samples", len(times), limits.MAX_TRAJECTORY_SAMPLES, "MAX_TRAJECTORY_SAMPLES",
@@ -300,20 +298,17 @@ def load_generalization(path: str | os.PathLike) -> Generalization:
             version this code does not know, or invalid content; the message
             names the file.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such generalization file")
+    path = check_regular_file(path, "generalization file", missing=FileNotFoundError)
     arrays = _read_npz(path, ValueError)
     missing = set(_GENERALIZATION_KEYS) - set(arrays)
     if missing:
         raise ValueError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
-    points = _numbers(arrays, "points", path, ValueError)
-    times = _numbers(arrays, "times", path, ValueError)
+    points = _numbers(arrays, "points", path, ValueError, ndims=(2,))
+    times = _numbers(arrays, "times", path, ValueError, ndims=(1,))
     # loading refits the interpolant: a dense K x K solve, so K is bounded first
-    _check_extent(path, "points K", len(points) if points.ndim else 1, limits.MAX_REFERENCE_POINTS,
-                  "MAX_REFERENCE_POINTS", ValueError)
-    _check_extent(path, "features", points.shape[-1] if points.ndim == 2 else 1, limits.MAX_FEATURES,
-                  "MAX_FEATURES", ValueError)
+    _check_extent(path, "points K", len(points), limits.MAX_REFERENCE_POINTS, "MAX_REFERENCE_POINTS",
+                  ValueError)
+    _check_extent(path, "features", points.shape[1], limits.MAX_FEATURES, "MAX_FEATURES", ValueError)
     duration = float(_scalar(arrays, "duration", path))
     names = _strings(arrays, "names", path, ValueError, ndim=1)
     kernel = _strings(arrays, "kernel", path, ValueError, ndim=0)
@@ -371,12 +366,16 @@ def _read_npz(path: Path, error: type[ValueError]) -> dict[str, np.ndarray]:
 
 
 def _numbers(arrays: dict, key: str, path: Path, error: type[ValueError],
-             kinds: str = "biuf") -> np.ndarray:
-    """``arrays[key]``, refused unless it holds real numbers."""
+             kinds: str = "biuf", ndims: tuple[int, ...] | None = None) -> np.ndarray:
+    """``arrays[key]``, refused unless it holds real numbers (in an array of
+    one of ``ndims`` dimensions, when given)."""
     a = arrays[key]
     if not isinstance(a, np.ndarray):
         raise error(f"{path}: {key!r} is not a NumPy array (the archive holds other data "
                     "under that name)")
+    if ndims is not None and a.ndim not in ndims:
+        raise error(f"{path}: array {key!r} has {a.ndim} dimensions (shape {a.shape}); it must have "
+                    f"{' or '.join(map(str, ndims))}")
     if a.dtype.kind == "c":
         raise error(f"{path}: array {key!r} is complex ({a.dtype}); only real numbers are "
                     "accepted (the imaginary part would be lost)")

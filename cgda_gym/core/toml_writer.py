@@ -21,7 +21,9 @@ def toml_text(raw: Mapping) -> str:
             return "true" if v else "false"
         if isinstance(v, (list, tuple)):
             return "[" + ", ".join(value(x) for x in v) + "]"
-        return json.dumps(v)  # strings and numbers: TOML accepts JSON's forms for these
+        if isinstance(v, str):   # JSON's escapes of control characters, DEL too; the rest as it is
+            return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
+        return json.dumps(v)  # numbers: TOML accepts JSON's forms for these
     lines = [f"{k} = {value(v)}" for k, v in raw.items() if not isinstance(v, Mapping)]
     for k, v in raw.items():
         if isinstance(v, Mapping):

@@ -48,7 +48,7 @@ from ..core.generalization import Generalization
 from ..core.toml_writer import toml_text
 from ..core.trajectory import FeatureTrajectory
 from ..validation import (check_bool, check_format_version, check_names, check_path_within,
-                          check_unknown_keys, parse_document, read_text)
+                          check_regular_file, check_unknown_keys, parse_document, read_text)
 
 __all__ = ["ActionSpec", "StartState", "Demonstration", "register_action", "get_action",
            "action_names", "action_references", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
@@ -294,8 +294,7 @@ class ActionSpec:
         path = Path(path)
         if path.suffix not in (".toml", ".json"):
             raise ValueError(f"{path}: an action spec file ends in .toml or .json")
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no such action spec file")
+        check_regular_file(path, "action spec file", missing=FileNotFoundError)
         if path.stat().st_size > limits.MAX_SPEC_FILE_BYTES:
             raise ValueError(f"{path}: {path.stat().st_size:,} bytes, more than the "
                              f"{limits.MAX_SPEC_FILE_BYTES:,} of a spec file "
@@ -319,7 +318,7 @@ class ActionSpec:
         from ..world.robot import ROBOTS
 
         for key in ("reference", "held_out", "robot"):
-            if key == "robot" and kwargs.get(key) in ROBOTS:
+            if key == "robot" and isinstance(kwargs.get(key), str) and kwargs[key] in ROBOTS:
                 continue
             if kwargs.get(key) is not None:
                 if not isinstance(kwargs[key], str) or not kwargs[key]:
@@ -344,9 +343,10 @@ class ActionSpec:
         except (TypeError, ValueError) as err:
             raise ValueError(f"{path}: {err}") from None
         for key, (given, target) in named.items():
-            if not target.is_file():
+            if not target.exists():
                 raise FileNotFoundError(f"{path}: {key} {given!r}: no such file (looked for "
                                         f"{target}); paths in a spec are relative to its folder")
+            check_regular_file(target, "file", f"{path}: {key} {given!r}")
         return spec
 
     def save(self, path: str | os.PathLike) -> Path:
@@ -430,7 +430,7 @@ def _robot_entry(robot, folder: Path) -> str:
     robot file relative to the folder, or (a robot file elsewhere: a spec
     reaches only its folder) a copy written there that names its model by
     its absolute path (:meth:`~cgda_gym.world.robot.Robot.save`)."""
-    from ..world.robot import ROBOTS, get_robot
+    from ..world.robot import get_robot
 
     found = get_robot(robot)
     if not found.composed:
@@ -438,7 +438,12 @@ def _robot_entry(robot, folder: Path) -> str:
     source = found.source.resolve() if found.source is not None else None
     if source is not None and folder in source.parents:
         return source.relative_to(folder).as_posix()
-    return found.save(folder / f"{found.name}-robot.toml").name
+    copy = folder / f"{found.name}-robot.toml"
+    if copy.exists() and get_robot(copy).fingerprint != found.fingerprint:
+        raise ValueError(f"{copy}: a robot file of another robot {found.name!r} is there already; the "
+                         f"spec would carry its copy of {found.where} under that name: save the spec "
+                         "in another folder")
+    return found.save(copy).name
 
 
 # ------------------------------------------------------------------ registry
@@ -496,8 +501,7 @@ def get_action(action: ActionSpec | str | os.PathLike) -> ActionSpec:
     if path.suffix in (".toml", ".json"):
         return ActionSpec.load(path)
     if path.suffix == ".npz":
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no such generalization file")
+        check_regular_file(path, "generalization file", missing=FileNotFoundError)
         return ActionSpec.from_generalization(path)
     raise ValueError(f"action must be one of {action_names()}, a spec file (.toml, .json) or "
                      f"the path of a saved Generalization (.npz), got {os.fspath(action)!r}")

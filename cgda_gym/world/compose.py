@@ -85,7 +85,8 @@ def compose(robot: Robot) -> mujoco.MjSpec:
         bodies = [b.name for b in source.bodies if b.name and b.name != "world"]
         raise RobotError(f"{where}: [model] arm {robot.arm!r} is no body of {robot.model.name} "
                          f"(its bodies: {', '.join(bodies[:20])}{' ...' if len(bodies) > 20 else ''})")
-    joints = {j.name: j for b in _subtree(arm) for j in b.joints}
+    bodies = _subtree(arm)
+    joints = {j.name: j for b in bodies for j in b.joints if j.name}
     missing = [j for j in robot.drive if j not in joints]
     if missing:
         raise RobotError(f"{where}: [joints] drive names {missing}, which the arm {robot.arm!r} of "
@@ -95,50 +96,59 @@ def compose(robot: Robot) -> mujoco.MjSpec:
         if joint.type not in _HINGE_OR_SLIDE:
             raise RobotError(f"{where}: [joints] drive: {name!r} is a {joint.type.name[6:].lower()} "
                              "joint; cgda drives hinges and slides")
-    holder_found = any(b.name == robot.hand_body for b in _subtree(arm))
-    if not holder_found:
+        if not joint.range[0] < joint.range[1]:
+            raise RobotError(f"{where}: [joints] drive: {name!r} has no range (limited, range lo hi in "
+                             "its MJCF): cgda maps the genome into it")
+    if robot.actuators == "position":
+        unnamed = [b.name or "an unnamed body" for b in bodies for j in b.joints
+                   if not j.name and j.type in _HINGE_OR_SLIDE]
+        if unnamed:
+            raise RobotError(f"{where}: the arm has a joint without a name (in {unnamed[0]}); cgda makes "
+                             "a position actuator for every joint of the arm and names it after the "
+                             "joint: give each joint a name in the MJCF")
+    if robot.hand_body not in [b.name for b in bodies]:
         raise RobotError(f"{where}: [hand] body {robot.hand_body!r} is not in the arm {robot.arm!r} "
-                         f"(its bodies: {', '.join(b.name for b in _subtree(arm))})")
+                         f"(its bodies: {', '.join(b.name for b in bodies if b.name)})")
 
     base = world.worldbody.add_frame(pos=list(robot.position), quat=_quat(robot.euler))
     base.attach_body(arm, robot.prefix, "")
     attached = world.body(robot.prefix + robot.arm)
     attached.pos, attached.quat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]   # the base is the file's
+    attached.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT       # (not its euler, xyaxes ...)
     holder = world.body(robot.prefix + robot.hand_body)
     hand = mujoco.MjSpec.from_file(str(asset_path("hand_mount.xml")))
     mount = holder.add_frame(pos=list(robot.hand_position), quat=_quat(robot.hand_euler))
-    mount.attach_body(hand.body("hand"), _HAND_PREFIX, "")
-    for element in (*world.bodies, *world.geoms, *world.sites):   # the names world.xml and code use
-        if element.name.startswith(_HAND_PREFIX):
-            element.name = element.name[len(_HAND_PREFIX):]
+    mounted = mount.attach_body(hand.body("hand"), _HAND_PREFIX, "")
+    hand_bodies = _subtree(mounted)
+    for element in (*hand_bodies, *(g for b in hand_bodies for g in b.geoms),
+                    *(s for b in hand_bodies for s in b.sites)):   # the names world.xml and code use
+        element.name = element.name[len(_HAND_PREFIX):]
     # the world's contacts and weld between the hand and the object: the holder and its parent
-    # play the TEO arm's wrist and forearm
+    # play the TEO arm's wrist and forearm (not the world: the object must still meet the floor)
     parent = holder.parent
-    stand_ins = {"wrist": holder.name, "forearm": parent.name if parent.name else holder.name}
+    stand_ins = {"wrist": holder.name,
+                 "forearm": parent.name if parent is not world.worldbody and parent.name else holder.name}
     for exclude in world.excludes:
         exclude.bodyname1 = stand_ins.get(exclude.bodyname1, exclude.bodyname1)
 
-    arm_bodies = _subtree(attached)
-    if robot.gravity_compensation:
-        for body in arm_bodies:
-            body.gravcomp = 1.0
+    arm_bodies = _subtree(attached)   # the hand among them
+    for body in arm_bodies:
+        body.gravcomp = 1.0 if robot.gravity_compensation else 0.0
     arm_joints = [j for b in arm_bodies for j in b.joints if j.type in _HINGE_OR_SLIDE]
-    driven = set(robot.joints)
-    for joint in arm_joints:
-        if joint.name in driven and not (joint.range[0] < joint.range[1]):
-            raise RobotError(f"{where}: [joints] drive: {joint.name[len(robot.prefix):]!r} has no range "
-                             "(limited, range lo hi in its MJCF): cgda maps the genome into it")
     if robot.actuators == "position":
-        for actuator in list(world.actuators):
+        for actuator in list(world.actuators):   # the arm's own (world.xml has none)
             world.delete(actuator)
         gains = dict(zip(robot.joints, zip(robot.kp, robot.kv)))
         for joint in arm_joints:   # every arm joint held: the driven ones moved, the others at home
             kp, kv = gains.get(joint.name, (max(robot.kp), max(robot.kv)))
             actuator = world.add_actuator(name=joint.name, target=joint.name,
                                           trntype=mujoco.mjtTrn.mjTRN_JOINT)
-            actuator.set_to_position(kp=kp, kv=kv)
-            actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            actuator.ctrlrange = joint.range if joint.range[0] < joint.range[1] else [-np.pi, np.pi]
+            limited = joint.range[0] < joint.range[1]
+            # the control range is the joint's, as compiled (in radians, whatever the file's unit)
+            actuator.set_to_position(kp=kp, kv=kv, inheritrange=limited)
+            if not limited:
+                actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+                actuator.ctrlrange = [-np.pi, np.pi]
     else:
         _adopt_actuators(world, robot)
     return world
@@ -160,19 +170,27 @@ def _adopt_actuators(world: mujoco.MjSpec, robot: Robot) -> None:
     for joint in robot.joints:
         found = by_joint[joint]
         short = joint[len(robot.prefix):]
+        if len(found) > 1:
+            raise RobotError(f"{robot.where}: [joints] drive: {short!r} has {len(found)} actuators "
+                             f"in {robot.model.name}; cgda needs one per driven joint")
         actuator = found[0]
-        servo = actuator.gaintype == mujoco.mjtGain.mjGAIN_FIXED and \
-            actuator.biastype == mujoco.mjtBias.mjBIAS_AFFINE and \
-            actuator.biasprm[1] == -actuator.gainprm[0] and actuator.gainprm[0] > 0
-        if not servo:
+        if not _holds_position(actuator.gaintype, actuator.biastype, actuator.gainprm, actuator.biasprm):
             raise RobotError(f"{robot.where}: [joints] drive: the actuator of {short!r} in "
                              f"{robot.model.name} does not hold a position (a motor or a velocity "
                              "servo); cgda's genome is joint targets: make position actuators here "
                              "([actuators] make = \"position\")")
-        if len(found) > 1:
-            raise RobotError(f"{robot.where}: [joints] drive: {short!r} has {len(found)} actuators "
-                             f"in {robot.model.name}; cgda needs one per driven joint")
+        if not actuator.ctrlrange[0] < actuator.ctrlrange[1]:
+            raise RobotError(f"{robot.where}: [joints] drive: the actuator of {short!r} in "
+                             f"{robot.model.name} has no control range (ctrlrange lo hi): cgda maps "
+                             "the genome into it; give it one, or make the actuators here "
+                             "([actuators] make = \"position\")")
         actuator.name = joint
+
+
+def _holds_position(gaintype, biastype, gainprm, biasprm) -> bool:
+    """Whether an actuator is a position servo: force kp (ctrl - q) - kv q'."""
+    return gaintype == mujoco.mjtGain.mjGAIN_FIXED and biastype == mujoco.mjtBias.mjBIAS_AFFINE \
+        and gainprm[0] > 0 and biasprm[1] == -gainprm[0]
 
 
 @lru_cache(maxsize=8)
@@ -202,20 +220,21 @@ def compiled(robot: Robot, spec: mujoco.MjSpec | None = None) -> mujoco.MjModel:
 @lru_cache(maxsize=1)
 def _demonstrations_start() -> tuple[np.ndarray, np.ndarray, int]:
     """(position, quaternion, object pixels seen) of the object at the TEO scene's home."""
-    from .camera import DepthCamera
-    from .features import body_geoms
-
     model = mujoco.MjModel.from_xml_path(str(asset_path("scene.xml")))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     mujoco.mj_forward(model, data)
     body = model.body("object").id
-    pixels = _object_pixels(model, data, DepthCamera, body_geoms)
+    pixels = _object_pixels(model, data)
     return data.xpos[body].copy(), data.xquat[body].copy(), pixels
 
 
-def _object_pixels(model, data, camera_type, body_geoms) -> int:
-    camera = camera_type(model, "kinect", 160, 120, "raycast")
+def _object_pixels(model: mujoco.MjModel, data: mujoco.MjData) -> int:
+    """The pixels of the object the Kinect sees now (160 x 120, ray cast)."""
+    from .camera import DepthCamera
+    from .features import body_geoms
+
+    camera = DepthCamera(model, "kinect", 160, 120, "raycast")
     try:
         geoms = body_geoms(model, "object")
         frame = camera.capture(data)
@@ -226,8 +245,6 @@ def _object_pixels(model, data, camera_type, body_geoms) -> int:
 
 def _home(model: mujoco.MjModel, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     """The checked start pose: qpos and ctrl of ``home``."""
-    from .camera import DepthCamera
-    from .features import body_geoms
     from .kinematics import frame_in_body, rotation_matrix, solve
 
     where = robot.where
@@ -260,12 +277,14 @@ def _home(model: mujoco.MjModel, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     data.qpos[free:free + 3] = position
     data.qpos[free + 3:free + 7] = quat
     data.ctrl[:] = 0.0
-    for a in range(model.nu):   # every actuator holds its joint where the start has it
-        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
+    for a in range(model.nu):   # every position servo holds its joint where the start has it
+        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and _holds_position(
+                model.actuator_gaintype[a], model.actuator_biastype[a], model.actuator_gainprm[a],
+                model.actuator_biasprm[a]):
             data.ctrl[a] = data.qpos[model.jnt_qposadr[model.actuator_trnid[a, 0]]]
     mujoco.mj_forward(model, data)
     _check_collisions(model, data, robot)
-    pixels = _object_pixels(model, data, DepthCamera, body_geoms)
+    pixels = _object_pixels(model, data)
     if pixels < MIN_VISIBLE_SHARE * teo_pixels:
         raise RobotError(
             f"{where}: at the start the camera sees {pixels} pixels of the object, "
@@ -278,8 +297,11 @@ def _home(model: mujoco.MjModel, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
 
 def _check_collisions(model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
     """RobotError naming the first contact of the arm deeper than COLLISION_DEPTH_M at the start."""
+    root = model.body(robot.prefix + robot.arm).id
+    arm_bodies = {b for b in range(model.nbody) if model.body_rootid[b] == root}   # the hand among them
+
     def arm(body: int) -> bool:
-        return model.body(body).name.startswith(robot.prefix) or model.body(body).name == "hand"
+        return int(body) in arm_bodies
 
     for contact in data.contact[:data.ncon]:
         b1, b2 = model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]

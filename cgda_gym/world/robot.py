@@ -54,7 +54,8 @@ from pathlib import Path
 
 from ..core.toml_writer import toml_text
 from ..resources import asset_path
-from ..validation import check_format_version, check_unknown_keys, parse_document, read_text
+from ..validation import (check_format_version, check_regular_file, check_unknown_keys, parse_document,
+                          read_text)
 
 __all__ = ["Robot", "RobotError", "ROBOTS", "ROBOT_FORMAT_VERSION", "get_robot", "load_robot",
            "robot_names"]
@@ -191,8 +192,8 @@ def get_robot(robot: str | os.PathLike | Robot | None) -> Robot:
         return _builtin(robot)
     if isinstance(robot, (str, os.PathLike)) and str(robot).endswith(".toml"):
         return load_robot(robot)
-    raise RobotError(f"robot must be one of {', '.join(ROBOTS)} or a robot file (.toml), got "
-                     f"{robot!r} (cgda robots lists the built-in ones)")
+    raise RobotError(f"{robot!r} is neither a built-in robot ({', '.join(ROBOTS)}; cgda robots lists "
+                     "them) nor a robot file (.toml)")
 
 
 @lru_cache(maxsize=None)
@@ -205,8 +206,6 @@ def load_robot(path: str | os.PathLike) -> Robot:
     field that is wrong. The file names no code: it is data alone."""
     path = Path(path)
     where = os.fspath(path)
-    if path.exists() and not path.is_file() and not path.is_dir():
-        raise RobotError(f"{where}: not a regular file")
     raw = parse_document(read_text(path, what="robot file", error=RobotError), where, "TOML",
                          error=RobotError)
     check_format_version(raw.get("format_version"), where, (ROBOT_FORMAT_VERSION,),
@@ -340,15 +339,20 @@ def _model_file(model: Mapping, path: Path, where: str) -> Path:
                              f"got {package!r}")
         import importlib.util
 
-        found = importlib.util.find_spec(package)
-        if found is None or not found.submodule_search_locations:
+        try:
+            found = importlib.util.find_spec(package)
+        except (ImportError, ValueError):
+            found = None
+        if found is None:
             raise RobotError(f"{where}: [model] package {package!r} is not installed")
+        if not found.submodule_search_locations:
+            raise RobotError(f"{where}: [model] package {package!r} is a module, not a package (a "
+                             "folder of files): name the installed package the MJCF file is in")
         root = Path(next(iter(found.submodule_search_locations))).resolve()
         target = (root / file).resolve()
         if root not in target.parents:
             raise RobotError(f"{where}: [model] file {file!r} reaches outside the package {package!r}")
     if target.suffix.lower() != ".xml":
         raise RobotError(f"{where}: [model] file {file!r} is not an MJCF file (.xml)")
-    if not target.is_file():
-        raise RobotError(f"{where}: [model] file {file!r}: no such MJCF file ({target})")
+    check_regular_file(target, "MJCF file", f"{where}: [model] file {file!r} ({target})", error=RobotError)
     return target

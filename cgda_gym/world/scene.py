@@ -141,7 +141,7 @@ class Scene:
 
     def actuators(self, joints: Sequence[str]) -> np.ndarray:
         """The ids of the position actuators of ``joints`` (named like them)."""
-        return np.array([self.model.actuator(j).id for j in joints])
+        return np.array([self.model.actuator(j).id for j in joints], dtype=np.intp)
 
     def qpos_indices(self, joints: Sequence[str]) -> np.ndarray:
         return np.array([self.model.jnt_qposadr[self.model.joint(j).id] for j in joints])

@@ -154,11 +154,15 @@ def agent_variants() -> dict:
 
 def config_from_dict(raw: dict, where: str = "the bench config", base: Path | None = None) -> BenchConfig:
     """A BenchConfig from a TOML file's tables; errors name ``where``; robot
-    files in ``robots`` are relative to ``base`` (the config's folder)."""
+    files (in ``robots``, ``[env]`` and the actions' ``env``) are relative to
+    ``base`` (the config's folder)."""
     check_unknown_keys(raw, [f.name for f in fields(BenchConfig)], where, error=BenchError)
     variants = agent_variants()
     actions = raw.get("actions", {})
     agents = raw.get("agents", {})
+    for key, items in (("actions", actions), ("agents", agents)):
+        if isinstance(items, list) and not all(isinstance(a, str) and a for a in items):
+            raise BenchError(f"{where}: {key} as a list must list names, got {items!r}")
     if isinstance(actions, list):
         actions = {a: {} for a in actions}
     if isinstance(agents, list):
@@ -170,10 +174,19 @@ def config_from_dict(raw: dict, where: str = "the bench config", base: Path | No
         raise BenchError(f"{where}: env must be a table of CGDA-v0 options")
     settings = {k: raw[k] for k in ("budget", "workers", "jobs", "out", "description", "init", "until")
                 if k in raw}
+
+    def beside(robot):   # a robot file named in the config: relative to the config's folder
+        return os.fspath(base / robot) if base is not None and isinstance(robot, str) \
+            and robot.endswith(".toml") else robot
+
     robots = raw.get("robots", ())
-    if isinstance(robots, list) and base is not None:   # robot files relative to the config's folder
-        robots = [os.fspath(base / r) if isinstance(r, str) and r.endswith(".toml") else r
-                  for r in robots]
+    if isinstance(robots, list):
+        robots = [beside(r) for r in robots]
+    if isinstance(env, dict) and "robot" in env:
+        env = {**env, "robot": beside(env["robot"])}
+    for table in actions.values():
+        if isinstance(table, dict) and isinstance(table.get("env"), dict) and "robot" in table["env"]:
+            table["env"] = {**table["env"], "robot": beside(table["env"]["robot"])}
     tables = {"actions": {label: _action_table(label, t, where) for label, t in actions.items()},
               "agents": {label: _agent_table(label, t, variants, where) for label, t in agents.items()}}
     try:

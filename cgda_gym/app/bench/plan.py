@@ -71,9 +71,7 @@ def plan(bench: BenchConfig, out: str | os.PathLike | None = None) -> list[Job]:
         axis = [(f"{label}-{named[robot]}", action, robot) for label, action, _ in axis
                 for robot in bench.robots]
     for action_label, action, robot in axis:
-        env = {**bench.env, **action["env"]}
-        if robot is not None:
-            env = with_robot(env, robot, error=BenchError)
+        env = with_robot({**bench.env, **action["env"]}, robot, "the env", BenchError)
         for agent_label, agent in bench.agents.items():
             try:
                 made_by = agents.factory(agent["agent"])

@@ -1,0 +1,131 @@
+"""The files a command writes outside run folders (``cgda generalize -o``,
+``--plot``, ``cgda spec -o``, ``cgda demos -o DIR``), with the run folders'
+rules (:mod:`cgda_gym.app.run`):
+
+* never over one of the command's own inputs, even with ``--overwrite``;
+* never over a file cgda did not write (or that was changed since it did),
+  unless ``--overwrite``: each folder written into keeps, in
+  :data:`MANIFEST`, the sha256 of every file cgda wrote there;
+* every check before any work, so that a refused command leaves nothing;
+* each file written whole or not at all: into a temporary file beside it,
+  then renamed; the temporary files of a write that was killed are removed
+  by the next command that writes into that folder.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+__all__ = ["Outputs", "MANIFEST"]
+
+#: The record, in a folder, of the files cgda wrote there: {name: sha256}.
+MANIFEST = ".cgda-written.json"
+#: A temporary file of a write in progress: ``.NAME.cgda-tmp-PID.SUFFIX``.
+_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.cgda-tmp-(?P<pid>\d+)(?P<suffix>\.[^.]*)?$")
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(2 ** 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:   # another user's: alive
+        return True
+    return True
+
+
+def _manifest(folder: Path) -> dict:
+    try:
+        raw = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return {k: v for k, v in raw.items() if isinstance(k, str) and isinstance(v, str)} \
+        if isinstance(raw, dict) else {}
+
+
+class Outputs:
+    """The outputs of one command.
+
+    Args:
+        command: the command, for messages (``cgda generalize``).
+        inputs: the files it reads (never written over).
+        overwrite: whether a file cgda did not write may be replaced.
+    """
+
+    def __init__(self, command: str, inputs: Iterable[str | os.PathLike] = (), overwrite: bool = False):
+        self.command = command
+        self.inputs = [Path(p) for p in inputs]
+        self.overwrite = bool(overwrite)
+
+    def claim(self, path: str | os.PathLike, option: str) -> Path:
+        """``path``, checked as an output of ``option``: ValueError if it is an
+        input, a folder, or a file cgda did not write (without ``overwrite``).
+        Stale temporary files in its folder are removed."""
+        path = Path(path)
+        for given in self.inputs:
+            if path.exists() and given.exists() and os.path.samefile(path, given):
+                raise ValueError(f"{option} {path}: is one of the command's inputs ({given}); "
+                                 "write the output elsewhere")
+        if path.is_dir():
+            raise ValueError(f"{option} {path}: is a folder; give the path of a file to write")
+        if path.exists() or path.is_symlink():
+            if not path.is_file():
+                raise ValueError(f"{option} {path}: exists and is not a regular file; give another path")
+            if not self.overwrite and _manifest(path.parent).get(path.name) != _sha256(path):
+                raise ValueError(f"{option} {path}: exists, and cgda did not write it (or it was "
+                                 "changed since): give --overwrite to replace it, or another path")
+        self._clean(path.parent)
+        return path
+
+    def write(self, path: str | os.PathLike, write: Callable[[Path], object]) -> Path:
+        """Call ``write(temporary)`` (a path beside ``path``, of the same
+        suffix), then rename it to ``path`` and record it as cgda's. The
+        folder is made if need be."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        temporary = path.with_name(f".{path.stem}.cgda-tmp-{os.getpid()}{path.suffix}")
+        try:
+            write(temporary)
+            os.replace(temporary, path)
+        finally:
+            temporary.unlink(missing_ok=True)
+        self._record(path)
+        return path
+
+    def record(self, paths: Iterable[str | os.PathLike]) -> None:
+        """Record files written by other means (``ActionSpec.save``) as cgda's."""
+        for path in paths:
+            if Path(path).is_file():
+                self._record(Path(path))
+
+    @staticmethod
+    def _record(path: Path) -> None:
+        folder = path.parent
+        written = _manifest(folder)
+        written[path.name] = _sha256(path)
+        temporary = folder / f".{MANIFEST}.cgda-tmp-{os.getpid()}"
+        temporary.write_text(json.dumps(written, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+        os.replace(temporary, folder / MANIFEST)
+
+    @staticmethod
+    def _clean(folder: Path) -> None:
+        """Remove the temporary files of writes into ``folder`` whose process is gone."""
+        if not folder.is_dir():
+            return
+        for entry in folder.iterdir():
+            match = _TEMPORARY.match(entry.name)
+            if match and entry.is_file() and not _alive(int(match["pid"])):
+                entry.unlink(missing_ok=True)
