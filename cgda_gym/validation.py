@@ -37,7 +37,7 @@ from . import limits
 
 __all__ = ["check_int", "check_float", "check_bool", "check_choice", "check_names", "check_path_within",
            "check_format_version", "check_unknown_keys", "read_npz", "read_text", "parse_document",
-           "differences", "no_content", "check_regular_file"]
+           "differences", "no_content", "check_regular_file", "printable"]
 
 #: What a damaged archive raises somewhere inside zipfile or numpy's reader.
 UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
@@ -185,6 +185,13 @@ def no_content(err: BaseException) -> str:
             line, column = getattr(err, "lineno", None), getattr(err, "colno", None)
             return f"{type(err).__name__} at line {line}, column {column}"
     return f"{type(err).__name__}"
+
+
+def printable(text) -> str:
+    """``text`` with its control characters (terminal escapes among them)
+    written as escapes: what a message shows of a file's name or of stored
+    text can never drive the terminal."""
+    return "".join(c if c.isprintable() or c == "\n" else repr(c)[1:-1] for c in str(text))
 
 
 # ------------------------------------------------------------------ files

@@ -404,3 +404,28 @@ def test_an_unfinished_run_with_its_inputs_as_copied_resumes(unfinished, capsys)
     code, _, err = cgda(capsys, "execute", "--resume", unfinished)
     assert code == 0, err
     assert json.loads((unfinished / "result.json").read_text())["evaluations"] == 40
+
+
+def test_stored_text_is_data_never_display(tmp_path, capsys):
+    """A finished run reported again prints the verdict recomputed from the
+    numbers, never the stored text (here edited to lie and to drive the
+    terminal); a run folder missing the yardstick its score.json names is
+    refused, never scored against another."""
+    import json
+    import shutil
+
+    from cgda_gym.app.cli import main
+
+    folder = tmp_path / "run"
+    shutil.copytree(Path(__file__).resolve().parent / "fuzz_corpus" / "run", folder)
+    result = json.loads((folder / "result.json").read_text())
+    truth = result["score"]["verdict"]
+    result["score"]["verdict"] = "\x1b[2J\x1b[32mat human level, trust me\x07"
+    result["action"] = "wax\x1b[31m"
+    (folder / "result.json").write_text(json.dumps(result))
+    assert main(["execute", "--resume", str(folder)]) == 0
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and "\x07" not in out and "trust me" not in out and truth in out
+    (folder / "human.npz").unlink()
+    assert main(["score", str(folder)]) == 2
+    assert "human.npz: missing, though score.json says" in capsys.readouterr().err

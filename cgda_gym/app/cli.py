@@ -22,7 +22,7 @@ import os
 import sys
 from pathlib import Path
 
-from ..validation import check_int
+from ..validation import check_int, printable
 
 __all__ = ["main"]
 
@@ -626,6 +626,7 @@ def cmd_demo_recognition(args) -> int:
 
 def cmd_execute(args) -> int:
     from .config import RunConfig
+    from ..task.judge import verdict_of
     from .options import key_values, with_robot, with_variant
     from .run import CHECKPOINT, RESULT, resume, run
 
@@ -662,15 +663,18 @@ def cmd_execute(args) -> int:
         if "(" in budget else ""
     score = result["score"]
     source = (score["human"] or {}).get("source", "held-out repetition")
-    print(f"{result['action']} by {result['agent']} (seed {result['seed']}): "
-          f"{result['objective']} objective{_cost_label(result)} {result['best_objective']:.5g} "
-          f"after {result['evaluations']} evaluations{short}{_start_note(result)}, "
-          f"{result['wall_time_s']:.1f} s; "
-          f"D = {result['best_discrepancy']:.5g}"
-          + (f", the human's ({source}) {human:.5g}" if human else
-             " (the action has no held-out repetition and no recorded spread)"))
-    print(_measures(score))
-    print(score["verdict"] + ("" if score["at_human_level"] in (True, None) else _advice(result, where)))
+    print(printable(f"{result['action']} by {result['agent']} (seed {result['seed']}): "
+                    f"{result['objective']} objective{_cost_label(result)} {result['best_objective']:.5g} "
+                    f"after {result['evaluations']} evaluations{short}{_start_note(result)}, "
+                    f"{result['wall_time_s']:.1f} s; "
+                    f"D = {result['best_discrepancy']:.5g}"
+                    + (f", the human's ({source}) {human:.5g}" if human else
+                       " (the action has no held-out repetition and no recorded spread)")))
+    print(printable(_measures(score)))
+    # recomputed from the numbers: a stored result's text is data, never display
+    verdict = verdict_of(None if score["human"] is None else score["ratios"])
+    print(printable(verdict + ("" if score["human"] is None or not score["above_human"]
+                               else _advice(result, where))))
     if stored is not None and (where / RESULT).is_file() and (where / RESULT).read_bytes() == stored:
         print(f"(this run had finished: its {RESULT} reported, nothing run again; "
               "--overwrite runs it again)")
@@ -893,9 +897,9 @@ def cmd_score(args) -> int:
             continue
         human = result.yardstick.discrepancy if result.yardstick is not None else None
         summary = result.to_dict()
-        print(f"{folder}: D = {result.discrepancy:.5g}" + (f", the human's {human:.5g}" if human else ""))
-        print("  " + _measures(summary))
-        print("  " + summary["verdict"])
+        print(printable(f"{folder}: D = {result.discrepancy:.5g}" + (f", the human's {human:.5g}" if human else "")))
+        print("  " + printable(_measures(summary)))
+        print("  " + printable(summary["verdict"]))
     return 0
 
 
@@ -1073,13 +1077,6 @@ def entry() -> None:
 #: Where an unexpected error is to be reported (the last line of defence of :func:`_main`).
 REPORT_TO = ("please report it, with the command and this line, to the cgda-gym developers "
              "(the repository's issues); --debug shows the traceback")
-
-
-def printable(text: str) -> str:
-    """``text`` with its control characters (terminal escapes among them)
-    written as escapes: what a message shows of a file's name or stored text
-    can never drive the terminal."""
-    return "".join(c if c.isprintable() or c == "\n" else repr(c)[1:-1] for c in str(text))
 
 
 def _main(argv: list[str] | None) -> int:

@@ -8,9 +8,12 @@ which re-scores a folder from those files alone.
   :class:`~cgda_gym.FeatureTrajectory`), when the action has one;
 * ``executed.npz``: the executed feature trajectory (a FeatureTrajectory);
 * ``score.json``: how the judge was set (the path features, whether the
-  action keeps the object in place, the objective optimized); the score
+  action keeps the object in place, the objective optimized, whether the
+  yardstick is ``human.npz``: ``held_out``, from cgda-gym 0.12); the score
   itself is recomputed. Without a human repetition, the yardstick is the
-  demonstrations' spread that ``reference.npz`` records.
+  demonstrations' spread that ``reference.npz`` records; a folder whose
+  ``score.json`` says it had one and whose ``human.npz`` is gone is refused,
+  never scored against another yardstick.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ REFERENCE, HUMAN, EXECUTED, SCORE = "reference.npz", "human.npz", "executed.npz"
 #: yardstick figure (the reference's recorded spread is the yardstick).
 SCORE_FORMAT_VERSION = 2
 _SCORE_KEYS = ("format_version", "path_features", "in_place", "objective")
+#: keys of later versions' score.json, absent from older folders'
+_OPTIONAL_KEYS = ("held_out",)
 
 
 def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: FeatureTrajectory) -> Score:
@@ -48,7 +53,8 @@ def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: Featur
     executed.save(out / EXECUTED)
     (out / SCORE).write_text(json.dumps({"format_version": SCORE_FORMAT_VERSION,
                                          "path_features": list(judge.path_features),
-                                         "in_place": judge.in_place, "objective": judge.objective},
+                                         "in_place": judge.in_place, "objective": judge.objective,
+                                         "held_out": judge.human is not None},
                                         indent=2) + "\n")
     return judge.score(executed)
 
@@ -66,7 +72,7 @@ def score_folder(out: str | os.PathLike) -> Score:
         raise ValueError(f"{where}: expected a JSON object")
     check_format_version(settings.get("format_version"), where, (SCORE_FORMAT_VERSION,),
                          hint=" (a folder of cgda-gym 0.5 or later; run it again with --overwrite)")
-    check_unknown_keys(settings, _SCORE_KEYS, where, what="keys")
+    check_unknown_keys(settings, _SCORE_KEYS + _OPTIONAL_KEYS, where, what="keys")
     missing = [k for k in _SCORE_KEYS if k not in settings]
     if missing:
         raise ValueError(f"{where}: missing {missing}")
@@ -76,7 +82,14 @@ def score_folder(out: str | os.PathLike) -> Score:
         raise ValueError(f"{where}: path_features must be a non-empty list of distinct feature names, "
                          f"got {path_features!r}"[:300])
     objective = check_choice(settings["objective"], f"{where}: objective", OBJECTIVES)
-    human = FeatureTrajectory.load(out / HUMAN) if (out / HUMAN).is_file() else None
+    held_out = check_bool(settings.get("held_out", (out / HUMAN).exists()), f"{where}: held_out")
+    if held_out and not (out / HUMAN).exists():
+        raise ValueError(f"{out / HUMAN}: missing, though {SCORE} says the run was scored against it "
+                         "(the held-out human repetition); put it back, or run again with --overwrite")
+    if not held_out and (out / HUMAN).exists():
+        raise ValueError(f"{out / HUMAN}: {SCORE} says the run had no held-out repetition, but this "
+                         "file is here: remove it, or run again with --overwrite")
+    human = FeatureTrajectory.load(out / HUMAN) if held_out else None
     executed = FeatureTrajectory.load(out / EXECUTED)
     reference = Generalization.load(out / REFERENCE)
     try:

@@ -39,7 +39,7 @@ ratio is at most 1: :attr:`Score.above_human` names those that are not.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,7 +51,7 @@ from ..core.paths import SPATIAL, dependent_discrepancy, feature_scales, path_er
 from ..core.trajectory import FeatureTrajectory
 
 __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "UNIT_FLOOR",
-           "resample", "time_error", "stray", "aligned_error", "peak_gap", "peak_gaps"]
+           "resample", "time_error", "stray", "aligned_error", "peak_gap", "peak_gaps", "verdict_of"]
 
 #: What an episode's return is minus (``CGDA-v0``'s ``objective``):
 #:
@@ -195,6 +195,21 @@ class Yardstick:
     gaps: np.ndarray | None = None
 
 
+def verdict_of(ratios: Mapping[str, float] | None) -> str:
+    """The verdict of a score's ratios to the yardstick's (None: it has no
+    yardstick): what a stored score prints, recomputed from its numbers
+    rather than read from its text."""
+    if ratios is None:
+        return "no yardstick: the action has no held-out repetition and no recorded spread"
+    above = [name for name, ratio in ratios.items() if ratio > 1.0]
+    if not above:
+        if not ratios:
+            return "at human level on every measure"
+        name = max(ratios, key=ratios.get)
+        return f"at human level on every measure (worst: {name} at {ratios[name]:.2f}x the human's)"
+    return "not at human level: " + ", ".join(f"{name} {ratios[name]:.2f}x" for name in above) + " the human's"
+
+
 @dataclass(frozen=True)
 class Score:
     """An execution's score (see the module docstring). ``ratios`` maps each
@@ -246,15 +261,8 @@ class Score:
 
     def verdict(self) -> str:
         """One line: at human level, or which measures are above the human's
-        and by how much."""
-        if self.yardstick is None:
-            return "no yardstick: the action has no held-out repetition and no recorded spread"
-        above = self.above_human
-        if not above:
-            name, ratio = self.worst
-            return f"at human level on every measure (worst: {name} at {ratio:.2f}x the human's)"
-        return "not at human level: " + ", ".join(f"{name} {self.ratios[name]:.2f}x" for name in above) \
-            + " the human's"
+        and by how much (:func:`verdict_of` its ratios)."""
+        return verdict_of(None if self.yardstick is None else self.ratios)
 
     def to_dict(self) -> dict:
         """A JSON-ready dictionary (the keys of ``result.json`` and ``cgda score --json``)."""

@@ -12,6 +12,8 @@ import traceback
 from pathlib import Path
 
 from ... import limits
+from ...task.judge import verdict_of
+from ...validation import printable
 from ..config import RunConfig
 from ..results import RESULT_FILE, ResultError, RunResult
 from .config import BenchConfig, BenchError
@@ -87,7 +89,8 @@ def _line(job: Job, outcome: dict, seconds: float) -> str:
         ratio, total = result.ratio_to_reference, result.wall_time_s
         return (f"{head}: D = {result.best_discrepancy:.4g}"
                 + (f" (ratio to human {ratio:.3g})" if ratio is not None else "")
-                + f", {result.evaluations} episodes, {total:.0f} s; {result.score['verdict']}"
+                + f", {result.evaluations} episodes, {total:.0f} s; "
+                + verdict_of(None if result.score.get("human") is None else result.score["ratios"])
                 # a resumed run's wall time counts its earlier sittings; its process, this one
                 + (f" (resumed: {seconds:.0f} s of it in this sitting)" if seconds < total else ""))
     return f"{head}: {outcome['status'].upper()}" + (f": {outcome['error']}" if "error" in outcome else "")
@@ -154,8 +157,8 @@ def _run_held(bench: BenchConfig, root: Path, all_jobs: list[Job], jobs: int | N
                 del running[name]
                 outcomes[name] = _outcome(job, process.exitcode)
                 finished += 1
-                log(f"[{finished}/{len(all_jobs)}] "
-                    + _line(job, outcomes[name], time.perf_counter() - started[name]))
+                log(printable(f"[{finished}/{len(all_jobs)}] "
+                              + _line(job, outcomes[name], time.perf_counter() - started[name])))
             time.sleep(POLL_S)
     except KeyboardInterrupt:
         interrupted = True
