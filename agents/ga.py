@@ -76,6 +76,9 @@ from functools import partial
 
 import numpy as np
 
+from cgda_gym import limits
+from cgda_gym.validation import check_float, check_int
+
 from .base import Agent, Problem, check_told, first_given
 from .operators import CROSSOVERS, MUTATIONS, waypoint_mutation
 
@@ -180,6 +183,12 @@ class TournamentGA(Agent):
         if waypoint_share > 0 and problem.waypoint_size is None:
             raise ValueError("waypoint_share > 0 needs a problem with a waypoint_size (the genes of "
                              "one waypoint; cgda execute and cgda bench give it)")
+        # bounded as CMA-ES's sigma0: steps beyond the box's width are clipped to its walls
+        sigma = check_float(sigma, "ga: sigma (in units of the range)", above=0, maximum=1.0)
+        init_sigma = check_float(init_sigma, "ga: init_sigma (in units of the range)", 0, 1.0)
+        alpha = check_float(alpha, "ga: alpha", 0, 10.0)
+        mutation_probability = check_float(mutation_probability, "ga: mutation_probability", 0, 1.0)
+        check_int(stagnation, "ga: stagnation (generations)", 1, limits.MAX_BUDGET)
         if restarts is None:
             restarts = 0 if budget is None else -1  # -1: as many as the budget allows
         batch = first_given(batch, problem.batch, BATCH)

@@ -187,11 +187,11 @@ def no_content(err: BaseException) -> str:
     return f"{type(err).__name__}"
 
 
-def printable(text) -> str:
+def printable(text, keep: str = "\n") -> str:
     """``text`` with its control characters (terminal escapes among them)
-    written as escapes: what a message shows of a file's name or of stored
-    text can never drive the terminal."""
-    return "".join(c if c.isprintable() or c == "\n" else repr(c)[1:-1] for c in str(text))
+    but those of ``keep`` written as escapes: what a message shows of a
+    file's name or of stored text can never drive the terminal."""
+    return "".join(c if c.isprintable() or c in keep else repr(c)[1:-1] for c in str(text))
 
 
 # ------------------------------------------------------------------ files
@@ -253,6 +253,8 @@ def parse_document(text: str, where: str, kind: str = "JSON", *,
     ``where`` and the position: a parser's own message (which never quotes
     the text for these two), or that the document nests too deeply (Python's
     parsers recurse: ``[[[[...]]]]`` would raise RecursionError)."""
+    if text.startswith("\ufeff"):   # a byte-order mark, as some editors write: not part of the text
+        text = text[1:]
     try:
         if kind == "TOML":
             try:

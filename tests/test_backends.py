@@ -104,16 +104,19 @@ def test_serial_thread_and_process_agree_bit_for_bit(serial, processes):
 
 # ------------------------------------------------------------ dead workers
 def test_a_worker_process_killed_mid_batch_is_replaced(serial, processes, caplog):
-    batch = genomes(24, seed=1)
+    batch = genomes(200, seed=1)   # 100 episodes a worker, about a second: the kill at 0.1 s lands inside
     expected = serial(batch)
     evaluate = processes
-    evaluate(genomes(2))  # both workers up
+    for _ in range(10):   # both workers up (the pool starts one only when none is idle)
+        evaluate(genomes(8))
+        if len(evaluate.backend.worker_pids()) == 2:
+            break
     before = evaluate.backend.worker_pids()
     assert len(before) == 2
     killer = threading.Timer(0.1, os.kill, (before[0], signal.SIGKILL))
     with caplog.at_level(logging.WARNING, logger="cgda_gym.evaluation"):
         killer.start()
-        values = evaluate(batch)  # 12 episodes per worker: the kill lands inside
+        values = evaluate(batch)
     killer.join()
     np.testing.assert_array_equal(values, expected)
     assert any("worker process died" in r.getMessage() for r in caplog.records)

@@ -9,6 +9,7 @@ import os
 import pickle
 import stat
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -683,3 +684,126 @@ def test_a_generalization_is_bounded_when_made_as_when_read(tmp_path):
         generalize([recording(20_000, 1.0)])
     at_limit = generalize([recording(2_000, 10.0)], n_intervals=limits.MAX_REFERENCE_POINTS)
     assert len(load_generalization(save_generalization(at_limit, tmp_path / "g.npz")).points) == 1000
+
+
+# ------------------------------------------------------------------ a hostile pass's findings (0.12)
+@pytest.mark.parametrize("kwargs, match", [
+    ({"variant": "blocked", "obstacle_cost": 1e308}, "obstacle_cost must be a finite number from 0 to 1e"),
+    ({"sample_rate": True}, "sample_rate .* must be a finite number"),
+    ({"sample_rate": "10"}, "sample_rate .* must be a finite number"),
+    ({"timestep": True}, "timestep .* must be a finite number"),
+    ({"tracked_body": 5}, "tracked_body must be a body's name"),
+])
+def test_environment_numbers_that_would_overflow_or_mean_nothing(kwargs, match):
+    import gymnasium as gym
+
+    with pytest.raises(ValueError, match=match):
+        gym.make("CGDA-v0", action="move", **kwargs)
+
+
+def test_a_vector_env_is_bounded_before_any_world_is_made():
+    import gymnasium as gym
+
+    from cgda_gym import limits
+
+    with pytest.raises(ValueError, match="num_envs must be an integer from 1 to 1024"):
+        gym.make_vec("CGDA-v0", num_envs=limits.MAX_VECTOR_ENVS + 1)
+
+
+def test_numbers_a_reader_must_not_take_silently(tmp_path):
+    import numpy as np
+
+    from cgda_gym import FeatureTrajectory, Generalization
+    from cgda_gym.core.io import load_generalization, load_trajectory
+
+    (tmp_path / "sep.csv").write_text("time,x\n0,1\n1,1_000\n2,3\n")
+    with pytest.raises(ValueError, match="line 3, column 1: '1_000' is not a number"):
+        load_trajectory(tmp_path / "sep.csv")
+    np.savez(tmp_path / "bool.npz", times=np.arange(3.0), values=np.array([True, False, True]))
+    with pytest.raises(ValueError, match="'values' has dtype bool"):
+        load_trajectory(tmp_path / "bool.npz")
+    with pytest.raises(ValueError, match="a feature has no name"):
+        FeatureTrajectory(np.arange(3.0), np.zeros((3, 1)), ("",))
+    points, times = np.zeros((3, 1)), np.array([0.1, 0.5, 0.9])
+    with pytest.raises(ValueError, match="duration must be a number of seconds of at least"):
+        Generalization(points, times, 1e-300, ("x",))
+    with pytest.raises(ValueError, match="n_demos"):
+        Generalization(points, times, 3.0, ("x",), n_demos=-1)
+    good = Generalization(points, times, 3.0, ("x",), n_demos=2).save(tmp_path / "g.npz")
+    with np.load(good) as archive:
+        arrays = dict(archive)
+    np.savez(tmp_path / "half.npz", **{**arrays, "n_demos": np.array(2.5)})
+    with pytest.raises(ValueError, match="'n_demos' has dtype float64, not integers"):
+        load_generalization(tmp_path / "half.npz")
+
+
+def test_a_zero_spread_is_no_yardstick():
+    """Identical demonstrations record a spread of zero: dividing by it made
+    ratios of 10^9 and a verdict; it is no yardstick."""
+    import numpy as np
+
+    from cgda_gym import FeatureTrajectory, Generalization
+    from cgda_gym.task.judge import Judge
+
+    ref = Generalization(np.zeros((3, 1)), [0.1, 0.5, 0.9], 3.0, ("x",), n_demos=2,
+                         demo_discrepancies=np.zeros((2, 1)))
+    tau = np.linspace(0.0, 1.0, 11)
+    score = Judge(ref, ("x",), tau).score(FeatureTrajectory(tau, np.full(11, 0.5), ("x",)))
+    assert score.yardstick is None and score.verdict().startswith("no yardstick")
+
+
+def test_command_line_findings(tmp_path, capsys, monkeypatch):
+    from cgda_gym.app.cli import main
+
+    demo = tmp_path / "demo.npz"
+    demo.write_bytes((Path(__file__).resolve().parent / "fuzz_corpus" / "demo.npz").read_bytes())
+    # the same demonstration twice would count twice
+    assert main(["generalize", str(demo), str(tmp_path / "." / "demo.npz"), "-o", str(tmp_path / "g.npz")]) == 2
+    assert "given more than once" in capsys.readouterr().err
+    # a plot that cannot be written leaves the generalization unwritten too
+    assert main(["generalize", str(demo), "-o", str(tmp_path / "g.npz"), "--plot", "/proc/no/g.png"]) == 2
+    assert "/proc/no/g.png: cannot be written" in capsys.readouterr().err and not (tmp_path / "g.npz").exists()
+    # a header that would drive the terminal is shown escaped
+    (tmp_path / "esc.csv").write_text("time,x\x1b[31mred\n0,1\n1,2\n2,3\n")
+    (tmp_path / "esc2.csv").write_text("time,x\x1b[31mred\n0,1\n1,2.5\n2,3\n")
+    assert main(["select", str(tmp_path / "esc.csv"), str(tmp_path / "esc2.csv")]) == 0
+    assert "\x1b" not in capsys.readouterr().out
+    # MuJoCo's refusal of MUJOCO_GL is the user's setting, not a bug of ours
+    monkeypatch.setenv("MUJOCO_GL", "bogus")
+    assert main(["variants"]) == 2
+    assert "MUJOCO_GL='bogus' is not one MuJoCo takes" in capsys.readouterr().err
+    monkeypatch.delenv("MUJOCO_GL")
+    # a byte-order mark before a TOML file is no error
+    spec = tmp_path / "bom.toml"
+    spec.write_bytes(b"\xef\xbb\xbf" + (Path(__file__).resolve().parent / "fuzz_corpus" / "spec.toml").read_bytes())
+    for other in ("generalization.npz", "demo.npz"):
+        (tmp_path / other).write_bytes((Path(__file__).resolve().parent / "fuzz_corpus" / other).read_bytes())
+    from cgda_gym.task.spec import ActionSpec
+    assert ActionSpec.load(spec).name == "push"
+
+
+def test_a_robot_model_that_includes_a_fifo_is_refused_not_read(tmp_path):
+    import os
+
+    import gymnasium as gym
+
+    from cgda_gym.world.robot import RobotError
+    from cgda_gym.world.scene import Scene
+
+    os.mkfifo(tmp_path / "inc.fifo")
+    source = Path(gym.__file__).parent / "envs" / "mujoco" / "assets" / "pusher_v5.xml"
+    (tmp_path / "arm.xml").write_text(source.read_text().replace("<worldbody>", '<include file="inc.fifo"/><worldbody>', 1))
+    pusher = (Path(__file__).resolve().parents[1] / "examples" / "robots" / "pusher.toml").read_text()
+    (tmp_path / "r.toml").write_text(pusher.replace('package = "gymnasium"\n', "").replace(
+        'file = "envs/mujoco/assets/pusher_v5.xml"', 'file = "arm.xml"'))
+    with pytest.raises(RobotError, match="names 'inc.fifo' .*is a FIFO"):
+        Scene(robot=tmp_path / "r.toml")
+
+
+def test_ga_steps_are_bounded():
+    import agents
+    from agents import Problem
+
+    for option, value in (("sigma", 1e308), ("stagnation", -1), ("mutation_probability", 2.0)):
+        with pytest.raises(ValueError, match=f"ga: {option}"):
+            agents.make("ga", Problem(dimension=4, seed=0), **{option: value})

@@ -84,3 +84,27 @@ def test_a_failed_write_leaves_neither_the_file_nor_its_temporary(tmp_path):
     with pytest.raises(RuntimeError):
         outputs.write(target, fails)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_run_that_fails_before_its_first_tell_leaves_nothing(tmp_path, capsys):
+    """random search never stops by itself: the refusal comes once the run
+    has started; the folder then keeps nothing, and the retry the message
+    advises is a fresh run."""
+    out = tmp_path / "run"
+    assert main(["execute", "--action", "wax", "--agent", "random", "--out", str(out)]) == 2
+    assert "never stops by itself" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["execute", "--action", "wax", "--agent", "random", "--max-evals", "20", "--out", str(out)]) == 0
+
+
+def test_the_temporary_file_of_a_killed_checkpoint_write_is_removed_when_the_run_goes_on(tmp_path):
+    import shutil
+
+    out = tmp_path / "run"
+    shutil.copytree(CORPUS / "run", out)
+    left = out / ".checkpoint.npz.k3j2h1g0.tmp"
+    left.write_bytes(b"half a checkpoint")
+    mine = out / ".notes.tmp"   # not a run's file: kept
+    mine.write_bytes(b"mine")
+    assert main(["execute", "--resume", str(out)]) == 0
+    assert not left.exists() and mine.exists()

@@ -100,7 +100,7 @@ def test_load_npz_columns(tmp_path):
 
 @pytest.mark.parametrize("text, kwargs, message", [
     ("0 1\n1 2\n2 3 4\n", {}, r"line 3: 3 fields, expected 2"),
-    ("0 1\n1 2\n2 oops\n", {}, r"line 3, column 1: not a number"),
+    ("0 1\n1 2\n2 oops\n", {}, r"line 3, column 1: 'oops' is not a number"),
     ("0 1\n1 nan\n", {}, r"line 2: value of feature 0 is nan"),
     ("# comment\n0 1\n\n0 2\n", {}, r"line 4: time 0.0 does not increase"),
     ("0 1\n", {}, r"line 1|at least 2 samples"),

@@ -103,7 +103,7 @@ def test_obstacle_cost_adds_the_share_of_frames_touching_to_the_objective_alone(
                              home)[1]["objective"] for c in (0.0, 5.0))
     assert plain == costed
     for bad in (-1.0, float("nan"), float("inf"), True, "1"):
-        with pytest.raises(ValueError, match="obstacle_cost must be a finite number >= 0"):
+        with pytest.raises(ValueError, match="obstacle_cost must be a finite number from 0 to 1e\\+06"):
             CGDAEnv(action="wax", obstacle_cost=bad)
 
 

@@ -135,8 +135,17 @@ def _generalize(demos, args):
 
 
 def _repeated(items) -> list:
-    """The items that ``items`` holds more than once, sorted."""
-    return sorted({item for item in items if items.count(item) > 1})
+    """The files that ``items`` names more than once (by their real path), sorted."""
+    real = [os.path.realpath(item) for item in items]
+    return sorted({item for item, path in zip(items, real) if real.count(path) > 1})
+
+
+def _once(files, command: str) -> None:
+    """ValueError naming the demonstrations given twice (a repetition would count twice)."""
+    twice = _repeated(list(files))
+    if twice:
+        raise ValueError(f"cgda {command}: {', '.join(map(str, twice))} given more than once; give each "
+                         "demonstration once")
 
 
 def _check_feature_list(text: str | None, otherwise: str) -> None:
@@ -180,15 +189,18 @@ def cmd_generalize(args) -> int:
     if args.plot:
         _check_output(args.plot, "--plot", _figure_suffixes(), "figure", "g.png")
         outputs.claim(args.plot, "--plot")
+    _once(args.files, "generalize")
     demos = _load(args.files, args)
     gen = _generalize(demos, args)
-    outputs.write(args.output, gen.save)
-    print(f"{gen} from {len(demos)} demonstrations -> {printable(args.output)}")
+    writes = [(args.output, gen.save)]
     if args.plot:
         from .plotting import plot_generalization
-        outputs.write(args.plot, lambda path: plot_generalization(gen, demos, path,
-                                                                  title=Path(args.output).stem))
-        print(f"plot -> {printable(args.plot)}")
+        writes.append((args.plot, lambda path: plot_generalization(gen, demos, path,
+                                                                   title=Path(args.output).stem)))
+    outputs.write_all(writes)   # both or neither
+    print(f"{gen} from {len(demos)} demonstrations -> {args.output}")
+    if args.plot:
+        print(f"plot -> {args.plot}")
     return 0
 
 
@@ -217,6 +229,7 @@ def cmd_select(args) -> int:
         demos = load_xgnitive(action, sensor, args.dataset)
         where = f"xgnitive {action} {sensor}"
     else:
+        _once(args.files, "select")
         demos = _load(args.files, args)
         where = f"{len(demos)} demonstrations"
     result = select(demos, alpha=alpha, normalization=args.normalize)
@@ -258,9 +271,7 @@ def cmd_spec(args) -> int:
     _check_output(args.output, "-o", {".toml", ".json"}, "action spec", "push.toml")
     output = Path(args.output)
     name = output.stem
-    twice = _repeated(args.files)
-    if twice:
-        raise ValueError(f"cgda spec: {', '.join(twice)} given more than once; give each demonstration once")
+    _once(args.files, "spec")
     _check_feature_list(args.features, "auto, or leave the option out for all of them")
     auto = args.features == "auto"
     if not auto and (args.alpha is not None or args.normalize is not None):
@@ -1079,15 +1090,58 @@ REPORT_TO = ("please report it, with the command and this line, to the cgda-gym 
              "(the repository's issues); --debug shows the traceback")
 
 
+#: The values of MUJOCO_GL that MuJoCo takes on Linux (mujoco.rendering's own list).
+MUJOCO_GL_VALUES = ("egl", "osmesa", "glfw", "glx", "enable", "enabled", "on", "true", "1", "",
+                    "disable", "disabled", "off", "false", "0")
+
+
+def _check_environment() -> None:
+    """ValueError naming the environment variable that MuJoCo would refuse
+    deep inside a run (a user's setting, not a bug of ours)."""
+    gl = os.environ.get("MUJOCO_GL")
+    if gl is not None and sys.platform.startswith("linux") and gl.lower().strip() not in MUJOCO_GL_VALUES:
+        raise ValueError(f"the environment variable MUJOCO_GL={gl!r} is not one MuJoCo takes: use "
+                         "egl (headless, software or GPU), osmesa or glfw, or unset it (cgda then "
+                         "picks egl when there is no display)")
+
+
+class _Printable:
+    """Standard output with control characters escaped (newlines and tabs
+    kept): what a command prints of a file's header, a file's name or a
+    stored text can never drive the terminal."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        return self._stream.write(printable(text, keep="\n\t"))
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    stdout = sys.stdout
+    sys.stdout = _Printable(stdout)
     try:
+        return _run(args)
+    finally:
+        sys.stdout = stdout
+
+
+def _run(args) -> int:
+    try:
+        _check_environment()
         return args.run(args)
     except KeyboardInterrupt:
         _quiet_interrupt()
         print(f"\ncgda {args.command}: interrupted", file=sys.stderr)
         return INTERRUPTED
+    except BrokenPipeError:   # the reader of the output went away (cgda ... | head): as other tools, quietly
+        sys.stdout = open(os.devnull, "w")
+        return 141
     except (ValueError, KeyError, OSError) as err:
         if args.debug:
             raise

@@ -94,16 +94,31 @@ class Outputs:
         """Call ``write(temporary)`` (a path beside ``path``, of the same
         suffix), then rename it to ``path`` and record it as cgda's. The
         folder is made if need be."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        temporary = path.with_name(f".{path.stem}.cgda-tmp-{os.getpid()}{path.suffix}")
+        return self.write_all([(path, write)])[0]
+
+    def write_all(self, writes) -> list[Path]:
+        """Each ``(path, write)`` as :meth:`write` does, all or none: every
+        temporary file is written before any is renamed, so that a write
+        that fails (a plot on a full disk) leaves none of the outputs."""
+        done = []
         try:
-            write(temporary)
-            os.replace(temporary, path)
+            for path, write in writes:
+                path = Path(path)
+                try:
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    temporary = path.with_name(f".{path.stem}.cgda-tmp-{os.getpid()}{path.suffix}")
+                    done.append((path, temporary))
+                    write(temporary)
+                except OSError as err:
+                    raise OSError(f"{path}: cannot be written ({err.strerror or type(err).__name__})") from None
+            for path, temporary in done:
+                os.replace(temporary, path)
         finally:
-            temporary.unlink(missing_ok=True)
-        self._record(path)
-        return path
+            for _, temporary in done:
+                temporary.unlink(missing_ok=True)
+        for path, _ in done:
+            self._record(path)
+        return [path for path, _ in done]
 
     def record(self, paths: Iterable[str | os.PathLike]) -> None:
         """Record files written by other means (``ActionSpec.save``) as cgda's."""

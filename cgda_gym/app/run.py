@@ -194,6 +194,8 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
     """:func:`run` once the folder is held (``extend_to``: a resumed run's new budget)."""
     import agents
 
+    _remove_temporaries(out)
+
     if resume:
         if not agents.factory(config.agent).checkpointable:
             raise ConfigError(f"{out}: {config.agent} runs are not checkpointed and cannot be "
@@ -260,16 +262,20 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         for note in (start.note, start.reach):
             if note and progress:
                 print(note)
-        outcome = agents.optimize(agent, evaluate, max_evals=config.max_evals, progress=progress,
-                                  checkpoint=out / CHECKPOINT if agent.checkpointable else None,
-                                  settings=config.settings(None if checkpoint is None else checkpoint.settings),
-                                  resume=checkpoint is not None, callback=watch,
-                                  may_differ=("max_evals",))   # a budget may grow: _checkpoint_of checked it
+        try:
+            outcome = agents.optimize(agent, evaluate, max_evals=config.max_evals, progress=progress,
+                                      checkpoint=out / CHECKPOINT if agent.checkpointable else None,
+                                      settings=config.settings(None if checkpoint is None
+                                                               else checkpoint.settings),
+                                      resume=checkpoint is not None, callback=watch,
+                                      may_differ=("max_evals",))   # _checkpoint_of checked the budget
+        except BaseException:
+            if not resume and not (out / CHECKPOINT).exists():
+                _unstart(out)   # it failed before its first tell: nothing to continue, nothing kept
+            raise
     if outcome.agent.result.genome is None:
-        if not resume:   # nothing was run: the folder keeps none of this run's files
-            for name in _ours(out):
-                path = out / name
-                shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
+        if not resume:
+            _unstart(out)
         first = getattr(outcome.agent, "population", None)
         raise ConfigError(f"the budget of {config.max_evals} evaluations is smaller than "
                           f"{config.agent}'s first batch of candidates"
@@ -278,6 +284,28 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         outcome.stop["human_level"] = (f"at human level on every measure after "
                                        f"{watch.first['evaluations']} evaluations (--until human-level)")
     return _report(config, spec, outcome, out, start=start, first=watch.first)
+
+
+def _remove_temporaries(out: Path) -> None:
+    """Remove the temporary files that a write into ``out`` killed midway left
+    (``write_atomically``'s ``.NAME.XXXXXXXX.tmp`` of the run's own files):
+    the folder is held, so no writer of ours is at work there."""
+    part = f"{Path(CHECKPOINT).stem}-"
+    for entry in out.iterdir():
+        if not (entry.name.startswith(".") and entry.name.endswith(".tmp") and entry.is_file()):
+            continue
+        base = entry.name[1:].rsplit(".", 2)[0]   # .checkpoint.npz.k3j2h1g0.tmp -> checkpoint.npz
+        if base in OUTPUTS or (base.startswith(part) and base.endswith(".npz")):
+            entry.unlink(missing_ok=True)
+
+
+def _unstart(out: Path) -> None:
+    """Remove what a fresh run wrote into ``out`` (run.json, inputs/, ...)
+    when it fails before anything was run: the retry its error advises is
+    then a fresh run, not one refused for the folder it left behind."""
+    for name in _ours(out):
+        path = out / name
+        shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
 
 
 def _record_budget(out: Path, max_evals: int) -> None:

@@ -44,6 +44,10 @@ KERNELS = ("linear", "cubic", "quintic", "thin_plate_spline")
 EXTRAPOLATIONS = ("clamp", "rbf")
 
 
+#: The shortest duration of a generalization, seconds: a Kinect frame's (30 Hz).
+MIN_DURATION_S = 1.0 / 30
+
+
 class Generalization:
     """A generalized trajectory f(tau), tau in [0, 1], fitted to K points.
 
@@ -77,8 +81,9 @@ class Generalization:
             raise ValueError("a generalization's points and times must be finite")
         if (np.diff(times) <= 0).any() or times[0] < 0 or times[-1] > 1:
             raise ValueError(f"a generalization's times must increase strictly within [0, 1], got {times}")
-        if not (math.isfinite(duration) and duration > 0):
-            raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
+        if not (math.isfinite(duration) and MIN_DURATION_S <= duration):
+            raise ValueError(f"duration must be a number of seconds of at least {MIN_DURATION_S:g} (a "
+                             f"camera frame's worth), got {duration!r}")
         if kernel not in KERNELS:
             raise ValueError(f"unknown kernel {kernel!r}; choose one of {KERNELS}")
         if extrapolation not in EXTRAPOLATIONS:
@@ -93,7 +98,7 @@ class Generalization:
         self.duration = float(duration)
         self.names = names
         self.kernel = kernel
-        self.n_demos = int(n_demos)
+        self.n_demos = check_int(n_demos, "n_demos (demonstrations averaged)", 0)
         self.extrapolation = extrapolation
         if demo_discrepancies is not None:
             demo_discrepancies = np.array(demo_discrepancies, dtype=np.float64)

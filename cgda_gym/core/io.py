@@ -111,8 +111,8 @@ def _load_trajectory_npz(path: Path, columns, names) -> FeatureTrajectory:
     missing = {"times", "values"} - set(arrays)
     if missing:
         raise TrajectoryError(f"{path}: missing arrays {sorted(missing)} (it holds {sorted(arrays)})")
-    times = _numbers(arrays, "times", path, TrajectoryError, ndims=(1,))
-    values = _numbers(arrays, "values", path, TrajectoryError, ndims=(1, 2))
+    times = _numbers(arrays, "times", path, TrajectoryError, kinds="iuf", ndims=(1,))
+    values = _numbers(arrays, "values", path, TrajectoryError, kinds="iuf", ndims=(1, 2))
     if values.ndim == 1:
         values = values[:, None]
     _check_extent(path, "samples", len(times), limits.MAX_TRAJECTORY_SAMPLES, "MAX_TRAJECTORY_SAMPLES",
@@ -159,10 +159,11 @@ def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) ->
             raise TrajectoryError(f"{path}, line {lineno}: {len(fields)} fields, "
                                   f"expected {width} like the first line")
         try:
-            row = [float(s) for s in fields]
+            row = [_float(s) for s in fields]
         except ValueError:
             col = next(i for i, s in enumerate(fields) if not _is_number(s))
-            raise TrajectoryError(f"{path}, line {lineno}, column {col}: not a number") from None
+            raise TrajectoryError(f"{path}, line {lineno}, column {col}: {_shown(fields[col])} is not a "
+                                  "number (columns count from 0)") from None
         if not all(map(math.isfinite, row)):
             for col, v in enumerate(row):
                 if not math.isfinite(v) and col not in odd:
@@ -250,7 +251,7 @@ def _refuse_non_finite(path: Path, odd: dict, lines: list[int], t_col: int, cols
     row, text = odd[col]
     where = f"{path}, line {lines[row]}"
     if text.lstrip("+-").lower() not in ("nan", "inf", "infinity"):
-        raise TrajectoryError(f"{where}, column {col}: {text!r} overflows float64 "
+        raise TrajectoryError(f"{where}, column {col}: {_shown(text)} overflows float64 "
                               f"(its largest magnitude is {np.finfo(np.float64).max:.4g})")
     value = float(text)
     if col == t_col:
@@ -265,12 +266,25 @@ def _check_extent(path: Path, what: str, count: int, limit: int, name: str, erro
                     f"(cgda_gym.limits.{name})")
 
 
+def _float(text: str) -> float:
+    """A number as a text file writes one: Python's ``float`` without its
+    digit separators (``1_000``), which no CSV writer means as a number."""
+    if "_" in text:
+        raise ValueError(text)
+    return float(text)
+
+
 def _is_number(text: str) -> bool:
     try:
-        float(text)
+        _float(text)
     except ValueError:
         return False
     return True
+
+
+def _shown(text: str, limit: int = 40) -> str:
+    """A field, quoted for a message, cut to ``limit`` characters."""
+    return repr(text if len(text) <= limit else text[:limit] + "...")
 
 
 # ------------------------------------------------------------- generalizations
@@ -303,8 +317,8 @@ def load_generalization(path: str | os.PathLike) -> Generalization:
     missing = set(_GENERALIZATION_KEYS) - set(arrays)
     if missing:
         raise ValueError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
-    points = _numbers(arrays, "points", path, ValueError, ndims=(2,))
-    times = _numbers(arrays, "times", path, ValueError, ndims=(1,))
+    points = _numbers(arrays, "points", path, ValueError, kinds="iuf", ndims=(2,))
+    times = _numbers(arrays, "times", path, ValueError, kinds="iuf", ndims=(1,))
     # loading refits the interpolant: a dense K x K solve, so K is bounded first
     _check_extent(path, "points K", len(points), limits.MAX_REFERENCE_POINTS, "MAX_REFERENCE_POINTS",
                   ValueError)
@@ -312,7 +326,7 @@ def load_generalization(path: str | os.PathLike) -> Generalization:
     duration = float(_scalar(arrays, "duration", path))
     names = _strings(arrays, "names", path, ValueError, ndim=1)
     kernel = _strings(arrays, "kernel", path, ValueError, ndim=0)
-    n_demos = int(_scalar(arrays, "n_demos", path)) if "n_demos" in arrays else 0
+    n_demos = _scalar(arrays, "n_demos", path, kinds="iu") if "n_demos" in arrays else 0
     extrapolation = (_strings(arrays, "extrapolation", path, ValueError, ndim=0)
                      if "extrapolation" in arrays else "clamp")
     spread = (_numbers(arrays, "demo_discrepancies", path, ValueError)

@@ -76,6 +76,8 @@ class FeatureTrajectory:
             names = tuple(f"f{i}" for i in range(values.shape[1]))
         else:
             names = tuple(str(name) for name in names)
+            if not all(names):
+                raise TrajectoryError(f"{where()}: a feature has no name (an empty string): {names}")
             if len(names) != values.shape[1]:
                 raise TrajectoryError(f"{where()}: {len(names)} names {names} "
                                       f"for {values.shape[1]} features")

@@ -41,6 +41,11 @@ MAX_EPISODE_PHYSICS_STEPS = 1_000_000
 _START_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
+#: The largest ``obstacle_cost``: a thousand times any objective an episode
+#: reaches, and far from float overflow.
+MAX_OBSTACLE_COST = 1e6
+
+
 class CGDAEnv(gym.Env, EzPickle):
     """
     ## Description
@@ -166,7 +171,7 @@ class CGDAEnv(gym.Env, EzPickle):
     | `render_resolution` | **tuple[int, int]** | `(480, 360)` | width and height of rendered frames |
     | `camera_name` | **str** | `"overview"` | the camera rendered: `"overview"` (robot, table and camera), `"closeup"` (follows the object) or `"kinect"` (what the depth camera sees) |
     | `objective` | **str** | `"paper"` | what the return is minus: `"paper"` (D), `"human-level+excess"` (what `cgda execute` optimizes), `"human-level"`, `"dependent"`, `"paper+dependent"`, `"human-units"` or `"goal-only"` (the first and last frames alone; see Rewards) |
-    | `obstacle_cost` | **float** | `0.0` | added to the objective: this times the share of the episode's camera frames that end with the arm or the object touching an obstacle (`info["obstacle_frames"]` of them); 0: the objective sees the effect alone. The score (`env.judge`) never sees it |
+    | `obstacle_cost` | **float** | `0.0` | (0 to 1e6) added to the objective: this times the share of the episode's camera frames that end with the arm or the object touching an obstacle (`info["obstacle_frames"]` of them); 0: the objective sees the effect alone. The score (`env.judge`) never sees it |
     | `variant` | **str or None** | `None` | a scene variant (`cgda_gym.world.variants`, `cgda variants`): `"blocked"` (a box in the elbow's way; every action also drives the shoulder's yaw), `"shifted-start"` (the arm starts elsewhere), `"other-arm"` (a seven-joint arm of other link lengths; not PAINT); None: the nominal scene. The reference stays the demonstrations' |
     | `robot` | **str, path or None** | `None` | the robot (`cgda_gym.world.robot`, `cgda robots`): `"teo"` (the TEO-like arm the demonstrations were made with), `"other-arm"`, or a robot file (.toml) naming any MuJoCo arm; None: the spec's, else `"teo"`. A robot file's robot drives all its joints (`joints` its `[joints] drive`) |
 
@@ -252,7 +257,12 @@ class CGDAEnv(gym.Env, EzPickle):
                     or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size):
                 raise ValueError(f"{name} must be (width, height), two integers, got {size!r}")
         check_float(reset_noise_scale, "reset_noise_scale (radians)", 0, math.pi)
-        self.obstacle_cost = check_float(obstacle_cost, "obstacle_cost", 0)
+        # bounded so that the objective plus it cannot overflow to inf
+        self.obstacle_cost = check_float(obstacle_cost, "obstacle_cost", 0, MAX_OBSTACLE_COST)
+        check_float(timestep, "timestep (seconds)", above=0, maximum=1.0)
+        check_float(sample_rate, "sample_rate (frames per second)", above=0, maximum=1e4)
+        if tracked_body is not None and (not isinstance(tracked_body, str) or not tracked_body):
+            raise ValueError(f"tracked_body must be a body's name (a string) or None, got {tracked_body!r}")
         if reward_mode not in REWARD_MODES:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
         if objective not in OBJECTIVES:

@@ -389,8 +389,8 @@ class Judge:
                              path_error(h[:, self._path], ref[:, self._path], scales=self.scales),
                              stray(h, self.features) if self.in_place else None, peak_gaps(h, ref))
         spread = self.reference.demo_discrepancies
-        if spread is None or not len(spread):
-            return None
+        if spread is None or not len(spread) or not np.median(spread.sum(axis=1)) > 0:
+            return None   # none recorded, or a zero spread (identical demonstrations): no yardstick
         per_feature = np.median(spread, axis=0)
         return Yardstick("demonstrations' spread", float(np.median(spread.sum(axis=1))), per_feature,
                          2.0 * per_feature)

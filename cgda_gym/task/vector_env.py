@@ -34,6 +34,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .. import limits
 from ..limits import usable_cores
 from ..validation import check_int
 
@@ -60,7 +61,9 @@ class CGDAVectorEnv(VectorEnv):
                  threads: int | None = None, copy: bool = True, **env_kwargs):
         from .env import CGDAEnv
 
-        self.num_envs = check_int(num_envs, "num_envs", 1)
+        # each world is a model, its data and a camera (about 6 MB): bounded before any is made
+        self.num_envs = check_int(num_envs, "num_envs", 1,
+                                  limits.MAX_VECTOR_ENVS)
         try:
             self.autoreset_mode = AutoresetMode(autoreset_mode)
         except ValueError:

@@ -23,7 +23,9 @@ robot file and what to change.
 
 from __future__ import annotations
 
+import re
 from functools import lru_cache
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -60,6 +62,45 @@ def _quat(euler_degrees) -> list[float]:
     return quat.tolist()
 
 
+#: A file an MJCF names (an include, a mesh, a texture, a height field, a skin).
+_FILE_ATTRIBUTE = re.compile(r"""\bfile\s*=\s*(["'])(.*?)\1""", re.S)
+#: How deep includes may nest, and how many files an MJCF may name, before it is refused.
+_MAX_INCLUDE_DEPTH, _MAX_NAMED_FILES = 16, 10_000
+
+
+def _check_named_files(model: Path, where: str) -> None:
+    """RobotError unless every file the MJCF (and what it includes) names,
+    where it exists, is a regular file: MuJoCo reads them all, and a FIFO or
+    a device among them would block it forever. The text is scanned, not
+    parsed (no entity is expanded)."""
+    from ..validation import check_regular_file
+
+    seen: set[Path] = set()
+    todo = [(model, 0)]
+    while todo:
+        path, depth = todo.pop()
+        text = path.read_text(encoding="utf-8", errors="replace")
+        folders = {path.parent, model.parent}
+        for match in re.finditer(r"""\b(?:meshdir|texturedir|assetdir)\s*=\s*(["'])(.*?)\1""", text):
+            folders.add(model.parent / match.group(2))
+        for match in _FILE_ATTRIBUTE.finditer(text):
+            for folder in folders:
+                named = (folder / match.group(2)).resolve()
+                if named in seen or not (named.exists() or named.is_symlink()):
+                    continue
+                seen.add(named)
+                check_regular_file(named, "file", f"{where}: [model] file {model.name} names "
+                                   f"{match.group(2)!r} ({named})", error=RobotError)
+                if named.suffix.lower() == ".xml":
+                    if depth >= _MAX_INCLUDE_DEPTH:
+                        raise RobotError(f"{where}: [model] file {model.name}: includes nest more "
+                                         f"than {_MAX_INCLUDE_DEPTH} deep")
+                    todo.append((named, depth + 1))
+        if len(seen) > _MAX_NAMED_FILES:
+            raise RobotError(f"{where}: [model] file {model.name} names more than "
+                             f"{_MAX_NAMED_FILES:,} files")
+
+
 def _subtree(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
     """``body`` and every body below it."""
     return [body] + list(body.find_all(mujoco.mjtObj.mjOBJ_BODY))
@@ -71,6 +112,7 @@ def compose(robot: Robot) -> mujoco.MjSpec:
     wrong in the robot file."""
     where = robot.where
     world = mujoco.MjSpec.from_file(str(asset_path("world.xml")))
+    _check_named_files(robot.model, where)
     try:
         source = mujoco.MjSpec.from_file(str(robot.model))
     except ValueError as err:
