@@ -36,7 +36,7 @@ pytestmark = pytest.mark.slow
 CORPUS = Path(__file__).resolve().parent / "fuzz_corpus"
 #: an example taking longer than this is a hang (generous: the machine is shared)
 HANG_S = 60
-SETTINGS = settings(max_examples=250, deadline=None, database=None, derandomize=True,
+SETTINGS = settings(max_examples=1000, deadline=None, database=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 #: what a reader may raise: the errors the command line shows as one line
 REFUSED = (ValueError, OSError)

@@ -429,3 +429,20 @@ def test_stored_text_is_data_never_display(tmp_path, capsys):
     (folder / "human.npz").unlink()
     assert main(["score", str(folder)]) == 2
     assert "human.npz: missing, though score.json says" in capsys.readouterr().err
+
+
+def test_a_stored_score_that_is_not_one_is_refused(tmp_path, capsys):
+    """The fuzz harness's finding: a result.json whose score lacks its path
+    features was printed until a join failed (exit 70); it is refused."""
+    import json
+    import shutil
+
+    from cgda_gym.app.cli import main
+
+    folder = tmp_path / "run"
+    shutil.copytree(Path(__file__).resolve().parent / "fuzz_corpus" / "run", folder)
+    result = json.loads((folder / "result.json").read_text())
+    result["score"]["path_features"] = None
+    (folder / "result.json").write_text(json.dumps(result))
+    assert main(["execute", "--resume", str(folder)]) == 2
+    assert "score.path_features must be a non-empty list" in capsys.readouterr().err

@@ -130,12 +130,22 @@ class RunResult:
                 raise ResultError(f"{where}: score.{key} must be an object")
         for key, value in score["discrepancy_per_feature"].items():
             _check(value, "float", f"{where}: score.discrepancy_per_feature[{key!r}]")
+        for key in ("time_error_per_feature", "gap_per_feature"):   # later versions' measures
+            if key in score:
+                if not isinstance(score[key], dict):
+                    raise ResultError(f"{where}: score.{key} must be an object")
+                for feature, value in score[key].items():
+                    _check(value, "float", f"{where}: score.{key}[{feature!r}]")
+        paths = score.get("path_features")
+        if not (isinstance(paths, list) and paths and all(isinstance(f, str) for f in paths)):
+            raise ResultError(f"{where}: score.path_features must be a non-empty list of feature names")
         human = score.get("human")
         if human is not None:
             if not isinstance(human, dict):
                 raise ResultError(f"{where}: score.human must be an object or null")
             for key in ("discrepancy", "time_error", "path_error"):
                 _check(human.get(key), "float|None", f"{where}: score.human.{key}")
+            _check(human.get("source"), "str", f"{where}: score.human.source")
         above = score.get("above_human")
         if not (isinstance(above, list) and all(isinstance(a, str) for a in above)):
             raise ResultError(f"{where}: score.above_human must be a list of measure names")
