@@ -142,7 +142,10 @@ def check_path_within(path: str | os.PathLike, folder: str | os.PathLike, name: 
     if given.is_absolute():
         raise error(f"{name} {os.fspath(path)!r} is an absolute path; a file named here must lie "
                     f"in {root} or below: {how}")
-    target = (root / given).resolve()
+    try:
+        target = (root / given).resolve()
+    except (RuntimeError, OSError):   # a loop of symbolic links (RuntimeError before Python 3.13)
+        raise error(f"{name} {os.fspath(path)!r} is a loop of symbolic links: give a file") from None
     if target != root and root not in target.parents:
         raise error(f"{name} {os.fspath(path)!r} reaches outside {root} (to {target}); a file named "
                     f"here must lie in that folder or below: {how}")

@@ -229,7 +229,7 @@ def test_joint_without_actuator(tmp_path):
     ('package = "gymnasium"', 'package = "no_such_package_here"', "is not installed"),
     ('file = "envs/mujoco/assets/pusher_v5.xml"', 'file = "../../../etc/hosts.xml"', "reaches outside"),
     ('file = "envs/mujoco/assets/pusher_v5.xml"', 'file = "envs/mujoco/assets/pusher_v5.mjb"', "not an MJCF file"),
-    ("home = [0.0, 0.0, 0.0, -0.3, 0.0, 0.0, 0.0]", "home = [0.0]", "one angle (radians) per joint"),
+    ("home = [0.0, 0.0, 0.0, -0.3, 0.0, 0.0, 0.0]", "home = [0.0]", "one finite angle (radians) per joint"),
     ("kp = 300", "kp = -1", "positive number"),
     ("kp = 300", "kp = nan", "positive number"),
     ('make = "position"', 'make = "torque"', 'make must be "position"'),

@@ -446,3 +446,39 @@ def test_a_stored_score_that_is_not_one_is_refused(tmp_path, capsys):
     (folder / "result.json").write_text(json.dumps(result))
     assert main(["execute", "--resume", str(folder)]) == 2
     assert "score.path_features must be a non-empty list" in capsys.readouterr().err
+
+
+def test_a_scored_file_changed_since_the_run_is_refused_and_an_unfinished_run_said_so(tmp_path, capsys):
+    """A second hostile pass's findings: cgda score rescored a tampered
+    reference.npz without a word (score.json now records the sha256 of the
+    files it scores), and scored an unfinished run's files without saying so."""
+    import shutil
+
+    import numpy as np
+
+    from cgda_gym.app.cli import main
+
+    folder = tmp_path / "run"
+    shutil.copytree(Path(__file__).resolve().parent / "fuzz_corpus" / "run", folder)
+    (folder / "result.json").unlink()
+    assert main(["score", str(folder)]) == 0
+    assert "the run is unfinished, or its result.json is gone" in capsys.readouterr().out
+    with np.load(folder / "reference.npz") as archive:
+        arrays = dict(archive)
+    arrays["points"] = arrays["points"] + 0.5
+    np.savez(folder / "reference.npz", **arrays)
+    assert main(["score", str(folder)]) == 2
+    assert "reference.npz: changed since the run wrote it" in capsys.readouterr().err
+
+
+def test_a_spec_start_that_contradicts_itself_or_a_reference_that_loops(tmp_path):
+    from cgda_gym.task.spec import ActionSpec, StartState
+
+    with pytest.raises(ValueError, match="a grasped object starts where the hand holds it"):
+        StartState(grasped=True, object_position=(1.0, 0.0, 1.0))
+    spec = ActionSpec.load(Path(__file__).resolve().parent / "fuzz_corpus" / "spec.toml").save(tmp_path / "s.toml")
+    (tmp_path / "loopA").symlink_to("loopB")
+    (tmp_path / "loopB").symlink_to("loopA")
+    spec.write_text(spec.read_text().replace('reference = "push-reference.npz"', 'reference = "loopA"'))
+    with pytest.raises(ValueError, match="loopA' is a loop of symbolic links"):
+        ActionSpec.load(spec)

@@ -911,6 +911,9 @@ def cmd_score(args) -> int:
         print(printable(f"{folder}: D = {result.discrepancy:.5g}" + (f", the human's {human:.5g}" if human else "")))
         print("  " + printable(_measures(summary)))
         print("  " + printable(summary["verdict"]))
+        if (Path(folder) / "run.json").is_file() and not (Path(folder) / "result.json").is_file():
+            print("  (the run is unfinished, or its result.json is gone: this scores the execution "
+                  "its files hold, which may be an earlier best than the run's last)")
     return 0
 
 

@@ -340,7 +340,13 @@ def _evaluator(config: RunConfig, spec):
     try:
         return TrajectoryEvaluator({"action": spec, **config.env}, workers=config.workers, **options)
     except TypeError as err:
-        raise ConfigError(f"environment options {dict(config.env)}: {err}") from None
+        import inspect
+
+        from ..task.env import CGDAEnv
+
+        known = [p for p in inspect.signature(CGDAEnv).parameters if p != "action"]
+        raise ConfigError(f"environment options {dict(config.env)}: {err} (CGDA-v0 takes "
+                          f"{', '.join(known)})") from None
 
 
 def _read_text(path: Path) -> str:

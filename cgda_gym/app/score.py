@@ -37,7 +37,13 @@ REFERENCE, HUMAN, EXECUTED, SCORE = "reference.npz", "human.npz", "executed.npz"
 SCORE_FORMAT_VERSION = 2
 _SCORE_KEYS = ("format_version", "path_features", "in_place", "objective")
 #: keys of later versions' score.json, absent from older folders'
-_OPTIONAL_KEYS = ("held_out",)
+_OPTIONAL_KEYS = ("held_out", "sha256")
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: FeatureTrajectory) -> Score:
@@ -54,7 +60,9 @@ def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: Featur
     (out / SCORE).write_text(json.dumps({"format_version": SCORE_FORMAT_VERSION,
                                          "path_features": list(judge.path_features),
                                          "in_place": judge.in_place, "objective": judge.objective,
-                                         "held_out": judge.human is not None},
+                                         "held_out": judge.human is not None,
+                                         "sha256": {name: _sha256(out / name) for name in
+                                                    (REFERENCE, HUMAN, EXECUTED) if (out / name).is_file()}},
                                         indent=2) + "\n")
     return judge.score(executed)
 
@@ -89,6 +97,14 @@ def score_folder(out: str | os.PathLike) -> Score:
     if not held_out and (out / HUMAN).exists():
         raise ValueError(f"{out / HUMAN}: {SCORE} says the run had no held-out repetition, but this "
                          "file is here: remove it, or run again with --overwrite")
+    recorded = settings.get("sha256", {})
+    if not isinstance(recorded, dict):
+        raise ValueError(f"{where}: sha256 must be an object of file names and digests")
+    for name, digest in recorded.items():   # the files as the run wrote them (cgda-gym 0.12 on)
+        if name in (REFERENCE, HUMAN, EXECUTED) and (out / name).is_file() and _sha256(out / name) != digest:
+            raise ValueError(f"{out / name}: changed since the run wrote it (its sha256 is not the one "
+                             f"{SCORE} records): the score would not be the run's; put it back, or "
+                             "run again with --overwrite")
     human = FeatureTrajectory.load(out / HUMAN) if held_out else None
     executed = FeatureTrajectory.load(out / EXECUTED)
     reference = Generalization.load(out / REFERENCE)

@@ -150,8 +150,9 @@ def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) ->
             if not any(numeric):
                 header = fields
                 continue
-            if not all(numeric):
-                col = numeric.index(False)
+            if not all(numeric):   # the odd one out: a number among names, or text among numbers
+                col = numeric.index(True) if numeric.count(True) < numeric.count(False) \
+                    else numeric.index(False)
                 raise TrajectoryError(f"{path}, line {lineno}, column {col}: not a number (the "
                                       "first line mixes numbers and text, so it is neither a "
                                       "header of names nor a row of data)")

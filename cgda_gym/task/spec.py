@@ -93,6 +93,10 @@ class StartState:
                 raise TypeError(f"StartState.{name} must be True or False, got {getattr(self, name)!r}")
         if self.fixed and self.grasped:
             raise ValueError("StartState: a grasped object cannot also be fixed; give grasped=False")
+        if self.grasped and self.object_position is not None:
+            raise ValueError("StartState: a grasped object starts where the hand holds it; "
+                             "object_position is for a released one: give grasped=False, or leave "
+                             "object_position out")
         if self.object_position is not None:
             pos = tuple(float(v) for v in self.object_position)
             if len(pos) != 3 or not all(np.isfinite(pos)):

@@ -250,7 +250,7 @@ def load_robot(path: str | os.PathLike) -> Robot:
     if len(drive) > MAX_JOINTS:
         raise RobotError(f"{where}: [joints] drive has {len(drive)} joints, more than {MAX_JOINTS}")
     home = _vector(joints, "home", f"{where}: [joints]", len(drive), default=(0.0,) * len(drive),
-                   what=f"one angle (radians) per joint of drive ({len(drive)})")
+                   what=f"one finite angle (radians) per joint of drive ({len(drive)})")
 
     hand = _table(raw, "hand", where)
     check_unknown_keys(hand, {"body", "position", "euler"}, f"{where}: [hand]", what="keys",
