@@ -807,3 +807,21 @@ def test_ga_steps_are_bounded():
     for option, value in (("sigma", 1e308), ("stagnation", -1), ("mutation_probability", 2.0)):
         with pytest.raises(ValueError, match=f"ga: {option}"):
             agents.make("ga", Problem(dimension=4, seed=0), **{option: value})
+
+
+def test_a_third_passes_findings(tmp_path, capsys):
+    """Options that would be ignored, and labels that would drop an action."""
+    from cgda_gym.app.cli import main
+
+    demo = tmp_path / "demo.npz"
+    demo.write_bytes((Path(__file__).resolve().parent / "fuzz_corpus" / "demo.npz").read_bytes())
+    assert main(["generalize", str(demo), "-o", str(tmp_path / "g.npz"), "--n-intervals", "5",
+                 "--interval", "0.5"]) == 2
+    assert "--interval 0.5 and --n-intervals 5: give one" in capsys.readouterr().err
+    assert main(["loo", "--features", "x"]) == 2
+    assert "give --sensor too" in capsys.readouterr().err
+    spec = tmp_path / "wax.toml"
+    spec.write_bytes((Path(__file__).resolve().parent / "fuzz_corpus" / "spec.toml").read_bytes())
+    assert main(["bench", "--actions", "wax", str(spec), "--agents", "cmaes", "--budget", "8", "--dry-run",
+                 "--out", str(tmp_path / "b")]) == 2
+    assert "would share the label 'wax'" in capsys.readouterr().err

@@ -86,7 +86,7 @@ def _add_load_options(p: argparse.ArgumentParser) -> None:
 
 def _add_generalize_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("generalization")
-    g.add_argument("--interval", type=float, default=1.0,
+    g.add_argument("--interval", type=float, default=None,
                    help="seconds per interval; K = mean duration / interval (default 1)")
     g.add_argument("--n-intervals", type=int, help="the number of intervals K itself")
     g.add_argument("--kernel", default="linear", help="radial basis function (default linear)")
@@ -117,12 +117,13 @@ def _generalize(demos, args):
 
     if not demos:
         raise ValueError("generalize needs at least one demonstration")
+    interval = _interval(args)
     if args.n_intervals is not None:
         k, option = args.n_intervals, f"--n-intervals {args.n_intervals}"
     else:
-        k = n_intervals_for([d.duration for d in demos], args.interval)
+        k = n_intervals_for([d.duration for d in demos], interval)
         shown = k if k < 10 ** 9 else f"{float(k):.3g}"
-        option = f"--interval {args.interval:g} (K = mean duration / interval = {shown})"
+        option = f"--interval {interval:g} (K = mean duration / interval = {shown})"
     samples = sum(len(d) for d in demos)
     if k > samples:
         raise ValueError(f"{option}: more intervals than the {samples} samples of the "
@@ -155,11 +156,20 @@ def _check_feature_list(text: str | None, otherwise: str) -> None:
                          f"(e.g. --features x,y,z), {otherwise}")
 
 
+def _interval(args) -> float:
+    """--interval (default 1 s); ValueError if --n-intervals is given too (one would be ignored)."""
+    if args.interval is not None and args.n_intervals is not None:
+        raise ValueError(f"--interval {args.interval:g} and --n-intervals {args.n_intervals}: give one "
+                         "(K is the number of intervals, or the mean duration over the interval)")
+    return 1.0 if args.interval is None else args.interval
+
+
 def _generalize_options(args) -> dict:
     """The command line's generalization options, for leave-one-out's sets of
     demonstrations: K as --n-intervals gives it, else from each set's mean
     duration and --interval."""
-    k = {"n_intervals": args.n_intervals} if args.n_intervals is not None else {"interval": args.interval}
+    interval = _interval(args)
+    k = {"n_intervals": args.n_intervals} if args.n_intervals is not None else {"interval": interval}
     return {**k, "kernel": args.kernel, "anchor_ends": args.anchor_ends}
 
 
@@ -519,6 +529,9 @@ def cmd_loo(args) -> int:
     from ..core.recognition import leave_one_out
 
     setups = [("teo/rightArm", ["x", "y", "z"]), ("teo/rightArm", None), ("jr3", None)]
+    if args.features and not args.sensor:
+        raise ValueError("--features picks columns of --sensor's recordings: give --sensor too "
+                         "(without either, cgda loo runs its three set-ups)")
     if args.sensor:
         setups = [(args.sensor, args.features.split(",") if args.features else None)]
     summary = []

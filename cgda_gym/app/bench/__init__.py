@@ -114,8 +114,14 @@ def config_from_args(args) -> BenchConfig:
                             agents={"a": {"agent": agent, "options": {}, "episodes": None, "steps": None}})
     changes = {}
     if args.actions:
-        changes["actions"] = {safe_name(Path(a).stem) if a.endswith((".toml", ".json", ".npz")) else a:
-                              {"action": a, "env": {}} for a in args.actions}
+        labels = {}
+        for action in dict.fromkeys(args.actions):   # in order, each once
+            label = safe_name(Path(action).stem) if action.endswith((".toml", ".json", ".npz")) else action
+            if label in labels:
+                raise BenchError(f"--actions {labels[label]} and {action} would share the label {label!r} "
+                                 "(a file is labelled by its name): rename the file")
+            labels[label] = action
+        changes["actions"] = {label: {"action": a, "env": {}} for label, a in labels.items()}
     if args.agents:
         variants = agent_variants()
         parsed = [parse_agent(a) for a in args.agents]
