@@ -825,3 +825,39 @@ def test_a_third_passes_findings(tmp_path, capsys):
     assert main(["bench", "--actions", "wax", str(spec), "--agents", "cmaes", "--budget", "8", "--dry-run",
                  "--out", str(tmp_path / "b")]) == 2
     assert "would share the label 'wax'" in capsys.readouterr().err
+
+
+def test_a_fourth_passes_findings(tmp_path, capsys):
+    import numpy as np
+
+    from cgda_gym import FeatureTrajectory, generalize
+    from cgda_gym.app.cli import main
+    from cgda_gym.core.io import load_trajectory
+
+    np.savez(tmp_path / "few.npz", times=np.arange(3.0), values=np.zeros((3, 2)), names=np.array(["x", "y", "z"]))
+    with pytest.raises(ValueError, match="3 names for 2 columns"):
+        load_trajectory(tmp_path / "few.npz", columns=["x", "y", "z"])
+    normal = FeatureTrajectory(np.arange(5.0), np.zeros((5, 1)), ("x",), source="normal")
+    tiny = FeatureTrajectory(np.arange(5.0) * 1e-300, np.zeros((5, 1)), ("x",), source="tiny")
+    with pytest.raises(ValueError, match="tiny: lasts .* less than a camera frame"):
+        generalize([normal, tiny])
+    for argv, expected in (
+            (["execute", "--action", "wax", "--agent", "replay", "--init", "home", "--out", str(tmp_path / "r")],
+             "--init home: replay plays the demonstration once"),
+            (["execute", "--action", "wax", "--env", "n_waypoints=5", "--env", "n_waypoints=7",
+              "--out", str(tmp_path / "r")], "--env n_waypoints is given twice"),
+            (["bench", "--actions", "wax", "wax", "--agents", "cmaes", "--dry-run"], "--actions wax given more than once"),
+            (["bench", "--actions", "wax", "--agents", "cmaes", "cmaes", "--dry-run"], "--agents cmaes given more than once")):
+        assert main(argv) == 2
+        assert expected in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_robots_home_outside_its_ranges_is_refused(tmp_path):
+    from cgda_gym.world.robot import RobotError
+    from cgda_gym.world.scene import Scene
+
+    pusher = (Path(__file__).resolve().parents[1] / "examples" / "robots" / "pusher.toml").read_text()
+    (tmp_path / "r.toml").write_text(pusher.replace("home = [0.0, 0.0,", "home = [99.0, 0.0,"))
+    with pytest.raises(RobotError, match="home outside the joints' ranges .*r_shoulder_pan_joint = 99"):
+        Scene(robot=tmp_path / "r.toml")

@@ -18,6 +18,8 @@ def key_values(items: Iterable[str] | None, option: str, error: type[ValueError]
         key, sep, text = item.partition("=")
         if not sep or not key:
             raise error(f"{option} {item!r}: expected KEY=VALUE")
+        if key in out:
+            raise error(f"{option} {key} is given twice; give each KEY once")
         try:
             out[key] = json.loads(text)
         except ValueError:

@@ -224,6 +224,9 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         if config.env.get("variant", spec.variant) == spec.variant:   # the scene the action was made in
             check_start(spec, features, evaluate.env.unwrapped.features)
         plays_once = getattr(agents.factory(config.agent), "max_episodes", None) == 1
+        if plays_once and config.init != "best":
+            raise ConfigError(f"--init {config.init}: {config.agent} plays the demonstration once and "
+                              "searches nothing, so it has no start to choose: leave --init out")
         began = time.perf_counter()
         start = choose_start("home" if plays_once else config.init, evaluate)
         if plays_once and evaluate.demonstration is None:

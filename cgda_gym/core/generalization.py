@@ -259,6 +259,10 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
         demos = [demos]
     demos = check_demonstrations(demos, "generalize")
     durations = [d.duration for d in demos]
+    for demo, duration in zip(demos, durations):
+        if not duration >= MIN_DURATION_S:
+            raise ValueError(f"{demo.source or 'a demonstration'}: lasts {duration:g} s, less than a "
+                             f"camera frame ({MIN_DURATION_S:g} s): are its times in seconds?")
     if n_intervals is None:
         k = n_intervals_for(durations, interval)
     else:

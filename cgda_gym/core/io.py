@@ -120,6 +120,8 @@ def _load_trajectory_npz(path: Path, columns, names) -> FeatureTrajectory:
     _check_extent(path, "features", values.shape[-1], limits.MAX_FEATURES, "MAX_FEATURES", TrajectoryError)
     if "names" in arrays:
         stored = _strings(arrays, "names", path, TrajectoryError, ndim=1)
+        if len(stored) != values.shape[1]:
+            raise TrajectoryError(f"{path}: {len(stored)} names for {values.shape[1]} columns of values")
     else:
         stored = [f"f{i}" for i in range(values.shape[-1])]
     if columns is not None:

@@ -295,7 +295,12 @@ def _home(model: mujoco.MjModel, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     obj = model.body("object").id
     free = model.jnt_qposadr[model.joint("object_free").id]
     adr = np.array([model.jnt_qposadr[model.joint(j).id] for j in robot.joints])
-    data.qpos[adr] = np.clip(robot.home, *model.jnt_range[[model.joint(j).id for j in robot.joints]].T)
+    low, high = model.jnt_range[[model.joint(j).id for j in robot.joints]].T
+    outside = [f"{j[len(robot.prefix):]} = {a:g} (range {lo:.4g} to {hi:.4g})"
+               for j, a, lo, hi in zip(robot.joints, robot.home, low, high) if not lo <= a <= hi]
+    if outside:
+        raise RobotError(f"{where}: [joints] home outside the joints' ranges (radians): {', '.join(outside)}")
+    data.qpos[adr] = robot.home
     mujoco.mj_kinematics(model, data)
     grasp = model.equality("grasp").id
     hand = int(model.eq_obj1id[grasp])

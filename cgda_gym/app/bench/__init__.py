@@ -114,8 +114,11 @@ def config_from_args(args) -> BenchConfig:
                             agents={"a": {"agent": agent, "options": {}, "episodes": None, "steps": None}})
     changes = {}
     if args.actions:
+        twice = sorted({a for a in args.actions if args.actions.count(a) > 1})
+        if twice:
+            raise BenchError(f"--actions {', '.join(twice)} given more than once; give each action once")
         labels = {}
-        for action in dict.fromkeys(args.actions):   # in order, each once
+        for action in args.actions:
             label = safe_name(Path(action).stem) if action.endswith((".toml", ".json", ".npz")) else action
             if label in labels:
                 raise BenchError(f"--actions {labels[label]} and {action} would share the label {label!r} "
@@ -124,6 +127,9 @@ def config_from_args(args) -> BenchConfig:
         changes["actions"] = {label: {"action": a, "env": {}} for label, a in labels.items()}
     if args.agents:
         variants = agent_variants()
+        twice = sorted({a for a in args.agents if args.agents.count(a) > 1})
+        if twice:
+            raise BenchError(f"--agents {', '.join(twice)} given more than once; give each agent once")
         parsed = [parse_agent(a) for a in args.agents]
         changes["agents"] = {label: _agent_table(label, table, variants, "--agents")
                              for label, table in parsed}
