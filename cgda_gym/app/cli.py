@@ -687,18 +687,18 @@ def cmd_execute(args) -> int:
         if "(" in budget else ""
     score = result["score"]
     source = (score["human"] or {}).get("source", "held-out repetition")
-    print(printable(f"{result['action']} by {result['agent']} (seed {result['seed']}): "
-                    f"{result['objective']} objective{_cost_label(result)} {result['best_objective']:.5g} "
-                    f"after {result['evaluations']} evaluations{short}{_start_note(result)}, "
-                    f"{result['wall_time_s']:.1f} s; "
-                    f"D = {result['best_discrepancy']:.5g}"
-                    + (f", the human's ({source}) {human:.5g}" if human else
-                       " (the action has no held-out repetition and no recorded spread)")))
-    print(printable(_measures(score)))
+    # (standard output escapes control characters: _Printable)
+    print(f"{result['action']} by {result['agent']} (seed {result['seed']}): "
+          f"{result['objective']} objective{_cost_label(result)} {result['best_objective']:.5g} "
+          f"after {result['evaluations']} evaluations{short}{_start_note(result)}, "
+          f"{result['wall_time_s']:.1f} s; "
+          f"D = {result['best_discrepancy']:.5g}"
+          + (f", the human's ({source}) {human:.5g}" if human else
+             " (the action has no held-out repetition and no recorded spread)"))
+    print(_measures(score))
     # recomputed from the numbers: a stored result's text is data, never display
     verdict = verdict_of(None if score["human"] is None else score["ratios"])
-    print(printable(verdict + ("" if score["human"] is None or not score["above_human"]
-                               else _advice(result, where))))
+    print(verdict + ("" if score["human"] is None or not score["above_human"] else _advice(result, where)))
     if stored is not None and (where / RESULT).is_file() and (where / RESULT).read_bytes() == stored:
         print(f"(this run had finished: its {RESULT} reported, nothing run again; "
               "--overwrite runs it again)")
@@ -921,9 +921,9 @@ def cmd_score(args) -> int:
             continue
         human = result.yardstick.discrepancy if result.yardstick is not None else None
         summary = result.to_dict()
-        print(printable(f"{folder}: D = {result.discrepancy:.5g}" + (f", the human's {human:.5g}" if human else "")))
-        print("  " + printable(_measures(summary)))
-        print("  " + printable(summary["verdict"]))
+        print(f"{folder}: D = {result.discrepancy:.5g}" + (f", the human's {human:.5g}" if human else ""))
+        print("  " + _measures(summary))
+        print("  " + summary["verdict"])
         if (Path(folder) / "run.json").is_file() and not (Path(folder) / "result.json").is_file():
             print("  (the run is unfinished, or its result.json is gone: this scores the execution "
                   "its files hold, which may be an earlier best than the run's last)")

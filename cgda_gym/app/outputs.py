@@ -21,7 +21,7 @@ import re
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-__all__ = ["Outputs", "MANIFEST"]
+__all__ = ["Outputs", "MANIFEST", "file_sha256"]
 
 #: The record, in a folder, of the files cgda wrote there: {name: sha256}.
 MANIFEST = ".cgda-written.json"
@@ -29,7 +29,8 @@ MANIFEST = ".cgda-written.json"
 _TEMPORARY = re.compile(r"^\.(?P<name>.+)\.cgda-tmp-(?P<pid>\d+)(?P<suffix>\.[^.]*)?$")
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: str | os.PathLike) -> str:
+    """The sha256 hex digest of a file's bytes, read a block at a time."""
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(2 ** 20), b""):
@@ -84,7 +85,7 @@ class Outputs:
         if path.exists() or path.is_symlink():
             if not path.is_file():
                 raise ValueError(f"{option} {path}: exists and is not a regular file; give another path")
-            if not self.overwrite and _manifest(path.parent).get(path.name) != _sha256(path):
+            if not self.overwrite and _manifest(path.parent).get(path.name) != file_sha256(path):
                 raise ValueError(f"{option} {path}: exists, and cgda did not write it (or it was "
                                  "changed since): give --overwrite to replace it, or another path")
         self._clean(path.parent)
@@ -130,7 +131,7 @@ class Outputs:
     def _record(path: Path) -> None:
         folder = path.parent
         written = _manifest(folder)
-        written[path.name] = _sha256(path)
+        written[path.name] = file_sha256(path)
         temporary = folder / f".{MANIFEST}.cgda-tmp-{os.getpid()}"
         temporary.write_text(json.dumps(written, indent=1, sort_keys=True) + "\n", encoding="utf-8")
         os.replace(temporary, folder / MANIFEST)

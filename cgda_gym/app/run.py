@@ -451,11 +451,9 @@ def _digest(value) -> str | None:
     if value is None:
         return None
     if isinstance(value, (str, os.PathLike)):
-        digest = hashlib.sha256()
-        with open(value, "rb") as f:
-            for block in iter(lambda: f.read(2 ** 20), b""):
-                digest.update(block)
-        return digest.hexdigest()
+        from .outputs import file_sha256
+
+        return file_sha256(value)
     if isinstance(value, Generalization):
         return fingerprint(value)
     digest = hashlib.sha256()  # a FeatureTrajectory

@@ -27,6 +27,7 @@ from ..core.trajectory import FeatureTrajectory
 from ..task.judge import OBJECTIVES, Judge, Score
 from ..validation import (check_bool, check_choice, check_format_version, check_unknown_keys,
                           parse_document, read_text)
+from .outputs import file_sha256
 
 __all__ = ["write_artifacts", "score_folder", "REFERENCE", "HUMAN", "EXECUTED", "SCORE",
            "SCORE_FORMAT_VERSION"]
@@ -38,12 +39,6 @@ SCORE_FORMAT_VERSION = 2
 _SCORE_KEYS = ("format_version", "path_features", "in_place", "objective")
 #: keys of later versions' score.json, absent from older folders'
 _OPTIONAL_KEYS = ("held_out", "sha256")
-
-
-def _sha256(path: Path) -> str:
-    import hashlib
-
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: FeatureTrajectory) -> Score:
@@ -61,7 +56,7 @@ def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: Featur
                                          "path_features": list(judge.path_features),
                                          "in_place": judge.in_place, "objective": judge.objective,
                                          "held_out": judge.human is not None,
-                                         "sha256": {name: _sha256(out / name) for name in
+                                         "sha256": {name: file_sha256(out / name) for name in
                                                     (REFERENCE, HUMAN, EXECUTED) if (out / name).is_file()}},
                                         indent=2) + "\n")
     return judge.score(executed)
@@ -101,7 +96,7 @@ def score_folder(out: str | os.PathLike) -> Score:
     if not isinstance(recorded, dict):
         raise ValueError(f"{where}: sha256 must be an object of file names and digests")
     for name, digest in recorded.items():   # the files as the run wrote them (cgda-gym 0.12 on)
-        if name in (REFERENCE, HUMAN, EXECUTED) and (out / name).is_file() and _sha256(out / name) != digest:
+        if name in (REFERENCE, HUMAN, EXECUTED) and (out / name).is_file() and file_sha256(out / name) != digest:
             raise ValueError(f"{out / name}: changed since the run wrote it (its sha256 is not the one "
                              f"{SCORE} records): the score would not be the run's; put it back, or "
                              "run again with --overwrite")
