@@ -861,3 +861,15 @@ def test_a_robots_home_outside_its_ranges_is_refused(tmp_path):
     (tmp_path / "r.toml").write_text(pusher.replace("home = [0.0, 0.0,", "home = [99.0, 0.0,"))
     with pytest.raises(RobotError, match="home outside the joints' ranges .*r_shoulder_pan_joint = 99"):
         Scene(robot=tmp_path / "r.toml")
+
+
+def test_a_bench_dry_run_refuses_a_budget_smaller_than_the_first_batch(tmp_path, capsys):
+    # the run itself refuses it after set-up; the dry run, which times real
+    # episodes of each job's agent, must say so before anything is planned as fine
+    from cgda_gym.app.cli import main
+
+    assert main(["bench", "--actions", "wax", "--agents", "cmaes", "--budget", "3", "--dry-run",
+                 "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert "budget of 3 evaluations is smaller than cmaes's first batch" in err
+    assert not (tmp_path / "b").exists()

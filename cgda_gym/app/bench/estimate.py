@@ -10,7 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ... import limits
-from .config import BenchConfig
+from .config import BenchConfig, BenchError
 from .plan import Job, job_state, plan
 
 __all__ = ["estimate", "dry_run", "PROBE_EPISODES"]
@@ -21,7 +21,9 @@ PROBE_EPISODES = 40
 
 def _probe(job: Job) -> tuple[float, float]:
     """(seconds of set-up, seconds per episode) of ``job``'s action and agent,
-    timed on at least PROBE_EPISODES real episodes (a whole first ask)."""
+    timed on at least PROBE_EPISODES real episodes (a whole first ask);
+    BenchError when the job's budget cannot hold the agent's first batch, as
+    the run itself would find."""
     import agents
 
     from ...task.evaluation import TrajectoryEvaluator
@@ -41,6 +43,11 @@ def _probe(job: Job) -> tuple[float, float]:
         agents.optimize(agent, evaluate, max_evals=config.max_evals,
                         callback=lambda a: a.result.evaluations >= PROBE_EPISODES)
         per_episode = (time.perf_counter() - start) / max(1, agent.result.evaluations)
+    if agent.result.evaluations == 0:
+        first = getattr(agent, "population", None)
+        raise BenchError(f"job {job.name}: the budget of {config.max_evals} evaluations is smaller "
+                         f"than {config.agent}'s first batch of candidates"
+                         + (f" ({first})" if isinstance(first, int) else "") + ": give a larger budget")
     return setup, per_episode
 
 
