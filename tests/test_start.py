@@ -58,7 +58,7 @@ def test_a_push_of_our_own_reaches_human_level_from_the_replay_within_300_evalua
     home = execute(action=spec, agent="cmaes", max_evals=300, out=tmp_path / "home", progress=False,
                    init="home")
     assert home["start"] == {"init": "home", "source": "home", "objectives": {}, "episodes": 0,
-                             "note": None, "reach": None, "refine": None, "placement": None}
+                             "note": None, "reach": None, "refine": None}
     assert home["first_at_human_level"] is None and not home["score"]["at_human_level"]
 
 
@@ -297,63 +297,3 @@ def test_an_until_run_that_got_there_is_not_extended(tmp_path, capsys):
     code, _, err = cgda(capsys, "execute", "--resume", tmp_path / "r", "--max-evals", "60")
     assert code != 0 and "stopped at --until human-level (after" in err
     assert json.loads((tmp_path / "r" / "run.json").read_text())["max_evals"] == 30
-
-
-def test_a_tool_is_held_about_the_spot_it_sprays_turned_away_from_the_camera():
-    """A placement keeps the spot on the tool's axis nearest the object's
-    centre, holds the tool ``standoff`` times as far from it, and turns its
-    axis by ``tilt`` degrees in the plane of the axis and the camera's line
-    of sight, away from that line (a plain construction here)."""
-    from cgda_gym.task.imitation import _placed
-
-    rng = np.random.default_rng(3)
-    for _ in range(20):
-        position, centre, camera = rng.normal(size=3), rng.normal(size=3), 3 * rng.normal(size=3)
-        aim = centre - position + 0.2 * rng.normal(size=3)
-        aim /= np.linalg.norm(aim)
-        distance = float(np.dot(centre - position, aim))
-        spot = position + distance * aim
-        for standoff, tilt in ((1.0, 0.0), (1.5, 10.0), (2.0, 20.0)):
-            tip, turned = _placed((position, aim), centre, camera, (standoff, tilt))
-            back = tip - spot
-            assert np.linalg.norm(back) == pytest.approx(standoff * abs(distance))
-            np.testing.assert_allclose(turned, -back / np.linalg.norm(back), atol=1e-12)
-
-            def angle(u, v):
-                return np.degrees(np.arccos(np.clip(np.dot(u, v) / np.linalg.norm(u) / np.linalg.norm(v), -1, 1)))
-            assert angle(back, position - spot) == pytest.approx(tilt, abs=1e-4)
-            before = angle(position - spot, camera - spot)
-            assert angle(back, camera - spot) == pytest.approx(min(before + tilt, 360 - before - tilt), abs=1e-4)
-            # in the plane of the axis and the line of sight
-            assert abs(np.dot(back, np.cross(position - spot, camera - spot))) < 1e-9
-
-
-def test_paint_starts_from_the_best_placement_of_its_spray_can():
-    """PAINT's demonstrations are its spray can at each placement (the
-    demonstrator's first); the start evaluates all of them with home (ten
-    episodes) and starts from the lowest, which for PAINT is not the
-    demonstrator's own: the robot's hand, unlike the person's, is seen. The
-    replay agent still plays the demonstrator's placement (kinematic
-    imitation, as programming by demonstration would)."""
-    from cgda_gym.app.start import choose_start
-    from cgda_gym.task.evaluation import TrajectoryEvaluator
-    from cgda_gym.task.imitation import TOOL_PLACEMENTS, imitate
-
-    with TrajectoryEvaluator({"action": "paint", "objective": "human-level+excess"}) as evaluate:
-        imitations = evaluate.imitations
-        assert [i.placement for i in imitations] == list(TOOL_PLACEMENTS)
-        np.testing.assert_array_equal(imitations[0].genome, imitate(evaluate.env).genome)
-        np.testing.assert_array_equal(evaluate.demonstration, np.clip(imitations[0].genome, -1, 1))
-        start = choose_start("best", evaluate)
-        values = evaluate(np.clip(np.array([i.genome for i in imitations]), -1, 1))
-        best = int(np.argmin(values))
-        assert start.episodes == 1 + len(TOOL_PLACEMENTS) and start.source == "replay"
-        assert start.placement == TOOL_PLACEMENTS[best] != TOOL_PLACEMENTS[0]
-        np.testing.assert_array_equal(start.x0, np.clip(imitations[best].genome, -1, 1))
-        assert start.objectives["replay"] == pytest.approx(values[best])
-        assert start.objectives["replay"] < start.objectives["replay 1x 0deg"]
-        assert start.objectives["replay"] < start.objectives["home"]
-        assert start.to_dict()["placement"] == list(TOOL_PLACEMENTS[best])
-    with TrajectoryEvaluator({"action": "wax"}) as evaluate:   # no tool: one demonstration
-        assert [i.placement for i in evaluate.imitations] == [None]
-        assert choose_start("best", evaluate).episodes == 2

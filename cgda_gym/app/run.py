@@ -234,8 +234,7 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed, x0=start.x0,
                                  make_env=evaluate.make_env, batch=config.batch,
                                  waypoint_size=evaluate.waypoint_size,
-                                 demonstration=evaluate.demonstration if start.demonstration is None
-                                 else start.demonstration, refine=start.refine)
+                                 demonstration=evaluate.demonstration, refine=start.refine)
         try:
             options = dict(config.agent_options)
             if getattr(agents.factory(config.agent), "takes_budget", False) and config.max_evals is not None:

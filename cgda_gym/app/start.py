@@ -13,14 +13,11 @@ demonstration beside it.
 * ``replay``: ``x0`` is the demonstration (evaluated once, to set the step),
   and ``refine`` the step to refine it with: :data:`NEAR_STEP` when its
   objective is within :data:`NEAR` times the human's, else :data:`FAR_STEP`.
-  An action with a tool (PAINT) has one demonstration per placement of the
-  tool (:data:`~cgda_gym.task.imitation.TOOL_PLACEMENTS`, nine): each is
-  evaluated and the best taken. An action with no motion to imitate starts
-  from home, and the start says why.
-* ``best`` (the default): home and the demonstrations are evaluated (two
-  episodes, ten with a tool, counted in the run's episodes), and the search
-  starts from the lowest objective (from home as a first guess, ``refine``
-  None).
+  An action with no motion to imitate starts from home, and the start says
+  why.
+* ``best`` (the default): both are evaluated (two episodes, counted in the
+  run's episodes), and the search starts from the lower objective (from
+  home as a first guess, ``refine`` None).
 
 The steps are measured (CMA-ES from the replay, seeds 0 to 2, until human
 level): a step of 0.005 of the box's width reached human level on WAX in
@@ -56,14 +53,9 @@ class Start:
         init: as asked (``best``, ``replay``, ``home``).
         source: what ``x0`` is: ``"home"`` or ``"replay"``.
         x0: the genome the search starts from.
-        demonstration: the replayed demonstration's genome (the best
-            placement's, for a tool; None: none).
-        objectives: the objective of each start evaluated to choose:
-            ``home``, ``replay`` (the best demonstration) and, for a tool,
-            each placement's (``replay STANDOFFx TILTdeg``).
-        episodes: the episodes spent choosing (2 for ``best``, 1 for
-            ``replay``, plus 8 for a tool's other placements; 0 for ``home``).
-        placement: the tool's placement of the demonstration (None: no tool).
+        demonstration: the replayed demonstration's genome (None: none).
+        objectives: the objective of each start evaluated to choose (``best``).
+        episodes: the episodes spent choosing (2 for ``best``, 1 for ``replay``, else 0).
         note: why the demonstration is missing, when it is.
         reach: where the reference leaves the arm's reach, found from the
             demonstration's kinematics (:func:`~cgda_gym.task.checks.reach_note`;
@@ -78,7 +70,6 @@ class Start:
     episodes: int = 0
     note: str | None = None
     reach: str | None = None
-    placement: tuple[float, float] | None = None
 
     #: the step to refine x0 with (``Problem.refine``; None: x0 is a first guess)
     refine: float | None = None
@@ -86,8 +77,7 @@ class Start:
     def to_dict(self) -> dict:
         """What ``result.json`` records under ``start``."""
         return {"init": self.init, "source": self.source, "objectives": dict(self.objectives),
-                "episodes": self.episodes, "note": self.note, "reach": self.reach, "refine": self.refine,
-                "placement": None if self.placement is None else list(self.placement)}
+                "episodes": self.episodes, "note": self.note, "reach": self.reach, "refine": self.refine}
 
 
 def choose_start(init: str, evaluate) -> Start:
@@ -103,24 +93,12 @@ def choose_start(init: str, evaluate) -> Start:
 
     base = evaluate.env.unwrapped
     reach = reach_note(evaluate.imitation, float(base.sample_times[-1]))
-    replays = {_label(imitation.placement): np.clip(imitation.genome, -1.0, 1.0)
-               for imitation in evaluate.imitations}
-    starts = replays if init == "replay" else {"home": home, **replays}
+    starts = {"replay": demonstration} if init == "replay" else {"home": home, "replay": demonstration}
     values = evaluate(np.vstack(list(starts.values())))
     objectives = dict(zip(starts, map(float, values)))
-    best = min(replays, key=lambda name: objectives[name])   # the first of equals: the demonstrator's
-    placement = evaluate.imitations[list(replays).index(best)].placement
-    if len(replays) > 1:    # "replay" is the best demonstration, whichever placement it is
-        objectives["replay"] = objectives[best]
-    source = "home" if "home" in objectives and objectives["home"] < objectives[best] else "replay"
+    source = min(objectives, key=lambda name: (objectives[name], name != "replay"))
     human = base.judge.human_objective()
-    near = human is not None and objectives[best] <= NEAR * human
+    near = human is not None and objectives["replay"] <= NEAR * human
     refine = None if source == "home" else NEAR_STEP if near else FAR_STEP
-    return Start(init, source, home if source == "home" else replays[best], replays[best], objectives,
-                 episodes=len(starts), reach=reach, refine=refine, placement=placement)
-
-
-def _label(placement) -> str:
-    """The objectives' key of a demonstration held at ``placement``."""
-    return "replay" if placement is None else f"replay {placement[0]:g}x {placement[1]:g}deg"
-
+    return Start(init, source, starts[source], demonstration, objectives, episodes=len(starts),
+                 reach=reach, refine=refine)

@@ -100,25 +100,17 @@ class TrajectoryEvaluator:
                 raise
 
     @functools.cached_property
-    def imitations(self) -> list:
-        """The action's :class:`~cgda_gym.task.imitation.Imitation`, one per
-        placement of its tool (:func:`~cgda_gym.task.imitation.imitations`;
-        the demonstrator's own first); empty, with :attr:`demonstration_error`
-        saying why, when it has no motion to imitate."""
-        from .imitation import imitations
+    def imitation(self):
+        """The :class:`~cgda_gym.task.imitation.Imitation` of the action (None,
+        with :attr:`demonstration_error` saying why, when it has no motion to
+        imitate)."""
+        from .imitation import imitate
 
         try:
-            return imitations(self.env)
+            return imitate(self.env)
         except ValueError as err:
             self.demonstration_error = str(err)
-            return []
-
-    @property
-    def imitation(self):
-        """The action's :class:`~cgda_gym.task.imitation.Imitation` as
-        demonstrated (its tool where the demonstrator held it); None, with
-        :attr:`demonstration_error` saying why, when it has no motion to imitate."""
-        return self.imitations[0] if self.imitations else None
+            return None
 
     #: why the action has no :attr:`demonstration` (None while it has one, or before it is asked)
     demonstration_error: str | None = None
