@@ -83,6 +83,36 @@ def test_demonstrations_in_another_frame_are_refused_naming_both_positions(tmp_p
     assert not (tmp_path / "run").exists()
 
 
+def test_a_start_offset_that_alone_rules_out_human_level_is_refused(tmp_path, capsys):
+    """Demonstrations 1 cm off the object's start, all alike (2 mm of
+    noise): the object cannot start where they do, so even the reference
+    moved to start where the object does is above the held-out repetition.
+    Refused, with the offset to move them by; 3 mm off is still reachable."""
+    import gymnasium as gym
+
+    from cgda_gym.task.checks import check_start
+    from cgda_gym.task.judge import _spatial_columns
+
+    (tmp_path / "far").mkdir()
+    spec = _push(tmp_path / "far", offset=(0.01, 0.0, 0.0))
+    code, _, err = cgda(capsys, "execute", "--action", spec, "--agent", "cmaes", "--max-evals", "10",
+                        "--out", tmp_path / "run")
+    assert code != 0 and "that offset alone puts every execution above the held-out repetition" in err, err
+    assert "Move the demonstrations by (-0.010, " in err and "not at human level" in err
+    assert not (tmp_path / "run").exists()
+    (tmp_path / "near").mkdir()
+    near = cg.get_action(str(_push(tmp_path / "near", offset=(0.003, 0.0, 0.0))))
+    env = gym.make("CGDA-v0", action=near, objective="human-level+excess")
+    features = env.reset(seed=0)[1]["features"]
+    check_start(near, features, env.unwrapped.features, env.unwrapped.judge)   # no error
+    # the rule itself: the moved reference is what decides
+    judge = env.unwrapped.judge
+    cols = _spatial_columns(judge.features)
+    moved = judge.reference_samples.copy()
+    moved[:, cols] += features[:3] - moved[0, cols]
+    assert judge.score(moved).at_human_level
+
+
 def test_a_resumed_run_keeps_its_first_time_at_human_level(tmp_path):
     """first_at_human_level is written as soon as it is found, so a run that
     goes on after it (interrupted or not) reports the same one."""

@@ -325,7 +325,7 @@ def cmd_spec(args) -> int:
         raise ValueError(f"-o {args.output}: the action is named after the file ({name!r}): {err}") from None
     env = gym.make("CGDA-v0", action=spec)
     try:
-        check_start(spec, env.reset(seed=0)[1]["features"], env.unwrapped.features)
+        check_start(spec, env.reset(seed=0)[1]["features"], env.unwrapped.features, env.unwrapped.judge)
     finally:
         env.close()
     path = spec.save(output)

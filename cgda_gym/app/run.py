@@ -222,7 +222,7 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
 
         features = evaluate.env.reset(seed=0)[1]["features"]  # an episode can start (the camera sees it)
         if config.env.get("variant", spec.variant) == spec.variant:   # the scene the action was made in
-            check_start(spec, features, evaluate.env.unwrapped.features)
+            check_start(spec, features, evaluate.env.unwrapped.features, evaluate.env.unwrapped.judge)
         plays_once = getattr(agents.factory(config.agent), "max_episodes", None) == 1
         if plays_once and config.init != "best":
             raise ConfigError(f"--init {config.init}: {config.agent} plays the demonstration once and "

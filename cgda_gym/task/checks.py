@@ -3,7 +3,11 @@
 * the frame: an action's reference and held-out repetition must start where
   the camera sees the object when an episode starts (the world frame, in
   metres); data recorded relative to its start (0, 0, 0), or in another
-  frame, is refused with both positions named (:func:`check_start`);
+  frame, is refused with both positions named (:func:`check_start`); and
+  so is a smaller offset that alone puts every execution above the held-out
+  repetition (the reference itself, moved to start where the object does,
+  is not at human level: the object cannot start elsewhere, so no search
+  can get there);
 * the reach: where the replayed demonstration's inverse kinematics leave the
   target by more than :data:`REACH_TOLERANCE_M`, the reference leaves the
   arm's reach, and the time at which it does is named (:func:`reach_note`).
@@ -30,10 +34,13 @@ START_TOLERANCE_M = 0.05
 REACH_TOLERANCE_M = 0.02
 
 
-def check_start(spec, start: np.ndarray, names) -> None:
+def check_start(spec, start: np.ndarray, names, judge=None) -> None:
     """ValueError unless ``spec``'s reference and held-out repetition begin
     within :data:`START_TOLERANCE_M` of ``start``, the camera's features at
-    reset (in ``names``); an action without x, y and z is not checked."""
+    reset (in ``names``), and, given the action's ``judge``
+    (:class:`~cgda_gym.task.judge.Judge` with a held-out repetition), unless
+    the reference moved to begin at ``start`` is at human level; an action
+    without x, y and z is not checked."""
     cols = _spatial_columns(names)
     if cols is None:
         return
@@ -54,6 +61,31 @@ def check_start(spec, start: np.ndarray, names) -> None:
                 f"{_xyz(seen)} m: demonstrations are the object's positions in the world frame, from "
                 "where it starts (add that start to data recorded from (0, 0, 0); "
                 "gym.make('CGDA-v0').reset(seed=0)[1]['features'][:3] gives it)")
+    if judge is not None and judge.human_samples is not None:
+        _check_reachable_from(spec, judge, seen)
+
+
+def _check_reachable_from(spec, judge, seen: np.ndarray) -> None:
+    """ValueError when the reference, moved to begin at ``seen`` (where the
+    object starts), is not at human level: the offset alone decides it."""
+    cols = _spatial_columns(judge.features)
+    if cols is None:
+        return
+    moved = judge.reference_samples.copy()
+    first = moved[0, cols].copy()
+    moved[:, cols] += seen - first
+    score = judge.score(moved)
+    if score.at_human_level:
+        return
+    human_gap = float(np.linalg.norm(judge.human_samples[0, cols] - first))
+    raise ValueError(
+        f"action {spec.name!r}: its reference{_from(spec.reference)} starts at x, y, z = {_xyz(first)} m, "
+        f"{100 * float(np.linalg.norm(seen - first)):.1f} cm from where the camera sees the object "
+        f"when an episode starts, {_xyz(seen)} m, and its held-out repetition "
+        f"{100 * human_gap:.1f} cm from it: that offset alone puts every execution above the "
+        f"held-out repetition (the reference itself, moved to start where the object does, is "
+        f"{score.verdict()}). Move the demonstrations by {_xyz(seen - first)} m, or record them "
+        "from where the object starts (gym.make('CGDA-v0').reset(seed=0)[1]['features'][:3])")
 
 
 def reach_note(imitation, duration: float) -> str | None:
