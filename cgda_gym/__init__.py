@@ -36,7 +36,7 @@ from .task import actions as _builtin_actions  # noqa: F401  (registers the buil
 from .task.spec import (ActionSpec, Demonstration, StartState, action_names, action_references,
                         get_action, register_action)
 
-__version__ = "0.12.0"
+__version__ = "0.13.0"
 
 if "CGDA-v0" not in _registry:
     _register(id="CGDA-v0", entry_point="cgda_gym.task.env:CGDAEnv",

@@ -35,6 +35,7 @@ limit                              value            what it bounds
 ``RAY_CONNECT_TIMEOUT_S``          30 s             connecting to a Ray cluster (``--ray-address``,
                                                     ``$RAY_ADDRESS``); ``$CGDA_RAY_CONNECT_TIMEOUT_S``
                                                     overrides it
+``MAX_RAY_CONNECT_TIMEOUT_S``      1 day            the longest ``$CGDA_RAY_CONNECT_TIMEOUT_S`` taken
 =================================  ===============  ==================================================
 
 Other modules keep limits of their own beside what they bound (the episode's
@@ -49,7 +50,7 @@ import os
 
 __all__ = ["MAX_REFERENCE_POINTS", "MAX_TRAJECTORY_SAMPLES", "MAX_FEATURES", "MAX_TEXT_FILE_BYTES",
            "MAX_ARRAY_BYTES", "MAX_NPZ_BYTES", "MAX_SPEC_FILE_BYTES", "MAX_POPULATION", "MAX_BUDGET",
-           "MAX_SEED", "MAX_BENCH_JOBS", "MAX_VECTOR_ENVS", "MAX_CONCURRENT_JOBS", "RAY_CONNECT_TIMEOUT_S", "usable_cores", "ray_connect_timeout_s"]
+           "MAX_SEED", "MAX_BENCH_JOBS", "MAX_VECTOR_ENVS", "MAX_CONCURRENT_JOBS", "RAY_CONNECT_TIMEOUT_S", "MAX_RAY_CONNECT_TIMEOUT_S", "usable_cores", "ray_connect_timeout_s"]
 
 MAX_REFERENCE_POINTS = 1_000
 MAX_TRAJECTORY_SAMPLES = 200_000
@@ -66,6 +67,8 @@ MAX_SEED = 2 ** 32 - 1
 MAX_BENCH_JOBS = 10_000
 MAX_CONCURRENT_JOBS = 64
 RAY_CONNECT_TIMEOUT_S = 30.0
+#: The longest ``$CGDA_RAY_CONNECT_TIMEOUT_S`` taken (a day; the socket's clock overflows far beyond).
+MAX_RAY_CONNECT_TIMEOUT_S = 86400.0
 
 
 def usable_cores() -> int:
@@ -86,7 +89,7 @@ def ray_connect_timeout_s() -> float:
         value = float(text)
     except ValueError:
         value = float("nan")
-    if not 0 < value < float("inf"):
-        raise ValueError(f"$CGDA_RAY_CONNECT_TIMEOUT_S must be a positive number of seconds, "
-                         f"got {text!r}")
+    if not 0 < value <= MAX_RAY_CONNECT_TIMEOUT_S:
+        raise ValueError(f"$CGDA_RAY_CONNECT_TIMEOUT_S must be a positive number of seconds, at most "
+                         f"{MAX_RAY_CONNECT_TIMEOUT_S:g} (a day), got {text!r}")
     return value

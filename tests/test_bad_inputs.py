@@ -308,7 +308,7 @@ CASES = [
      "--agent-option sigma0=...: its value nests lists or tables too deeply"),
     ("generalize values of 1e308 (their squares overflow)", ["generalize", "e308.csv", "good.csv", "-o",
                                                              "g.npz"],
-     "the discrepancy overflowed to inf on finite inputs: values this large square beyond"),
+     "x reaches 1e+308, but only"),   # checked against the other demonstration before any arithmetic
     ("cgda bench --out ''", ["bench", "--actions", "wax", "--agents", "random", "--budget", "20",
                              "--out", ""],
      "out must be a folder's path (a string), got ''"),
@@ -873,3 +873,117 @@ def test_a_bench_dry_run_refuses_a_budget_smaller_than_the_first_batch(tmp_path,
     err = capsys.readouterr().err
     assert "budget of 3 evaluations is smaller than cmaes's first batch" in err
     assert not (tmp_path / "b").exists()
+
+
+def test_a_fifth_passes_findings(tmp_path, capsys, monkeypatch):
+    import json
+    import os
+
+    import numpy as np
+
+    from cgda_gym import limits
+    from cgda_gym.app.cli import main
+    from cgda_gym.core.io import load_trajectory
+
+    corpus = Path(__file__).resolve().parent / "fuzz_corpus"
+    demo = tmp_path / "demo.npz"
+    demo.write_bytes((corpus / "demo.npz").read_bytes())
+    # the folder's record of cgda's files: a device or a folder is refused before anything is written
+    for kind in ("device", "folder"):
+        out = tmp_path / kind
+        out.mkdir()
+        if kind == "device":
+            os.symlink("/dev/zero", out / ".cgda-written.json")
+        else:
+            (out / ".cgda-written.json").mkdir()
+        assert main(["generalize", str(demo), "-o", str(out / "g.npz"), "--n-intervals", "3"]) == 2
+        assert "is not a regular file (cgda's record" in capsys.readouterr().err
+        assert sorted(p.name for p in out.iterdir()) == [".cgda-written.json"]
+    # a Ray timeout beyond a day is refused where it enters (it overflowed the socket's clock)
+    monkeypatch.setenv("CGDA_RAY_CONNECT_TIMEOUT_S", "1e10")
+    with pytest.raises(ValueError, match="at most 86400"):
+        limits.ray_connect_timeout_s()
+    monkeypatch.delenv("CGDA_RAY_CONNECT_TIMEOUT_S")
+    # a camera that never sees the object records nothing, rather than zeros
+    assert main(["demos", "--action", "wax", "-n", "1", "-o", str(tmp_path / "tiny"), "--resolution", "2x2"]) == 2
+    assert "does not see the object" in capsys.readouterr().err
+    # recognize: generalization options with no demonstrations to generalize; a file twice in one reference
+    assert main(["recognize", "--reference", "wax", "--features", "x,y,z", "--n-intervals", "3", str(demo)]) == 2
+    assert "--n-intervals: for references given as demonstrations" in capsys.readouterr().err
+    assert main(["recognize", "--reference", f"w={demo},{demo}", str(demo)]) == 2
+    assert "given more than once" in capsys.readouterr().err
+    # one demonstration in millimetres among metres is refused, naming it
+    wax = load_trajectory(demo)
+    cols = [wax.names.index(f) for f in ("x", "y", "z")]
+    mm = tmp_path / "mm.csv"
+    values = wax.values.copy()
+    values[:, cols] *= 1000
+    np.savetxt(mm, np.column_stack([wax.times, values]), delimiter=",", header=",".join(("time", *wax.names)),
+               comments="")
+    assert main(["generalize", str(demo), str(mm), "-o", str(tmp_path / "mixed.npz"), "--n-intervals", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "mm.csv: x reaches" in err and "different units (millimetres among metres?)" in err
+    # a spreadsheet's quoted header names the columns without their quotes
+    quoted = tmp_path / "quoted.csv"
+    quoted.write_text('"time","x","y","z"\n0,0.4,-0.2,1.0\n1,0.41,-0.2,1.0\n')
+    assert load_trajectory(quoted).names == ("x", "y", "z")
+    # a file name's newline is shown escaped
+    odd = tmp_path / "odd\nname.csv"
+    odd.write_text(quoted.read_text())
+    assert "\n" not in load_trajectory(odd).source
+    # a boolean action is no joint target
+    import gymnasium as gym
+
+    env = gym.make("CGDA-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="real numbers, got dtype bool"):
+        env.step(np.ones(env.action_space.shape, dtype=bool))
+    env.close()
+    # replay can be benchmarked: the bench's checks give it the demonstration
+    assert main(["bench", "--actions", "wax", "--agents", "replay", "--seeds", "0", "--budget", "5",
+                 "--dry-run", "--out", str(tmp_path / "b")]) == 0
+    capsys.readouterr()
+
+
+def test_a_run_folder_is_checked_against_its_own_files(tmp_path, capsys):
+    """A finished run's stored figures are shown only once its files back
+    them: a result.json or score.json edited by hand, or a link in the folder
+    (which a write would follow), is refused, naming the file."""
+    import json
+    import os
+    import shutil
+
+    from cgda_gym.app.cli import main
+
+    run = tmp_path / "run"
+    assert main(["execute", "--action", "wax", "--agent", "cmaes", "--max-evals", "16", "--out", str(run)]) == 0
+    assert main(["execute", "--resume", str(run)]) == 0
+    assert main(["score", str(run)]) == 0
+    capsys.readouterr()
+
+    def edited(name, change):
+        copy = tmp_path / f"edited-{len(list(tmp_path.iterdir()))}"
+        shutil.copytree(run, copy)
+        data = json.loads((copy / name).read_text())
+        change(data)
+        (copy / name).write_text(json.dumps(data))
+        return copy
+
+    for name, change, command, message in (
+            ("result.json", lambda r: r.update(best_objective=1e-4), "execute", "the checkpoint's best is"),
+            ("result.json", lambda r: r.update(best_discrepancy=1e-9), "execute", "best_discrepancy 1e-09"),
+            ("result.json", lambda r: r.update(best_genome=r["best_genome"][:3]), "execute", "best_genome"),
+            ("score.json", lambda s: s.update(path_features=["x"]), "score", "the folder's files give")):
+        folder = edited(name, change)
+        argv = ["execute", "--resume", str(folder)] if command == "execute" else ["score", str(folder)]
+        assert main(argv) == 2, (name, change)
+        err = capsys.readouterr().err
+        assert message in err and "disagree" in err, err
+    linked = tmp_path / "linked"
+    shutil.copytree(run, linked)
+    (linked / "index.md").unlink()
+    victim = tmp_path / "victim.md"
+    os.symlink(victim, linked / "index.md")
+    assert main(["execute", "--resume", str(linked), "--max-evals", "40"]) == 2
+    assert "a symbolic link in the run folder" in capsys.readouterr().err
+    assert not victim.exists()

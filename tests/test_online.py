@@ -327,7 +327,7 @@ def test_the_command_line_recognizes_online_and_open_set(tmp_path, taught, capsy
     assert "--features" in capsys.readouterr().err
     twice = f"--reference=rise={files['rise'][0]},{files['rise'][0]}"
     assert main(["recognize", twice, references[1], queries[0], "--open-set"]) == 2
-    assert "given twice" in capsys.readouterr().err
+    assert "given more than once" in capsys.readouterr().err
     slow = demos["rise"][-1]
     ms = FeatureTrajectory(slow.times * 1000, slow.values, slow.names).save(tmp_path / "ms.csv")
     assert main(["recognize", *references, str(ms), "--online"]) == 2

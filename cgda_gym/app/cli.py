@@ -89,7 +89,7 @@ def _add_generalize_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--interval", type=float, default=None,
                    help="seconds per interval; K = mean duration / interval (default 1)")
     g.add_argument("--n-intervals", type=int, help="the number of intervals K itself")
-    g.add_argument("--kernel", default="linear", help="radial basis function (default linear)")
+    g.add_argument("--kernel", default=None, help="radial basis function (default linear)")
     g.add_argument("--anchor-ends", action="store_true",
                    help="start and end at the demonstrations' mean first and last frames (beyond "
                         "the paper; the shipped references do; default: the paper's clamped ends)")
@@ -110,6 +110,26 @@ def _load(paths, args):
             for p in paths]
 
 
+#: x, y or z a hundred times larger in one demonstration than in another: another unit
+MIXED_UNITS = 100.0
+
+
+def _check_same_units(demos) -> None:
+    """ValueError naming the files when one demonstration's x, y or z is
+    MIXED_UNITS times another's (millimetres among metres would be averaged in)."""
+    import numpy as np
+
+    for f in ("x", "y", "z"):
+        sizes = [(float(np.abs(d.values[:, list(d.names).index(f)]).max()), d.source or "a demonstration")
+                 for d in demos if f in d.names and len(d)]
+        sizes = [(size, where) for size, where in sizes if size > 0]
+        if len(sizes) > 1 and max(sizes)[0] > MIXED_UNITS * min(sizes)[0]:
+            (big, big_at), (small, small_at) = max(sizes), min(sizes)
+            raise ValueError(f"{big_at}: {f} reaches {big:g}, but only {small:g} in {small_at}: the "
+                             "demonstrations are in different units (millimetres among metres?); "
+                             "give them all in metres")
+
+
 def _generalize(demos, args):
     """Generalize with the command line's options; K is bounded by the samples
     there are (more intervals than samples leave some empty)."""
@@ -117,6 +137,7 @@ def _generalize(demos, args):
 
     if not demos:
         raise ValueError("generalize needs at least one demonstration")
+    _check_same_units(demos)
     interval = _interval(args)
     if args.n_intervals is not None:
         k, option = args.n_intervals, f"--n-intervals {args.n_intervals}"
@@ -132,7 +153,7 @@ def _generalize(demos, args):
         check_intervals(k)
     except ValueError as err:
         raise ValueError(f"{option}: {err}") from None
-    return generalize(demos, n_intervals=k, kernel=args.kernel, anchor_ends=args.anchor_ends)
+    return generalize(demos, n_intervals=k, kernel=args.kernel or "linear", anchor_ends=args.anchor_ends)
 
 
 def _repeated(items) -> list:
@@ -170,7 +191,7 @@ def _generalize_options(args) -> dict:
     duration and --interval."""
     interval = _interval(args)
     k = {"n_intervals": args.n_intervals} if args.n_intervals is not None else {"interval": interval}
-    return {**k, "kernel": args.kernel, "anchor_ends": args.anchor_ends}
+    return {**k, "kernel": args.kernel or "linear", "anchor_ends": args.anchor_ends}
 
 
 def _check_output(path: str, option: str, suffixes, what: str, usual: str) -> None:
@@ -375,6 +396,7 @@ def _reference(spec: str, args):
     if not name or not files:
         raise ValueError(f"--reference {spec!r}: expected ACTION or NAME=FILE[,FILE...]")
     paths = [f for f in files.split(",") if f]
+    _once(paths, f"recognize --reference {name}=...")
     if len(paths) == 1 and paths[0].endswith(".npz") and _holds_points(paths[0]):
         return name, Generalization.load(paths[0]), None
     demos = _load(paths, args)
@@ -406,6 +428,13 @@ def cmd_recognize(args) -> int:
             raise ValueError(f"--reference {spec!r}: an action named {name!r} is given twice; "
                              "give each action once (NAME=FILE,FILE,... for several files)")
         refs[name], demos[name] = reference, shown
+    given = [option for option, value in (("--interval", args.interval), ("--n-intervals", args.n_intervals),
+                                          ("--kernel", args.kernel), ("--anchor-ends", args.anchor_ends or None))
+             if value is not None]
+    if given and all(shown is None for shown in demos.values()):
+        raise ValueError(f"{', '.join(given)}: for references given as demonstrations "
+                         "(--reference NAME=FILE,FILE,...), which are generalized here; every "
+                         "reference here is already generalized: leave the option out")
     queries = _load(args.queries, args)
     _check_feature_list(args.features, "or leave the option out for all of them")
     features = args.features.split(",") if args.features else None
@@ -912,10 +941,13 @@ _ADVICE_EXAMPLES = {
 def cmd_score(args) -> int:
     import json
 
-    from .score import score_folder
+    from .score import check_result, score_folder
 
     for folder in args.folders:
         result = score_folder(folder)
+        if (Path(folder) / "result.json").is_file():   # the run's own record must agree with its files
+            from .results import RunResult
+            check_result(folder, RunResult.read(Path(folder) / "result.json").to_dict())
         if args.json:
             print(json.dumps({"folder": folder, **result.to_dict()}))
             continue

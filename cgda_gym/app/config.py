@@ -67,8 +67,8 @@ class RunConfig:
     backend: str | None = _help("evaluation backend: serial, process, thread or ray (default: ray "
                                 "with a ray_address, else serial for one worker, process for "
                                 "more; $RAY_ADDRESS alone does not choose ray)", default=None)
-    ray_address: str | None = _help("the Ray cluster the ray backend connects to (default: "
-                                    "$RAY_ADDRESS if set, else a local Ray for the run)", default=None)
+    ray_address: str | None = _help("a Ray cluster's address, where the ray backend connects "
+                                    "(default: $RAY_ADDRESS if set, else a local Ray for the run)", default=None)
     out: str | None = _help("output folder (default runs/ACTION-AGENT-SEED)", default=None)
     video: bool = _help("also record video/best.mp4: the best execution at the camera's 10 frames per second, from the env's camera_name (--env camera_name=closeup for a close-up of the object)", default=False)
     init: str = _help("where the search starts: best (the default: evaluate the home pose and the "

@@ -48,9 +48,25 @@ def _alive(pid: int) -> bool:
     return True
 
 
+#: The largest record read (a few hundred bytes a file: far more than any folder of ours needs).
+MAX_MANIFEST_BYTES = 2 ** 20
+
+
+def _check_manifest(folder: Path, option: str) -> None:
+    """ValueError when the folder's record is there but not a regular file
+    of ours (a folder, a link, a device), which no write may go through."""
+    record = folder / MANIFEST
+    if (record.exists() or record.is_symlink()) and (record.is_symlink() or not record.is_file()):
+        raise ValueError(f"{option}: {record} is not a regular file (cgda's record of the files it "
+                         "wrote there): remove it, or write elsewhere")
+
+
 def _manifest(folder: Path) -> dict:
+    record = folder / MANIFEST
     try:
-        raw = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+        if record.is_symlink() or not record.is_file() or record.stat().st_size > MAX_MANIFEST_BYTES:
+            return {}
+        raw = json.loads(record.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
     return {k: v for k, v in raw.items() if isinstance(k, str) and isinstance(v, str)} \
@@ -82,6 +98,7 @@ class Outputs:
                                  "write the output elsewhere")
         if path.is_dir():
             raise ValueError(f"{option} {path}: is a folder; give the path of a file to write")
+        _check_manifest(path.parent, f"{option} {path}")
         if path.exists() or path.is_symlink():
             if not path.is_file():
                 raise ValueError(f"{option} {path}: exists and is not a regular file; give another path")
@@ -133,8 +150,11 @@ class Outputs:
         written = _manifest(folder)
         written[path.name] = file_sha256(path)
         temporary = folder / f".{MANIFEST}.cgda-tmp-{os.getpid()}"
-        temporary.write_text(json.dumps(written, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-        os.replace(temporary, folder / MANIFEST)
+        try:
+            temporary.write_text(json.dumps(written, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+            os.replace(temporary, folder / MANIFEST)
+        finally:
+            temporary.unlink(missing_ok=True)
 
     @staticmethod
     def _clean(folder: Path) -> None:

@@ -195,6 +195,7 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
     import agents
 
     _remove_temporaries(out)
+    _refuse_links(out)
 
     if resume:
         if not agents.factory(config.agent).checkpointable:
@@ -287,6 +288,15 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         outcome.stop["human_level"] = (f"at human level on every measure after "
                                        f"{watch.first['evaluations']} evaluations (--until human-level)")
     return _report(config, spec, outcome, out, start=start, first=watch.first)
+
+
+def _refuse_links(out: Path) -> None:
+    """ConfigError when the run folder holds a symbolic link: the run writes
+    its files in place, so a link would send a write outside the folder."""
+    for path in sorted(out.rglob("*")):
+        if path.is_symlink():
+            raise ConfigError(f"{path}: a symbolic link in the run folder {out}; a run folder holds "
+                              "only the files its run wrote: remove the link")
 
 
 def _remove_temporaries(out: Path) -> None:
@@ -616,6 +626,22 @@ def _finished(config: RunConfig, out: Path) -> dict | None:
     if wrong:
         raise ConfigError(f"{path} was written for " + "; ".join(
             f"{key} {old!r}, {SETTINGS} says {new!r}" for key, old, new in wrong) + f": {again}")
+    for key in ("agent", "seed"):   # (its action is the spec's name, the config's may be its file)
+        if result[key] != recorded.get(key):
+            raise ConfigError(f"{path}: its {key} is {result[key]!r}, its config's {recorded.get(key)!r}: {again}")
+    from .score import check_result
+
+    checkpoint = None
+    if (out / CHECKPOINT).is_file():
+        from agents.checkpoint import CheckpointError, read_checkpoint
+        try:
+            checkpoint = read_checkpoint(out / CHECKPOINT)
+        except CheckpointError as err:
+            raise ConfigError(f"{err}: {again}") from None
+    try:
+        check_result(out, result, checkpoint)
+    except (ValueError, OSError) as err:
+        raise ConfigError(str(err)) from None
     return result
 
 

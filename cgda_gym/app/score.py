@@ -29,7 +29,7 @@ from ..validation import (check_bool, check_choice, check_format_version, check_
                           parse_document, read_text)
 from .outputs import file_sha256
 
-__all__ = ["write_artifacts", "score_folder", "REFERENCE", "HUMAN", "EXECUTED", "SCORE",
+__all__ = ["write_artifacts", "score_folder", "check_result", "REFERENCE", "HUMAN", "EXECUTED", "SCORE",
            "SCORE_FORMAT_VERSION"]
 
 REFERENCE, HUMAN, EXECUTED, SCORE = "reference.npz", "human.npz", "executed.npz", "score.json"
@@ -109,3 +109,46 @@ def score_folder(out: str | os.PathLike) -> Score:
     except ValueError as err:
         raise ValueError(f"{out}: {err}") from None
     return judge.score(executed)
+
+
+#: The measures of result.json's ``score`` that must equal the folder's own
+#: re-scoring (relative tolerance: the same arithmetic on the same files).
+_CHECKED = ("discrepancy", "time_error", "path_error")
+
+
+def check_result(out: str | os.PathLike, result: dict, checkpoint=None) -> None:
+    """ValueError when ``result`` (a read ``result.json``) does not agree with
+    its folder's own files: the score recomputed from ``score.json`` and the
+    trajectories, and, given the run's ``checkpoint``
+    (:class:`~agents.checkpoint.Checkpoint`), its best objective and best
+    genome. A stored figure is shown only once its files back it."""
+    import math
+
+    import numpy as np
+
+    out = Path(out)
+    where = out / "result.json"
+    fix = "the run's files disagree (one was edited): run it again with --overwrite"
+    if (out / SCORE).is_file():
+        score = score_folder(out).to_dict()
+        stored = result.get("score") or {}
+        for key in _CHECKED:
+            a, b = stored.get(key), score.get(key)
+            if (a is None) != (b is None) or (a is not None and not math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)):
+                raise ValueError(f"{where}: its score's {key} is {a!r}, the folder's files give {b!r}: {fix}")
+        if stored.get("path_features") != score.get("path_features"):
+            raise ValueError(f"{where}: scored on {stored.get('path_features')!r}, {SCORE} says "
+                             f"{score.get('path_features')!r}: {fix}")
+        if not math.isclose(result["best_discrepancy"], score["discrepancy"], rel_tol=1e-9, abs_tol=1e-12):
+            raise ValueError(f"{where}: best_discrepancy {result['best_discrepancy']!r}, the folder's "
+                             f"files give {score['discrepancy']!r}: {fix}")
+    if checkpoint is not None and checkpoint.values:
+        values = np.concatenate([np.ravel(v) for v in checkpoint.values]).astype(np.float64)
+        candidates = np.concatenate([np.reshape(c, (-1, checkpoint.dimension)) for c in checkpoint.candidates])
+        best = int(np.argmin(values))
+        genome = np.asarray(result["best_genome"], dtype=np.float64)
+        if genome.shape != (checkpoint.dimension,) or not np.array_equal(genome, candidates[best]):
+            raise ValueError(f"{where}: its best_genome is not the best of the run's checkpoint: {fix}")
+        if not math.isclose(result["best_objective"], float(values[best]), rel_tol=1e-12, abs_tol=0.0):
+            raise ValueError(f"{where}: best_objective {result['best_objective']!r}, the checkpoint's best "
+                             f"is {float(values[best])!r}: {fix}")

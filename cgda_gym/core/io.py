@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import limits
-from ..validation import check_regular_file, read_npz
+from ..validation import check_regular_file, printable, read_npz
 from .generalization import Generalization
 from .trajectory import FeatureTrajectory, TrajectoryError, feature_indices
 
@@ -128,7 +128,7 @@ def _load_trajectory_npz(path: Path, columns, names) -> FeatureTrajectory:
         idx = feature_indices(stored, columns, str(path))
         values, stored = values[:, idx], [stored[i] for i in idx]
     return FeatureTrajectory(times, values, names if names is not None else stored,
-                             source=str(path))
+                             source=printable(path, keep=""))
 
 
 def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) -> FeatureTrajectory:
@@ -143,7 +143,7 @@ def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) ->
             continue
         if delimiter is None:
             delimiter = "," if "," in text else ""
-        fields = [s.strip() for s in (text.split(delimiter) if delimiter else text.split())]
+        fields = [_unquoted(s.strip()) for s in (text.split(delimiter) if delimiter else text.split())]
         if width is None:
             width = len(fields)
             _check_extent(path, "columns", width, limits.MAX_FEATURES + 1, "MAX_FEATURES (+ 1 for time)",
@@ -184,7 +184,15 @@ def _load_trajectory_text(path: Path, time_column, columns, names, delimiter) ->
     if names is None and header is not None:
         names = [header[c] for c in cols]
     return FeatureTrajectory(table[:, t_col], table[:, cols], names,
-                             source=str(path), _lines=lines)
+                             source=printable(path, keep=""), _lines=lines)
+
+
+def _unquoted(field: str) -> str:
+    """A CSV field without the double quotes a spreadsheet puts around it
+    (``"x"`` is the name x; a doubled quote inside stands for one)."""
+    if len(field) >= 2 and field[0] == field[-1] == '"':
+        return field[1:-1].replace('""', '"').strip()
+    return field
 
 
 def _text_lines(path: Path) -> list[str]:

@@ -205,7 +205,12 @@ class Demonstrator:
             self.scene.place_object(position, quaternion)
             if tool is not None and self.painter is not None:  # sprays over the frame's interval
                 self.painter.spray(self.scene.data, *tool, times[k] - times[k - 1] if k else 0.0)
-            values[k], _ = self.sensor.observe(self.scene.data)
+            values[k], visible = self.sensor.observe(self.scene.data)
+            if not visible:   # no features to record: zeros would pass for a recording
+                raise ValueError(f"{self.action.name} demo: the camera "
+                                 f"({self.camera.intrinsics.width}x{self.camera.intrinsics.height}) "
+                                 f"does not see the object at t = {times[k]:.2f} s; a recording needs "
+                                 "it in every frame: give a larger resolution (the default is 160x120)")
             if points is not None:
                 points[k] = self.scene.arm_points().reshape(-1)
         self.arm_errors, self.arm_angle_errors = errors[:, 0].copy(), errors[:, 1].copy()

@@ -433,7 +433,7 @@ class CGDAEnv(gym.Env, EzPickle):
             raise RuntimeError("step() before reset() or after the episode ended: call reset()")
         # float32 like the action space, so every path (genome, policy, vector env) gives the same D
         action = np.asarray(action)
-        if action.dtype.kind not in "biuf":  # complex: its imaginary part would be dropped
+        if action.dtype.kind not in "iuf":  # complex: its imaginary part would be dropped; bools are no angles
             raise ValueError(f"action must hold real numbers, got dtype {action.dtype}")
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")

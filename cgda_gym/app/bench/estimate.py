@@ -28,13 +28,18 @@ def _probe(job: Job) -> tuple[float, float]:
 
     from ...task.evaluation import TrajectoryEvaluator
     from ...task.spec import get_action
+    from ..start import choose_start
 
     config = job.config
     start = time.perf_counter()
     with TrajectoryEvaluator({"action": get_action(config.action), **config.env}, workers=1) as evaluate:
-        problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed,
-                                 x0=evaluate.home_genome, make_env=evaluate.make_env, batch=config.batch,
-                                 waypoint_size=evaluate.waypoint_size)
+        plays_once = getattr(agents.factory(config.agent), "max_episodes", None) == 1
+        # the run's own start (its x0 and step set the agent's first batch: CMA-ES refines a near one with 8)
+        begin = choose_start("home" if plays_once else config.init, evaluate)
+        problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed, x0=begin.x0,
+                                 make_env=evaluate.make_env, batch=config.batch,
+                                 waypoint_size=evaluate.waypoint_size, refine=begin.refine,
+                                 demonstration=evaluate.demonstration)
         evaluate(evaluate.home_genome[None])  # warm-up: compiled kernels, caches
         agent = agents.make(config.agent, problem, **config.agent_options)
         setup = time.perf_counter() - start

@@ -160,7 +160,7 @@ def check_jobs(jobs: list[Job]) -> None:
                 spec = get_action(config.action)
                 with TrajectoryEvaluator({"action": spec, **config.env}, workers=1) as evaluate:
                     problems[key] = (evaluate.genome_size, evaluate.home_genome, evaluate.make_env,
-                                     evaluate.waypoint_size)
+                                     evaluate.waypoint_size, evaluate.demonstration)
             except TypeError as err:
                 raise BenchError(f"{where}: environment options {dict(config.env)}: {err}") from None
             except (ValueError, KeyError, OSError) as err:
@@ -169,9 +169,10 @@ def check_jobs(jobs: list[Job]) -> None:
         if agent_key in checked:
             continue
         checked.add(agent_key)
-        dimension, x0, make_env, waypoint_size = problems[key]
+        dimension, x0, make_env, waypoint_size, demonstration = problems[key]
         problem = agents.Problem(dimension=dimension, seed=config.seed, x0=x0, make_env=make_env,
-                                 batch=config.batch, waypoint_size=waypoint_size)
+                                 batch=config.batch, waypoint_size=waypoint_size,
+                                 demonstration=demonstration)   # replay plays it
         try:
             agent = agents.make(config.agent, problem, **config.agent_options)
         except TypeError as err:
