@@ -110,26 +110,6 @@ def _load(paths, args):
             for p in paths]
 
 
-#: x, y or z a hundred times larger in one demonstration than in another: another unit
-MIXED_UNITS = 100.0
-
-
-def _check_same_units(demos) -> None:
-    """ValueError naming the files when one demonstration's x, y or z is
-    MIXED_UNITS times another's (millimetres among metres would be averaged in)."""
-    import numpy as np
-
-    for f in ("x", "y", "z"):
-        sizes = [(float(np.abs(d.values[:, list(d.names).index(f)]).max()), d.source or "a demonstration")
-                 for d in demos if f in d.names and len(d)]
-        sizes = [(size, where) for size, where in sizes if size > 0]
-        if len(sizes) > 1 and max(sizes)[0] > MIXED_UNITS * min(sizes)[0]:
-            (big, big_at), (small, small_at) = max(sizes), min(sizes)
-            raise ValueError(f"{big_at}: {f} reaches {big:g}, but only {small:g} in {small_at}: the "
-                             "demonstrations are in different units (millimetres among metres?); "
-                             "give them all in metres")
-
-
 def _generalize(demos, args):
     """Generalize with the command line's options; K is bounded by the samples
     there are (more intervals than samples leave some empty)."""
@@ -137,7 +117,9 @@ def _generalize(demos, args):
 
     if not demos:
         raise ValueError("generalize needs at least one demonstration")
-    _check_same_units(demos)
+    from ..core.feature_space import check_same_units
+
+    check_same_units(demos)
     interval = _interval(args)
     if args.n_intervals is not None:
         k, option = args.n_intervals, f"--n-intervals {args.n_intervals}"
@@ -947,7 +929,7 @@ def cmd_score(args) -> int:
         result = score_folder(folder)
         if (Path(folder) / "result.json").is_file():   # the run's own record must agree with its files
             from .results import RunResult
-            check_result(folder, RunResult.read(Path(folder) / "result.json").to_dict())
+            check_result(folder, RunResult.read(Path(folder) / "result.json").to_dict(), score=result)
         if args.json:
             print(json.dumps({"folder": folder, **result.to_dict()}))
             continue

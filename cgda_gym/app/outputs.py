@@ -56,7 +56,7 @@ def _check_manifest(folder: Path, option: str) -> None:
     """ValueError when the folder's record is there but not a regular file
     of ours (a folder, a link, a device), which no write may go through."""
     record = folder / MANIFEST
-    if (record.exists() or record.is_symlink()) and (record.is_symlink() or not record.is_file()):
+    if record.is_symlink() or (record.exists() and not record.is_file()):
         raise ValueError(f"{option}: {record} is not a regular file (cgda's record of the files it "
                          "wrote there): remove it, or write elsewhere")
 

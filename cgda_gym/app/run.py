@@ -219,23 +219,20 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
     evaluate = _evaluator(config, spec)
     with evaluate:
         from ..task.checks import check_start
-        from .start import choose_start
+        from .start import choose_start, plays_once, problem_for
 
         features = evaluate.env.reset(seed=0)[1]["features"]  # an episode can start (the camera sees it)
         if config.env.get("variant", spec.variant) == spec.variant:   # the scene the action was made in
             check_start(spec, features, evaluate.env.unwrapped.features, evaluate.env.unwrapped.judge)
-        plays_once = getattr(agents.factory(config.agent), "max_episodes", None) == 1
-        if plays_once and config.init != "best":
+        once = plays_once(config.agent)
+        if once and config.init != "best":
             raise ConfigError(f"--init {config.init}: {config.agent} plays the demonstration once and "
                               "searches nothing, so it has no start to choose: leave --init out")
         began = time.perf_counter()
-        start = choose_start("home" if plays_once else config.init, evaluate)
-        if plays_once and evaluate.demonstration is None:
+        start = choose_start("home" if once else config.init, evaluate)
+        if once and evaluate.demonstration is None:
             raise ConfigError(f"{config.agent}: no demonstration to replay ({evaluate.demonstration_error})")
-        problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed, x0=start.x0,
-                                 make_env=evaluate.make_env, batch=config.batch,
-                                 waypoint_size=evaluate.waypoint_size,
-                                 demonstration=evaluate.demonstration, refine=start.refine)
+        problem = problem_for(config, evaluate, start)
         try:
             options = dict(config.agent_options)
             if getattr(agents.factory(config.agent), "takes_budget", False) and config.max_evals is not None:
@@ -280,10 +277,9 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
     if outcome.agent.result.genome is None:
         if not resume:
             _unstart(out)
-        first = getattr(outcome.agent, "population", None)
-        raise ConfigError(f"the budget of {config.max_evals} evaluations is smaller than "
-                          f"{config.agent}'s first batch of candidates"
-                          + (f" ({first})" if isinstance(first, int) else "") + ": give more --max-evals")
+        from .start import too_small_a_budget
+
+        raise ConfigError(f"{too_small_a_budget(config, outcome.agent)}: give more --max-evals")
     if outcome.stop.pop("callback", None):
         outcome.stop["human_level"] = (f"at human level on every measure after "
                                        f"{watch.first['evaluations']} evaluations (--until human-level)")

@@ -116,12 +116,13 @@ def score_folder(out: str | os.PathLike) -> Score:
 _CHECKED = ("discrepancy", "time_error", "path_error")
 
 
-def check_result(out: str | os.PathLike, result: dict, checkpoint=None) -> None:
+def check_result(out: str | os.PathLike, result: dict, checkpoint=None, score: Score | None = None) -> None:
     """ValueError when ``result`` (a read ``result.json``) does not agree with
     its folder's own files: the score recomputed from ``score.json`` and the
-    trajectories, and, given the run's ``checkpoint``
-    (:class:`~agents.checkpoint.Checkpoint`), its best objective and best
-    genome. A stored figure is shown only once its files back it."""
+    trajectories (``score``, when the caller has it already: :func:`score_folder`'s),
+    and, given the run's ``checkpoint`` (:class:`~agents.checkpoint.Checkpoint`),
+    its best objective and best genome. A stored figure is shown only once
+    its files back it."""
     import math
 
     import numpy as np
@@ -129,8 +130,8 @@ def check_result(out: str | os.PathLike, result: dict, checkpoint=None) -> None:
     out = Path(out)
     where = out / "result.json"
     fix = "the run's files disagree (one was edited): run it again with --overwrite"
-    if (out / SCORE).is_file():
-        score = score_folder(out).to_dict()
+    if score is not None or (out / SCORE).is_file():
+        score = (score or score_folder(out)).to_dict()
         stored = result.get("score") or {}
         for key in _CHECKED:
             a, b = stored.get(key), score.get(key)

@@ -35,7 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Start", "choose_start", "NEAR", "NEAR_STEP", "FAR_STEP"]
+__all__ = ["Start", "choose_start", "plays_once", "problem_for", "too_small_a_budget", "NEAR",
+           "NEAR_STEP", "FAR_STEP"]
 
 #: A start within this many times the human's objective is refined with NEAR_STEP
 #: (measured between: a LIFT's replay at 3 times went faster with it, PAINT's at 23 slower).
@@ -102,3 +103,30 @@ def choose_start(init: str, evaluate) -> Start:
     refine = None if source == "home" else NEAR_STEP if near else FAR_STEP
     return Start(init, source, starts[source], demonstration, objectives, episodes=len(starts),
                  reach=reach, refine=refine)
+
+
+def plays_once(agent: str) -> bool:
+    """Whether the agent named ``agent`` plays one episode and searches
+    nothing (``replay``): it has no start to choose."""
+    import agents
+
+    return getattr(agents.factory(agent), "max_episodes", None) == 1
+
+
+def problem_for(config, evaluate, start: Start):
+    """The :class:`~agents.base.Problem` a run of ``config`` (a
+    :class:`~cgda_gym.app.config.RunConfig`) gives its agent, from ``start``
+    on the evaluator ``evaluate``."""
+    import agents
+
+    return agents.Problem(dimension=evaluate.genome_size, seed=config.seed, x0=start.x0,
+                          make_env=evaluate.make_env, batch=config.batch,
+                          waypoint_size=evaluate.waypoint_size,
+                          demonstration=evaluate.demonstration, refine=start.refine)
+
+
+def too_small_a_budget(config, agent) -> str:
+    """What to say when ``config``'s budget could not hold ``agent``'s first batch."""
+    first = getattr(agent, "population", None)
+    return (f"the budget of {config.max_evals} evaluations is smaller than {config.agent}'s first "
+            "batch of candidates" + (f" ({first})" if isinstance(first, int) else ""))

@@ -14,6 +14,7 @@ import numpy as np
 from ..validation import check_names
 
 __all__ = ["FEATURES", "UNITS", "FEATURE_BOUNDS", "FEATURE_FLOORS", "SPATIAL_FRAMES", "check_features",
+           "check_same_units", "MIXED_UNITS",
            "check_metres", "to_camera_frame"]
 
 FEATURES = ("x", "y", "z", "area", "hue", "saturation", "value", "angle")
@@ -62,6 +63,25 @@ def check_metres(values, names: Sequence[str], where: str) -> None:
                 + ("these look like millimetres or centimetres; metres are expected (divide x, y and "
                    "z by 1000 for millimetres, by 100 for centimetres)"
                    if scaled else "x, y and z are metres in the world frame"))
+
+
+#: x, y or z a hundred times larger in one demonstration than in another: another unit
+MIXED_UNITS = 100.0
+
+
+def check_same_units(trajectories) -> None:
+    """ValueError naming the files when one trajectory's x, y or z is
+    :data:`MIXED_UNITS` times another's (millimetres among metres would be
+    averaged in)."""
+    for f in ("x", "y", "z"):
+        sizes = [(float(np.abs(t.values[:, list(t.names).index(f)]).max()), t.source or "a demonstration")
+                 for t in trajectories if f in t.names and len(t)]
+        sizes = [(size, where) for size, where in sizes if size > 0]
+        if len(sizes) > 1 and max(sizes)[0] > MIXED_UNITS * min(sizes)[0]:
+            (big, big_at), (small, small_at) = max(sizes), min(sizes)
+            raise ValueError(f"{big_at}: {f} reaches {big:g}, but only {small:g} in {small_at}: the "
+                             "demonstrations are in different units (millimetres among metres?); "
+                             "give them all in metres")
 
 
 #: How x, y, z are reported: the world frame in metres (the default), or the

@@ -28,18 +28,14 @@ def _probe(job: Job) -> tuple[float, float]:
 
     from ...task.evaluation import TrajectoryEvaluator
     from ...task.spec import get_action
-    from ..start import choose_start
+    from ..start import choose_start, plays_once, problem_for, too_small_a_budget
 
     config = job.config
     start = time.perf_counter()
     with TrajectoryEvaluator({"action": get_action(config.action), **config.env}, workers=1) as evaluate:
-        plays_once = getattr(agents.factory(config.agent), "max_episodes", None) == 1
         # the run's own start (its x0 and step set the agent's first batch: CMA-ES refines a near one with 8)
-        begin = choose_start("home" if plays_once else config.init, evaluate)
-        problem = agents.Problem(dimension=evaluate.genome_size, seed=config.seed, x0=begin.x0,
-                                 make_env=evaluate.make_env, batch=config.batch,
-                                 waypoint_size=evaluate.waypoint_size, refine=begin.refine,
-                                 demonstration=evaluate.demonstration)
+        problem = problem_for(config, evaluate,
+                              choose_start("home" if plays_once(config.agent) else config.init, evaluate))
         evaluate(evaluate.home_genome[None])  # warm-up: compiled kernels, caches
         agent = agents.make(config.agent, problem, **config.agent_options)
         setup = time.perf_counter() - start
@@ -49,10 +45,7 @@ def _probe(job: Job) -> tuple[float, float]:
                         callback=lambda a: a.result.evaluations >= PROBE_EPISODES)
         per_episode = (time.perf_counter() - start) / max(1, agent.result.evaluations)
     if agent.result.evaluations == 0:
-        first = getattr(agent, "population", None)
-        raise BenchError(f"job {job.name}: the budget of {config.max_evals} evaluations is smaller "
-                         f"than {config.agent}'s first batch of candidates"
-                         + (f" ({first})" if isinstance(first, int) else "") + ": give a larger budget")
+        raise BenchError(f"job {job.name}: {too_small_a_budget(config, agent)}: give a larger budget")
     return setup, per_episode
 
 
