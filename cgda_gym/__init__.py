@@ -37,9 +37,11 @@ from .task.spec import (ActionSpec, Demonstration, StartState, action_names, act
                         get_action, register_action)
 
 __version__ = "0.13.0"
+#: the registered environment's id; every run records it beside the version
+ENV_ID = "CGDA-v0"
 
-if "CGDA-v0" not in _registry:
-    _register(id="CGDA-v0", entry_point="cgda_gym.task.env:CGDAEnv",
+if ENV_ID not in _registry:
+    _register(id=ENV_ID, entry_point="cgda_gym.task.env:CGDAEnv",
               vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv")
 
 __all__ = [

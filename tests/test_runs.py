@@ -16,6 +16,7 @@ import pytest
 import agents
 import agents.checkpoint as checkpoint_module
 from agents.checkpoint import CheckpointError, read_checkpoint, write_atomically
+import cgda_gym
 from small_runs import SMALL, as_a_terminal_starts_it, cgda
 
 @pytest.fixture
@@ -36,6 +37,9 @@ def test_the_same_run_twice_reports_its_result_without_running_again(finished, c
     stored = json.loads(before)
     assert f"after {stored['evaluations']} evaluations" in out
     assert stored["config"]["agent"] == "random" and stored["config"]["max_evals"] == 20
+    # every result records what made it: the package's version and the environment's id
+    assert stored["provenance"]["cgda_gym"] == cgda_gym.__version__
+    assert stored["provenance"]["env_id"] == "CGDA-v0"
 
 
 def test_a_run_with_other_settings_is_refused_and_overwrite_replaces_it(finished, capsys):

@@ -769,8 +769,8 @@ def provenance() -> dict:
         except PackageNotFoundError:
             return None
 
-    from .. import __version__
-    info = {"cgda_gym": __version__, "python": platform.python_version(),
+    from .. import ENV_ID, __version__
+    info = {"cgda_gym": __version__, "env_id": ENV_ID, "python": platform.python_version(),
             "platform": platform.platform()}
     for name in ("mujoco", "numpy", "numba", "scipy", "gymnasium", "cma", "stable-baselines3"):
         info[name] = installed(name)
