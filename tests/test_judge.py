@@ -2,6 +2,7 @@
 of the score against plain references, and what the score must not be fooled by."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -371,6 +372,30 @@ def test_a_spec_without_a_held_out_repetition_is_judged_by_its_demonstrations_sp
     assert Judge(bare, ["x", "y"], TAU).score(gen.g(TAU)).at_human_level is None
     with pytest.raises(ValueError, match="needs a yardstick"):
         Judge(bare, ["x", "y"], TAU, objective="human-level")
+
+
+def test_each_objective_is_one_record_the_judge_and_the_env_read():
+    """The registry names every objective once, with its own label, and what
+    a record says it needs is what the judge and CGDA-v0 enforce."""
+    import gymnasium as gym
+
+    from cgda_gym.task.objectives import OBJECTIVES, REGISTRY
+
+    assert OBJECTIVES == tuple(REGISTRY) and len({o.label for o in REGISTRY.values()}) == len(REGISTRY)
+    assert REGISTRY["goal-only"].label == "goal-only objective"     # was "D + dependent D"
+    demos = [FeatureTrajectory(TAU * 6.0, np.column_stack([TAU * (1 + 0.05 * k), 0.01 * k + 0 * TAU]),
+                               ["x", "y"]) for k in range(4)]
+    gen = cgda_gym.generalize(demos)
+    bare = Generalization(gen.points, gen.times, gen.duration, gen.names)
+    for name, objective in REGISTRY.items():
+        assert objective.doc and objective.label
+        if objective.needs_yardstick:
+            with pytest.raises(ValueError, match=re.escape(f"the objective '{name}' needs a yardstick")):
+                Judge(bare, ["x", "y"], TAU, objective=name)
+        else:
+            assert Judge(bare, ["x", "y"], TAU, objective=name).objective == name
+    with pytest.raises(ValueError, match=r"objective must be one of \('paper'"):
+        gym.make("CGDA-v0", objective="papers")
 
 
 def test_path_and_time_errors_are_in_units_of_the_references_spread():

@@ -91,7 +91,7 @@ def test_a_start_offset_that_alone_rules_out_human_level_is_refused(tmp_path, ca
     import gymnasium as gym
 
     from cgda_gym.task.checks import check_start
-    from cgda_gym.task.judge import _spatial_columns
+    from cgda_gym.task.measures import spatial_columns
 
     (tmp_path / "far").mkdir()
     spec = _push(tmp_path / "far", offset=(0.01, 0.0, 0.0))
@@ -107,7 +107,7 @@ def test_a_start_offset_that_alone_rules_out_human_level_is_refused(tmp_path, ca
     check_start(near, features, env.unwrapped.features, env.unwrapped.judge)   # no error
     # the rule itself: the moved reference is what decides
     judge = env.unwrapped.judge
-    cols = _spatial_columns(judge.features)
+    cols = spatial_columns(judge.features)
     moved = judge.reference_samples.copy()
     moved[:, cols] += features[:3] - moved[0, cols]
     assert judge.score(moved).at_human_level

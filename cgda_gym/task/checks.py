@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .judge import _spatial_columns
+from .measures import spatial_columns
 from .spec import _from
 
 __all__ = ["check_start", "reach_note", "START_TOLERANCE_M", "REACH_TOLERANCE_M"]
@@ -41,16 +41,16 @@ def check_start(spec, start: np.ndarray, names, judge=None) -> None:
     (:class:`~cgda_gym.task.judge.Judge` with a held-out repetition), unless
     the reference moved to begin at ``start`` is at human level; an action
     without x, y and z is not checked."""
-    cols = _spatial_columns(names)
+    cols = spatial_columns(names)
     if cols is None:
         return
     seen = np.asarray(start, dtype=np.float64)[cols]
     firsts = []
     reference = spec.generalization
-    if (ref_cols := _spatial_columns(reference.names)) is not None:
+    if (ref_cols := spatial_columns(reference.names)) is not None:
         firsts.append(("reference", reference.g(np.zeros(1))[0][ref_cols], spec.reference))
     human = spec.human
-    if human is not None and (human_cols := _spatial_columns(human.names)) is not None:
+    if human is not None and (human_cols := spatial_columns(human.names)) is not None:
         firsts.append(("held-out repetition", human.values[0][human_cols], spec.held_out))
     for what, first, given in firsts:
         gap = float(np.linalg.norm(first - seen))
@@ -68,7 +68,7 @@ def check_start(spec, start: np.ndarray, names, judge=None) -> None:
 def _check_reachable_from(spec, judge, seen: np.ndarray) -> None:
     """ValueError when the reference, moved to begin at ``seen`` (where the
     object starts), is not at human level: the offset alone decides it."""
-    cols = _spatial_columns(judge.features)
+    cols = spatial_columns(judge.features)
     if cols is None:
         return
     moved = judge.reference_samples.copy()

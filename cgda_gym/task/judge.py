@@ -47,53 +47,14 @@ import numpy as np
 from ..core.dtw import discrepancy
 from ..core.feature_space import FEATURE_BOUNDS, FEATURE_FLOORS
 from ..core.generalization import Generalization
-from ..core.paths import SPATIAL, dependent_discrepancy, feature_scales, path_error
+from ..core.paths import SPATIAL, feature_scales, path_error
 from ..core.trajectory import FeatureTrajectory
+from .measures import aligned_error, peak_gap, peak_gaps, resample, spatial_columns, stray, time_error
+from .objectives import EXECUTION_OBJECTIVE, OBJECTIVES, get_objective
 
 __all__ = ["Judge", "Score", "Yardstick", "OBJECTIVES", "EXECUTION_OBJECTIVE", "UNIT_FLOOR",
            "resample", "time_error", "stray", "aligned_error", "peak_gap", "peak_gaps", "verdict_of"]
 
-#: What an episode's return is minus (``CGDA-v0``'s ``objective``):
-#:
-#: * ``paper``: the paper's per-feature D (the environment's default);
-#: * ``dependent``: one warping path for all features (local cost summed over
-#:   them, / (N + M));
-#: * ``paper+dependent``: their sum (cgda-gym 0.3's execution default);
-#: * ``human-units``: that sum with every feature in units of the human
-#:   repetition's D on it (0.4);
-#: * ``human-level``: what ``cgda execute`` optimizes, three terms, each
-#:   about 1 for the human repetition: the mean over features of D on the
-#:   feature in units of the human's D on it; the dependent D (one warping
-#:   path for all features, each in those units) over the number of
-#:   features, which binds the features to one clock; and the mean over
-#:   features of the time-aligned error of the displacement
-#:   (:func:`aligned_error`: no warping) in units of the human's, which
-#:   bounds the warping and holds a feature that should stay put to how
-#:   little the person moved it; when x, y and z are observed, that mean
-#:   has one more term, the centroid's largest gap from the reference's
-#:   displacement (:func:`peak_gap`; for ROTATE, its stray) in units of the
-#:   human's: a mean over frames lets a brief excursion hide.
-#:   ``benchmarks/results/objectives-0.5.md`` measures it (0.5's default);
-#: * ``human-level+excess``: ``human-level`` plus, for every measure of the
-#:   score (:meth:`Judge.score`: D, D per feature, time error, path error,
-#:   stray, and from cgda-gym 0.10 the time error and the largest gap per
-#:   feature) above the human's, its excess (ratio - 1): "at human level" is
-#:   every ratio at most 1, and a mean lets one measure far above pay for
-#:   the others below (0.5's CMA-ES held ROTATE's objective below that of
-#:   the block turned in place by inverse kinematics, while it strayed 1.5
-#:   times the human's). The human repetition's value is that of
-#:   ``human-level``. ``benchmarks/results/execution-0.6.md`` measures it.
-#: * ``goal-only``: the initial and final states alone, as goal-directed
-#:   actions that encode only them (the paper's ref. [4]): the mean over
-#:   features of the gaps |x(0) - r(0)| + |x(now) - r(end)| in units of the
-#:   human's D on the feature (on a prefix, the frame so far against the
-#:   reference's final state). What continuous tracking adds shows by
-#:   contrast: WAX's goal is its own start, so holding the arm still meets it.
-OBJECTIVES = ("paper", "dependent", "paper+dependent", "human-units", "human-level",
-              "human-level+excess", "goal-only")
-#: What ``cgda execute`` and ``cgda bench`` optimize unless told otherwise
-#: (``--env objective=paper`` for the paper's own D).
-EXECUTION_OBJECTIVE = "human-level+excess"
 #: The smallest unit a feature's yardstick takes, as a fraction of its
 #: sensor-error floor (:data:`~cgda_gym.core.feature_space.FEATURE_FLOORS`:
 #: 1 cm for the centroid, 2 degrees for the angle and hue): a feature the
@@ -102,71 +63,6 @@ EXECUTION_OBJECTIVE = "human-level+excess"
 #: millimetres the camera barely resolves) and moved it in the last second;
 #: at a half it moves it on time (``benchmarks/results/objectives-0.5.md``).
 UNIT_FLOOR = 0.5
-_HUMAN_OBJECTIVES = ("human-units", "human-level", "human-level+excess", "goal-only")
-
-
-def resample(trajectory: FeatureTrajectory, tau: np.ndarray, features: Sequence[str]) -> np.ndarray:
-    """``trajectory``'s ``features`` at the normalized times ``tau`` (linear
-    interpolation), as an episode's frames sample them."""
-    demo = trajectory.select(list(features))
-    return np.column_stack([np.interp(tau, demo.tau, demo.values[:, d]) for d in range(demo.n_features)])
-
-
-def aligned_error(observed: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """Per feature, the mean over frames of the gap between the displacements
-    from the first frame, frame by frame (arrays (N, n) of equal shape):
-    mean_t |(x(t) - x(0)) - (r(t) - r(0))|. No warping can hide an
-    execution that runs ahead and waits; and a feature that should stay put
-    (ROTATE's centroid) is held to how little the person moved it, not to
-    where the person's repetition happened to be (the paper's D sees that
-    offset)."""
-    observed, reference = np.asarray(observed), np.asarray(reference)
-    return np.abs((observed - observed[0]) - (reference - reference[0])).mean(axis=0)
-
-
-def peak_gaps(observed: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """Per feature, the largest gap over frames between the displacements
-    from the first frame (arrays (N, n) of equal shape):
-    max_t |(x(t) - x(0)) - (r(t) - r(0))|, the peak of what
-    :func:`aligned_error` averages."""
-    observed, reference = np.asarray(observed), np.asarray(reference)
-    return np.abs((observed - observed[0]) - (reference - reference[0])).max(axis=0)
-
-
-def time_error(observed: np.ndarray, reference: np.ndarray, scales: np.ndarray) -> float:
-    """The mean over frames of the Euclidean distance between ``observed``
-    and ``reference`` at the same frame (arrays (N, n) of equal shape), each
-    feature divided by its scale."""
-    gap = (np.asarray(observed) - np.asarray(reference)) / np.asarray(scales)
-    return float(np.sqrt((gap ** 2).sum(axis=1)).mean())
-
-
-def peak_gap(observed: np.ndarray, reference: np.ndarray, names: Sequence[str]) -> float | None:
-    """The largest distance over frames between the centroid's displacement
-    from its first frame and the reference's (arrays (N, n) of equal shape),
-    metres: max_t |(c(t) - c(0)) - (r(t) - r(0))| (None without all of x, y
-    and z among ``names``). A brief excursion, which every mean over frames
-    and DTW forgive, shows here; for an action that keeps the object in place
-    it is the stray from where the reference stays."""
-    cols = _spatial_columns(names)
-    if cols is None:
-        return None
-    o, r = np.asarray(observed)[:, cols], np.asarray(reference)[:, cols]
-    return float(np.linalg.norm((o - o[0]) - (r - r[0]), axis=1).max())
-
-
-def stray(observed: np.ndarray, names: Sequence[str]) -> float | None:
-    """The centroid's largest distance from its first frame, metres (None
-    without all of x, y and z among ``names``): its peak gap from a
-    reference that stays put."""
-    observed = np.asarray(observed)
-    return peak_gap(observed, np.zeros_like(observed), names)
-
-
-def _spatial_columns(names: Sequence[str]) -> list[int] | None:
-    """The columns of x, y and z among ``names`` (None unless all three are)."""
-    names = list(names)
-    return [names.index(f) for f in SPATIAL] if set(SPATIAL) <= set(names) else None
 
 
 @dataclass(frozen=True)
@@ -318,8 +214,7 @@ class Judge:
     def __init__(self, reference: Generalization, features: Sequence[str], tau, *,
                  human: FeatureTrajectory | None = None, path_features: Sequence[str] | None = None,
                  in_place: bool = False, objective: str = "paper", bounds=None):
-        if objective not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        self._objective = get_objective(objective)
         self.features = tuple(features)
         self.objective = objective
         self.reference = reference.select(list(self.features))
@@ -349,7 +244,7 @@ class Judge:
                 self.gap_units = np.maximum(self.yardstick.gaps, 2.0 * floors)
         else:
             self.units = self.aligned_units = None
-            if objective in _HUMAN_OBJECTIVES:
+            if self._objective.needs_yardstick:
                 raise ValueError(f"the objective {objective!r} needs a yardstick: a held-out human "
                                  "repetition, or a reference that records its demonstrations' spread")
         floor = UNIT_FLOOR * FEATURE_FLOORS[SPATIAL[0]]
@@ -359,12 +254,12 @@ class Judge:
             self.stray_unit = max(self.yardstick.stray, floor)
         #: The human-level objective's unit of the centroid's peak gap (:func:`peak_gap`),
         #: metres: the human's, never below half the centroid's floor (None: x, y, z not observed).
-        self._spatial = _spatial_columns(self.features)
+        self.spatial = spatial_columns(self.features)
         self.peak_unit = None
-        if self._spatial is not None and self.human_samples is not None:
+        if self.spatial is not None and self.human_samples is not None:
             self.peak_unit = max(peak_gap(self.human_samples, self.reference_samples, self.features), floor)
-        elif self._spatial is not None and self.yardstick is not None:   # the spread's
-            self.peak_unit = max(2.0 * float(np.linalg.norm(self.yardstick.per_feature[self._spatial])), floor)
+        elif self.spatial is not None and self.yardstick is not None:   # the spread's
+            self.peak_unit = max(2.0 * float(np.linalg.norm(self.yardstick.per_feature[self.spatial])), floor)
 
     @classmethod
     def for_action(cls, spec, features: Sequence[str], tau, objective: str = "paper", bounds=None) -> Judge:
@@ -399,50 +294,15 @@ class Judge:
     def objective_value(self, observed: np.ndarray, d: float, per_feature: np.ndarray) -> float:
         """The objective of ``observed`` (the first k frames of an episode)
         against the reference's first k samples, given their paper's D ``d``
-        and its ``per_feature`` terms."""
-        objective = self.objective
-        if objective == "paper":
-            return float(d)
-        if objective == "goal-only":
-            ends = self.reference_samples[[0, -1]]
-            gaps = np.abs(np.asarray(observed)[[0, -1]] - ends).sum(axis=0)
-            return float(np.mean(gaps / self.units))
+        and its ``per_feature`` terms (:mod:`~cgda_gym.task.objectives`)."""
         reference = self.reference_samples[:len(observed)]
-        if objective in ("human-level", "human-level+excess"):
-            aligned = aligned_error(observed, reference) / self.aligned_units
-            if self.peak_unit is not None:   # one more term of the mean: a brief excursion
-                aligned = np.append(aligned, peak_gap(observed, reference, self.features) / self.peak_unit)
-            value = float(np.mean(np.asarray(per_feature) / self.units) + np.mean(aligned)
-                          + dependent_discrepancy(observed, reference, scales=self.units) / len(self.units))
-            if objective == "human-level+excess":
-                _, ratios = self._measures(observed, reference, d, per_feature)
-                value += sum(max(0.0, ratio - 1.0) for ratio in ratios.values())
-            return value
-        if objective == "human-units":
-            return float(np.sum(np.asarray(per_feature) / self.units)) + \
-                dependent_discrepancy(observed, reference, scales=self.units)
-        dependent = dependent_discrepancy(observed, reference)
-        return dependent if objective == "dependent" else float(d) + dependent
+        return self._objective.value(self, observed, reference, d, per_feature)
 
     def objective_bound(self, per_feature_bound: np.ndarray) -> float:
         """An objective no episode reaches, from per-feature bounds of D (the
         features' ranges): every local cost is at most the range, every gap
         of displacements at most twice it."""
-        bound = np.asarray(per_feature_bound, dtype=np.float64)
-        if self.objective == "goal-only":   # each of the two gaps is at most the range
-            return float(3.0 * np.mean(bound / self.units))
-        if self.objective in ("human-level", "human-level+excess"):
-            aligned = 2.0 * bound / self.aligned_units
-            if self.peak_unit is not None:   # twice the centroid's diagonal bounds its peak gap
-                aligned = np.append(aligned, 2.0 * np.linalg.norm(bound[self._spatial]) / self.peak_unit)
-            value = float(2.0 * np.mean(bound / self.units) + np.mean(aligned))
-            if self.objective == "human-level+excess":
-                value += sum(self._ratio_bounds(bound))
-            return value
-        if self.objective == "human-units":
-            return 2.0 * float(np.sum(bound / self.units))
-        total = float(bound.sum())
-        return 2.0 * total if self.objective == "paper+dependent" else total
+        return self._objective.bound(self, np.asarray(per_feature_bound, dtype=np.float64))
 
     def human_objective(self) -> float | None:
         """The yardstick's value of the objective (its target; None when not known)."""
@@ -468,14 +328,14 @@ class Judge:
             raise ValueError(f"the execution has shape {values.shape}; this judge's frames and "
                              f"features are {self.reference_samples.shape}")
         d, per_feature = discrepancy(values, self.reference_samples, per_feature=True)
-        measures, ratios = self._measures(values, self.reference_samples, d, per_feature)
+        measures, ratios = self.measures(values, self.reference_samples, d, per_feature)
         return Score(float(d), dict(zip(self.features, map(float, per_feature))),
                      measures["time error"], measures["path error"], self.path_features,
                      measures["stray"], self.yardstick, ratios,
                      dict(zip(self.features, map(float, measures["time errors"]))),
                      dict(zip(self.features, map(float, measures["gaps"]))))
 
-    def _measures(self, values: np.ndarray, ref: np.ndarray, d: float,
+    def measures(self, values: np.ndarray, ref: np.ndarray, d: float,
                   per_feature: np.ndarray) -> tuple[dict, dict]:
         """The score's measures of ``values`` against ``ref`` (of equal
         shape; an episode's first frames and the reference's), and their
@@ -511,13 +371,13 @@ class Judge:
                                                   ("stray", self.stray_unit))
                 if human is not None]
 
-    def _ratio_bounds(self, bound: np.ndarray) -> list[float]:
+    def ratio_bounds(self, bound: np.ndarray) -> list[float]:
         """Ratios of the score no episode exceeds, given per-feature bounds of
         D (every local cost is at most the feature's range)."""
         y = self.yardstick
         scaled = np.linalg.norm(bound[self._path] / self.scales)
         largest = {"time error": scaled, "path error": scaled,
-                   "stray": None if self._spatial is None else np.linalg.norm(bound[self._spatial])}
+                   "stray": None if self.spatial is None else np.linalg.norm(bound[self.spatial])}
         ratios = [float(bound.sum()) / max(y.discrepancy, 1e-12), *(bound / self.units)]
         ratios += [largest[name] / max(human, 1e-12) for name, human in self._human_measures()
                    if largest[name] is not None]
