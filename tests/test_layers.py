@@ -127,10 +127,8 @@ def _cycles(graph: dict) -> list:
 
 
 def test_no_import_circle():
-    """No two modules import each other at import time; counting the lazy
-    imports inside functions too, the one circle left is core's I/O
-    (FeatureTrajectory.load and Generalization.save hand over to io, which
-    builds both), and none may join it or appear beside it."""
+    """No two modules import each other, at import time or in the lazy
+    imports inside functions (core's files: the classes build themselves from
+    core.formats, which imports neither, and core.io is the public face)."""
     assert _cycles(_graph(lazy=False)) == []
-    assert _cycles(_graph(lazy=True)) == [["cgda_gym.core.dtw", "cgda_gym.core.generalization",
-                                           "cgda_gym.core.io", "cgda_gym.core.trajectory"]]
+    assert _cycles(_graph(lazy=True)) == []

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..validation import check_names
 
-__all__ = ["FEATURES", "UNITS", "FEATURE_BOUNDS", "FEATURE_FLOORS", "SPATIAL_FRAMES", "check_features",
+__all__ = ["FEATURES", "feature_indices", "UNITS", "FEATURE_BOUNDS", "FEATURE_FLOORS", "SPATIAL_FRAMES", "check_features",
            "check_same_units", "MIXED_UNITS",
            "check_metres", "to_camera_frame"]
 
@@ -97,7 +97,6 @@ def to_camera_frame(trajectory, camera_position, camera_matrix, triples=(("x", "
     right, y up, looking down -z). ``triples`` names each point's x, y and z
     columns (an arm recording has four: ``("shoulder_x", "shoulder_y",
     "shoulder_z")``, ...). Other features are unchanged."""
-    from .trajectory import FeatureTrajectory
 
     names = list(trajectory.names)
     values = trajectory.values.copy()
@@ -113,4 +112,25 @@ def to_camera_frame(trajectory, camera_position, camera_matrix, triples=(("x", "
         index = [names.index(n) for n in triple]
         local = (values[:, index] - np.asarray(camera_position, dtype=np.float64)) @ rot
         values[:, index] = 1000.0 * local * np.array([1.0, -1.0, -1.0])
-    return FeatureTrajectory(trajectory.times, values, names, source=trajectory.source)
+    return type(trajectory)(trajectory.times, values, names, source=trajectory.source)
+
+
+def feature_indices(names: Sequence[str], features: Sequence[str | int], where: str) -> list[int]:
+    """Indices of ``features`` (names or indices) among ``names``, checked."""
+    if isinstance(features, (str, int)):
+        features = [features]
+    idx = []
+    for feature in features:
+        if isinstance(feature, (int, np.integer)) and not isinstance(feature, bool):
+            if not 0 <= feature < len(names):
+                raise KeyError(f"{where}: feature index {feature} out of range "
+                               f"for {len(names)} features {tuple(names)}")
+            idx.append(int(feature))
+        elif feature in names:
+            idx.append(list(names).index(feature))
+        else:
+            raise KeyError(f"{where}: no feature named {feature!r}; "
+                           f"it has {tuple(names)}")
+    if not idx:
+        raise KeyError(f"{where}: no features selected")
+    return idx

@@ -31,7 +31,9 @@ import numpy as np
 
 from .. import limits
 from ..validation import check_int
-from .trajectory import FeatureTrajectory, check_demonstrations, feature_indices
+from .feature_space import feature_indices
+from .formats import read_generalization, write_generalization
+from .trajectory import FeatureTrajectory, check_demonstrations
 
 __all__ = ["Generalization", "generalize", "KERNELS"]
 
@@ -167,15 +169,17 @@ class Generalization:
     def save(self, path: str | os.PathLike) -> Path:
         """Write the points and metadata to ``.npz``; :meth:`load` refits
         (see :func:`cgda_gym.core.io.save_generalization`)."""
-        from .io import save_generalization
-        return save_generalization(self, path)
+        return write_generalization(path, self)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Generalization:
         """Read a generalization saved by :meth:`save` (see
         :func:`cgda_gym.core.io.load_generalization`)."""
-        from .io import load_generalization
-        return load_generalization(path)
+        path, fields = read_generalization(path)
+        try:
+            return cls(**fields)
+        except ValueError as err:
+            raise ValueError(f"{path}: {err}") from None
 
 
 def check_intervals(k: int) -> int:

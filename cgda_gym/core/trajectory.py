@@ -4,8 +4,8 @@ A :class:`FeatureTrajectory` holds ``values[i]``, the object's features observed
 at ``times[i]``. It validates itself on construction, so every later stage
 (generalization, discrepancy, recognition) can trust finite values and strictly
 increasing times. Its :meth:`~FeatureTrajectory.load` and
-:meth:`~FeatureTrajectory.save` hand over to :mod:`cgda_gym.core.io`, which
-reads and writes ``.csv``, whitespace-separated text and ``.npz``.
+:meth:`~FeatureTrajectory.save` read and write ``.csv``, whitespace-separated
+text and ``.npz`` (:mod:`cgda_gym.core.formats`).
 """
 
 from __future__ import annotations
@@ -16,12 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["FeatureTrajectory", "TrajectoryError"]
+from ..errors import TrajectoryError
+from .feature_space import feature_indices
+from .formats import read_trajectory, write_trajectory
 
-
-class TrajectoryError(ValueError):
-    """Malformed trajectory data. The message names the source and, where it
-    applies, the line or sample at fault."""
+__all__ = ["FeatureTrajectory", "TrajectoryError", "feature_indices"]
 
 
 class FeatureTrajectory:
@@ -130,14 +129,12 @@ class FeatureTrajectory:
              delimiter: str | None = None) -> FeatureTrajectory:
         """Read a trajectory from ``.csv``, whitespace-separated text or ``.npz``;
         see :func:`cgda_gym.core.io.load_trajectory` for the arguments."""
-        from .io import load_trajectory
-        return load_trajectory(path, time_column, columns, names, delimiter)
+        return cls(**read_trajectory(path, time_column, columns, names, delimiter))
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the trajectory; the suffix picks the format (``.npz``, ``.csv``,
         else space-separated text); see :func:`cgda_gym.core.io.save_trajectory`."""
-        from .io import save_trajectory
-        return save_trajectory(self, path)
+        return write_trajectory(path, self.times, self.values, self.names)
 
 
 def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTrajectory]:
@@ -155,27 +152,6 @@ def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTraj
             raise ValueError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
                              f"but demos[0] has {demos[0].names}")
     return demos
-
-
-def feature_indices(names: Sequence[str], features: Sequence[str | int], where: str) -> list[int]:
-    """Indices of ``features`` (names or indices) among ``names``, checked."""
-    if isinstance(features, (str, int)):
-        features = [features]
-    idx = []
-    for feature in features:
-        if isinstance(feature, (int, np.integer)) and not isinstance(feature, bool):
-            if not 0 <= feature < len(names):
-                raise KeyError(f"{where}: feature index {feature} out of range "
-                               f"for {len(names)} features {tuple(names)}")
-            idx.append(int(feature))
-        elif feature in names:
-            idx.append(list(names).index(feature))
-        else:
-            raise KeyError(f"{where}: no feature named {feature!r}; "
-                           f"it has {tuple(names)}")
-    if not idx:
-        raise KeyError(f"{where}: no features selected")
-    return idx
 
 
 class _Locator:
