@@ -36,8 +36,8 @@ saved state).
 from .base import BOUNDS, Agent, Optimizer, Problem, Result
 from .checkpoint import Checkpoint, CheckpointError, ReplayError, read_checkpoint
 from .loop import Run, optimize
-from .registry import factory, make, names, register
+from .registry import capabilities, factory, make, names, register
 
 __all__ = ["BOUNDS", "Problem", "Optimizer", "Agent", "Result", "Run", "optimize",
            "read_checkpoint", "Checkpoint", "CheckpointError", "ReplayError", "make", "names",
-           "factory", "register"]
+           "factory", "capabilities", "register"]

@@ -25,8 +25,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-from cgda_gym.limits import MAX_SEED
-from cgda_gym.validation import check_int
+from . import _checks as shared
 
 if TYPE_CHECKING:
     import gymnasium
@@ -67,6 +66,10 @@ class Problem:
             a step size start with it rather than explore (CMA-ES's
             ``sigma0``; the GA refines with steps of its own). None: ``x0`` is
             a mere first guess.
+        budget: the evaluations the run may spend (None: not known), for
+            the agents that plan for it (the GA's restarts, nevergrad's
+            portfolios); an agent's own ``budget`` option overrides it. The
+            loop stops the run at its own budget whatever an agent plans.
     """
 
     dimension: int
@@ -78,11 +81,12 @@ class Problem:
     waypoint_size: int | None = None
     demonstration: np.ndarray | None = field(default=None, repr=False)
     refine: float | None = None
+    budget: int | None = None
 
     def __post_init__(self):
         put = object.__setattr__  # the dataclass is frozen
-        put(self, "dimension", check_int(self.dimension, "Problem.dimension", 1))
-        put(self, "seed", check_int(self.seed, "Problem.seed", 0, MAX_SEED))
+        put(self, "dimension", shared.check_int(self.dimension, "Problem.dimension", 1))
+        put(self, "seed", shared.check_int(self.seed, "Problem.seed", 0, shared.limits.MAX_SEED))
         try:
             low, high = (float(b) for b in self.bounds)
         except (TypeError, ValueError):
@@ -105,9 +109,11 @@ class Problem:
             raise ValueError(f"Problem.make_env must be None or a callable making an environment, "
                              f"got {self.make_env!r}")
         if self.batch is not None:
-            put(self, "batch", check_int(self.batch, "Problem.batch", 1))
+            put(self, "batch", shared.check_int(self.batch, "Problem.batch", 1))
+        if self.budget is not None:
+            put(self, "budget", shared.check_int(self.budget, "Problem.budget", 1, shared.limits.MAX_BUDGET))
         if self.waypoint_size is not None:
-            put(self, "waypoint_size", check_int(self.waypoint_size, "Problem.waypoint_size", 1))
+            put(self, "waypoint_size", shared.check_int(self.waypoint_size, "Problem.waypoint_size", 1))
             if self.dimension % self.waypoint_size:
                 raise ValueError(f"Problem.waypoint_size must divide the dimension {self.dimension}, "
                                  f"got {self.waypoint_size}")
@@ -169,6 +175,11 @@ class Optimizer(Protocol):
     #: and SAC), from the state saved beside the log. Then the loop
     #: checkpoints it; False for one that can do neither.
     checkpointable: bool
+    #: Optional (:data:`agents.registry.OPTIONAL_CAPABILITIES`): the most
+    #: episodes it evaluates, whatever the budget (``replay``'s 1; None, the
+    #: default: as many as the budget); a run that plays once has no start to
+    #: choose, and ``cgda bench`` plans with it.
+    max_episodes: int | None
 
     def ask(self) -> np.ndarray:
         """Candidates to evaluate next, shape (k, dimension), within the bounds."""
@@ -195,6 +206,7 @@ class Agent:
 
     needs_budget: bool = False
     checkpointable: bool = True
+    max_episodes: int | None = None
 
     def __init__(self, problem: Problem):
         self.dimension = problem.dimension

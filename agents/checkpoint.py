@@ -64,8 +64,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cgda_gym.validation import check_format_version, check_regular_file, differences, read_npz
-
+from . import _checks as shared
 from . import snapshot
 
 __all__ = ["Checkpoint", "CheckpointError", "ReplayError", "read_checkpoint", "write_atomically",
@@ -256,7 +255,7 @@ class Checkpoint:
     def check_settings(self, settings: Mapping | None, *, may_differ: tuple[str, ...] = ()) -> None:
         """CheckpointError naming every difference unless ``settings`` are the
         recorded ones, but in the keys ``may_differ``."""
-        wrong = [w for w in differences(self.settings, canonical_settings(settings, self.name))
+        wrong = [w for w in shared.differences(self.settings, canonical_settings(settings, self.name))
                  if w[0] not in may_differ]
         if wrong:
             raise CheckpointError(f"{self.name} was written for " + "; ".join(
@@ -276,7 +275,7 @@ class Checkpoint:
         if not where.exists():
             raise CheckpointError(f"{self.name}: its state file {where.name} is missing (a checkpoint "
                                   "is the run folder with every file it lists)")
-        check_regular_file(where, "checkpoint state file", error=CheckpointError)
+        shared.check_regular_file(where, "checkpoint state file", error=CheckpointError)
         data = where.read_bytes()
         if hashlib.sha256(data).hexdigest() != self.state["sha256"]:
             raise CheckpointError(f"{where}: not the state {self.name} was written with "
@@ -341,7 +340,7 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
     """The log in the checkpoint file ``path`` (and its parts); CheckpointError
     naming the file when one is missing, damaged, of another format version
     or inconsistent. Nothing is unpickled: object arrays are refused."""
-    path = check_regular_file(path, "checkpoint file", error=CheckpointError)
+    path = shared.check_regular_file(path, "checkpoint file", error=CheckpointError)
     header, log = _read_log(path, path.read_bytes() if _is_zip(path) else None)
     parts = header["parts"]
     candidates, values, counts = [], [], []
@@ -354,7 +353,7 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
         if not where.exists():
             raise CheckpointError(f"{path}: its part {where.name} is missing (a checkpoint is "
                                   "the run folder with every part)")
-        check_regular_file(where, "checkpoint part", error=CheckpointError)
+        shared.check_regular_file(where, "checkpoint part", error=CheckpointError)
         data = where.read_bytes()
         if hashlib.sha256(data).hexdigest() != part["sha256"]:
             raise CheckpointError(f"{where}: not the part {path.name} was written with "
@@ -392,7 +391,7 @@ def _read_log(path: Path, data: bytes | None, dimension: int | None = None):
     if data is None or data[:2] != b"PK":
         raise CheckpointError(f"{path}: not a checkpoint archive (.npz); a pickled checkpoint of "
                               "cgda-gym 0.1 is not read, since loading it could run code")
-    arrays = read_npz(data, str(path), error=CheckpointError, what="checkpoint")
+    arrays = shared.read_npz(data, str(path), error=CheckpointError, what="checkpoint")
     missing = [k for k in _ARRAYS if k not in arrays]
     if missing:
         raise CheckpointError(f"{path}: not a checkpoint (missing {missing})")
@@ -430,8 +429,8 @@ def _header(array: np.ndarray, path: Path, part: bool = False) -> dict:
         raise CheckpointError(f"{path}: the header is not valid JSON ({err})") from None
     if not isinstance(header, dict):
         raise CheckpointError(f"{path}: the header is not a JSON object")
-    check_format_version(header.get("format_version"), str(path), (CHECKPOINT_FORMAT_VERSION,),
-                         what="checkpoints", error=CheckpointError)
+    shared.check_format_version(header.get("format_version"), str(path), (CHECKPOINT_FORMAT_VERSION,),
+                                what="checkpoints", error=CheckpointError)
     if part:
         return header
     checks = {"agent": lambda v: isinstance(v, str) and v,

@@ -18,8 +18,7 @@ import math
 
 import numpy as np
 
-from cgda_gym import limits
-from cgda_gym.validation import check_float, check_int
+from . import _checks as shared
 
 from .base import Agent, Problem, check_told
 
@@ -70,15 +69,16 @@ class CMAES(Agent):
         super().__init__(problem)
         if sigma0 is None:
             sigma0 = SIGMA0 if problem.refine is None else problem.refine * (self.bounds[1] - self.bounds[0])
-        sigma0 = check_float(sigma0, "cmaes: sigma0 (the initial step size)", above=0,
-                             maximum=self.bounds[1] - self.bounds[0])
-        population = check_int(population, "cmaes: population", 2, limits.MAX_POPULATION, optional=True)
+        sigma0 = shared.check_float(sigma0, "cmaes: sigma0 (the initial step size)", above=0,
+                                    maximum=self.bounds[1] - self.bounds[0])
+        population = shared.check_int(population, "cmaes: population", 2, shared.limits.MAX_POPULATION,
+                                      optional=True)
         if options is not None and not isinstance(options, dict):
             raise ValueError(f"cmaes: options must be a mapping of pycma options, got {options!r}")
         for key in ("popsize", "maxfevals"):  # bounded like the agent's own options
             if options and key in options:
-                check_int(options[key], f"cmaes: options.{key}", 2 if key == "popsize" else 1,
-                          limits.MAX_POPULATION if key == "popsize" else limits.MAX_BUDGET)
+                shared.check_int(options[key], f"cmaes: options.{key}", 2 if key == "popsize" else 1,
+                                 shared.limits.MAX_POPULATION if key == "popsize" else shared.limits.MAX_BUDGET)
         opts = {"bounds": list(self.bounds), "seed": math.nan, "randn": _Normal(self.rng),
                 "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": "",
                 "tolflatfitness": FLAT_FITNESS_ITERATIONS, **(options or {})}

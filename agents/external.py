@@ -24,8 +24,7 @@ import random
 
 import numpy as np
 
-from cgda_gym import limits
-from cgda_gym.validation import check_int
+from . import _checks as shared
 
 from .base import Agent, Problem, check_told, first_given
 
@@ -95,8 +94,8 @@ class ExternalAgent(Agent):
 
     def __init__(self, problem: Problem, *, batch: int | None = None, **options):
         super().__init__(problem)
-        self.batch = check_int(first_given(batch, problem.batch, BATCH), f"{type(self).__name__}: batch",
-                               1, limits.MAX_POPULATION)
+        self.batch = shared.check_int(first_given(batch, problem.batch, BATCH),
+                                      f"{type(self).__name__}: batch", 1, shared.limits.MAX_POPULATION)
         self.problem = Problem(dimension=problem.dimension, seed=problem.seed, bounds=problem.bounds,
                                x0=problem.x0, batch=problem.batch)
         self.options = {"batch": batch, **options}
@@ -159,15 +158,13 @@ class MemberFactory:
         prefix: the family's prefix, e.g. ``"ng:"``.
         option: the option that names the member, e.g. ``"optimizer"``.
         name: the member, e.g. ``"NGOpt"``.
-        takes_budget: ``cgda bench`` and ``cgda execute`` pass their budget as
-            the ``budget`` option.
     """
 
-    def __init__(self, agent_class, prefix: str, option: str, name: str, takes_budget: bool = False):
+    def __init__(self, agent_class, prefix: str, option: str, name: str):
         self.agent_class, self.prefix, self.option, self.name = agent_class, prefix, option, name
         self.needs_budget = agent_class.needs_budget
         self.checkpointable = agent_class.checkpointable
-        self.takes_budget = takes_budget
+        self.max_episodes = agent_class.max_episodes
 
     def __call__(self, problem: Problem, **options):
         if self.option in options:

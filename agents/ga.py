@@ -76,8 +76,7 @@ from functools import partial
 
 import numpy as np
 
-from cgda_gym import limits
-from cgda_gym.validation import check_float, check_int
+from . import _checks as shared
 
 from .base import Agent, Problem, check_told, first_given
 from .operators import CROSSOVERS, MUTATIONS, waypoint_mutation
@@ -138,12 +137,10 @@ class TournamentGA(Agent):
         restarts: new populations about the best genome on stagnation before
             stopping (0: stop at the first stagnation, as the paper's GA);
             None (the default): as many as ``budget`` allows, or 0 without one.
-        budget: the evaluations the run may spend (None: not known); the GA
-            stops when it has spent them.
+        budget: the evaluations the run may spend (None: ``problem.budget``,
+            which ``cgda execute`` and ``cgda bench`` set to theirs; None
+            there too: not known); the GA stops when it has spent them.
     """
-
-    #: ``cgda execute`` and ``cgda bench`` pass their budget as ``budget``.
-    takes_budget = True
 
     def __init__(self, problem: Problem, *, population: int | None = None, crossover: str = "blx",
                  alpha: float = ALPHA, mutation: str = "gauss", sigma: float | None = None,
@@ -153,6 +150,7 @@ class TournamentGA(Agent):
                  restarts: int | None = None, budget: int | None = None,
                  waypoint_share: float = 0.0):
         super().__init__(problem)
+        budget = problem.budget if budget is None else budget
         refining = None if problem.refine is None else min(SIGMA, REFINE_STEPS * problem.refine)
         if sigma is None:
             sigma = SIGMA if refining is None else refining
@@ -184,11 +182,11 @@ class TournamentGA(Agent):
             raise ValueError("waypoint_share > 0 needs a problem with a waypoint_size (the genes of "
                              "one waypoint; cgda execute and cgda bench give it)")
         # bounded as CMA-ES's sigma0: steps beyond the box's width are clipped to its walls
-        sigma = check_float(sigma, "ga: sigma (in units of the range)", above=0, maximum=1.0)
-        init_sigma = check_float(init_sigma, "ga: init_sigma (in units of the range)", 0, 1.0)
-        alpha = check_float(alpha, "ga: alpha", 0, 10.0)
-        mutation_probability = check_float(mutation_probability, "ga: mutation_probability", 0, 1.0)
-        check_int(stagnation, "ga: stagnation (generations)", 1, limits.MAX_BUDGET)
+        sigma = shared.check_float(sigma, "ga: sigma (in units of the range)", above=0, maximum=1.0)
+        init_sigma = shared.check_float(init_sigma, "ga: init_sigma (in units of the range)", 0, 1.0)
+        alpha = shared.check_float(alpha, "ga: alpha", 0, 10.0)
+        mutation_probability = shared.check_float(mutation_probability, "ga: mutation_probability", 0, 1.0)
+        shared.check_int(stagnation, "ga: stagnation (generations)", 1, shared.limits.MAX_BUDGET)
         if restarts is None:
             restarts = 0 if budget is None else -1  # -1: as many as the budget allows
         batch = first_given(batch, problem.batch, BATCH)

@@ -40,8 +40,7 @@ import warnings
 
 import numpy as np
 
-from cgda_gym import limits
-from cgda_gym.validation import check_float, check_int
+from . import _checks as shared
 
 from .base import Problem
 from .external import ExternalAgent, MemberFactory, PrivateGlobalRandom, close_matches_message
@@ -129,8 +128,9 @@ class NevergradAgent(ExternalAgent):
 
     def __init__(self, problem: Problem, *, optimizer: str = DEFAULT_OPTIMIZER,
                  budget: int | None = None, batch: int | None = None, sigma: float = SIGMA):
-        check_int(budget, f"ng:{optimizer}: budget", 1, limits.MAX_BUDGET, optional=True)
-        check_float(sigma, f"ng:{optimizer}: sigma", above=0)
+        budget = problem.budget if budget is None else budget
+        shared.check_int(budget, f"ng:{optimizer}: budget", 1, shared.limits.MAX_BUDGET, optional=True)
+        shared.check_float(sigma, f"ng:{optimizer}: sigma", above=0)
         _optimizer_class(optimizer)  # a clear error before anything is built
         super().__init__(problem, batch=batch, optimizer=optimizer, budget=budget, sigma=sigma)
 
@@ -189,4 +189,4 @@ def factory_for(name: str) -> MemberFactory:
     """The factory of ``ng:NAME`` (KeyError listing close matches if nevergrad
     has no optimizer ``name``)."""
     _optimizer_class(name or DEFAULT_OPTIMIZER)
-    return MemberFactory(NevergradAgent, PREFIX, "optimizer", name or DEFAULT_OPTIMIZER, takes_budget=True)
+    return MemberFactory(NevergradAgent, PREFIX, "optimizer", name or DEFAULT_OPTIMIZER)

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cgda_gym import limits
-from cgda_gym.validation import check_int
+from . import _checks as shared
 
 from .base import Agent, Problem, check_told, first_given
 
@@ -28,8 +27,8 @@ class RandomSearch(Agent):
 
     def __init__(self, problem: Problem, *, population: int | None = None):
         super().__init__(problem)
-        self.population = check_int(first_given(population, problem.batch, POPULATION),
-                                    "random: population", 1, limits.MAX_POPULATION)
+        self.population = shared.check_int(first_given(population, problem.batch, POPULATION),
+                                           "random: population", 1, shared.limits.MAX_POPULATION)
         self._x0 = problem.x0
 
     def ask(self) -> np.ndarray:

@@ -20,16 +20,18 @@ from collections.abc import Callable
 from importlib import import_module
 from importlib.metadata import entry_points
 
-from cgda_gym import limits
-from cgda_gym.validation import check_int
+from . import _checks as shared
 
 from .base import Problem
 
-__all__ = ["make", "register", "names", "factory", "ENTRY_POINT_GROUP"]
+__all__ = ["make", "register", "names", "factory", "capabilities", "ENTRY_POINT_GROUP"]
 
 ENTRY_POINT_GROUP = "cgda_gym.agents"
 #: what a factory declares as attributes, readable before it makes an agent
 CAPABILITIES = ("needs_budget", "checkpointable")
+#: what a factory may declare besides (:class:`agents.base.Optimizer`), and
+#: what leaving it out means
+OPTIONAL_CAPABILITIES = {"max_episodes": None}
 #: name -> "module:attribute" (imported on first use) or a factory.
 _REGISTRY: dict[str, str | Callable] = {
     "ga": "agents.ga:TournamentGA",
@@ -97,11 +99,19 @@ def factory(name: str) -> Callable:
     return made
 
 
+def capabilities(name: str) -> dict:
+    """Every capability agent ``name`` declares (:data:`CAPABILITIES` and
+    :data:`OPTIONAL_CAPABILITIES`, the latter's defaults where it declares
+    none), read from its factory before making one."""
+    made = factory(name)
+    return {c: getattr(made, c, default) for c, default in
+            {**dict.fromkeys(CAPABILITIES), **OPTIONAL_CAPABILITIES}.items()}
+
+
 #: options of the same meaning for every agent, bounded before any agent is
 #: made (so that no agent allocates a population of 10**8 or plans for 10**20
-#: evaluations): option -> (minimum, maximum)
-SHARED_OPTIONS = {"population": (1, limits.MAX_POPULATION), "batch": (1, limits.MAX_POPULATION),
-                  "budget": (1, limits.MAX_BUDGET)}
+#: evaluations): option -> the name of its largest value in :mod:`cgda_gym.limits`
+SHARED_OPTIONS = {"population": "MAX_POPULATION", "batch": "MAX_POPULATION", "budget": "MAX_BUDGET"}
 
 
 def make(name: str, problem: Problem, **options):
@@ -113,7 +123,7 @@ def make(name: str, problem: Problem, **options):
         raise TypeError(f"make({name!r}, problem): problem must be an agents.Problem, "
                         f"got {type(problem).__name__}")
     made = factory(name)
-    for key, (low, high) in SHARED_OPTIONS.items():
+    for key, largest in SHARED_OPTIONS.items():
         if options.get(key) is not None:
-            check_int(options[key], f"agent {name!r}: {key}", low, high)
+            shared.check_int(options[key], f"agent {name!r}: {key}", 1, getattr(shared.limits, largest))
     return made(problem, **options)

@@ -28,7 +28,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from cgda_gym.validation import check_format_version, read_npz
+from . import _checks as shared
 
 __all__ = ["pack", "unpack", "SNAPSHOT_FORMAT_VERSION"]
 
@@ -55,7 +55,7 @@ def unpack(data: bytes, where: str) -> tuple[dict, object]:
     hold Python objects."""
     if data[:2] != b"PK":
         raise ValueError(f"{where}: not a state archive (.npz)")
-    arrays = read_npz(data, where, what="state archive")
+    arrays = shared.read_npz(data, where, what="state archive")
     text = arrays.pop("header", None)
     if text is None or text.dtype.kind != "U" or text.ndim != 0:
         raise ValueError(f"{where}: no JSON 'header' in the archive")
@@ -63,8 +63,8 @@ def unpack(data: bytes, where: str) -> tuple[dict, object]:
         header = json.loads(str(text))
     except ValueError as err:
         raise ValueError(f"{where}: the header is not valid JSON ({err})") from None
-    check_format_version(header.get("format_version") if isinstance(header, dict) else None, where,
-                         (SNAPSHOT_FORMAT_VERSION,), what="state files")
+    shared.check_format_version(header.get("format_version") if isinstance(header, dict) else None, where,
+                                (SNAPSHOT_FORMAT_VERSION,), what="state files")
     used: set[str] = set()
     state = _unflatten(header.pop("state", None), arrays, used, where, "state")
     if used != set(arrays):

@@ -434,7 +434,9 @@ def test_ga_spends_the_budget_it_is_given_unless_asked_for_the_papers_stop():
     paper = optimize(make(budget=500, restarts=0), sphere, max_evals=500)
     assert paper.agent.result.evaluations < 500 and "stagnation" in paper.stop
     assert optimize(make(), sphere).agent.restarts_done == 0  # no budget: the paper's stop
-    assert agents.factory("ga").takes_budget  # cgda execute and cgda bench pass theirs
+    # cgda execute and cgda bench tell theirs through the problem; the GA's own option overrides it
+    told = agents.make("ga", agents.Problem(dimension=4, seed=0, budget=500))
+    assert told.budget == 500 and agents.make("ga", agents.Problem(dimension=4, budget=500), budget=60).budget == 60
     with pytest.raises(ValueError, match="budget must be None or an integer >= 1"):
         make(budget=0)
 

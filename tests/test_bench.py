@@ -60,8 +60,9 @@ def test_presets_plan_the_jobs_they_describe():
     by_agent = {j.agent: j.config for j in paper if j.action == "wax"}
     assert by_agent["ga-lab"].agent == "ga" and by_agent["ga-lab"].agent_options == {
         "population": 10, "init": "uniform", "crossover": "arithmetic", "mutation": "uniform",
-        "mutation_probability": 0.7, "stagnation": 10, "restarts": 0, "budget": 3000}
-    assert by_agent["ng:NGOpt"].agent_options == {"budget": 3000}  # the runner tells nevergrad its budget
+        "mutation_probability": 0.7, "stagnation": 10, "restarts": 0}
+    # the budget reaches the agents through the run's problem (max_evals), not as an option
+    assert by_agent["ng:NGOpt"].agent_options == {} and by_agent["ng:NGOpt"].max_evals == 3000
     assert by_agent["ga"].env == {"objective": EXECUTION_OBJECTIVE, "features": ["x", "y", "z"]}
     assert all(Path(j.config.out).name.isascii() and ":" not in Path(j.config.out).name for j in paper)
     rl = {(j.action, j.agent): j.config.max_evals for j in plan(bench.preset("rl"))}

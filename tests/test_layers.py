@@ -3,7 +3,11 @@ only its own layer and those before it (lazy imports inside functions
 included), and core importing no simulator at all."""
 
 import ast
+import json
+import os
 import pathlib
+import subprocess
+import sys
 
 import pytest
 
@@ -73,6 +77,18 @@ def test_the_agents_see_only_their_problem():
                     wrong.append(f"agents/{path.relative_to(PACKAGE.parent / 'agents')}:{node.lineno} "
                                  f"imports {name}")
     assert wrong == []
+
+
+def test_import_agents_loads_neither_gymnasium_nor_cgda_gym(tmp_path):
+    """``import agents`` is the protocol and the optimizers: cgda_gym's shared
+    checks load when an agent first checks an option (agents/_checks.py),
+    never on import, so neither gymnasium nor any layer comes with it."""
+    code = ("import sys, json, agents, agents.ga, agents.cmaes, agents.random_search, agents.replay; "
+            "print(json.dumps(sorted(m for m in sys.modules "
+            "if m.split('.')[0] in ('gymnasium', 'cgda_gym', 'mujoco', 'torch', 'stable_baselines3'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(PACKAGE.parent)}).stdout
+    assert json.loads(out) == []
 
 
 def _graph(lazy: bool) -> dict:

@@ -219,19 +219,20 @@ def test_an_installed_agent_passes_the_conformance_suite(installed_plugin):
 
 @pytest.mark.parametrize("options, budget", [({}, 12), ({"budget": 50}, 50)])
 def test_cgda_execute_tells_nevergrad_its_budget(options, budget, tmp_path, monkeypatch):
-    """--max-evals reaches a nevergrad optimizer as its budget unless the
-    agent's own option says otherwise."""
+    """--max-evals reaches a nevergrad optimizer as its budget (through the
+    problem) unless the agent's own option says otherwise."""
     from cgda_gym.app.config import RunConfig
     from cgda_gym.app.run import run
 
     given = {}
     make = agents.make
 
-    def recording(name, problem, **kwargs):  # the real factory, its options noted
-        given.update(kwargs)
-        return make(name, problem, **kwargs)
+    def recording(name, problem, **kwargs):  # the real factory, the budget the agent plans for noted
+        agent = make(name, problem, **kwargs)
+        given.update(problem=problem.budget, budget=agent.budget)
+        return agent
 
     monkeypatch.setattr(agents, "make", recording)
     result = run(RunConfig(action="wax", agent="ng:OnePlusOne", max_evals=12, agent_options=options,
                            env={"n_waypoints": 2}, out=str(tmp_path / "run")))
-    assert given["budget"] == budget and result["evaluations"] == 12
+    assert given == {"problem": 12, "budget": budget} and result["evaluations"] == 12

@@ -234,10 +234,7 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
             raise ConfigError(f"{config.agent}: no demonstration to replay ({evaluate.demonstration_error})")
         problem = problem_for(config, evaluate, start)
         try:
-            options = dict(config.agent_options)
-            if getattr(agents.factory(config.agent), "takes_budget", False) and config.max_evals is not None:
-                options.setdefault("budget", config.max_evals)  # nevergrad plans for the run's budget
-            agent = agents.make(config.agent, problem, **options)
+            agent = agents.make(config.agent, problem, **config.agent_options)
         except TypeError as err:
             raise ConfigError(f"agent options {dict(config.agent_options)}: {err}") from None
         except MemoryError:

@@ -110,7 +110,7 @@ def plays_once(agent: str) -> bool:
     nothing (``replay``): it has no start to choose."""
     import agents
 
-    return getattr(agents.factory(agent), "max_episodes", None) == 1
+    return agents.capabilities(agent)["max_episodes"] == 1
 
 
 def problem_for(config, evaluate, start: Start):
@@ -122,7 +122,8 @@ def problem_for(config, evaluate, start: Start):
     return agents.Problem(dimension=evaluate.genome_size, seed=config.seed, x0=start.x0,
                           make_env=evaluate.make_env, batch=config.batch,
                           waypoint_size=evaluate.waypoint_size,
-                          demonstration=evaluate.demonstration, refine=start.refine)
+                          demonstration=evaluate.demonstration, refine=start.refine,
+                          budget=config.max_evals)
 
 
 def too_small_a_budget(config, agent) -> str:

@@ -46,9 +46,9 @@ A bench config (TOML; the presets are examples)::
     ppo = { steps = 200_000, n_envs = 4 }
 
 An agent label found in ``presets/agents.toml`` (e.g. ``ga-lab``) takes the
-agent and options written there. An agent whose factory declares
-``takes_budget`` (the GA and the ``ng:`` family) is given the run's budget as its
-``budget`` option unless one is set.
+agent and options written there. Every agent is told the run's budget
+(``Problem.budget``); those that plan for it (the GA and the ``ng:`` family)
+use it unless their own ``budget`` option says otherwise.
 """
 
 from __future__ import annotations

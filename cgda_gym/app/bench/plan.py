@@ -85,12 +85,10 @@ def plan(bench: BenchConfig, out: str | os.PathLike | None = None) -> list[Job]:
             if episodes is None and made_by.needs_budget:
                 raise BenchError(f"agent {agent_label!r} never stops by itself: give the bench a "
                                  "budget (--budget, or `episodes`/`steps` in its table)")
-            most = getattr(made_by, "max_episodes", None)   # replay's one episode, whatever the budget
+            most = agents.capabilities(agent["agent"])["max_episodes"]   # replay's one, whatever the budget
             if most is not None:
                 episodes = most if episodes is None else min(episodes, most)
             options = dict(agent["options"])
-            if getattr(made_by, "takes_budget", False) and episodes is not None:
-                options.setdefault("budget", episodes)
             for seed in bench.seeds:
                 name = safe_name(f"{action_label}-{agent_label}-{seed}")
                 if name.lower() in folders:
