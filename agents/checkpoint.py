@@ -64,6 +64,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cgda_gym.errors import UserError
 from cgda_gym.validation import check_format_version, check_regular_file, differences, read_npz
 
 from . import snapshot
@@ -80,7 +81,7 @@ _PART_NAME = re.compile(r"[A-Za-z0-9_.-]+-part[0-9]{4,}\.npz")
 _STATE_NAME = re.compile(r"[A-Za-z0-9_.-]+-state[0-9]{6,}\.npz")
 
 
-class CheckpointError(ValueError):
+class CheckpointError(UserError):
     """A checkpoint cannot be read, or does not belong to the run resuming it."""
 
 

@@ -48,6 +48,8 @@ from __future__ import annotations
 
 import os
 
+from .errors import UserError
+
 __all__ = ["MAX_REFERENCE_POINTS", "MAX_TRAJECTORY_SAMPLES", "MAX_FEATURES", "MAX_TEXT_FILE_BYTES",
            "MAX_ARRAY_BYTES", "MAX_NPZ_BYTES", "MAX_SPEC_FILE_BYTES", "MAX_POPULATION", "MAX_BUDGET",
            "MAX_SEED", "MAX_BENCH_JOBS", "MAX_VECTOR_ENVS", "MAX_CONCURRENT_JOBS", "RAY_CONNECT_TIMEOUT_S", "MAX_RAY_CONNECT_TIMEOUT_S", "usable_cores", "ray_connect_timeout_s"]
@@ -90,6 +92,6 @@ def ray_connect_timeout_s() -> float:
     except ValueError:
         value = float("nan")
     if not 0 < value <= MAX_RAY_CONNECT_TIMEOUT_S:
-        raise ValueError(f"$CGDA_RAY_CONNECT_TIMEOUT_S must be a positive number of seconds, at most "
-                         f"{MAX_RAY_CONNECT_TIMEOUT_S:g} (a day), got {text!r}")
+        raise UserError(f"$CGDA_RAY_CONNECT_TIMEOUT_S must be a positive number of seconds, at most "
+                        f"{MAX_RAY_CONNECT_TIMEOUT_S:g} (a day), got {text!r}")
     return value

@@ -3,9 +3,10 @@ files, the file readers and the checkpoints: one wording everywhere
 (scikit-learn's ``utils/validation.py`` as the model).
 
 Each ``check_*`` returns the value converted (``check_int`` an ``int``,
-``check_float`` a ``float``, ...) or raises ``error`` (ValueError unless the
-caller passes its own subclass, such as ``ConfigError``) with a message that
-names the input (``name`` or ``where``), what it must be, and what it got.
+``check_float`` a ``float``, ...) or raises ``error``
+(:class:`~cgda_gym.errors.UserError` unless the caller passes its own
+subclass, such as ``ConfigError``) with a message that names the input
+(``name`` or ``where``), what it must be, and what it got.
 The values a user types are never taken loosely: ``True`` is no integer and no
 format version, ``"no"`` and ``1`` are no booleans, ``nan`` and ``inf`` are no
 numbers unless asked for.
@@ -34,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from . import limits
+from .errors import UserError
 
 __all__ = ["check_int", "check_float", "check_bool", "check_choice", "check_names", "check_path_within",
            "check_format_version", "check_unknown_keys", "read_npz", "read_text", "parse_document",
@@ -55,7 +57,7 @@ def _bounds(minimum, maximum) -> str:
 
 
 def check_int(value, name: str, minimum: int | None = None, maximum: int | None = None, *,
-              optional: bool = False, error: type[Exception] = ValueError) -> int | None:
+              optional: bool = False, error: type[Exception] = UserError) -> int | None:
     """``value`` as an int, or ``error`` naming ``name`` unless it is an integer
     (not a bool, not a float such as 2.0) within [minimum, maximum]; None is
     accepted (and returned) with ``optional``."""
@@ -71,7 +73,7 @@ def check_int(value, name: str, minimum: int | None = None, maximum: int | None 
 
 def check_float(value, name: str, minimum: float | None = None, maximum: float | None = None, *,
                 above: float | None = None, optional: bool = False, finite: bool = True,
-                error: type[Exception] = ValueError) -> float | None:
+                error: type[Exception] = UserError) -> float | None:
     """``value`` as a float, or ``error`` naming ``name`` unless it is a real
     number (an int or float, not a bool, not complex, not a string), finite
     (unless ``finite=False``), within [minimum, maximum] and greater than
@@ -97,7 +99,7 @@ def check_float(value, name: str, minimum: float | None = None, maximum: float |
     return number
 
 
-def check_bool(value, name: str, *, error: type[Exception] = ValueError) -> bool:
+def check_bool(value, name: str, *, error: type[Exception] = UserError) -> bool:
     """``value`` unless it is neither True nor False (numpy's bools count):
     ``"no"``, ``0`` and ``1`` are refused, since ``bool("no")`` is True."""
     if not isinstance(value, (bool, np.bool_)):
@@ -105,7 +107,7 @@ def check_bool(value, name: str, *, error: type[Exception] = ValueError) -> bool
     return bool(value)
 
 
-def check_choice(value, name: str, choices: Iterable, *, error: type[Exception] = ValueError):
+def check_choice(value, name: str, choices: Iterable, *, error: type[Exception] = UserError):
     """``value`` unless it is not one of ``choices``."""
     choices = tuple(choices)
     if isinstance(value, bool) or not any(value == c and type(value) is type(c) for c in choices):
@@ -129,7 +131,7 @@ def check_names(value, name: str, *, what: str = "names", example: Iterable[str]
 
 
 def check_path_within(path: str | os.PathLike, folder: str | os.PathLike, name: str, *,
-                      error: type[Exception] = ValueError) -> Path:
+                      error: type[Exception] = UserError) -> Path:
     """``folder / path`` resolved, unless ``path`` is absolute or reaches
     outside ``folder`` (by ``..`` or by a symbolic link, both resolved): a
     file that names others (a spec file) reaches only its own folder and
@@ -153,7 +155,7 @@ def check_path_within(path: str | os.PathLike, folder: str | os.PathLike, name: 
 
 
 def check_format_version(value, where: str, readable: Iterable[int], *, what: str = "",
-                         hint: str = "", error: type[Exception] = ValueError) -> int:
+                         hint: str = "", error: type[Exception] = UserError) -> int:
     """``value`` unless it is not an integer of ``readable`` (``true`` is no
     version: ``True == 1`` in Python)."""
     readable = tuple(readable)
@@ -165,7 +167,7 @@ def check_format_version(value, where: str, readable: Iterable[int], *, what: st
 
 
 def check_unknown_keys(mapping: Mapping, known: Iterable[str], where: str, *, what: str = "settings",
-                       error: type[Exception] = ValueError) -> None:
+                       error: type[Exception] = UserError) -> None:
     """``error`` naming the keys of ``mapping`` that are not ``known``, and the known ones."""
     known = set(known)
     unknown = sorted(map(str, set(mapping) - known))
@@ -199,7 +201,7 @@ def printable(text, keep: str = "\n") -> str:
 
 # ------------------------------------------------------------------ files
 def check_regular_file(path: str | os.PathLike, what: str = "file", where: str | None = None, *,
-                       error: type[Exception] = ValueError, missing: type[Exception] | None = None) -> Path:
+                       error: type[Exception] = UserError, missing: type[Exception] | None = None) -> Path:
     """``path`` unless it is not a regular file one may read: ``missing``
     (default ``error``) if there is nothing there; ``error`` naming what is
     there instead: a folder, a loop of symbolic links, a FIFO, a device or a
@@ -227,7 +229,7 @@ def check_regular_file(path: str | os.PathLike, what: str = "file", where: str |
 
 # ------------------------------------------------------------------ text files
 def read_text(path: str | os.PathLike, where: str | None = None, *, what: str = "file",
-              max_bytes: int = limits.MAX_SPEC_FILE_BYTES, error: type[Exception] = ValueError) -> str:
+              max_bytes: int = limits.MAX_SPEC_FILE_BYTES, error: type[Exception] = UserError) -> str:
     """The UTF-8 text of a settings file (a spec, a bench config, run.json,
     result.json, score.json), or ``error`` naming ``where`` (default: the
     path): no such file, a folder, more than ``max_bytes`` (checked before
@@ -251,7 +253,7 @@ def read_text(path: str | os.PathLike, where: str | None = None, *, what: str = 
 
 
 def parse_document(text: str, where: str, kind: str = "JSON", *,
-                   error: type[Exception] = ValueError):
+                   error: type[Exception] = UserError):
     """``text`` parsed as ``kind`` (JSON or TOML), or ``error`` naming
     ``where`` and the position: a parser's own message (which never quotes
     the text for these two), or that the document nests too deeply (Python's
@@ -290,7 +292,7 @@ def _array_header(member):
 
 
 def read_npz(source: str | os.PathLike | bytes, where: str | None = None, *,
-             error: type[Exception] = ValueError, what: str = ".npz archive",
+             error: type[Exception] = UserError, what: str = ".npz archive",
              max_array_bytes: int = limits.MAX_ARRAY_BYTES,
              max_total_bytes: int = limits.MAX_NPZ_BYTES) -> dict[str, np.ndarray]:
     """Every array of a ``.npz`` archive (a path or its bytes), read safely.

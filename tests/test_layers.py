@@ -54,8 +54,9 @@ def test_each_layer_imports_only_the_layers_before_it(layer):
     assert wrong == []
 
 
-#: what the agents may import of cgda_gym: the shared checks, limits and SB3 threads, nothing of a layer
-AGENTS_MAY_IMPORT = {"cgda_gym", "cgda_gym.limits", "cgda_gym.validation", "cgda_gym.sb3_threads"}
+#: what the agents may import of cgda_gym: the shared checks, errors, limits and SB3 threads, nothing of a layer
+AGENTS_MAY_IMPORT = {"cgda_gym", "cgda_gym.errors", "cgda_gym.limits", "cgda_gym.validation",
+                     "cgda_gym.sb3_threads"}
 
 
 def test_the_agents_see_only_their_problem():

@@ -15,6 +15,7 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
 from .. import limits
+from ..errors import UserError
 from ..task.judge import EXECUTION_OBJECTIVE
 from ..validation import (check_bool, check_choice, check_format_version, check_int, check_unknown_keys, differences,
                           parse_document)
@@ -42,7 +43,7 @@ _BEFORE = {"init": "home"}
 _RUN_OWNED_ENV = ("action", "ground_truth", "render_mode")
 
 
-class ConfigError(ValueError):
+class ConfigError(UserError):
     """A run's settings are invalid, or a run.json cannot be read."""
 
 

@@ -23,13 +23,15 @@ import sys
 import time
 from pathlib import Path
 
+from ..errors import UserError
+
 __all__ = ["FolderLock", "FolderBusy", "LOCK"]
 
 #: The lock file a run or a bench holds in its folder.
 LOCK = ".cgda-lock"
 
 
-class FolderBusy(ValueError):
+class FolderBusy(UserError):
     """Another process holds the folder."""
 
 

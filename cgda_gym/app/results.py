@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from .. import limits
+from ..errors import UserError
 from ..validation import parse_document, read_text
 
 __all__ = ["RunResult", "RESULT_FORMAT_VERSION", "RESULT_FILE", "ResultError"]
@@ -28,7 +29,7 @@ RESULT_FORMAT_VERSION = 2
 RESULT_FILE = "result.json"
 
 
-class ResultError(ValueError):
+class ResultError(UserError):
     """A result.json that is not one this version reads."""
 
 

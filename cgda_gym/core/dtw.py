@@ -25,6 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..errors import UserError
 from ..validation import check_int
 from .trajectory import FeatureTrajectory
 
@@ -74,9 +75,9 @@ def _as_series(data, what: str) -> np.ndarray:
     return array
 
 
-class DiscrepancyOverflow(OverflowError, ValueError):
+class DiscrepancyOverflow(OverflowError, UserError):
     """A discrepancy of finite inputs beyond a float's range: an input error
-    (a ValueError, so that the command line reports it as one)."""
+    (a UserError, so that the command line reports it as one)."""
 
 
 def _non_finite(result, *named_arrays) -> None:

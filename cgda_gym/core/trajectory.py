@@ -16,10 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import UserError
+
 __all__ = ["FeatureTrajectory", "TrajectoryError"]
 
 
-class TrajectoryError(ValueError):
+class TrajectoryError(UserError):
     """Malformed trajectory data. The message names the source and, where it
     applies, the line or sample at fault."""
 

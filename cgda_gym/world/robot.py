@@ -53,6 +53,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from ..core.toml_writer import toml_text
+from ..errors import UserError
 from ..resources import asset_path
 from ..validation import (check_format_version, check_regular_file, check_unknown_keys, parse_document,
                           read_text)
@@ -71,7 +72,7 @@ MAX_JOINTS = 32
 _NAME_CHARACTERS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-")
 
 
-class RobotError(ValueError):
+class RobotError(UserError):
     """A robot file that cannot be read, or whose robot cannot be composed
     into the world; its message names the file and what to change."""
 

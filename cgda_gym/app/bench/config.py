@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from ... import limits
+from ...errors import UserError
 from ...validation import check_choice, check_int, check_unknown_keys, parse_document, read_text
 from ..config import INITS, UNTILS
 from ..options import key_values
@@ -24,7 +25,7 @@ AGENT_KEYS = ("agent", "episodes", "steps")
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
 
 
-class BenchError(ValueError):
+class BenchError(UserError):
     """A bench config is invalid, or a job's folder holds other settings."""
 
 
