@@ -16,7 +16,8 @@ same result as a run never interrupted.
 
 The budget is never exceeded: a batch that would take the run past
 ``max_evals`` is not evaluated, and the stop reason says so, e.g.
-``{"max_evaluations": "40 (the next batch of 14 would exceed it; 28 run)"}``.
+``{"max_evaluations": "40 (the next batch of 14 would exceed it; 28 run)"}``;
+the numbers behind that text are ``Run.budget``, a :class:`BudgetStop`.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,25 +33,47 @@ import numpy as np
 from .base import Optimizer
 from .checkpoint import Checkpoint, agent_class, canonical_settings, read_checkpoint
 
-__all__ = ["optimize", "Run"]
+__all__ = ["optimize", "Run", "BudgetStop"]
+
+
+@dataclass(frozen=True)
+class BudgetStop:
+    """Why the budget stopped a run, as numbers: the budget ``max_evals``, the
+    ``evaluations`` run, and the ``next_batch`` that would have exceeded it
+    (None when the budget was spent). ``str()`` is the text ``Run.stop`` and
+    ``result.json`` hold: ``"40"``, or ``"40 (the next batch of 14 would
+    exceed it; 28 run)"``."""
+
+    max_evals: int
+    evaluations: int
+    next_batch: int | None = None
+
+    @property
+    def spent(self) -> bool:
+        """True when every evaluation of the budget was run."""
+        return self.next_batch is None or self.evaluations >= self.max_evals
+
+    def __str__(self) -> str:
+        if self.spent:
+            return str(self.max_evals)
+        return (f"{self.max_evals} (the next batch of {self.next_batch} would exceed it; "
+                f"{self.evaluations} run)")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
 
 
 @dataclass
 class Run:
     """What :func:`optimize` returns: the agent (its ``result`` holds the best
-    genome, its D and the history), why it stopped, and the wall time."""
+    genome, its D and the history), why it stopped (reason -> text), the wall
+    time, and, when the budget stopped it, its numbers (``stop["max_evaluations"]``
+    is their text)."""
 
     agent: object
     stop: dict
     wall_time_s: float
-
-
-def budget_reason(max_evals: int, done: int, cost: int | None = None) -> str:
-    """Why the budget stopped a run, as ``result.json`` and the summary say it:
-    ``"40"`` when it was spent, else why fewer were run."""
-    if cost is None or done >= max_evals:
-        return str(max_evals)
-    return f"{max_evals} (the next batch of {cost} would exceed it; {done} run)"
+    budget: BudgetStop | None = None
 
 
 def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: int | None = None,
@@ -111,17 +134,20 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
         from tqdm import tqdm
         bar = tqdm(total=max_evals, initial=agent.result.evaluations, unit="eval", dynamic_ncols=True)
     reasons: dict = {}
+    budget = None
     try:
         while True:
             reasons = dict(agent.stop())
             if max_evals is not None and agent.result.evaluations >= max_evals:
-                reasons["max_evaluations"] = budget_reason(max_evals, agent.result.evaluations)
+                budget = BudgetStop(max_evals, agent.result.evaluations)
+                reasons["max_evaluations"] = str(budget)
             if reasons:
                 break
             candidates = agent.ask()
             cost = agent.cost(candidates)
             if max_evals is not None and agent.result.evaluations + cost > max_evals:
-                reasons["max_evaluations"] = budget_reason(max_evals, agent.result.evaluations, cost)
+                budget = BudgetStop(max_evals, agent.result.evaluations, cost)
+                reasons["max_evaluations"] = str(budget)
                 break
             before = agent.result.evaluations
             asked = np.array(candidates, dtype=np.float64) if log is not None else None  # as asked
@@ -140,5 +166,5 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
     finally:
         if bar is not None:
             bar.close()
-    return Run(agent, reasons, time.perf_counter() - start)
+    return Run(agent, reasons, time.perf_counter() - start, budget)
 

@@ -230,6 +230,22 @@ def test_problem_is_frozen_and_keeps_a_float_copy_of_x0():
         agents.make("ga", 4)
 
 
+def test_the_budgets_stop_is_numbers_and_its_text_is_made_from_them():
+    """A batch that would exceed the budget is not asked for: Run.budget holds
+    the numbers (budget, evaluations run, the next batch), Run.stop their text."""
+    from agents.loop import BudgetStop
+
+    short = optimize(agents.make("random", Problem(dimension=4, seed=0), population=3), sphere, max_evals=10)
+    assert short.agent.result.evaluations == 9
+    assert short.budget == BudgetStop(max_evals=10, evaluations=9, next_batch=3) and not short.budget.spent
+    assert short.stop == {"max_evaluations": "10 (the next batch of 3 would exceed it; 9 run)"}
+    spent = optimize(agents.make("random", Problem(dimension=4, seed=0), population=3), sphere, max_evals=9)
+    assert spent.budget == BudgetStop(max_evals=9, evaluations=9) and spent.budget.spent
+    assert spent.stop == {"max_evaluations": "9"} and spent.budget.to_dict() == {
+        "max_evals": 9, "evaluations": 9, "next_batch": None}
+    assert optimize(agents.make("ga", Problem(dimension=3, seed=0), restarts=0), sphere).budget is None
+
+
 def test_problem_batch_is_the_default_and_an_option_wins():
     batched = Problem(dimension=4, batch=5)
     assert agents.make("ga", batched).batch == 5

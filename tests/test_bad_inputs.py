@@ -595,7 +595,11 @@ def test_a_bench_report_refuses_edited_job_results(tmp_path):
              "stray": ({"score": {**result["score"], "stray_m": float("nan")}},
                        "score.stray_m must be a finite number"),
              "per-feature": ({"score": {**result["score"], "discrepancy_per_feature": {"x": "big"}}},
-                             "score.discrepancy_per_feature['x'] must be a finite number")}
+                             "score.discrepancy_per_feature['x'] must be a finite number"),
+             "budget": ({"budget_stop": {"max_evals": 10, "evaluations": 9}},
+                        "budget_stop must hold max_evals, evaluations and next_batch"),
+             "batch": ({"budget_stop": {"max_evals": 10, "evaluations": 9, "next_batch": 1.5}},
+                       "budget_stop.next_batch must be an integer, got 1.5")}
     jobs = []
     for name, (edit, _) in edits.items():
         folder = tmp_path / "jobs" / name

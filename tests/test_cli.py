@@ -103,7 +103,7 @@ def test_help_agents_lists_the_gas_options_and_the_advice_names_one_per_agent(ca
     """``cgda execute --help-agents`` lists each built-in agent's options with
     their defaults (the GA's waypoint_share among them); a run not at human
     level is told to double its budget and given an option of its own agent."""
-    from cgda_gym.app.cli import _advice
+    from cgda_gym.app.commands.summary import advice
 
     with pytest.raises(SystemExit) as stop:
         main(["execute", "--help-agents"])
@@ -111,20 +111,20 @@ def test_help_agents_lists_the_gas_options_and_the_advice_names_one_per_agent(ca
     listing = capsys.readouterr().out
     assert "waypoint_share (default 0.0): the share of mutations that move one" in listing
     assert "population: individuals (default 6" in listing
-    ga, cmaes = _advice({"agent": "ga", "budget": 3000}), _advice({"agent": "cmaes", "budget": None})
+    ga, cmaes = advice({"agent": "ga", "budget": 3000}), advice({"agent": "cmaes", "budget": None})
     assert "--max-evals 6000" in ga and "ga waypoint_share=0.5" in ga and "--agent cmaes" in ga
     assert "a larger --max-evals" in cmaes and "cmaes sigma0=0.3" in cmaes and "--agent ga" in cmaes
     # from what the run measured: where it started, the reach, a folder to extend
-    home = _advice({"agent": "cmaes", "budget": 300, "start": {"init": "home", "source": "home"}}, "runs/x")
+    home = advice({"agent": "cmaes", "budget": 300, "start": {"init": "home", "source": "home"}}, "runs/x")
     assert "--init best (the default)" in home
     assert "cgda execute --resume runs/x --max-evals 600 goes on where this run stopped" in home
-    far = _advice({"agent": "ga", "budget": 300, "start": {"init": "best", "reach": "the reference leaves "
+    far = advice({"agent": "ga", "budget": 300, "start": {"init": "best", "reach": "the reference leaves "
                                                             "the arm's reach at 2.0 s of 4.0 s"}})
     assert "demonstrations the arm can follow (the reference leaves the arm's reach at 2.0 s" in far
     assert "--init" not in far
-    replayed = _advice({"agent": "replay", "budget": 1})
+    replayed = advice({"agent": "replay", "budget": 1})
     assert "a search from the replay: --agent cmaes" in replayed and "--max-evals" not in replayed
-    using = _advice({"agent": "ga", "budget": 3000, "config": {"agent_options": {"waypoint_share": 0.5}}})
+    using = advice({"agent": "ga", "budget": 3000, "config": {"agent_options": {"waypoint_share": 0.5}}})
     assert "ga waypoint_share=0, the default" in using and "waypoint_share=0.5" not in using
 
 

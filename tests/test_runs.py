@@ -282,6 +282,12 @@ def test_a_budget_says_why_fewer_evaluations_were_run(tmp_path, capsys):
     assert result["stop"] == {"max_evaluations": f"40 (the next batch of {popsize} would exceed it; "
                                                  f"{run} run)"}
     assert f"after {run} evaluations of 40 (the next batch of {popsize} would exceed it)" in out
+    # the numbers stored beside the text, which the summary is made from (a finished run's too)
+    assert result["budget_stop"] == {"max_evals": 40, "evaluations": run, "next_batch": popsize}
+    code, again, err = cgda(capsys, "execute", "--agent", "cmaes", "--max-evals", "40", "--init", "home",
+                            "--out", tmp_path / "c")
+    assert code == 0 and "this run had finished" in again, err
+    assert f"after {run} evaluations of 40 (the next batch of {popsize} would exceed it)" in again
 
 
 def _interrupt_at_the_first_checkpoint(argv, out):
@@ -337,9 +343,9 @@ def test_ctrl_c_then_resume_finishes_the_run_as_if_never_interrupted(tmp_path, c
 
 
 def test_demo_recognition_labels_its_tables_whole(capsys):
-    from cgda_gym.app.cli import _table_name
-    assert _table_name("Table III (x, y, z), raw features, seed 0") == "Table III (x, y, z)"
-    assert _table_name("Table II (all features)") == "Table II (all features)"
+    from cgda_gym.app.commands.recognition import table_name
+    assert table_name("Table III (x, y, z), raw features, seed 0") == "Table III (x, y, z)"
+    assert table_name("Table II (all features)") == "Table II (all features)"
     code, out, err = cgda(capsys, "demo-recognition", "-n", "2", "--seeds", "0", "--resolution", "80x60")
     assert code == 0, err
     summary = out[out.index("summary"):]

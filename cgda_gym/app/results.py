@@ -62,6 +62,8 @@ class RunResult:
     # from cgda-gym 0.10 (absent from older files: None)
     first_at_human_level: dict | None = None  # {"evaluations", "seconds"} when the best first was
     start: dict | None = None         # where the search started (cgda_gym.app.start.Start.to_dict)
+    # added after cgda-gym 0.13.0 (absent from older files: None)
+    budget_stop: dict | None = None   # stop["max_evaluations"]'s numbers (agents.loop.BudgetStop.to_dict)
 
     @property
     def at_human_level(self) -> bool | None:
@@ -120,6 +122,12 @@ class RunResult:
             from .milestones import check_first
 
             check_first(raw["first_at_human_level"], where, ResultError)
+        budget = raw.get("budget_stop")
+        if budget is not None:
+            if set(budget) != {"max_evals", "evaluations", "next_batch"}:
+                raise ResultError(f"{where}: budget_stop must hold max_evals, evaluations and next_batch")
+            for key, kind in (("max_evals", "int"), ("evaluations", "int"), ("next_batch", "int|None")):
+                _check(budget[key], kind, f"{where}: budget_stop.{key}")
         for i, gene in enumerate(raw["best_genome"]):
             _check(gene, "float", f"{where}: best_genome[{i}]")
         score = raw["score"]
@@ -167,9 +175,9 @@ _SCHEMA = {"action": "str", "agent": "str", "seed": "int", "objective": "str",
            "evaluations": "int", "budget": "int|None", "wall_time_s": "float", "history": "list",
            "best_genome": "list", "stop": "dict", "score": "dict", "features": "list",
            "joints": "list", "reference_sha256": "str", "config": "dict", "provenance": "dict",
-           "first_at_human_level": "dict|None", "start": "dict|None"}
+           "first_at_human_level": "dict|None", "start": "dict|None", "budget_stop": "dict|None"}
 #: Fields an older result.json may lack (added after format 2 began).
-_OPTIONAL = ("first_at_human_level", "start")
+_OPTIONAL = ("first_at_human_level", "start", "budget_stop")
 
 
 def _check(value, kind: str, where: str) -> None:

@@ -699,6 +699,7 @@ def _report(config: RunConfig, spec, outcome, out: Path, *, start, first) -> dic
             budget=config.max_evals, wall_time_s=outcome.wall_time_s,
             history=[list(h) for h in result.history], best_genome=result.genome.tolist(),
             stop={k: str(v) for k, v in outcome.stop.items()}, score=score.to_dict(),
+            budget_stop=None if outcome.budget is None else outcome.budget.to_dict(),
             features=list(env.features), joints=list(env.joints),
             reference_sha256=fingerprint(env.reference.select(list(env.features))),
             config=json.loads(config.to_json()), provenance=provenance(),

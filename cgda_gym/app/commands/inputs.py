@@ -1,0 +1,118 @@
+"""Demonstrations read and generalized as the command line's options say
+(``--time-column``, ``--columns``, ``--names``, ``--interval``,
+``--n-intervals``, ``--kernel``, ``--anchor-ends``), a demonstration given
+twice refused, and an output path checked before any work is done."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+#: The longest demonstration cgda spec takes, seconds (an hour: longer, the times are not seconds).
+MAX_DEMONSTRATION_S = 3600.0
+
+
+def _columns(text: str | None):
+    """'2,3,4' -> [2, 3, 4]; 'x,y' -> ['x', 'y']; None -> None."""
+    if text is None:
+        return None
+    items = [s.strip() for s in text.split(",") if s.strip()]
+    return [int(s) if s.lstrip("-").isdigit() else s for s in items]
+
+
+def load_demos(paths, args):
+    from ...core.trajectory import FeatureTrajectory
+
+    time_column = _columns(args.time_column)
+    names = None
+    if args.names is not None:
+        names = [n.strip() for n in args.names.split(",")]
+        if not all(names):
+            raise ValueError(f"--names {args.names!r}: give a name for every feature column, "
+                             "separated by commas (e.g. --names x,y,z)")
+    return [FeatureTrajectory.load(p, time_column=time_column[0] if time_column else None,
+                                   columns=_columns(args.columns), names=names)
+            for p in paths]
+
+
+def generalize_demos(demos, args):
+    """Generalize with the command line's options; K is bounded by the samples
+    there are (more intervals than samples leave some empty)."""
+    from ...core.generalization import check_intervals, generalize, n_intervals_for
+
+    if not demos:
+        raise ValueError("generalize needs at least one demonstration")
+    from ...core.feature_space import check_same_units
+
+    check_same_units(demos)
+    interval = _interval(args)
+    if args.n_intervals is not None:
+        k, option = args.n_intervals, f"--n-intervals {args.n_intervals}"
+    else:
+        k = n_intervals_for([d.duration for d in demos], interval)
+        shown = k if k < 10 ** 9 else f"{float(k):.3g}"
+        option = f"--interval {interval:g} (K = mean duration / interval = {shown})"
+    samples = sum(len(d) for d in demos)
+    if k > samples:
+        raise ValueError(f"{option}: more intervals than the {samples} samples of the "
+                         f"demonstrations; K must be at most {samples}")
+    try:
+        check_intervals(k)
+    except ValueError as err:
+        raise ValueError(f"{option}: {err}") from None
+    return generalize(demos, n_intervals=k, kernel=args.kernel or "linear", anchor_ends=args.anchor_ends)
+
+
+def _interval(args) -> float:
+    """--interval (default 1 s); ValueError if --n-intervals is given too (one would be ignored)."""
+    if args.interval is not None and args.n_intervals is not None:
+        raise ValueError(f"--interval {args.interval:g} and --n-intervals {args.n_intervals}: give one "
+                         "(K is the number of intervals, or the mean duration over the interval)")
+    return 1.0 if args.interval is None else args.interval
+
+
+def generalize_options(args) -> dict:
+    """The command line's generalization options, for leave-one-out's sets of
+    demonstrations: K as --n-intervals gives it, else from each set's mean
+    duration and --interval."""
+    interval = _interval(args)
+    k = {"n_intervals": args.n_intervals} if args.n_intervals is not None else {"interval": interval}
+    return {**k, "kernel": args.kernel or "linear", "anchor_ends": args.anchor_ends}
+
+
+def repeated(items) -> list:
+    """The files that ``items`` names more than once (by their real path), sorted."""
+    real = [os.path.realpath(item) for item in items]
+    return sorted({item for item, path in zip(items, real) if real.count(path) > 1})
+
+
+def once(files, command: str) -> None:
+    """ValueError naming the demonstrations given twice (a repetition would count twice)."""
+    twice = repeated(list(files))
+    if twice:
+        raise ValueError(f"cgda {command}: {', '.join(map(str, twice))} given more than once; give each "
+                         "demonstration once")
+
+
+def check_feature_list(text: str | None, otherwise: str) -> None:
+    """ValueError unless ``--features`` (``text``; None: not given) names a feature between every comma."""
+    if text is not None and not all(f.strip() for f in text.split(",")):
+        raise ValueError(f"--features {text!r}: give the features to compare, separated by commas "
+                         f"(e.g. --features x,y,z), {otherwise}")
+
+
+def check_output(path: str, option: str, suffixes, what: str, usual: str) -> None:
+    """ValueError naming ``option`` unless ``path`` can be a file of one of
+    ``suffixes`` (checked before any work, so nothing is written in vain)."""
+    if Path(path).is_dir():
+        raise ValueError(f"{option} {path}: is a folder; give the path of the {what} file to write")
+    if Path(path).suffix.lower() not in suffixes:
+        raise ValueError(f"{option} {path}: a {what} is written as {', '.join(sorted(suffixes))}; "
+                         f"give a path ending in one of these, e.g. {usual}")
+
+
+def figure_suffixes() -> set[str]:
+    """The suffixes of the figure files matplotlib writes (.png, .pdf, .svg, ...)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return {f".{suffix}" for suffix in FigureCanvasBase.get_supported_filetypes()}
