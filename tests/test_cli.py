@@ -119,7 +119,7 @@ def test_help_agents_lists_the_gas_options_and_the_advice_names_one_per_agent(ca
     assert "--init best (the default)" in home
     assert "cgda execute --resume runs/x --max-evals 600 goes on where this run stopped" in home
     far = advice({"agent": "ga", "budget": 300, "start": {"init": "best", "reach": "the reference leaves "
-                                                            "the arm's reach at 2.0 s of 4.0 s"}})
+                                                           "the arm's reach at 2.0 s of 4.0 s"}})
     assert "demonstrations the arm can follow (the reference leaves the arm's reach at 2.0 s" in far
     assert "--init" not in far
     replayed = advice({"agent": "replay", "budget": 1})
