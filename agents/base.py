@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-from . import _checks as shared
+from cgda_gym.limits import MAX_BUDGET, MAX_SEED
+from cgda_gym.validation import check_int
 
 if TYPE_CHECKING:
     import gymnasium
@@ -85,8 +86,8 @@ class Problem:
 
     def __post_init__(self):
         put = object.__setattr__  # the dataclass is frozen
-        put(self, "dimension", shared.check_int(self.dimension, "Problem.dimension", 1))
-        put(self, "seed", shared.check_int(self.seed, "Problem.seed", 0, shared.limits.MAX_SEED))
+        put(self, "dimension", check_int(self.dimension, "Problem.dimension", 1))
+        put(self, "seed", check_int(self.seed, "Problem.seed", 0, MAX_SEED))
         try:
             low, high = (float(b) for b in self.bounds)
         except (TypeError, ValueError):
@@ -109,11 +110,11 @@ class Problem:
             raise ValueError(f"Problem.make_env must be None or a callable making an environment, "
                              f"got {self.make_env!r}")
         if self.batch is not None:
-            put(self, "batch", shared.check_int(self.batch, "Problem.batch", 1))
+            put(self, "batch", check_int(self.batch, "Problem.batch", 1))
         if self.budget is not None:
-            put(self, "budget", shared.check_int(self.budget, "Problem.budget", 1, shared.limits.MAX_BUDGET))
+            put(self, "budget", check_int(self.budget, "Problem.budget", 1, MAX_BUDGET))
         if self.waypoint_size is not None:
-            put(self, "waypoint_size", shared.check_int(self.waypoint_size, "Problem.waypoint_size", 1))
+            put(self, "waypoint_size", check_int(self.waypoint_size, "Problem.waypoint_size", 1))
             if self.dimension % self.waypoint_size:
                 raise ValueError(f"Problem.waypoint_size must divide the dimension {self.dimension}, "
                                  f"got {self.waypoint_size}")

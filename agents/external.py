@@ -24,7 +24,8 @@ import random
 
 import numpy as np
 
-from . import _checks as shared
+from cgda_gym import limits
+from cgda_gym.validation import check_int
 
 from .base import Agent, Problem, check_told, first_given
 
@@ -94,8 +95,8 @@ class ExternalAgent(Agent):
 
     def __init__(self, problem: Problem, *, batch: int | None = None, **options):
         super().__init__(problem)
-        self.batch = shared.check_int(first_given(batch, problem.batch, BATCH),
-                                      f"{type(self).__name__}: batch", 1, shared.limits.MAX_POPULATION)
+        self.batch = check_int(first_given(batch, problem.batch, BATCH), f"{type(self).__name__}: batch",
+                               1, limits.MAX_POPULATION)
         self.problem = Problem(dimension=problem.dimension, seed=problem.seed, bounds=problem.bounds,
                                x0=problem.x0, batch=problem.batch)
         self.options = {"batch": batch, **options}

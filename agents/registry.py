@@ -20,7 +20,8 @@ from collections.abc import Callable
 from importlib import import_module
 from importlib.metadata import entry_points
 
-from . import _checks as shared
+from cgda_gym import limits
+from cgda_gym.validation import check_int
 
 from .base import Problem
 
@@ -110,8 +111,9 @@ def capabilities(name: str) -> dict:
 
 #: options of the same meaning for every agent, bounded before any agent is
 #: made (so that no agent allocates a population of 10**8 or plans for 10**20
-#: evaluations): option -> the name of its largest value in :mod:`cgda_gym.limits`
-SHARED_OPTIONS = {"population": "MAX_POPULATION", "batch": "MAX_POPULATION", "budget": "MAX_BUDGET"}
+#: evaluations): option -> (minimum, maximum)
+SHARED_OPTIONS = {"population": (1, limits.MAX_POPULATION), "batch": (1, limits.MAX_POPULATION),
+                  "budget": (1, limits.MAX_BUDGET)}
 
 
 def make(name: str, problem: Problem, **options):
@@ -123,7 +125,7 @@ def make(name: str, problem: Problem, **options):
         raise TypeError(f"make({name!r}, problem): problem must be an agents.Problem, "
                         f"got {type(problem).__name__}")
     made = factory(name)
-    for key, largest in SHARED_OPTIONS.items():
+    for key, (low, high) in SHARED_OPTIONS.items():
         if options.get(key) is not None:
-            shared.check_int(options[key], f"agent {name!r}: {key}", 1, getattr(shared.limits, largest))
+            check_int(options[key], f"agent {name!r}: {key}", low, high)
     return made(problem, **options)
