@@ -389,13 +389,13 @@ def test_teo_named_overrides_a_specs_robot_and_cgda_robots_lists_the_built_in_on
 def test_the_other_arms_world_fingerprint_is_0_11s():
     """A run of 0.11 on --variant other-arm resumes: its world's sha256 is the variant's alone."""
     from cgda_gym.app.config import RunConfig
-    from cgda_gym.app.run import _world_fingerprint
+    from cgda_gym.app.run_inputs import world_fingerprint
     from cgda_gym.task.spec import get_action
     from cgda_gym.world.variants import get_variant
 
     for variant in ("other-arm", "blocked", None):
         config = RunConfig(action="wax", env={"variant": variant} if variant else {})
-        assert _world_fingerprint(config, get_action("wax")) == get_variant(variant).fingerprint
+        assert world_fingerprint(config, get_action("wax")) == get_variant(variant).fingerprint
 
 
 def test_a_spec_naming_a_robot_wrongly_is_refused_clearly(tmp_path):

@@ -482,3 +482,28 @@ def test_a_spec_start_that_contradicts_itself_or_a_reference_that_loops(tmp_path
     spec.write_text(spec.read_text().replace('reference = "push-reference.npz"', 'reference = "loopA"'))
     with pytest.raises(ValueError, match="loopA' is a loop of symbolic links"):
         ActionSpec.load(spec)
+
+
+def test_the_library_names_parameters_and_the_command_line_its_flags(tmp_path, capsys):
+    """run() tells a Python caller the parameter to pass (overwrite=True), and
+    cgda execute the same message with its flags (--overwrite)."""
+    from cgda_gym.app.config import ConfigError, RunConfig
+    from cgda_gym.app.folders import FolderBusy
+    from cgda_gym.app.naming import command_line
+    from cgda_gym.app.run import run
+
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    config = RunConfig(agent="random", max_evals=20, out=str(out), env={"n_waypoints": 3})
+    with pytest.raises(ConfigError) as refused:
+        run(config, progress=False)
+    assert "give an empty or new out, or add overwrite=True to run there" in str(refused.value)
+    assert "--" not in str(refused.value)
+    assert "give an empty or new --out, or add --overwrite to run there" in command_line(refused.value)
+    code, _, err = cgda(capsys, "execute", *SMALL, "--out", out)
+    assert code == 2 and command_line(refused.value) in err
+    with FolderLock(out, "cgda bench"), pytest.raises(FolderBusy) as busy:
+        run(config, progress=False)
+    assert str(busy.value).startswith(f"out={str(out)!r} is in use by process")
+    assert command_line(busy.value).startswith(f"--out {out} is in use by process")

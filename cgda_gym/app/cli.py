@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 from ..validation import check_int, printable
+from .naming import command_line
 
 __all__ = ["main"]
 
@@ -196,7 +197,7 @@ def _figure_suffixes() -> set[str]:
 def cmd_generalize(args) -> int:
     from .outputs import Outputs
 
-    outputs = Outputs("cgda generalize", args.files, args.overwrite)
+    outputs = Outputs("cgda generalize", args.files, overwrite=args.overwrite)
     _check_output(args.output, "-o", {".npz"}, "generalization", "g.npz")
     outputs.claim(args.output, "-o")
     if args.plot:
@@ -224,7 +225,7 @@ def cmd_select(args) -> int:
 
     from .outputs import Outputs
 
-    outputs = Outputs("cgda select", args.files, args.overwrite)
+    outputs = Outputs("cgda select", args.files, overwrite=args.overwrite)
     if args.plot:
         _check_output(args.plot, "--plot", _figure_suffixes(), "figure", "selection.png")
         outputs.claim(args.plot, "--plot")
@@ -297,7 +298,7 @@ def cmd_spec(args) -> int:
                          "least two to generalize and one more to hold out")
     from .outputs import Outputs
 
-    outputs = Outputs("cgda spec", args.files, args.overwrite)
+    outputs = Outputs("cgda spec", args.files, overwrite=args.overwrite)
     writes = [output, output.with_name(f"{name}-reference.npz"), output.with_name(f"{name}-held-out.npz")]
     for write in writes:
         outputs.claim(write, "-o")
@@ -1175,7 +1176,7 @@ def _run(args) -> int:
     except (ValueError, KeyError, OSError) as err:
         if args.debug:
             raise
-        message = err.args[0] if isinstance(err, KeyError) and err.args else err
+        message = err.args[0] if isinstance(err, KeyError) and err.args else command_line(err)
         print(f"cgda {args.command}: error: {printable(message)}", file=sys.stderr)
         return 2
     except Exception as err:   # the last line of defence: a bug of ours, never a traceback

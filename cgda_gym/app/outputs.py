@@ -82,7 +82,7 @@ class Outputs:
         overwrite: whether a file cgda did not write may be replaced.
     """
 
-    def __init__(self, command: str, inputs: Iterable[str | os.PathLike] = (), overwrite: bool = False):
+    def __init__(self, command: str, inputs: Iterable[str | os.PathLike] = (), *, overwrite: bool = False):
         self.command = command
         self.inputs = [Path(p) for p in inputs]
         self.overwrite = bool(overwrite)

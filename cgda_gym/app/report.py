@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .naming import command_line
 from .results import RESULT_FILE, ResultError, RunResult
 
 __all__ = ["write_report", "collect", "table", "aggregates", "REPORT_FORMAT_VERSION"]
@@ -69,7 +70,7 @@ def collect(jobs, outcomes: dict) -> list[dict]:
             try:
                 result = RunResult.read(result_file)
             except ResultError as err:
-                record.update(status="failed", error=str(err))
+                record.update(status="failed", error=command_line(err))
                 records.append(record)
                 continue
             score = result.score

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from .. import limits
 from ..validation import parse_document, read_text
+from .naming import named
 
 __all__ = ["RunResult", "RESULT_FORMAT_VERSION", "RESULT_FILE", "ResultError"]
 
@@ -90,9 +91,9 @@ class RunResult:
             raise ResultError(f"{where}: expected a JSON object")
         version = raw.get("format_version", 1)
         if type(version) is not int or version != RESULT_FORMAT_VERSION:
-            raise ResultError(f"{where}: format_version {version!r}; this cgda-gym reads "
-                              f"{RESULT_FORMAT_VERSION} (a run of cgda-gym 0.4 or earlier: run it "
-                              "again with --overwrite)")
+            raise named(ResultError, lambda say: f"{where}: format_version {version!r}; this cgda-gym "
+                        f"reads {RESULT_FORMAT_VERSION} (a run of cgda-gym 0.4 or earlier: run it again "
+                        f"with {say('overwrite', True)})")
         names = {f.name for f in fields(cls)}
         missing = sorted(names - set(raw) - set(_OPTIONAL) - {"format_version"})
         if missing:

@@ -27,6 +27,7 @@ from ..core.trajectory import FeatureTrajectory
 from ..task.judge import OBJECTIVES, Judge, Score
 from ..validation import (check_bool, check_choice, check_format_version, check_unknown_keys,
                           parse_document, read_text)
+from .naming import named
 from .outputs import file_sha256
 
 __all__ = ["write_artifacts", "score_folder", "check_result", "REFERENCE", "HUMAN", "EXECUTED", "SCORE",
@@ -73,8 +74,11 @@ def score_folder(out: str | os.PathLike) -> Score:
     settings = parse_document(read_text(out / SCORE, what="score.json"), where)
     if not isinstance(settings, dict):
         raise ValueError(f"{where}: expected a JSON object")
-    check_format_version(settings.get("format_version"), where, (SCORE_FORMAT_VERSION,),
-                         hint=" (a folder of cgda-gym 0.5 or later; run it again with --overwrite)")
+    try:
+        check_format_version(settings.get("format_version"), where, (SCORE_FORMAT_VERSION,))
+    except ValueError as err:
+        raise named(ValueError, lambda say: f"{err} (a folder of cgda-gym 0.5 or later; run it again with "
+                    f"{say('overwrite', True)})") from None
     check_unknown_keys(settings, _SCORE_KEYS + _OPTIONAL_KEYS, where, what="keys")
     missing = [k for k in _SCORE_KEYS if k not in settings]
     if missing:
@@ -87,19 +91,20 @@ def score_folder(out: str | os.PathLike) -> Score:
     objective = check_choice(settings["objective"], f"{where}: objective", OBJECTIVES)
     held_out = check_bool(settings.get("held_out", (out / HUMAN).exists()), f"{where}: held_out")
     if held_out and not (out / HUMAN).exists():
-        raise ValueError(f"{out / HUMAN}: missing, though {SCORE} says the run was scored against it "
-                         "(the held-out human repetition); put it back, or run again with --overwrite")
+        raise named(ValueError, lambda say: f"{out / HUMAN}: missing, though {SCORE} says the run was "
+                    "scored against it (the held-out human repetition); put it back, or run again with "
+                    f"{say('overwrite', True)}")
     if not held_out and (out / HUMAN).exists():
-        raise ValueError(f"{out / HUMAN}: {SCORE} says the run had no held-out repetition, but this "
-                         "file is here: remove it, or run again with --overwrite")
+        raise named(ValueError, lambda say: f"{out / HUMAN}: {SCORE} says the run had no held-out "
+                    f"repetition, but this file is here: remove it, or run again with {say('overwrite', True)}")
     recorded = settings.get("sha256", {})
     if not isinstance(recorded, dict):
         raise ValueError(f"{where}: sha256 must be an object of file names and digests")
     for name, digest in recorded.items():   # the files as the run wrote them (cgda-gym 0.12 on)
         if name in (REFERENCE, HUMAN, EXECUTED) and (out / name).is_file() and file_sha256(out / name) != digest:
-            raise ValueError(f"{out / name}: changed since the run wrote it (its sha256 is not the one "
-                             f"{SCORE} records): the score would not be the run's; put it back, or "
-                             "run again with --overwrite")
+            raise named(ValueError, lambda say: f"{out / name}: changed since the run wrote it (its sha256 "
+                        f"is not the one {SCORE} records): the score would not be the run's; put it back, "
+                        f"or run again with {say('overwrite', True)}")
     human = FeatureTrajectory.load(out / HUMAN) if held_out else None
     executed = FeatureTrajectory.load(out / EXECUTED)
     reference = Generalization.load(out / REFERENCE)
@@ -129,27 +134,32 @@ def check_result(out: str | os.PathLike, result: dict, checkpoint=None, score: S
 
     out = Path(out)
     where = out / "result.json"
-    fix = "the run's files disagree (one was edited): run it again with --overwrite"
+
+    def fix(say):
+        return f"the run's files disagree (one was edited): run it again with {say('overwrite', True)}"
+
     if score is not None or (out / SCORE).is_file():
         score = (score or score_folder(out)).to_dict()
         stored = result.get("score") or {}
         for key in _CHECKED:
             a, b = stored.get(key), score.get(key)
             if (a is None) != (b is None) or (a is not None and not math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)):
-                raise ValueError(f"{where}: its score's {key} is {a!r}, the folder's files give {b!r}: {fix}")
+                raise named(ValueError, lambda say: f"{where}: its score's {key} is {a!r}, the folder's "
+                            f"files give {b!r}: {fix(say)}")
         if stored.get("path_features") != score.get("path_features"):
-            raise ValueError(f"{where}: scored on {stored.get('path_features')!r}, {SCORE} says "
-                             f"{score.get('path_features')!r}: {fix}")
+            raise named(ValueError, lambda say: f"{where}: scored on {stored.get('path_features')!r}, "
+                        f"{SCORE} says {score.get('path_features')!r}: {fix(say)}")
         if not math.isclose(result["best_discrepancy"], score["discrepancy"], rel_tol=1e-9, abs_tol=1e-12):
-            raise ValueError(f"{where}: best_discrepancy {result['best_discrepancy']!r}, the folder's "
-                             f"files give {score['discrepancy']!r}: {fix}")
+            raise named(ValueError, lambda say: f"{where}: best_discrepancy {result['best_discrepancy']!r}, "
+                        f"the folder's files give {score['discrepancy']!r}: {fix(say)}")
     if checkpoint is not None and checkpoint.values:
         values = np.concatenate([np.ravel(v) for v in checkpoint.values]).astype(np.float64)
         candidates = np.concatenate([np.reshape(c, (-1, checkpoint.dimension)) for c in checkpoint.candidates])
         best = int(np.argmin(values))
         genome = np.asarray(result["best_genome"], dtype=np.float64)
         if genome.shape != (checkpoint.dimension,) or not np.array_equal(genome, candidates[best]):
-            raise ValueError(f"{where}: its best_genome is not the best of the run's checkpoint: {fix}")
+            raise named(ValueError, lambda say: f"{where}: its best_genome is not the best of the run's "
+                        f"checkpoint: {fix(say)}")
         if not math.isclose(result["best_objective"], float(values[best]), rel_tol=1e-12, abs_tol=0.0):
-            raise ValueError(f"{where}: best_objective {result['best_objective']!r}, the checkpoint's best "
-                             f"is {float(values[best])!r}: {fix}")
+            raise named(ValueError, lambda say: f"{where}: best_objective {result['best_objective']!r}, the "
+                        f"checkpoint's best is {float(values[best])!r}: {fix(say)}")

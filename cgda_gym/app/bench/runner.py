@@ -15,6 +15,7 @@ from ... import limits
 from ...task.judge import verdict_of
 from ...validation import printable
 from ..config import RunConfig
+from ..naming import command_line
 from ..results import RESULT_FILE, ResultError, RunResult
 from .config import BenchConfig, BenchError
 from .plan import Job, _check_unchanged, check_jobs, job_state, plan
@@ -51,7 +52,8 @@ def _job_main(config_json: str, mode: str) -> None:
         sys.exit(130)
     except BaseException as err:  # recorded, then the bench goes on
         Path(config.out).mkdir(parents=True, exist_ok=True)
-        error.write_text(f"{type(err).__name__}: {err}\n\n{traceback.format_exc()}")
+        # what `cgda bench` shows of it: options named as its command line names them
+        error.write_text(f"{type(err).__name__}: {command_line(err)}\n\n{traceback.format_exc()}")
         sys.exit(1)
     error.unlink(missing_ok=True)
 
@@ -85,7 +87,7 @@ def _line(job: Job, outcome: dict, seconds: float) -> str:
         try:
             result = RunResult.read(job.folder / RESULT_FILE)
         except ResultError as err:   # the report marks it failed too
-            return f"{head}: its result cannot be read: {err}"
+            return f"{head}: its result cannot be read: {command_line(err)}"
         ratio, total = result.ratio_to_reference, result.wall_time_s
         return (f"{head}: D = {result.best_discrepancy:.4g}"
                 + (f" (ratio to human {ratio:.3g})" if ratio is not None else "")
