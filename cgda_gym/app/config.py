@@ -12,6 +12,7 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields
+from functools import cached_property
 from pathlib import Path
 
 from .. import limits
@@ -146,6 +147,13 @@ class RunConfig:
 
     def to_json(self) -> str:
         """``run.json``'s text: the fields and the format version."""
+        return self._json
+
+    @cached_property
+    def _json(self) -> str:
+        """:meth:`to_json`'s text, made once: a run reads its config's settings
+        several times (its checkpoint, the folder's run, its result), and the
+        config is frozen."""
         return json.dumps({"format_version": RUN_FORMAT_VERSION, **asdict(self)}, indent=2) + "\n"
 
     @classmethod
