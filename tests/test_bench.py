@@ -203,7 +203,7 @@ def test_the_shipped_rl_zoo_hyperparameters_train_with_tensorboard_logs(tmp_path
 
 
 def test_the_report_counts_the_runs_above_the_human_on_each_measure():
-    from cgda_gym.app.report import _measures
+    from cgda_gym.app.report_statistics import _measures
 
     runs = [{"ratios": {"D": 0.5, "D[x]": 0.4, "D[y]": 0.6, "path error": 0.3, "stray": s},
              "at_human_level": s <= 1, "stray_m": 0.005 * s} for s in (0.8, 1.5, 2.0, 0.9, 17.0)]
