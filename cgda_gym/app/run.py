@@ -65,7 +65,7 @@ from pathlib import Path
 from .. import limits
 from ..validation import check_int
 from .config import INPUTS, ConfigError, RunConfig
-from .folders import (FolderLock, claim, drop_if_empty, refuse_links, remove_ours, remove_temporaries)
+from .folders import FolderLock, claim, drop_if_empty, refuse_links, remove_ours, remove_temporaries
 from .milestones import MILESTONES, HumanLevelWatch
 from .naming import named
 from .run_files import CHECKPOINT, LEGACY_CHECKPOINT, RESULT, SETTINGS, settings_text
