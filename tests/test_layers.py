@@ -80,13 +80,16 @@ def test_the_agents_see_only_their_problem():
     assert wrong == []
 
 
-def test_import_agents_loads_neither_gymnasium_nor_cgda_gym(tmp_path):
-    """``import agents`` is the protocol and the optimizers: cgda_gym's shared
-    checks load when an agent first checks an option (agents/_checks.py),
-    never on import, so neither gymnasium nor any layer comes with it."""
+def test_import_agents_loads_no_layer_and_no_simulator(tmp_path):
+    """``import agents`` (and the agents' modules) is their protocol and the
+    optimizers: of cgda_gym only its package (which registers CGDA-v0 with
+    gymnasium) and the shared checks and errors, no layer, no simulator and
+    no learning library."""
     code = ("import sys, json, agents, agents.ga, agents.cmaes, agents.random_search, agents.replay; "
-            "print(json.dumps(sorted(m for m in sys.modules "
-            "if m.split('.')[0] in ('gymnasium', 'cgda_gym', 'mujoco', 'torch', 'stable_baselines3'))))")
+            "agents.make('ga', agents.Problem(dimension=6)).ask(); "
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('mujoco', 'torch', 'stable_baselines3') or m.split('.')[:2] in "
+            "[['cgda_gym', layer] for layer in ('core', 'world', 'task', 'app')])))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(PACKAGE.parent)}).stdout
     assert json.loads(out) == []

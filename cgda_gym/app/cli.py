@@ -31,6 +31,7 @@ from .commands.data import cmd_demos, cmd_generalize, cmd_select, cmd_spec
 from .commands.execution import (INTERRUPTED, AgentOptionsHelp, add_run_options, cmd_execute, cmd_robots,
                                  cmd_score, cmd_variants, quiet_interrupt)
 from .commands.recognition import cmd_demo_recognition, cmd_loo, cmd_recognize
+from .naming import command_line
 
 __all__ = ["main"]
 
@@ -268,7 +269,7 @@ def _run(args) -> int:
     except USER_ERRORS as err:
         if args.debug:
             raise
-        message = err.args[0] if isinstance(err, KeyError) and err.args else err
+        message = err.args[0] if isinstance(err, KeyError) and err.args else command_line(err)
         print(f"cgda {args.command}: error: {printable(message)}", file=sys.stderr)
         return 2
     except Exception as err:   # the last line of defence: a bug of ours, never a traceback

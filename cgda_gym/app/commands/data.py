@@ -14,7 +14,7 @@ from .inputs import (MAX_DEMONSTRATION_S, check_feature_list, check_output, figu
 def cmd_generalize(args) -> int:
     from ..outputs import Outputs
 
-    outputs = Outputs("cgda generalize", args.files, args.overwrite)
+    outputs = Outputs("cgda generalize", args.files, overwrite=args.overwrite)
     check_output(args.output, "-o", {".npz"}, "generalization", "g.npz")
     outputs.claim(args.output, "-o")
     if args.plot:
@@ -42,7 +42,7 @@ def cmd_select(args) -> int:
 
     from ..outputs import Outputs
 
-    outputs = Outputs("cgda select", args.files, args.overwrite)
+    outputs = Outputs("cgda select", args.files, overwrite=args.overwrite)
     if args.plot:
         check_output(args.plot, "--plot", figure_suffixes(), "figure", "selection.png")
         outputs.claim(args.plot, "--plot")
@@ -113,7 +113,7 @@ def cmd_spec(args) -> int:
                          "least two to generalize and one more to hold out")
     from ..outputs import Outputs
 
-    outputs = Outputs("cgda spec", args.files, args.overwrite)
+    outputs = Outputs("cgda spec", args.files, overwrite=args.overwrite)
     writes = [output, output.with_name(f"{name}-reference.npz"), output.with_name(f"{name}-held-out.npz")]
     for write in writes:
         outputs.claim(write, "-o")
