@@ -9,7 +9,7 @@ import math
 
 from numba import njit
 
-from ._image_kernels import FALLBACK, VISIBLE, observe_object
+from ._lean_kernels import FALLBACK, VISIBLE, observe_object
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -15,7 +15,7 @@ sees; -1 for none), from one of two backends with the same interface:
 A raycast camera without noise is :attr:`DepthCamera.lean`: an
 :class:`~cgda_gym.world.features.ObjectSensor` on it does not capture frames
 but casts the object's window itself, in one compiled call per frame, against
-the geoms that can be hit there only (``_image_kernels.observe_object``).
+the geoms that can be hit there only (``_lean_kernels.observe_object``).
 
 Pixel (row r, column c) looks through its centre: in the camera frame (x right,
 y up, looking down -z) its ray is ``((c + 0.5 - cx) / fx, -(r + 0.5 - cy) / fy, -1)``,

@@ -201,7 +201,7 @@ class ObjectSensor:
     def _bind(self, data: mujoco.MjData) -> None:
         """Keep ``data``'s and the model's arrays (views, valid while they live)
         for the compiled call, so a frame costs no attribute lookups."""
-        from . import _image_kernels as kernels
+        from . import _lean_kernels as kernels
 
         m, cam, intr = self.model, self.camera, self.camera.intrinsics
         self._kernel = kernels.observe_object
