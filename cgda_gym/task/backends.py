@@ -22,43 +22,31 @@ workers, returns the same values bit for bit.
   re-run. Ray is an optional extra: ``pip install "cgda-gym[ray]"``.
 
 Workers are bounded by the usable cores (``os.sched_getaffinity``) for
-``thread`` and ``process``, and by the cluster's CPUs for ``ray``.
+``thread`` and ``process``, and by the cluster's CPUs for ``ray``. This
+module holds ``ray`` and the registry, :data:`BACKENDS`; the backends of one
+machine are in :mod:`cgda_gym.task.local_backends`.
 """
 
 from __future__ import annotations
 
-import logging
-import multiprocessing
-import multiprocessing.context
 import os
 import shutil
-import signal
 import sys
 import tempfile
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
 
 from ..limits import usable_cores
 from ..validation import check_int
+from .local_backends import (LOG, MAX_WORKER_DEATHS, ORPHAN_EXIT_STATUS, PARENT_POLL_S, ProcessBackend,
+                             SerialBackend, ThreadBackend, _check_workers, _chunks, play)
 
 __all__ = ["BACKENDS", "SerialBackend", "ThreadBackend", "ProcessBackend", "RayBackend",
            "usable_cores", "play"]
 
-LOG = logging.getLogger("cgda_gym.evaluation")
-
-#: How often a worker process checks that its parent is alive, seconds.
-PARENT_POLL_S = 0.2
-#: The exit status of a worker process whose parent died.
-ORPHAN_EXIT_STATUS = 3
-#: Times one batch may lose a worker (and re-run the lost chunks) before the
-#: evaluation gives up: a genome that crashes every worker it meets must end
-#: the run with a message, not loop.
-MAX_WORKER_DEATHS = 3
 #: How long Ray may take to place and start an actor (import, environment).
 RAY_ACTOR_START_TIMEOUT_S = 300.0
 #: The object store of a local Ray: batches are a few kilobytes.
@@ -68,214 +56,6 @@ RAY_LOCAL_OBJECT_STORE_BYTES = 128 * 2 ** 20
 #: Linux) keeps a run's own Ray off the network. Elsewhere Ray itself uses
 #: 127.0.0.1 for a single machine.
 RAY_LOCAL_NODE_IP = "127.0.0.2" if sys.platform.startswith("linux") else None
-
-
-def _check_workers(workers, limit: int, what: str) -> int:
-    workers = check_int(workers, "workers", 1)
-    if workers > limit:
-        raise ValueError(f"workers={workers} is more than {what}: use at most {limit} workers")
-    return workers
-
-
-def _chunks(n: int, parts: int) -> list[slice]:
-    """``n`` items as at most ``parts`` contiguous, nearly equal slices."""
-    bounds = np.linspace(0, n, min(parts, n) + 1).round().astype(int)
-    return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
-
-
-def play(env, genomes: np.ndarray, seed) -> np.ndarray:
-    """D of each genome of ``genomes``, played one after another through ``env``."""
-    from .rollout import rollout
-    return np.array([rollout(env, g, seed)[0] for g in genomes], dtype=np.float64)
-
-
-# ------------------------------------------------------------------ serial
-class SerialBackend:
-    """Evaluates in this process, on one environment kept between batches."""
-
-    def __init__(self, env_factory, workers: int = 1):
-        if workers != 1:
-            raise ValueError(f"the serial backend evaluates with 1 worker, not {workers}")
-        self.workers = 1
-        self.env = env_factory()
-
-    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
-        return play(self.env, genomes, seed)
-
-    def close(self) -> None:
-        self.env.close()
-
-
-# ------------------------------------------------------------------ thread
-class ThreadBackend:
-    """Evaluates in this process on ``workers`` threads, each owning one
-    environment that it made and only it steps (so an OpenGL camera's context
-    stays on its thread)."""
-
-    def __init__(self, env_factory, workers: int = 2):
-        self.workers = _check_workers(workers, usable_cores(),
-                                      f"the {usable_cores()} usable cores of this machine")
-        self._threads = [ThreadPoolExecutor(1, thread_name_prefix=f"cgda-eval-{i}")
-                         for i in range(self.workers)]
-        self._envs = []
-        try:
-            for future in [t.submit(env_factory) for t in self._threads]:
-                self._envs.append(future.result())
-        except BaseException:
-            self.close()
-            raise
-
-    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
-        futures = [thread.submit(play, env, genomes[part], seed)
-                   for thread, env, part in zip(self._threads, self._envs, _chunks(len(genomes), self.workers))]
-        return np.concatenate([f.result() for f in futures])
-
-    def close(self) -> None:
-        for thread, env in zip(self._threads, self._envs):
-            thread.submit(env.close).result()
-        for thread in self._threads:
-            thread.shutdown()
-        self._envs, self._threads = [], []
-
-
-# ------------------------------------------------------------------ process
-class _QuietSpawnProcess(multiprocessing.context.SpawnProcess):
-    """A spawned process that starts with SIGINT blocked (a signal mask is
-    inherited through fork and exec): the Ctrl-C a terminal sends to the
-    whole foreground process group reaches only the parent, which stops the
-    workers, and no worker prints a traceback, even during its start-up."""
-
-    def start(self):
-        if not hasattr(signal, "pthread_sigmask"):
-            return super().start()
-        previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            return super().start()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-
-
-class _QuietSpawnContext(multiprocessing.context.SpawnContext):
-    Process = _QuietSpawnProcess
-
-
-_WORKER_ENV = None
-
-
-def _exit_with_parent(parent_pid: int) -> None:
-    """End this process as soon as ``parent_pid`` is no longer its parent (it
-    died: the process was handed to init or a subreaper). A polling thread
-    rather than Linux's PR_SET_PDEATHSIG, which fires when the parent's
-    *thread* that started the worker ends, and is Linux only."""
-    def watch():
-        while os.getppid() == parent_pid:
-            time.sleep(PARENT_POLL_S)
-        os._exit(ORPHAN_EXIT_STATUS)
-    threading.Thread(target=watch, name="cgda-parent-watch", daemon=True).start()
-
-
-def _worker_init(env_factory, parent_pid: int) -> None:
-    global _WORKER_ENV
-    if hasattr(signal, "SIGINT"):
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _exit_with_parent(parent_pid)
-    _WORKER_ENV = env_factory()
-
-
-def _worker_batch(genomes: np.ndarray, seed) -> np.ndarray:
-    return play(_WORKER_ENV, genomes, seed)
-
-
-#: Why a script's process backend cannot start its workers, and the fix.
-UNGUARDED = ("the process backend's workers are spawned, and each imports the script that "
-             "started them: a script must start its runs under  if __name__ == \"__main__\":  "
-             "(or use backend='serial' or 'thread')")
-
-
-def _importing_the_script() -> bool:
-    """True in a spawned worker while it imports the script of its parent."""
-    # multiprocessing's own test for "started before bootstrapping finished"
-    return bool(getattr(multiprocessing.current_process(), "_inheriting", False))
-
-
-def _run_from_a_script() -> bool:
-    main = sys.modules.get("__main__")
-    return bool(getattr(main, "__file__", None)) and not hasattr(sys, "ps1")
-
-
-class ProcessBackend:
-    """Evaluates in ``workers`` spawned processes, each keeping one
-    environment; a batch is split into contiguous chunks, one per worker. A
-    worker that dies (killed, out of memory, a crash) breaks the pool: a new
-    pool is started and the chunks not finished run again on it."""
-
-    def __init__(self, env_factory, workers: int = 2):
-        if _importing_the_script():
-            raise RuntimeError(UNGUARDED)
-        self.workers = _check_workers(workers, usable_cores(),
-                                      f"the {usable_cores()} usable cores of this machine")
-        self._env_factory = env_factory
-        self._pool = self._new_pool()
-        self._batches = 0  # finished: a pool that never finished one may never have started
-
-    def _new_pool(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(self.workers, mp_context=_QuietSpawnContext(),
-                                   initializer=_worker_init, initargs=(self._env_factory, os.getpid()))
-
-    def worker_pids(self) -> list[int]:
-        """The pids of the worker processes started so far (they start with
-        the first batches that need them)."""
-        return sorted(getattr(self._pool, "_processes", None) or {})
-
-    def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
-        parts = _chunks(len(genomes), self.workers)
-        results: list = [None] * len(parts)
-        todo, deaths = list(range(len(parts))), 0
-        try:
-            while todo:
-                futures, lost = {}, []
-                for i in todo:
-                    try:
-                        futures[i] = self._pool.submit(_worker_batch, genomes[parts[i]], seed)
-                    except BrokenProcessPool:
-                        lost.append(i)
-                for i, future in futures.items():
-                    try:
-                        results[i] = future.result()
-                    except BrokenProcessPool:
-                        lost.append(i)
-                todo = sorted(lost)
-                if todo:
-                    deaths += 1
-                    self._restart(genomes, parts, todo, deaths)
-        except KeyboardInterrupt:
-            self._terminate()  # the workers ignore Ctrl-C: stop them now, not after their chunk
-            raise
-        self._batches += 1
-        return np.concatenate(results)
-
-    def _restart(self, genomes, parts, todo, deaths) -> None:
-        n = sum(len(genomes[parts[i]]) for i in todo)
-        if deaths > MAX_WORKER_DEATHS:
-            if self._batches == 0 and _run_from_a_script():
-                raise RuntimeError(f"the worker processes died {deaths} times before finishing a "
-                                   f"first batch: {UNGUARDED} (else see their own error above)")
-            raise RuntimeError(f"worker processes died {deaths} times during one batch; the last "
-                               f"time {n} of its {len(genomes)} genomes were unfinished: the "
-                               "environment may crash on them, or the workers cannot start "
-                               "(see their own error above)")
-        LOG.warning("a worker process died during a batch: starting %d new workers and running "
-                    "the %d unfinished genomes (of %d) again", self.workers, n, len(genomes))
-        self._pool.shutdown(wait=True)
-        self._pool = self._new_pool()
-
-    def _terminate(self) -> None:
-        for process in list((getattr(self._pool, "_processes", None) or {}).values()):
-            process.terminate()
-        self._pool.shutdown(wait=False, cancel_futures=True)
-
-    def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 # ------------------------------------------------------------------ ray
