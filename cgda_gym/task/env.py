@@ -5,46 +5,21 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
+from operator import attrgetter
 
 import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from ..validation import check_int
-from ..validation import check_float, check_names
-from ..core.feature_space import FEATURE_BOUNDS, check_features
+from ..core.feature_space import FEATURE_BOUNDS
 from ..core.trajectory import FeatureTrajectory
-from ..world.camera import DepthCamera, KinectNoise
-from ..world.engine import FrameEngine
-from ..world.features import ObjectSensor
-from ..world.paint import Painter
-from ..world.scene import Scene
-from ..world.variants import obstacle_geoms, obstacle_touch_sensors
-from .judge import OBJECTIVES
-from .reward import REWARD_MODES, EpisodeDiscrepancy, discrepancy_bound, reward
-from .spec import ActionSpec, get_action
+from .reward import EpisodeDiscrepancy, discrepancy_bound, reward
+from .settings import EnvSettings, Timing
+from .spec import ActionSpec
+from .world import SceneRenderer, World
 
 __all__ = ["CGDAEnv", "FEATURE_BOUNDS"]
-
-#: MuJoCo's bad-state warnings (their rows of ``data.warning``)
-_BAD_STATE = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                                    mujoco.mjtWarning.mjWARN_BADQVEL))
-#: The longest episode an environment accepts, in camera frames and in physics
-#: steps (the default episode: 61 frames, 600 steps): a reference of a day, a
-#: billion waypoints or a frame rate of one per decade are refused, not hung on.
-MAX_EPISODE_FRAMES = 10_000
-MAX_EPISODE_PHYSICS_STEPS = 1_000_000
-#: What a settled start state holds (physics state, controls, warm start): an
-#: episode from it steps exactly as one settled anew.
-_START_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
-
-
-#: The largest ``obstacle_cost``: a thousand times any objective an episode
-#: reaches, and far from float overflow.
-MAX_OBSTACLE_COST = 1e6
-
 
 class CGDAEnv(gym.Env, EzPickle):
     """
@@ -87,35 +62,20 @@ class CGDAEnv(gym.Env, EzPickle):
 
     ## Rewards
     With `reward_mode="dense"`, each step's reward is `-(D_t - D_{t-1})`, where
-    D_t is the discrepancy of the trajectory observed so far against the
+    D_t is the objective of the trajectory observed so far against the
     reference sampled at the same normalized times (D_0 = 0): the return of an
     episode is exactly -D. With `reward_mode="sparse"` every reward is 0 but
     the last, which is -D; an objective other than the paper's is then
     computed at the episode's end only (`info["objective"]` is 0 before),
     which is what the batch evaluator uses. `info["reward_terms"]` holds the
     reward's parts.
-    D is the paper's per-feature discrepancy (`objective="paper"`, the
-    default: the registered id keeps the paper's reward, so that results on
-    `CGDA-v0` stay comparable). `objective="human-level+excess"` puts in its
-    place what `cgda execute` optimizes: `"human-level"` plus, for every
-    measure of the score above the human repetition's, its excess (ratio
-    minus 1). `"human-level"` is three terms, each about 1 for the held-out
-    human repetition (`env.judge`, `cgda_gym.task.judge`): the mean over
-    features of D on the feature in units of the human's D on it; the mean
-    over features of the time-aligned error of the displacement (no
-    warping) in units of the human's, with, when x, y and z are observed,
-    one more term: the centroid's largest gap from the reference's
-    displacement (a brief excursion; ROTATE's stray) in units of the
-    human's; and the dependent D (one warping path, each
-    feature in those units) over the number of features. It rewards an
-    execution that keeps the reference's time over one that runs ahead and
-    waits, and holds a feature that should stay put (ROTATE's centroid) to
-    how little the person moved it: the paper's D alone lets optimizers
-    carry ROTATE's block 20 cm while it turns; the excess holds every
-    measure (ROTATE's stray among them) to the human's, which a mean lets one
-    measure far above buy off. Also: `"dependent"` (one warping path for all features),
-    `"paper+dependent"` (cgda-gym 0.3's execution default) and `"human-units"`
-    (0.4's option). `info["discrepancy"]` is always the paper's D so far,
+    D is the `objective`'s value, judged by `env.judge` (a
+    `cgda_gym.task.judge.Judge`; the objectives are defined at
+    `cgda_gym.task.judge.OBJECTIVES`): by default (`"paper"`) the paper's
+    per-feature discrepancy, so that results on `CGDA-v0` stay comparable;
+    `"human-level+excess"` is what `cgda execute` optimizes, each measure of
+    the score held to the held-out human repetition's.
+    `info["discrepancy"]` is always the paper's D so far,
     `info["objective"]` the objective's; `env.judge.score(info["trajectory"])`
     gives every measure of the score at the episode's end. In a variant with
     obstacles, `info["obstacle_frames"]` counts the camera frames so far at
@@ -234,143 +194,71 @@ class CGDAEnv(gym.Env, EzPickle):
                  render_mode: str | None = None, render_resolution: tuple[int, int] = (480, 360),
                  objective: str = "paper", camera_name: str = "overview", variant: str | None = None,
                  obstacle_cost: float = 0.0, robot: str | os.PathLike | None = None):
-        EzPickle.__init__(self, action, features, joints, n_waypoints, camera_backend,
-                          camera_resolution, camera_noise, sample_rate, timestep, reward_mode,
-                          reset_noise_scale, ground_truth, tracked_body, render_mode,
-                          render_resolution, objective, camera_name, variant, obstacle_cost, robot)
-        self.action_spec = spec = get_action(action)
-        self.features = check_features(spec.features if features is None else features, "CGDAEnv")
-        self.reference = spec.generalization
-        missing = [f for f in self.features if f not in self.reference.names]
-        if missing:
-            raise ValueError(f"features {missing} not available: the reference of "
-                             f"{spec.name!r} has {self.reference.names}")
-        if joints is not None:
-            joints = check_names(joints, "joints", what="joint names", example=spec.joints)
-        check_int(n_waypoints, "n_waypoints", 1)
-        for name, flag in (("camera_noise", camera_noise), ("ground_truth", ground_truth)):
-            if not isinstance(flag, (bool, np.bool_)):
-                raise ValueError(f"{name} must be True or False, got {flag!r}")
-        for name, size in (("camera_resolution", camera_resolution),
-                           ("render_resolution", render_resolution)):
-            if isinstance(size, (str, bytes)) or not isinstance(size, Sequence) or len(size) != 2 \
-                    or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size):
-                raise ValueError(f"{name} must be (width, height), two integers, got {size!r}")
-        check_float(reset_noise_scale, "reset_noise_scale (radians)", 0, math.pi)
-        # bounded so that the objective plus it cannot overflow to inf
-        self.obstacle_cost = check_float(obstacle_cost, "obstacle_cost", 0, MAX_OBSTACLE_COST)
-        check_float(timestep, "timestep (seconds)", above=0, maximum=1.0)
-        check_float(sample_rate, "sample_rate (frames per second)", above=0, maximum=1e4)
-        if tracked_body is not None and (not isinstance(tracked_body, str) or not tracked_body):
-            raise ValueError(f"tracked_body must be a body's name (a string) or None, got {tracked_body!r}")
-        if reward_mode not in REWARD_MODES:
-            raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
-        if objective not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
-        self.objective = objective
-        if not (timestep > 0 and sample_rate > 0 and 1.0 / sample_rate >= timestep):
-            raise ValueError(f"need timestep > 0 and sample_rate > 0 with one frame per at least "
-                             f"one time step; got timestep={timestep}, sample_rate={sample_rate}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}")
-        self.n_waypoints = int(n_waypoints)
-        self.reward_mode = reward_mode
-        self.reset_noise_scale = float(reset_noise_scale)
-        self.ground_truth = bool(ground_truth)
+        args = (action, features, joints, n_waypoints, camera_backend, camera_resolution, camera_noise,
+                sample_rate, timestep, reward_mode, reset_noise_scale, ground_truth, tracked_body, render_mode,
+                render_resolution, objective, camera_name, variant, obstacle_cost, robot)
+        EzPickle.__init__(self, *args)
+        #: The checked arguments (:class:`~cgda_gym.task.settings.EnvSettings`).
+        self.settings = s = EnvSettings.checked(*args, render_modes=self.metadata["render_modes"])
         self.render_mode = render_mode
-        self.render_resolution = tuple(render_resolution)
-        self.camera_name = camera_name
-
-        self.scene = scene = Scene(timestep, spec.variant if variant is None else variant,
-                                   spec.robot if robot is None else robot)
-        self.variant = scene.variant.name
-        self.robot = scene.robot.name
-        self.joints = scene.action_joints(spec.joints) if joints is None else scene.check_joints(joints)
-        scene.check_start(spec.start, f"the {spec.name!r} action's start")
-        self._actuators = scene.actuators(self.joints)
-        self._qpos_idx = scene.qpos_indices(self.joints)
-        self._low, self._high = scene.ctrl_ranges(self.joints)
-        self._j_bounds = scene.joint_ranges(self.joints)
-        self.painter = Painter(scene.model, tracked_body or spec.tracked_body) if spec.paints else None
-        width, height = camera_resolution
-        self.camera = DepthCamera(scene.model, "kinect", int(width), int(height), camera_backend,
-                                  KinectNoise() if camera_noise else None,
-                                  np.random.default_rng(0) if camera_noise else None)
-        self.sensor = ObjectSensor(self.camera, tracked_body or spec.tracked_body, self.features)
-
-        # timing: whole camera frames per waypoint, whole physics steps per frame
-        self.steps_per_frame = max(1, round(1.0 / sample_rate / timestep))
-        self.frame_dt = self.steps_per_frame * scene.model.opt.timestep
-        self.frames_per_waypoint = max(1, round(self.reference.duration / self.n_waypoints / self.frame_dt))
-        n_frames = self.n_waypoints * self.frames_per_waypoint + 1
-        if n_frames > MAX_EPISODE_FRAMES or n_frames * self.steps_per_frame > MAX_EPISODE_PHYSICS_STEPS:
-            raise ValueError(
-                f"an episode of {self.n_waypoints} waypoints over the {spec.name!r} reference's "
-                f"{self.reference.duration:g} s, at {1.0 / self.frame_dt:g} frames per second and "
-                f"{self.steps_per_frame} physics steps per frame, would take {n_frames} camera frames "
-                f"and {n_frames * self.steps_per_frame} physics steps; the limits are "
-                f"{MAX_EPISODE_FRAMES} frames and {MAX_EPISODE_PHYSICS_STEPS} steps: use a shorter "
-                "reference, fewer waypoints or a larger timestep or sample_rate")
-        cameras = [scene.model.camera(i).name for i in range(scene.model.ncam)]
-        if camera_name not in cameras:
-            raise ValueError(f"camera_name must be one of the scene's cameras {cameras}, got {camera_name!r}")
-        off = (scene.model.vis.global_.offwidth, scene.model.vis.global_.offheight)
-        if not all(1 <= v <= limit for v, limit in zip(render_resolution, off)):
-            raise ValueError(f"render_resolution {render_resolution[0]}x{render_resolution[1]} "
-                             f"outside 1x1 to {off[0]}x{off[1]} (the model's offscreen buffer)")
-        self.sample_times = np.arange(n_frames) * self.frame_dt
-        f_low = np.array([FEATURE_BOUNDS[f][0] for f in self.features])
-        f_high = np.array([FEATURE_BOUNDS[f][1] for f in self.features])
-        self._f_bounds = (f_low, f_high)
+        #: The simulated world (:class:`~cgda_gym.task.world.World`): scene, joints, camera, sensor, spray.
+        self.world = w = World.build(s)
+        self._actuators, self._qpos_idx = w.actuators, w.qpos_indices
+        self._low, self._high = w.ctrl_low, w.ctrl_high
+        #: An episode's clock (:class:`~cgda_gym.task.settings.Timing`).
+        self.timing = t = Timing.of(s, w.scene.model.opt.timestep)
+        w.check_view(camera_name, render_resolution)
+        self._f_bounds = f_low, f_high = s.feature_bounds
         #: What an episode is judged by (:class:`~cgda_gym.task.judge.Judge`):
         #: the reference and the yardstick at the frames, the objective, the score.
-        try:
-            self.judge = spec.judge(self.sample_times / self.sample_times[-1], self.features, objective)
-        except ValueError as err:
-            raise ValueError(f"CGDAEnv(action={spec.name!r}, objective={objective!r}): {err}") from None
+        self.judge = s.judge(t)
         #: The reference sampled at the frames' normalized times, within the
         #: features' bounds: what D compares against.
         self.reference_samples = self.judge.reference_samples
         #: Per feature, a D above any finite episode's: an unstable episode's.
         self.unstable_discrepancy = discrepancy_bound(f_low, f_high)
         self._running_d = EpisodeDiscrepancy(self.reference_samples)
-        j_low, j_high = self._j_bounds
-        self.observation_space = spaces.Box(
-            np.concatenate([f_low, f_low, j_low, [0.0]]).astype(np.float32),
-            np.concatenate([f_high, f_high, j_high, [1.0]]).astype(np.float32), dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, (len(self.joints),), dtype=np.float32)
-        self._renderer = None
+        self.observation_space, self.action_space = w.spaces(self._f_bounds)
+        self._renderer = None if render_mode is None else SceneRenderer(
+            w.scene, s.camera_name, s.render_resolution, render_mode.startswith("depth_array"))
         # "rgb_array": a frame per step, so RecordVideo plays at the waypoints' pace;
         # "..._list": a frame per camera frame (render() returns those since its last call)
         listed = render_mode is not None and render_mode.endswith("_list")
         self._rendered = [] if listed else None
         self.metadata = {**self.metadata, "render_fps": 1.0 / (
-            self.frame_dt if listed else self.frames_per_waypoint * self.frame_dt)}
-        self._observed = np.zeros((n_frames, len(self.features)))
-        self._frames = 0
-        self._waypoint = self.n_waypoints  # step() before reset() is refused
-        self._settled = None                # the settled start state, once computed
-        self._obstacles = frozenset(obstacle_geoms(self.model, scene.variant).tolist())
-        self._warning_counts = scene.data.warning.number   # a view of MuJoCo's warning counters
-        self._obstacle_frames = 0
-        self._unstable = False
+            t.frame_dt if listed else t.frames_per_waypoint * t.frame_dt)}
+        self._observed = np.zeros((len(t.sample_times), len(s.features)))
+        self._frames = self._obstacle_frames = 0
+        self._waypoint, self._unstable = s.n_waypoints, False  # step() before reset() is refused
         # frames with nothing for Python between the physics and the sensor run compiled
-        self._engine = FrameEngine(scene.model, scene.data, self.sensor, self._actuators,
-                                   self.steps_per_frame, f_low, f_high,
-                                   obstacle_touch_sensors(self.model, scene.variant)) \
-            if self.sensor.lean and self.painter is None and self._rendered is None else None
+        self._engine = w.frame_engine(t.steps_per_frame, self._f_bounds, listed)
 
-    @property
-    def model(self) -> mujoco.MjModel:
-        return self.scene.model
-
-    @property
-    def data(self) -> mujoco.MjData:
-        return self.scene.data
-
-    @property
-    def action_name(self) -> str:
-        return self.action_spec.name
+    # ------------------------------------------------------------ its parts' attributes
+    action_spec = property(attrgetter("settings.spec"), doc="The action's :class:`ActionSpec`.")
+    features = property(attrgetter("settings.features"), doc="The features observed and compared, in order.")
+    reference = property(attrgetter("settings.spec.generalization"), doc="The action's reference.")
+    n_waypoints = property(attrgetter("settings.n_waypoints"), doc="Waypoints (steps) per episode.")
+    reward_mode = property(attrgetter("settings.reward_mode"), doc='"dense" or "sparse".')
+    objective = property(attrgetter("settings.objective"), doc="What the return is minus.")
+    obstacle_cost = property(attrgetter("settings.obstacle_cost"), doc="The objective's cost of obstacles.")
+    reset_noise_scale = property(attrgetter("settings.reset_noise_scale"), doc="Start noise, radians.")
+    ground_truth = property(attrgetter("settings.ground_truth"), doc='Whether info has "features_true".')
+    render_resolution = property(attrgetter("settings.render_resolution"), doc="Rendered (width, height).")
+    camera_name = property(attrgetter("settings.camera_name"), doc="The camera rendered.")
+    scene = property(attrgetter("world.scene"), doc="The :class:`~cgda_gym.world.scene.Scene`.")
+    joints = property(attrgetter("world.joints"), doc="The driven joints, in order.")
+    painter = property(attrgetter("world.painter"), doc="The spray, or None.")
+    camera = property(attrgetter("world.camera"), doc="The depth camera.")
+    sensor = property(attrgetter("world.sensor"), doc="The tracked body's object sensor.")
+    variant = property(attrgetter("world.scene.variant.name"), doc="The scene variant's name.")
+    robot = property(attrgetter("world.scene.robot.name"), doc="The robot's name.")
+    steps_per_frame = property(attrgetter("timing.steps_per_frame"), doc="Physics steps per camera frame.")
+    frame_dt = property(attrgetter("timing.frame_dt"), doc="Seconds per camera frame.")
+    frames_per_waypoint = property(attrgetter("timing.frames_per_waypoint"), doc="Camera frames per waypoint.")
+    sample_times = property(attrgetter("timing.sample_times"), doc="The frames' times from the reset, seconds.")
+    model = property(attrgetter("world.scene.model"), doc="The scene's ``mujoco.MjModel``.")
+    data = property(attrgetter("world.scene.data"), doc="The scene's ``mujoco.MjData``.")
+    action_name = property(attrgetter("settings.spec.name"), doc="The action's name.")
 
     @property
     def frames_seen(self) -> tuple[np.ndarray, np.ndarray]:
@@ -388,20 +276,9 @@ class CGDAEnv(gym.Env, EzPickle):
         if self.reset_noise_scale > 0:
             noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, len(self.joints))
             self.data.qpos[self._qpos_idx] = np.clip(self.data.qpos[self._qpos_idx] + noise,
-                                                     self._j_bounds[0], self._j_bounds[1])
+                                                     *self.world.joint_bounds)
             self.data.ctrl[self._actuators] = self.data.qpos[self._qpos_idx]
-        if self._settled is not None:   # the same start every episode: settled once, then copied
-            mujoco.mj_setState(self.model, self.data, self._settled, _START_STATE)
-        else:
-            self.scene.settle()
-            if self._blown_up(0):
-                raise RuntimeError(f"the {self.action_spec.name!r} action's start pose went unstable "
-                                   f"while it settled (timestep {self.model.opt.timestep:g} s): give a "
-                                   "smaller timestep, or a start pose within the joints' reach")
-            if self.reset_noise_scale == 0:   # with noise, every start is its own
-                self._settled = np.empty(mujoco.mj_stateSize(self.model, _START_STATE))
-                mujoco.mj_getState(self.model, self.data, self._settled, _START_STATE)
-        mujoco.mj_forward(self.model, self.data)
+        self.world.settle(self.action_spec.name, keep=self.reset_noise_scale == 0)
         if self.painter is not None:
             self.painter.reset()
         self.sensor.reset()
@@ -415,33 +292,17 @@ class CGDAEnv(gym.Env, EzPickle):
         self._d = self._value = 0.0
         self._unstable = False
         self._obstacle_frames = 0
-        self._warnings = self._bad_state_count()
+        self._warnings = self.world.bad_state_count()
         visible = self._sample()
         if self._rendered is not None:
-            self._rendered[:] = [self._render_frame()]
-        if not visible:  # the features of an object the camera cannot see are no score
-            body = self.model.body(self.model.geom_bodyid[self.sensor.geoms[0]])
-            where = ", ".join(f"{v:.3g}" for v in self.data.xpos[body.id])
-            raise ValueError(f"the tracked body {body.name!r} is not visible to the camera at the "
-                             f"start of the {self.action_spec.name!r} action: it is at ({where}) m "
-                             "in the world frame, out of the camera's view or hidden; put it where "
-                             "the camera sees it (the spec's start.object_position)")
+            self._rendered[:] = [self._renderer.frame()]
+        self.world.check_visible(visible, self.action_spec.name)
         return self._obs(), self._info(visible, 0, np.zeros(len(self.features)))
 
     def step(self, action):
         if self._waypoint >= self.n_waypoints or self._unstable:
             raise RuntimeError("step() before reset() or after the episode ended: call reset()")
-        # float32 like the action space, so every path (genome, policy, vector env) gives the same D
-        action = np.asarray(action)
-        if action.dtype.kind not in "iuf":  # complex: its imaginary part would be dropped; bools are no angles
-            raise ValueError(f"action must hold real numbers, got dtype {action.dtype}")
-        if action.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
-        if not np.isfinite(action).all():
-            raise ValueError(f"action holds a non-finite value: {action}")
-        # clipped first, so that a finite action beyond float32's range is not taken for inf
-        action = np.minimum(np.maximum(action, -1.0), 1.0).astype(np.float32).astype(np.float64)
-        target = self._low + (action + 1.0) / 2.0 * (self._high - self._low)
+        target = self.world.targets(action)
         start = self._target
         # the targets of the frames k = 1..frames: start + (target - start) * (k / frames)
         frames = self.frames_per_waypoint
@@ -490,25 +351,11 @@ class CGDAEnv(gym.Env, EzPickle):
         if self._rendered is not None:
             frames, self._rendered = self._rendered, []
             return frames
-        return self._render_frame()
-
-    def _render_frame(self) -> np.ndarray:
-        if self._renderer is None:
-            width, height = self.render_resolution
-            self._renderer = mujoco.Renderer(self.model, height=height, width=width)
-        r = self._renderer
-        r.update_scene(self.data, camera=self.camera_name)
-        if self.render_mode.startswith("depth_array"):
-            r.enable_depth_rendering()
-            frame = r.render().copy()
-            r.disable_depth_rendering()
-            return frame
-        return r.render().copy()
+        return self._renderer.frame()
 
     def close(self):
         if self._renderer is not None:
             self._renderer.close()
-            self._renderer = None
         self.camera.close()
 
     # ------------------------------------------------------------ internals
@@ -521,13 +368,14 @@ class CGDAEnv(gym.Env, EzPickle):
         Returns whether the last frame saw the object."""
         visible = False
         model, data, ctrl, actuators = self.model, self.data, self.data.ctrl, self._actuators
-        nstep, sample, rendered, obstacles = self.steps_per_frame, self._sample, self._rendered, self._obstacles
+        nstep, sample, rendered = self.steps_per_frame, self._sample, self._rendered
+        obstacles = self.world.obstacles
         for targets in ramp:
             ctrl[actuators] = targets
             mujoco.mj_step(model, data, nstep=nstep)
             visible = sample()
             if rendered is not None:
-                rendered.append(self._render_frame())
+                rendered.append(self._renderer.frame())
             if obstacles and any(c.geom1 in obstacles or c.geom2 in obstacles
                                  for c in data.contact[:data.ncon]):
                 self._obstacle_frames += 1
@@ -550,17 +398,8 @@ class CGDAEnv(gym.Env, EzPickle):
         self._frames += 1
         return visible
 
-    def _bad_state_count(self) -> int:
-        counts = self._warning_counts
-        return sum(int(counts[w]) for w in _BAD_STATE)
-
-    def _blown_up(self, warnings: int) -> bool:
-        """More bad-state warnings than ``warnings``, or a non-finite state."""
-        return self._bad_state_count() > warnings or not (
-            np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
-
     def _went_unstable(self) -> bool:
-        if self._blown_up(self._warnings):
+        if self.world.blown_up(self._warnings):
             self._unstable = True
         return self._unstable
 
@@ -585,7 +424,8 @@ class CGDAEnv(gym.Env, EzPickle):
         obs = np.empty(2 * n_f + n_j + 1, dtype=np.float32)   # each value rounded once
         obs[:n_f] = self._current
         obs[n_f:2 * n_f] = self.reference_samples[nxt]
-        obs[2 * n_f:-1] = np.minimum(np.maximum(qpos, self._j_bounds[0]), self._j_bounds[1])
+        j_low, j_high = self.world.joint_bounds
+        obs[2 * n_f:-1] = np.minimum(np.maximum(qpos, j_low), j_high)
         obs[-1] = self._waypoint / self.n_waypoints
         return obs
 
@@ -595,7 +435,7 @@ class CGDAEnv(gym.Env, EzPickle):
                 "features": self._current.copy(),
                 "object_visible": bool(visible), "physics_steps": physics_steps,
                 "unstable": self._unstable}
-        if self._obstacles:
+        if self.world.obstacles:
             info["obstacle_frames"] = self._obstacle_frames
         if self.ground_truth:
             info["features_true"] = self.sensor.true_features(self.data)[0] if not self._unstable \
