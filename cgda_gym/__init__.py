@@ -6,11 +6,12 @@ simulated robot through the ``CGDA-v0`` Gymnasium environment (optimizers in
 the sibling package ``agents``; the whole job: ``cgda execute``).
 
 An action is one :class:`ActionSpec`. Importing the package registers the
-built-in four (``move``, ``rotate``, ``wax``, ``paint``) and the environments
-``CGDA-v0`` (the action as a keyword argument) and ``CGDA-<Name>-v0`` for every
-registered action; :func:`register_action` adds yours. Importing stays cheap:
-MuJoCo loads with the first environment, the compiled DTW kernels (numba) with
-the first discrepancy, matplotlib with the first plot.
+environments ``CGDA-v0`` (the action as a keyword argument) and
+``CGDA-<Name>-v0`` for the built-in four (``move``, ``rotate``, ``wax``,
+``paint``); :func:`register_action` adds yours, with its own id. Importing
+stays cheap: the public names below load their modules on first use, MuJoCo
+with the first environment, the compiled DTW kernels (numba) with the first
+discrepancy, matplotlib with the first plot.
 
 Layers, each importing only those before it: ``core`` (numerics and their
 files; no simulator), ``world`` (the scene, camera, features, painting),
@@ -25,24 +26,52 @@ import os as _os
 if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
     _os.environ["MUJOCO_GL"] = "egl"
 
+from importlib import import_module as _import_module  # noqa: E402
+
 from gymnasium.envs.registration import register as _register  # noqa: E402
 from gymnasium.envs.registration import registry as _registry
-
-from .core.dtw import discrepancy, discrepancy_batch, dtw_cost
-from .core.generalization import Generalization, generalize
-from .core.recognition import ConfusionTable, FeatureScaler, confusion_table, leave_one_out, recognize
-from .core.trajectory import FeatureTrajectory, TrajectoryError
-from .task import actions as _builtin_actions  # noqa: F401  (registers the built-in four)
-from .task.spec import (ActionSpec, Demonstration, StartState, action_names, action_references,
-                        get_action, register_action)
 
 __version__ = "0.13.0"
 #: the registered environment's id; every run records it beside the version
 ENV_ID = "CGDA-v0"
+#: the built-in actions (:data:`cgda_gym.task.actions.BUILTIN`), registered as
+#: ``CGDA-<Name>-v0`` here so that registering them loads no layer
+BUILTIN_ACTIONS = ("move", "rotate", "wax", "paint")
 
 if ENV_ID not in _registry:
     _register(id=ENV_ID, entry_point="cgda_gym.task.env:CGDAEnv",
               vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv")
+for _name in BUILTIN_ACTIONS:
+    if f"CGDA-{_name.capitalize()}-v0" not in _registry:
+        _register(id=f"CGDA-{_name.capitalize()}-v0", entry_point="cgda_gym.task.env:CGDAEnv",
+                  vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv", kwargs={"action": _name})
+
+#: the public names, each imported from its module on first use (PEP 562)
+_LAZY = {
+    "FeatureTrajectory": "core.trajectory", "TrajectoryError": "errors", "UserError": "errors",
+    "Generalization": "core.generalization", "generalize": "core.generalization",
+    "discrepancy": "core.dtw", "discrepancy_batch": "core.dtw", "dtw_cost": "core.dtw",
+    "recognize": "core.recognition", "confusion_table": "core.recognition",
+    "leave_one_out": "core.recognition", "ConfusionTable": "core.recognition",
+    "FeatureScaler": "core.recognition",
+    "ActionSpec": "task.spec", "StartState": "task.spec_parts", "Demonstration": "task.spec_parts",
+    "register_action": "task.registry", "get_action": "task.registry", "action_names": "task.registry",
+    "action_references": "task.registry",
+}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'cgda_gym' has no attribute {name!r}")
+    value = getattr(_import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
+
 
 __all__ = [
     "FeatureTrajectory", "TrajectoryError",
@@ -50,5 +79,5 @@ __all__ = [
     "discrepancy", "discrepancy_batch", "dtw_cost",
     "recognize", "confusion_table", "leave_one_out", "ConfusionTable", "FeatureScaler",
     "ActionSpec", "StartState", "Demonstration", "register_action", "get_action", "action_names",
-    "action_references",
+    "action_references", "UserError", "ENV_ID", "BUILTIN_ACTIONS",
 ]

@@ -46,14 +46,15 @@ def _complex_action():
 
 
 def _far_object():
-    from cgda_gym.task.spec import StartState, get_action
+    from cgda_gym.task.registry import get_action
+    from cgda_gym.task.spec import StartState
     far = get_action("move").with_options(name="far", start=StartState(grasped=False,
                                                                        object_position=(1e6, 0, 0)))
     _env(action=far).reset(seed=0)
 
 
 def _spec_naming(reference):
-    from cgda_gym.task.spec import get_action
+    from cgda_gym.task.registry import get_action
     return get_action("wax").with_options(name="m", reference=reference, demonstrator=None)
 
 

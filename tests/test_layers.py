@@ -95,6 +95,25 @@ def test_import_agents_loads_no_layer_and_no_simulator(tmp_path):
     assert json.loads(out) == []
 
 
+def test_import_cgda_gym_registers_the_builtin_ids_without_their_layer(tmp_path):
+    """``import cgda_gym`` registers CGDA-v0 and CGDA-<Name>-v0 of the built-in
+    four (named in the package, each the spec's own gym_id) and imports no
+    layer; a public name loads its module on first use."""
+    code = ("import sys, json, gymnasium, cgda_gym; "
+            "ids = sorted(i for i in gymnasium.registry if i.startswith('CGDA-')); "
+            "layers = sorted({m.split('.')[1] for m in sys.modules if m.startswith('cgda_gym.') "
+            "and m.split('.')[1] in ('core', 'world', 'task', 'app')}); "
+            "cgda_gym.FeatureTrajectory; from cgda_gym import get_action; "
+            "print(json.dumps([ids, layers, 'cgda_gym.task.registry' in sys.modules]))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(PACKAGE.parent)}).stdout
+    from cgda_gym import BUILTIN_ACTIONS
+    from cgda_gym.task.actions import BUILTIN
+
+    assert BUILTIN_ACTIONS == tuple(spec.name for spec in BUILTIN)
+    assert json.loads(out) == [sorted(["CGDA-v0", *(spec.gym_id for spec in BUILTIN)]), [], True]
+
+
 def _graph(lazy: bool) -> dict:
     """module -> the cgda_gym modules it imports (at module level, or anywhere with ``lazy``)."""
     modules = {".".join(p.relative_to(PACKAGE.parent).with_suffix("").parts).removesuffix(".__init__"): p

@@ -120,7 +120,8 @@ def test_pusher_episode_and_replay():
 
 
 def test_robot_in_a_spec_file(tmp_path):
-    from cgda_gym.task.spec import ActionSpec, get_action
+    from cgda_gym.task.registry import get_action
+    from cgda_gym.task.spec import ActionSpec
 
     robot_file = tmp_path / "pusher.toml"
     robot_file.write_text(PUSHER.read_text().replace('package = "gymnasium"\n', "").replace(
@@ -373,7 +374,7 @@ def test_names_a_robot_may_take_and_a_hand_on_the_base(tmp_path):
 
 def test_teo_named_overrides_a_specs_robot_and_cgda_robots_lists_the_built_in_ones(tmp_path):
     from cgda_gym.app.options import with_robot
-    from cgda_gym.task.spec import get_action
+    from cgda_gym.task.registry import get_action
 
     assert with_robot({}, "teo") == {"robot": "teo"}
     spec = get_action("move").with_options(name="push", robot=str(PUSHER), demonstrator=None)
@@ -390,7 +391,7 @@ def test_the_other_arms_world_fingerprint_is_0_11s():
     """A run of 0.11 on --variant other-arm resumes: its world's sha256 is the variant's alone."""
     from cgda_gym.app.config import RunConfig
     from cgda_gym.app.run_inputs import world_fingerprint
-    from cgda_gym.task.spec import get_action
+    from cgda_gym.task.registry import get_action
     from cgda_gym.world.variants import get_variant
 
     for variant in ("other-arm", "blocked", None):

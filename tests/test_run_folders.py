@@ -16,7 +16,7 @@ import pytest
 from agents.checkpoint import write_atomically
 from cgda_gym.app.folders import LOCK, FolderLock
 from cgda_gym.core.generalization import Generalization
-from cgda_gym.task.spec import get_action
+from cgda_gym.task.registry import get_action
 from small_runs import SMALL, cgda
 
 @pytest.fixture

@@ -42,7 +42,7 @@ def test_the_builtin_actions_are_four_specs():
     assert cgda_gym.action_names()[:4] == ["move", "rotate", "wax", "paint"]
     for spec in BUILTIN:
         assert get_action(spec.name) is spec
-        assert gym.spec(spec.gym_id).kwargs["action"] is spec
+        assert get_action(gym.spec(spec.gym_id).kwargs["action"]) is spec   # registered by name
         assert spec.human is not None and spec.demonstrator is not None
         assert set(spec.features) <= set(spec.generalization.names)
     with pytest.raises(FrozenInstanceError):

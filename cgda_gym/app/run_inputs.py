@@ -24,7 +24,7 @@ __all__ = ["spec_of", "copy_inputs", "recorded_inputs", "changed_inputs", "recor
 def spec_of(config: RunConfig):
     """The action's spec as this command names it (ConfigError-like messages
     from the spec loader pass through)."""
-    from ..task.spec import get_action
+    from ..task.registry import get_action
 
     return get_action(config.action)
 
@@ -157,7 +157,7 @@ def changed_inputs(config: RunConfig, spec, recorded: dict | None) -> str | None
 def recorded_spec(config: RunConfig, out: Path):
     """The spec of the run in ``out``, from the folder's own copy when it
     made one (a spec file, a saved generalization), else by name."""
-    from ..task.spec import get_action
+    from ..task.registry import get_action
 
     recorded = recorded_inputs(out)
     copy = (recorded or {}).get("copy")

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from ..resources import ASSETS
-from .spec import ActionSpec, Demonstration, StartState, register_action
+from .spec import ActionSpec, Demonstration, StartState
 
 __all__ = ["MOVE", "ROTATE", "WAX", "PAINT", "BUILTIN", "PAINT_ARM", "spray_axes"]
 
@@ -141,7 +141,5 @@ PAINT = _spec("paint", _paint, 3, ("hue", "saturation", "value"),
               paints=True, start=StartState(grasped=False, object_position=PAINT_PLACE, fixed=True,
                                             arm=PAINT_ARM),
               path_features=("hue", "saturation", "value"), in_place=True)
+#: the built-in four, which :mod:`cgda_gym.task.registry` registers
 BUILTIN = (MOVE, ROTATE, WAX, PAINT)
-
-for _spec_ in BUILTIN:
-    register_action(_spec_)

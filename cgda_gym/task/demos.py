@@ -40,7 +40,8 @@ from ..world.features import ObjectSensor
 from ..world.kinematics import BodyFrame, rotation_matrix, solve
 from ..world.paint import Painter
 from ..world.scene import ARM_POINTS, Scene
-from .spec import ActionSpec, get_action
+from .registry import get_action
+from .spec import ActionSpec
 
 __all__ = ["HumanVariability", "ArmVariability", "Demonstrator", "record_demos",
            "record_arm_demos", "RATE", "ARM_FEATURES"]

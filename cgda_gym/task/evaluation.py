@@ -21,7 +21,7 @@ from ..validation import check_choice, check_int
 from .backends import BACKENDS, ProcessBackend, RayBackend, SerialBackend, ThreadBackend
 from .genome import GenomeSpace
 from .rollout import rollout
-from .spec import get_action
+from .registry import get_action
 
 __all__ = ["GenomeSpace", "TrajectoryEvaluator", "rollout", "BACKENDS", "SerialBackend",
            "ThreadBackend", "ProcessBackend", "RayBackend"]

@@ -54,7 +54,7 @@ def _demonstrator(spec):
     registered action of its name when it has the same reference."""
     if spec.demonstrator is not None:
         return spec.demonstrator
-    from .spec import action_names, get_action
+    from .registry import action_names, get_action
 
     if spec.name not in action_names():
         return None

@@ -22,7 +22,8 @@ from pathlib import Path
 
 from ..core.generalization import Generalization, generalize
 from ..core.trajectory import FeatureTrajectory
-from .spec import ActionSpec, get_action
+from .registry import get_action
+from .spec import ActionSpec
 
 __all__ = ["REFERENCE_SEED", "N_DEMOS", "build_reference"]
 

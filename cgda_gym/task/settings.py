@@ -17,7 +17,8 @@ from ..core.feature_space import FEATURE_BOUNDS, check_features
 from ..validation import check_float, check_int, check_names
 from .objectives import get_objective
 from .reward import REWARD_MODES
-from .spec import ActionSpec, get_action
+from .registry import get_action
+from .spec import ActionSpec
 
 __all__ = ["EnvSettings", "Timing", "MAX_EPISODE_FRAMES", "MAX_EPISODE_PHYSICS_STEPS", "MAX_OBSTACLE_COST"]
 

@@ -1,11 +1,12 @@
-"""What an action is: one frozen :class:`ActionSpec`, a registry of them, and
-their files (the records a spec holds, :class:`StartState` and
-:class:`Demonstration`, are in :mod:`cgda_gym.task.spec_parts`).
+"""What an action is: one frozen :class:`ActionSpec` and its files (the
+records a spec holds, :class:`StartState` and :class:`Demonstration`, are in
+:mod:`cgda_gym.task.spec_parts`; the registry of actions by name is
+:mod:`cgda_gym.task.registry`).
 
 An action is data (dm_control's task as a record): the environment, the
 demonstrator, the runner and recognition read a spec and never ask which
 action it is. The built-in four are specs in :mod:`cgda_gym.task.actions`; a
-user adds one with :func:`register_action`, from a small file
+user adds one with :func:`~cgda_gym.task.registry.register_action`, from a small file
 (``ActionSpec.load("mine.toml")``, ``cgda execute --action mine.toml``), or from
 an installed package through the entry-point group ``cgda_gym.actions``::
 
@@ -35,10 +36,9 @@ import os
 import re
 import shutil
 import zlib
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
-from importlib.metadata import entry_points
 from pathlib import Path
 
 from .. import limits
@@ -50,16 +50,15 @@ from ..validation import (check_bool, check_format_version, check_names, check_p
                           check_regular_file, check_unknown_keys, parse_document, read_text)
 from .spec_parts import Demonstration, StartState
 
-__all__ = ["ActionSpec", "StartState", "Demonstration", "register_action", "get_action",
-           "action_names", "action_references", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
-           "DEFAULT_JOINTS"]
+__all__ = ["ActionSpec", "StartState", "Demonstration", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
+           "DEFAULT_JOINTS", "NAME"]
 
 ENTRY_POINT_GROUP = "cgda_gym.actions"
 SPEC_FORMAT_VERSION = 1
 #: The joints a spec made from a bare generalization drives: the shoulder and
 #: elbow, which move the hand through space.
 DEFAULT_JOINTS = ("shoulder_pitch", "shoulder_roll", "elbow_pitch")
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 
 
 def _from(given) -> str:
@@ -121,7 +120,7 @@ class ActionSpec:
     robot: str | os.PathLike | None = None
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not _NAME.match(self.name):
+        if not isinstance(self.name, str) or not NAME.match(self.name):
             raise ValueError(f"ActionSpec.name must be letters, digits, '-' or '_' (starting with a "
                              f"letter or digit), got {self.name!r}")
         where = f"action {self.name!r}"
@@ -370,76 +369,3 @@ def _robot_entry(robot, folder: Path) -> str:
                          f"spec would carry its copy of {found.where} under that name: save the spec "
                          "in another folder")
     return found.save(copy).name
-
-
-# ------------------------------------------------------------------ registry
-_ACTIONS: dict[str, ActionSpec] = {}
-
-
-def register_action(spec: ActionSpec, *, gym: bool = True) -> ActionSpec:
-    """Add ``spec`` to this process's actions (and, with ``gym``, register the
-    Gymnasium id :attr:`ActionSpec.gym_id` for it). Registering the same spec
-    again is a no-op; another spec under a taken name is an error."""
-    if not isinstance(spec, ActionSpec):
-        raise TypeError(f"register_action takes an ActionSpec, got {type(spec).__name__}")
-    known = _ACTIONS.get(spec.name)
-    if known is not None and known != spec:
-        raise ValueError(f"an action named {spec.name!r} is registered already")
-    _ACTIONS[spec.name] = spec
-    if gym:
-        from gymnasium.envs.registration import register, registry
-        if spec.gym_id not in registry:
-            register(id=spec.gym_id, entry_point="cgda_gym.task.env:CGDAEnv",
-                     vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv",
-                     kwargs={"action": spec})
-    return spec
-
-
-def _plugins() -> dict:
-    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
-
-
-def action_names() -> list[str]:
-    """Every action's name: registered ones first, then installed plugins."""
-    return list(_ACTIONS) + [n for n in _plugins() if n not in _ACTIONS]
-
-
-def get_action(action: ActionSpec | str | os.PathLike) -> ActionSpec:
-    """The spec for ``action``: a spec itself, a registered or installed name,
-    the path of a spec file (``.toml``, ``.json``) or of a bare saved
-    generalization (``.npz``: an anonymous spec)."""
-    if isinstance(action, ActionSpec):
-        return action
-    if not isinstance(action, (str, os.PathLike)):
-        raise TypeError(f"action must be an ActionSpec, a name or a path, got {action!r}")
-    if isinstance(action, str) and action in _ACTIONS:
-        return _ACTIONS[action]
-    if isinstance(action, str) and _NAME.match(action):
-        plugin = _plugins().get(action)
-        if plugin is not None:
-            spec = plugin.load()
-            spec = spec() if callable(spec) and not isinstance(spec, ActionSpec) else spec
-            if not isinstance(spec, ActionSpec) or spec.name != action:
-                raise ValueError(f"the entry point {action!r} of {ENTRY_POINT_GROUP} must give an "
-                                 f"ActionSpec named {action!r}")
-            return register_action(spec)
-    path = Path(action)
-    if path.suffix in (".toml", ".json"):
-        return ActionSpec.load(path)
-    if path.suffix == ".npz":
-        check_regular_file(path, "generalization file", missing=FileNotFoundError)
-        return ActionSpec.from_generalization(path)
-    raise ValueError(f"action must be one of {action_names()}, a spec file (.toml, .json) or "
-                     f"the path of a saved Generalization (.npz), got {os.fspath(action)!r}")
-
-
-def action_references(actions: Iterable[ActionSpec | str | os.PathLike],
-                      features=None) -> dict[str, Generalization]:
-    """name -> reference generalization of each action (in ``features``, if
-    given), for :func:`~cgda_gym.recognize`."""
-    out = {}
-    for action in actions:
-        spec = get_action(action)
-        gen = spec.generalization
-        out[spec.name] = gen.select(list(features)) if features else gen
-    return out

@@ -27,7 +27,7 @@ def _probe(job: Job) -> tuple[float, float]:
     import agents
 
     from ...task.evaluation import TrajectoryEvaluator
-    from ...task.spec import get_action
+    from ...task.registry import get_action
     from ..start import choose_start, plays_once, problem_for, too_small_a_budget
 
     config = job.config

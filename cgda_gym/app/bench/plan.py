@@ -141,7 +141,7 @@ def check_jobs(jobs: list[Job]) -> None:
     import agents
 
     from ...task.evaluation import TrajectoryEvaluator
-    from ...task.spec import get_action
+    from ...task.registry import get_action
 
     if jobs and jobs[0].config.workers > limits.usable_cores() and jobs[0].config.backend != "ray":
         raise BenchError(f"workers={jobs[0].config.workers} per job is more than the "

@@ -185,7 +185,7 @@ def cmd_demos(args) -> int:
     from ...core.generalization import generalize
     from ..plotting import plot_generalization
 
-    from ...task.spec import get_action
+    from ...task.registry import get_action
     from ..outputs import Outputs
 
     out = Path(args.output)

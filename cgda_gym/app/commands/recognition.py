@@ -61,7 +61,7 @@ def _reference(spec: str, args):
 
     name, sep, files = spec.partition("=")
     if not sep:
-        from ...task.spec import get_action
+        from ...task.registry import get_action
         action = get_action(spec)  # an action by name, or its spec file
         return action.name, action.generalization, None
     if not name or not files:
