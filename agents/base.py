@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
+from cgda_gym.errors import UserError
 from cgda_gym.limits import MAX_BUDGET, MAX_SEED
 from cgda_gym.validation import check_int
 
@@ -91,9 +92,9 @@ class Problem:
         try:
             low, high = (float(b) for b in self.bounds)
         except (TypeError, ValueError):
-            raise ValueError(f"Problem.bounds must be two numbers (low, high), got {self.bounds!r}") from None
+            raise UserError(f"Problem.bounds must be two numbers (low, high), got {self.bounds!r}") from None
         if not (math.isfinite(low) and math.isfinite(high) and low < high):
-            raise ValueError(f"Problem.bounds must be finite with low < high, got {self.bounds!r}")
+            raise UserError(f"Problem.bounds must be finite with low < high, got {self.bounds!r}")
         put(self, "bounds", (low, high))
         for name in ("x0", "demonstration"):
             if getattr(self, name) is not None:
@@ -101,13 +102,13 @@ class Problem:
         if self.refine is not None:
             if isinstance(self.refine, bool) or not isinstance(self.refine, (int, float, np.floating)) \
                     or not 0.0 < self.refine <= 1.0:
-                raise ValueError(f"Problem.refine must be None or a step in (0, 1] of the box's width, "
+                raise UserError(f"Problem.refine must be None or a step in (0, 1] of the box's width, "
                                  f"got {self.refine!r}")
             if self.x0 is None:
-                raise ValueError("Problem.refine needs an x0 to refine")
+                raise UserError("Problem.refine needs an x0 to refine")
             put(self, "refine", float(self.refine))
         if self.make_env is not None and not callable(self.make_env):
-            raise ValueError(f"Problem.make_env must be None or a callable making an environment, "
+            raise UserError(f"Problem.make_env must be None or a callable making an environment, "
                              f"got {self.make_env!r}")
         if self.batch is not None:
             put(self, "batch", check_int(self.batch, "Problem.batch", 1))
@@ -116,18 +117,18 @@ class Problem:
         if self.waypoint_size is not None:
             put(self, "waypoint_size", check_int(self.waypoint_size, "Problem.waypoint_size", 1))
             if self.dimension % self.waypoint_size:
-                raise ValueError(f"Problem.waypoint_size must divide the dimension {self.dimension}, "
+                raise UserError(f"Problem.waypoint_size must divide the dimension {self.dimension}, "
                                  f"got {self.waypoint_size}")
 
     def _genome(self, name: str, low: float, high: float) -> np.ndarray:
         """The genome field ``name`` checked (shape, finite, within the bounds), read-only."""
         genome = np.array(getattr(self, name), dtype=np.float64)
         if genome.shape != (self.dimension,):
-            raise ValueError(f"Problem.{name} must have shape ({self.dimension},), got {genome.shape}")
+            raise UserError(f"Problem.{name} must have shape ({self.dimension},), got {genome.shape}")
         if not np.isfinite(genome).all():
-            raise ValueError(f"Problem.{name} must be finite")
+            raise UserError(f"Problem.{name} must be finite")
         if genome.min() < low or genome.max() > high:
-            raise ValueError(f"Problem.{name} must lie within the bounds {self.bounds}, got values "
+            raise UserError(f"Problem.{name} must lie within the bounds {self.bounds}, got values "
                              f"from {genome.min():g} to {genome.max():g}")
         genome.flags.writeable = False
         return genome
@@ -235,12 +236,12 @@ def check_told(agent, candidates, values) -> tuple[np.ndarray, np.ndarray]:
     candidates = np.asarray(candidates, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64).reshape(-1)
     if candidates.ndim != 2 or candidates.shape[1] != agent.dimension:
-        raise ValueError(f"{type(agent).__name__}.tell: candidates must have shape "
+        raise UserError(f"{type(agent).__name__}.tell: candidates must have shape "
                          f"(k, {agent.dimension}), got {candidates.shape}")
     if len(values) != len(candidates):
-        raise ValueError(f"{type(agent).__name__}.tell: {len(candidates)} candidates but "
+        raise UserError(f"{type(agent).__name__}.tell: {len(candidates)} candidates but "
                          f"{len(values)} values")
     if not np.isfinite(values).all():
-        raise ValueError(f"{type(agent).__name__}.tell: non-finite value at "
+        raise UserError(f"{type(agent).__name__}.tell: non-finite value at "
                          f"{int(np.argmax(~np.isfinite(values)))}")
     return candidates, values

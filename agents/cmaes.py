@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from cgda_gym import limits
+from cgda_gym.errors import UserError
 from cgda_gym.validation import check_float, check_int
 
 from .base import Agent, Problem, check_told
@@ -74,7 +75,7 @@ class CMAES(Agent):
                              maximum=self.bounds[1] - self.bounds[0])
         population = check_int(population, "cmaes: population", 2, limits.MAX_POPULATION, optional=True)
         if options is not None and not isinstance(options, dict):
-            raise ValueError(f"cmaes: options must be a mapping of pycma options, got {options!r}")
+            raise UserError(f"cmaes: options must be a mapping of pycma options, got {options!r}")
         for key in ("popsize", "maxfevals"):  # bounded like the agent's own options
             if options and key in options:
                 check_int(options[key], f"cmaes: options.{key}", 2 if key == "popsize" else 1,

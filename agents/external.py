@@ -25,6 +25,7 @@ import random
 import numpy as np
 
 from cgda_gym import limits
+from cgda_gym.errors import UserError
 from cgda_gym.validation import check_int
 
 from .base import Agent, Problem, check_told, first_given
@@ -169,7 +170,7 @@ class MemberFactory:
 
     def __call__(self, problem: Problem, **options):
         if self.option in options:
-            raise ValueError(f"{self}: the {self.option} is named by the agent, not an option")
+            raise UserError(f"{self}: the {self.option} is named by the agent, not an option")
         return self.agent_class(problem, **{self.option: self.name}, **options)
 
     def __repr__(self) -> str:

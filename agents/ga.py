@@ -9,59 +9,31 @@ The original lab code used the ECF library's SteadyStateTournament. One step:
 
 A generation is as many steps as the population has individuals; the run stops
 after 10 generations without improvement of the best D (the loop adds any
-evaluation budget). Given a ``budget`` (``cgda execute`` and ``cgda bench``
-pass their ``--max-evals``), the GA spends it: on stagnation it starts a new
-population about its best genome so far (the best itself and the others
-N(0, ``init_sigma``) about it), as often as the budget allows (cgda-gym 0.4's
-GA stopped at PAINT's first stagnation after 761 of 3,000 evaluations).
+evaluation budget). Given a budget (``budget``, else ``problem.budget``: ``cgda
+execute`` and ``cgda bench`` set their ``--max-evals``), the GA spends it: on
+stagnation it starts a new population about its best genome so far (the best
+itself and the others N(0, ``init_sigma``) about it), as often as the budget
+allows, and each restart halves the mutation's sigma and the restart spread
+(``shrink`` 0.5), so the first population explores and the later ones refine.
 ``restarts=0`` asks for the paper's stop at the first stagnation (``ga-lab``
-keeps it); without a budget that is the default. The first population is
-seeded from the first guess ``problem.x0`` when there is one (``init="x0"``: x0
-itself and the others about it, N(0, ``init_sigma`` of the range) per gene,
-clipped; on CGDA-v0 from the home pose: wax 0.60 and 0.69 times the human
-repetition's D at 1,500 evaluations against 2.28 and 1.74 from a uniform
-start), else uniform in ``problem.bounds`` (``init="uniform"``, the paper's).
-Operators (:mod:`agents.operators`), chosen for real-valued genomes in a box:
+keeps it); without a budget that is the default.
+
+The first population is seeded from the first guess ``problem.x0`` when there
+is one (``init="x0"``: x0 itself and the others about it, N(0, ``init_sigma``
+of the range) per gene, clipped), else uniform in ``problem.bounds``
+(``init="uniform"``, the paper's). Operators (:mod:`agents.operators`), for
+real-valued genomes in a box:
 
 * crossover ``blx`` (default): BLX-alpha, each gene uniform in the parents'
   interval widened by alpha (0.5) of its length on both sides, clipped to the
-  bounds: it explores beyond the parents, which plain averaging cannot;
-  ``arithmetic``: a random convex combination per gene;
+  bounds; ``arithmetic``: a random convex combination per gene;
 * mutation ``gauss`` (default): one gene moved by N(0, sigma), sigma = 0.1 of
   the range, clipped; ``uniform``: one gene reset uniformly within the bounds.
 
-The population (6 individuals; cgda-gym 0.6 to 0.8 had 10, 0.5 had 20) is
-measured: at 3,000 episodes a smaller population exploits more, and with
-10 the GA had not converged on ROTATE (its best objective still falling at
-the last evaluation, the block's centre wandering 0.7 to 1.6 cm). Over 5
-seeds at 3,000 episodes (``benchmarks/results/execution-0.9.md``), 6
-individuals against 10: ROTATE's stray 1.00 times the person's (median;
-was 1.96), MOVE at human level in 5 of 5 seeds (3), LIFT's D 1.15 (1.82)
-and path error 1.89 (2.62), WAX 4 of 5 either way; PAINT worse, at human
-level in 3 of 5 (4), its D 1.00 (0.84). 4 individuals were too greedy
-(ROTATE's stray 1.49). Before: 20 individuals ended MOVE's objective
-at 3.65 and 2.65 (the human's: 2.09), 10 at 2.41 and 1.90; a smaller
-mutation step (sigma 0.03) left WAX late; BLX alpha 0.3 and a restart
-spread of 0.05 did not help (``benchmarks/results/execution-0.6.md``).
-
-Each restart halves the mutation's sigma and the restart spread (``shrink``
-0.5): the first population explores with WAX's strides, the later ones
-refine about the best. Over 5 seeds at 3,000 episodes, with 10
-individuals: ROTATE's stray 1.96 times the person's (median; was 3.38),
-PAINT at human level in 4 of 5 seeds (was 3), LIFT's D 1.82 (was 1.96);
-WAX's path error 0.55 (0.44) and PAINT's time error 0.67 (0.52), below the
-person's either way. Measured and left out as defaults
-(``benchmarks/results/execution-0.7.md`` and ``execution-0.9.md``):
-Schwefel's self-adaptive mutation of every gene, half the mutations moving
-every gene, a stride-or-step choice by success (probability matching), the
-1/5 success rule on sigma, Wright's heuristic crossover, differential
-mutation, a mutation smoothing one gene to its neighbours' mean, smaller
-first steps, and half the mutations moving a waypoint's joints together.
-None was as good on every action. The last is the option
-``waypoint_share``: at 0.5 it puts LIFT at human level in 4 of 5 seeds,
-MOVE in 5 and PAINT in 4, and leaves WAX late (time error 1.5 and 2.0
-times the person's in 2 of 3) and ROTATE's block carried (stray 2.42); the
-1/5 rule left ROTATE's turn short.
+The defaults (6 individuals, the shrink, the operators) are measured in
+``benchmarks/results/execution-0.6.md``, ``execution-0.7.md`` and
+``execution-0.9.md``, with what was tried and left out; the CHANGELOG tells
+when each came.
 
 The algorithm is sequential; ``batch`` > 1 runs that many independent
 tournaments (disjoint triples) per ask, so that a parallel evaluator has work
@@ -77,6 +49,7 @@ from functools import partial
 import numpy as np
 
 from cgda_gym import limits
+from cgda_gym.errors import UserError
 from cgda_gym.validation import check_float, check_int
 
 from .base import Agent, Problem, check_told, first_given
@@ -160,27 +133,27 @@ class TournamentGA(Agent):
         if init is None:
             init = "uniform" if problem.x0 is None else "x0"
         if init not in INITS:
-            raise ValueError(f"init must be one of {INITS}, got {init!r}")
+            raise UserError(f"init must be one of {INITS}, got {init!r}")
         if init == "x0" and problem.x0 is None:
-            raise ValueError("init='x0' needs a problem with a first guess x0")
+            raise UserError("init='x0' needs a problem with a first guess x0")
         if crossover not in CROSSOVERS:
-            raise ValueError(f"crossover must be one of {', '.join(map(repr, CROSSOVERS))}, "
+            raise UserError(f"crossover must be one of {', '.join(map(repr, CROSSOVERS))}, "
                              f"got {crossover!r}")
         if mutation not in MUTATIONS:
-            raise ValueError(f"mutation must be one of {', '.join(map(repr, MUTATIONS))}, "
+            raise UserError(f"mutation must be one of {', '.join(map(repr, MUTATIONS))}, "
                              f"got {mutation!r}")
         if restarts is not None and (isinstance(restarts, bool) or not isinstance(restarts, int)
                                      or restarts < 0):
-            raise ValueError(f"restarts must be None or an integer >= 0, got {restarts!r}")
+            raise UserError(f"restarts must be None or an integer >= 0, got {restarts!r}")
         if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int) or budget < 1):
-            raise ValueError(f"budget must be None or an integer >= 1, got {budget!r}")
+            raise UserError(f"budget must be None or an integer >= 1, got {budget!r}")
         if isinstance(shrink, bool) or not isinstance(shrink, numbers.Real) or not 0.0 < shrink <= 1.0:
-            raise ValueError(f"shrink must be a number in (0, 1], got {shrink!r}")
+            raise UserError(f"shrink must be a number in (0, 1], got {shrink!r}")
         if isinstance(waypoint_share, bool) or not isinstance(waypoint_share, numbers.Real) \
                 or not 0.0 <= waypoint_share <= 1.0:
-            raise ValueError(f"waypoint_share must be a number in [0, 1], got {waypoint_share!r}")
+            raise UserError(f"waypoint_share must be a number in [0, 1], got {waypoint_share!r}")
         if waypoint_share > 0 and problem.waypoint_size is None:
-            raise ValueError("waypoint_share > 0 needs a problem with a waypoint_size (the genes of "
+            raise UserError("waypoint_share > 0 needs a problem with a waypoint_size (the genes of "
                              "one waypoint; cgda execute and cgda bench give it)")
         # bounded as CMA-ES's sigma0: steps beyond the box's width are clipped to its walls
         sigma = check_float(sigma, "ga: sigma (in units of the range)", above=0, maximum=1.0)
@@ -195,9 +168,9 @@ class TournamentGA(Agent):
             population = max(POPULATION, TOURNAMENT * int(batch)) \
                 if isinstance(batch, numbers.Integral) else POPULATION
         if population < TOURNAMENT:
-            raise ValueError(f"population must be at least {TOURNAMENT}, got {population}")
+            raise UserError(f"population must be at least {TOURNAMENT}, got {population}")
         if not 1 <= batch <= population // TOURNAMENT:
-            raise ValueError(f"batch must be between 1 and population // {TOURNAMENT} = "
+            raise UserError(f"batch must be between 1 and population // {TOURNAMENT} = "
                              f"{population // TOURNAMENT}, got {batch}")
         self.population = int(population)
         self.crossover = crossover
@@ -256,12 +229,12 @@ class TournamentGA(Agent):
         candidates, values = check_told(self, candidates, values)
         if self.genomes is None:
             if len(candidates) != self.population:
-                raise ValueError(f"TournamentGA.tell: the first tell takes the {self.population} "
+                raise UserError(f"TournamentGA.tell: the first tell takes the {self.population} "
                                  f"initial individuals, got {len(candidates)}")
             self.genomes, self.values = candidates.copy(), values.copy()
         else:
             if len(candidates) != len(self._pending):
-                raise ValueError(f"TournamentGA.tell: asked for {len(self._pending)} offspring, "
+                raise UserError(f"TournamentGA.tell: asked for {len(self._pending)} offspring, "
                                  f"told {len(candidates)}")
             for slot, child, value in zip(self._pending, candidates, values):
                 self.genomes[slot], self.values[slot] = child, value

@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cgda_gym.errors import UserError
+
 from .base import Optimizer
 from .checkpoint import Checkpoint, agent_class, canonical_settings, read_checkpoint
 
@@ -110,16 +112,16 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
         raise TypeError(f"{type(agent).__name__} is not an agents.base.Optimizer: it needs "
                         "dimension, result, needs_budget, checkpointable, ask, tell, stop and cost")
     if max_evals is None and agent.needs_budget:
-        raise ValueError(f"{type(agent).__name__} never stops by itself: give it max_evals")
+        raise UserError(f"{type(agent).__name__} never stops by itself: give it max_evals")
     log = None
     if checkpoint is not None and agent.checkpointable:
         log = Checkpoint(agent=agent_class(agent), dimension=int(agent.dimension),
                          settings=canonical_settings(settings, "optimize(settings=...)"))
     if resume:
         if checkpoint is None:
-            raise ValueError("resume=True needs checkpoint=, the file to resume from")
+            raise UserError("resume=True needs checkpoint=, the file to resume from")
         if not agent.checkpointable:
-            raise ValueError(f"{type(agent).__name__} is not checkpointable: its runs cannot be resumed")
+            raise UserError(f"{type(agent).__name__} is not checkpointable: its runs cannot be resumed")
         log = read_checkpoint(checkpoint)
         log.check_settings(settings, may_differ=may_differ)
         if may_differ:

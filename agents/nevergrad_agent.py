@@ -41,6 +41,7 @@ import warnings
 import numpy as np
 
 from cgda_gym import limits
+from cgda_gym.errors import UnknownName, UserError
 from cgda_gym.validation import check_float, check_int
 
 from .base import Problem
@@ -110,7 +111,7 @@ def optimizer_names() -> list[str]:
 def _optimizer_class(name: str):
     registry = _nevergrad().optimizers.registry
     if name not in registry:
-        raise KeyError(close_matches_message("nevergrad optimizer", name, registry)
+        raise UnknownName(close_matches_message("nevergrad optimizer", name, registry)
                        + " (nevergrad.optimizers.registry lists them)")
     return registry[name]
 
@@ -161,7 +162,7 @@ class NevergradAgent(ExternalAgent):
                                   num_workers=self.num_workers)
             threaded = _recast_parts(self.optimizer)
         if threaded:
-            raise ValueError(
+            raise UserError(
                 f"ng:{self.name} runs {', '.join(threaded)} (dimension {self.dimension}, budget "
                 f"{self.budget}, {self.num_workers} worker(s)): a nevergrad recast optimizer, which "
                 "runs a sequential library in a thread, cannot be reproduced or resumed and keeps "

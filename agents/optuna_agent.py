@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from cgda_gym.errors import UnknownName, UserError
+
 from .base import Problem
 from .external import ExternalAgent, MemberFactory, close_matches_message
 
@@ -45,7 +47,7 @@ def _optuna():
 
 def _check_name(name: str) -> None:
     if name not in SAMPLERS:
-        raise KeyError(close_matches_message("Optuna sampler", name, SAMPLERS))
+        raise UnknownName(close_matches_message("Optuna sampler", name, SAMPLERS))
 
 
 class OptunaAgent(ExternalAgent):
@@ -62,7 +64,7 @@ class OptunaAgent(ExternalAgent):
                  sampler_options: dict | None = None):
         _check_name(sampler)
         if sampler_options is not None and not isinstance(sampler_options, dict):
-            raise ValueError(f"optuna:{sampler}: sampler_options must be a mapping, got {sampler_options!r}")
+            raise UserError(f"optuna:{sampler}: sampler_options must be a mapping, got {sampler_options!r}")
         super().__init__(problem, batch=batch, sampler=sampler, sampler_options=dict(sampler_options or {}))
 
     def _build(self) -> None:
@@ -75,7 +77,7 @@ class OptunaAgent(ExternalAgent):
         try:
             sampler = getattr(optuna.samplers, SAMPLERS[name])(**options)
         except (TypeError, ImportError) as err:
-            raise ValueError(f"optuna:{name}: cannot make {SAMPLERS[name]}({options}): {err}") from None
+            raise UserError(f"optuna:{name}: cannot make {SAMPLERS[name]}({options}): {err}") from None
         low, high = self.bounds
         self.distributions = {k: optuna.distributions.FloatDistribution(low, high) for k in self._names()}
         self.study = optuna.create_study(direction="minimize", sampler=sampler)

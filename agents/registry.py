@@ -21,6 +21,7 @@ from importlib import import_module
 from importlib.metadata import entry_points
 
 from cgda_gym import limits
+from cgda_gym.errors import UnknownName, UserError
 from cgda_gym.validation import check_int
 
 from .base import Problem
@@ -55,10 +56,10 @@ def register(name: str, factory: str | Callable) -> None:
     """Add an agent: a factory ``(problem, **options) -> agent`` declaring the
     capabilities as attributes (an agent class), or its ``"module:attribute"`` path."""
     if any(name.startswith(prefix) for prefix in FAMILIES):
-        raise ValueError(f"agent names starting with {', '.join(FAMILIES)} are reserved for their "
+        raise UserError(f"agent names starting with {', '.join(FAMILIES)} are reserved for their "
                          f"families; got {name!r}")
     if name in names():
-        raise ValueError(f"an agent named {name!r} is registered already; taken: {', '.join(names())}")
+        raise UserError(f"an agent named {name!r} is registered already; taken: {', '.join(names())}")
     _REGISTRY[name] = factory
 
 
@@ -87,7 +88,7 @@ def factory(name: str) -> Callable:
     if family is not None:
         made = _resolve(FAMILIES[family])(name[len(family):])
     elif spec is None:
-        raise KeyError(f"no agent named {name!r}; available: {', '.join(names())}, or any "
+        raise UnknownName(f"no agent named {name!r}; available: {', '.join(names())}, or any "
                        f"{', '.join(p + 'NAME' for p in FAMILIES)}")
     elif callable(spec):
         made = spec

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from cgda_gym.errors import UserError
+
 from .base import Agent, Problem, check_told
 
 __all__ = ["Replay"]
@@ -31,7 +33,7 @@ class Replay(Agent):
     def __init__(self, problem: Problem):
         super().__init__(problem)
         if problem.demonstration is None:
-            raise ValueError("replay: the problem has no demonstration (the genome of the "
+            raise UserError("replay: the problem has no demonstration (the genome of the "
                              "demonstrated motion through inverse kinematics; cgda execute gives "
                              "it, and TrajectoryEvaluator.demonstration computes it), so there is "
                              "nothing to replay")

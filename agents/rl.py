@@ -41,6 +41,8 @@ import random
 import gymnasium
 import numpy as np
 
+from cgda_gym.errors import UserError
+
 from .base import Agent, Problem, check_told
 
 __all__ = ["PPOAgent", "SACAgent"]
@@ -87,7 +89,7 @@ class EpisodeLog(gymnasium.Wrapper):
         state = began.get("generator")
         name = state.get("bit_generator") if isinstance(state, dict) else None
         if name not in BIT_GENERATORS:
-            raise ValueError(f"an environment's episode began from {began!r}, not from a seed "
+            raise UserError(f"an environment's episode began from {began!r}, not from a seed "
                              f"or a generator of {', '.join(BIT_GENERATORS)}")
         bit_generator = getattr(np.random, name)()
         bit_generator.state = state
@@ -120,7 +122,7 @@ class _StableBaselinesAgent(Agent):
                  tensorboard_log: str | None = None, **algorithm_kwargs):
         name = self.algorithm.lower()
         if problem.make_env is None:
-            raise ValueError(f"{name} needs a problem with make_env (the environment it trains on)")
+            raise UserError(f"{name} needs a problem with make_env (the environment it trains on)")
         import torch
         from stable_baselines3 import PPO, SAC
         from stable_baselines3.common.env_util import make_vec_env
@@ -133,7 +135,7 @@ class _StableBaselinesAgent(Agent):
         self.eval_env = problem.make_env()
         per_step = int(np.prod(self.eval_env.action_space.shape))
         if problem.dimension % per_step:
-            raise ValueError(f"{name}: the environment's steps take {per_step} actions each, which "
+            raise UserError(f"{name}: the environment's steps take {per_step} actions each, which "
                              f"do not divide problem.dimension {problem.dimension} into whole steps")
         self.n_waypoints = problem.dimension // per_step
         self.seed = problem.seed
@@ -179,7 +181,7 @@ class _StableBaselinesAgent(Agent):
         if not unstable and (len(genome) != self.n_waypoints or not (terminated or truncated)):
             ended = f"end after {len(genome)} steps" if terminated or truncated else \
                 f"go on past {len(genome)} steps"
-            raise ValueError(f"{self.algorithm.lower()}: the environment's episodes {ended}, but "
+            raise UserError(f"{self.algorithm.lower()}: the environment's episodes {ended}, but "
                              f"problem.dimension {self.dimension} is {self.n_waypoints} steps of "
                              f"{self.dimension // self.n_waypoints} actions")
         genome += [genome[-1]] * (self.n_waypoints - len(genome))   # an episode cut short by a blow-up
@@ -243,7 +245,7 @@ class _StableBaselinesAgent(Agent):
 
         model, norm = self.model, self.venv
         if len(state["episodes"]) != len(self.episodes):
-            raise ValueError(f"the state is of {len(state['episodes'])} environments, this "
+            raise UserError(f"the state is of {len(state['episodes'])} environments, this "
                              f"agent trains on {len(self.episodes)}")
         params = {}
         for name, saved in state["parameters"].items():
@@ -287,7 +289,7 @@ class _StableBaselinesAgent(Agent):
                 for action in where["actions"]:
                     obs = env.step(action)[0]
                 if not np.array_equal(np.asarray(obs, dtype=old_obs.dtype), old_obs[i]):
-                    raise ValueError(f"training environment {i} did not come back to the saved "
+                    raise UserError(f"training environment {i} did not come back to the saved "
                                      "observation (another environment, or not deterministic?)")
             norm.old_obs = old_obs
             model._last_obs = np.array(last["obs"])
@@ -333,7 +335,7 @@ def _fitting(saved, like: np.ndarray, where: str, rows: bool = False) -> np.ndar
     fits = (saved.shape[1:] == like.shape[1:] and len(saved) <= len(like)) if rows \
         else saved.shape == like.shape
     if not fits or saved.dtype != like.dtype:
-        raise ValueError(f"{where} is {saved.dtype} of shape {saved.shape}, the agent's "
+        raise UserError(f"{where} is {saved.dtype} of shape {saved.shape}, the agent's "
                          f"{like.dtype} of shape {like.shape}")
     return np.array(saved)
 

@@ -28,6 +28,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from cgda_gym.errors import UserError
 from cgda_gym.validation import check_format_version, read_npz
 
 __all__ = ["pack", "unpack", "SNAPSHOT_FORMAT_VERSION"]
@@ -54,28 +55,28 @@ def unpack(data: bytes, where: str) -> tuple[dict, object]:
     ``where`` when they are not such an archive, of another version, or
     hold Python objects."""
     if data[:2] != b"PK":
-        raise ValueError(f"{where}: not a state archive (.npz)")
+        raise UserError(f"{where}: not a state archive (.npz)")
     arrays = read_npz(data, where, what="state archive")
     text = arrays.pop("header", None)
     if text is None or text.dtype.kind != "U" or text.ndim != 0:
-        raise ValueError(f"{where}: no JSON 'header' in the archive")
+        raise UserError(f"{where}: no JSON 'header' in the archive")
     try:
         header = json.loads(str(text))
     except ValueError as err:
-        raise ValueError(f"{where}: the header is not valid JSON ({err})") from None
+        raise UserError(f"{where}: the header is not valid JSON ({err})") from None
     check_format_version(header.get("format_version") if isinstance(header, dict) else None, where,
                          (SNAPSHOT_FORMAT_VERSION,), what="state files")
     used: set[str] = set()
     state = _unflatten(header.pop("state", None), arrays, used, where, "state")
     if used != set(arrays):
-        raise ValueError(f"{where}: arrays {sorted(set(arrays) - used)} are not in the header")
+        raise UserError(f"{where}: arrays {sorted(set(arrays) - used)} are not in the header")
     return header, state
 
 
 def _flatten(value, place: str, arrays: dict):
     if isinstance(value, np.ndarray):
         if value.dtype.kind not in "biufc":
-            raise ValueError(f"{place}: an array of {value.dtype} is not data (numbers only)")
+            raise UserError(f"{place}: an array of {value.dtype} is not data (numbers only)")
         name = f"a{len(arrays)}"
         arrays[name] = value
         return {_ARRAY: name}
@@ -83,15 +84,15 @@ def _flatten(value, place: str, arrays: dict):
         value = value.item()
     if isinstance(value, Mapping):
         if _ARRAY in value or not all(isinstance(k, str) for k in value):
-            raise ValueError(f"{place}: mapping keys must be strings other than {_ARRAY!r}")
+            raise UserError(f"{place}: mapping keys must be strings other than {_ARRAY!r}")
         return {k: _flatten(v, f"{place}.{k}", arrays) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_flatten(v, f"{place}[{i}]", arrays) for i, v in enumerate(value)]
     if isinstance(value, float) and not math.isfinite(value):
-        raise ValueError(f"{place}: {value} is not a finite number")
+        raise UserError(f"{place}: {value} is not a finite number")
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
-    raise ValueError(f"{place}: a {type(value).__name__} is not data (JSON values and arrays only)")
+    raise UserError(f"{place}: a {type(value).__name__} is not data (JSON values and arrays only)")
 
 
 def _unflatten(tree, arrays: dict, used: set, where: str, place: str):
@@ -99,7 +100,7 @@ def _unflatten(tree, arrays: dict, used: set, where: str, place: str):
         if _ARRAY in tree:
             name = tree[_ARRAY]
             if len(tree) != 1 or name not in arrays or name in used:
-                raise ValueError(f"{where}: {place} names array {name!r}, which the archive does "
+                raise UserError(f"{where}: {place} names array {name!r}, which the archive does "
                                  "not hold once")
             used.add(name)
             return arrays[name]

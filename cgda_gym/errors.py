@@ -13,7 +13,7 @@ is a bug of ours, reported as one.
 This module imports nothing; every layer and the agents may import it.
 """
 
-__all__ = ["UserError", "TrajectoryError"]
+__all__ = ["UserError", "TrajectoryError", "UnknownName"]
 
 
 class UserError(ValueError):
@@ -29,3 +29,11 @@ class UserError(ValueError):
 class TrajectoryError(UserError):
     """Malformed trajectory data. The message names the source and, where it
     applies, the line or sample at fault."""
+
+
+class UnknownName(UserError, KeyError):
+    """A name the user gave (a feature, an agent, a sampler) is not among the
+    known ones; the message lists them. A KeyError too, so that ``except
+    KeyError`` still catches it; printed as its message, unquoted."""
+
+    __str__ = BaseException.__str__

@@ -36,10 +36,9 @@ from .naming import command_line
 __all__ = ["main"]
 
 #: What the command line reports as the user's error, in one line ``cgda COMMAND: error: ...``:
-#: a UserError, and an OSError (a file system's error, which names the path). Until every module
-#: raises UserError: ValueError, and KeyError, which agents.registry (``--agent nope``) and
-#: FeatureTrajectory.select (``cgda loo --features w``) raise for a name the user gave.
-USER_ERRORS = (UserError, OSError, ValueError, KeyError)
+#: a UserError, and an OSError (a file system's error, which names the path). Anything else is a
+#: bug of ours, reported as one (``--debug`` for its traceback).
+USER_ERRORS = (UserError, OSError)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -269,7 +268,7 @@ def _run(args) -> int:
     except USER_ERRORS as err:
         if args.debug:
             raise
-        message = err.args[0] if isinstance(err, KeyError) and err.args else command_line(err)
+        message = command_line(err)
         print(f"cgda {args.command}: error: {printable(message)}", file=sys.stderr)
         return 2
     except Exception as err:   # the last line of defence: a bug of ours, never a traceback

@@ -18,6 +18,8 @@ import math
 import time
 from pathlib import Path
 
+from ..errors import UserError
+
 __all__ = ["HumanLevelWatch", "MILESTONES", "recorded", "check_first"]
 
 MILESTONES = "milestones.json"
@@ -45,7 +47,7 @@ def recorded(folder) -> dict | None:
     if not (path.exists() or path.is_symlink()):
         return None
     if not path.is_file():
-        raise ValueError(f"{path}: not a regular file; a run writes its milestones.json there: "
+        raise UserError(f"{path}: not a regular file; a run writes its milestones.json there: "
                          "remove or rename it")
     from ..validation import parse_document, read_text
 
@@ -56,7 +58,7 @@ def recorded(folder) -> dict | None:
     try:
         return check_first(first, str(path))
     except ValueError as err:
-        raise ValueError(f"{err}; remove the file to find it again from the run's next improvement") from None
+        raise UserError(f"{err}; remove the file to find it again from the run's next improvement") from None
 
 
 class HumanLevelWatch:

@@ -6,10 +6,12 @@ import json
 import os
 from collections.abc import Iterable
 
+from ..errors import UserError
+
 __all__ = ["key_values", "with_variant", "with_robot"]
 
 
-def key_values(items: Iterable[str] | None, option: str, error: type[ValueError] = ValueError) -> dict:
+def key_values(items: Iterable[str] | None, option: str, error: type[ValueError] = UserError) -> dict:
     """['n_waypoints=12', 'sigma=0.2'] -> {'n_waypoints': 12, 'sigma': 0.2}: each value
     read as JSON (numbers, true/false, lists, quoted strings), else kept as text;
     ``error`` (naming ``option`` and the item) for an item without ``KEY=``."""
@@ -30,7 +32,7 @@ def key_values(items: Iterable[str] | None, option: str, error: type[ValueError]
 
 
 def with_variant(env: dict, variant: str | None, other: str = "--env",
-                 error: type[ValueError] = ValueError) -> dict:
+                 error: type[ValueError] = UserError) -> dict:
     """``env`` (CGDA-v0 options) with ``--variant``'s scene, the same as
     ``variant=NAME`` among them; the nominal scene is no variant at all, so
     that a run naming it is the run that names none. ``error`` when the
@@ -51,7 +53,7 @@ def with_variant(env: dict, variant: str | None, other: str = "--env",
 
 
 def with_robot(env: dict, robot: str | None, other: str = "--env",
-               error: type[ValueError] = ValueError) -> dict:
+               error: type[ValueError] = UserError) -> dict:
     """``env`` with ``--robot``'s robot, the same as ``robot=...`` among
     them: a built-in name (kept even for ``teo``, the default: it overrides
     a spec that names another robot), or a robot file, checked and recorded

@@ -21,6 +21,8 @@ import re
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
+from ..errors import UserError
+
 __all__ = ["Outputs", "MANIFEST", "file_sha256"]
 
 #: The record, in a folder, of the files cgda wrote there: {name: sha256}.
@@ -57,7 +59,7 @@ def _check_manifest(folder: Path, option: str) -> None:
     of ours (a folder, a link, a device), which no write may go through."""
     record = folder / MANIFEST
     if record.is_symlink() or (record.exists() and not record.is_file()):
-        raise ValueError(f"{option}: {record} is not a regular file (cgda's record of the files it "
+        raise UserError(f"{option}: {record} is not a regular file (cgda's record of the files it "
                          "wrote there): remove it, or write elsewhere")
 
 
@@ -94,16 +96,16 @@ class Outputs:
         path = Path(path)
         for given in self.inputs:
             if path.exists() and given.exists() and os.path.samefile(path, given):
-                raise ValueError(f"{option} {path}: is one of the command's inputs ({given}); "
+                raise UserError(f"{option} {path}: is one of the command's inputs ({given}); "
                                  "write the output elsewhere")
         if path.is_dir():
-            raise ValueError(f"{option} {path}: is a folder; give the path of a file to write")
+            raise UserError(f"{option} {path}: is a folder; give the path of a file to write")
         _check_manifest(path.parent, f"{option} {path}")
         if path.exists() or path.is_symlink():
             if not path.is_file():
-                raise ValueError(f"{option} {path}: exists and is not a regular file; give another path")
+                raise UserError(f"{option} {path}: exists and is not a regular file; give another path")
             if not self.overwrite and _manifest(path.parent).get(path.name) != file_sha256(path):
-                raise ValueError(f"{option} {path}: exists, and cgda did not write it (or it was "
+                raise UserError(f"{option} {path}: exists, and cgda did not write it (or it was "
                                  "changed since): give --overwrite to replace it, or another path")
         self._clean(path.parent)
         return path

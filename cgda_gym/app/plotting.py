@@ -15,6 +15,7 @@ import numpy as np
 
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
+from ..errors import UserError
 
 __all__ = ["plot_generalization", "plot_convergence", "plot_features", "path_plane", "plot_selection"]
 
@@ -81,7 +82,7 @@ def plot_convergence(history: Sequence[Sequence[float]], path: str | os.PathLike
     """
     history = np.asarray(history, dtype=np.float64)
     if history.ndim != 2 or history.shape[1] != 2 or len(history) == 0:
-        raise ValueError(f"history must be (evaluations, best D) pairs, got shape {history.shape}")
+        raise UserError(f"history must be (evaluations, best D) pairs, got shape {history.shape}")
     if last is not None and last > history[-1, 0]:
         history = np.vstack([history, [last, history[-1, 1]]])
     plt = _pyplot()
@@ -127,11 +128,11 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
         if values.ndim == 1:
             values = values[:, None]
         if times.ndim != 1 or values.shape != (len(times), len(names)):
-            raise ValueError(f"{label}: times {times.shape} and values {values.shape} do not "
+            raise UserError(f"{label}: times {times.shape} and values {values.shape} do not "
                              f"match each other or the {len(names)} names {tuple(names)}")
         curves.append((label, times, values))
     if plane is not None and (len(plane) != 2 or not set(plane) <= set(names) or plane[0] == plane[1]):
-        raise ValueError(f"plane must be two different names of {tuple(names)}, got {plane!r}")
+        raise UserError(f"plane must be two different names of {tuple(names)}, got {plane!r}")
     styles = {"reference": dict(color="0.4", lw=2, label="reference (generalization)"),
               "executed": dict(color="C3", label="executed (camera)"),
               "human": dict(color="C0", lw=1, ls="--", label="held-out human repetition")}

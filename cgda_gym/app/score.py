@@ -24,6 +24,7 @@ from pathlib import Path
 
 from ..core.generalization import Generalization
 from ..core.trajectory import FeatureTrajectory
+from ..errors import UserError
 from ..task.judge import OBJECTIVES, Judge, Score
 from ..validation import (check_bool, check_choice, check_format_version, check_unknown_keys,
                           parse_document, read_text)
@@ -73,36 +74,36 @@ def score_folder(out: str | os.PathLike) -> Score:
     where = str(out / SCORE)
     settings = parse_document(read_text(out / SCORE, what="score.json"), where)
     if not isinstance(settings, dict):
-        raise ValueError(f"{where}: expected a JSON object")
+        raise UserError(f"{where}: expected a JSON object")
     try:
         check_format_version(settings.get("format_version"), where, (SCORE_FORMAT_VERSION,))
     except ValueError as err:
-        raise named(ValueError, lambda say: f"{err} (a folder of cgda-gym 0.5 or later; run it again with "
+        raise named(UserError, lambda say: f"{err} (a folder of cgda-gym 0.5 or later; run it again with "
                     f"{say('overwrite', True)})") from None
     check_unknown_keys(settings, _SCORE_KEYS + _OPTIONAL_KEYS, where, what="keys")
     missing = [k for k in _SCORE_KEYS if k not in settings]
     if missing:
-        raise ValueError(f"{where}: missing {missing}")
+        raise UserError(f"{where}: missing {missing}")
     path_features, in_place = settings["path_features"], check_bool(settings["in_place"], f"{where}: in_place")
     if not (isinstance(path_features, list) and path_features
             and all(isinstance(f, str) for f in path_features)) or len(set(path_features)) < len(path_features):
-        raise ValueError(f"{where}: path_features must be a non-empty list of distinct feature names, "
+        raise UserError(f"{where}: path_features must be a non-empty list of distinct feature names, "
                          f"got {path_features!r}"[:300])
     objective = check_choice(settings["objective"], f"{where}: objective", OBJECTIVES)
     held_out = check_bool(settings.get("held_out", (out / HUMAN).exists()), f"{where}: held_out")
     if held_out and not (out / HUMAN).exists():
-        raise named(ValueError, lambda say: f"{out / HUMAN}: missing, though {SCORE} says the run was "
+        raise named(UserError, lambda say: f"{out / HUMAN}: missing, though {SCORE} says the run was "
                     "scored against it (the held-out human repetition); put it back, or run again with "
                     f"{say('overwrite', True)}")
     if not held_out and (out / HUMAN).exists():
-        raise named(ValueError, lambda say: f"{out / HUMAN}: {SCORE} says the run had no held-out "
+        raise named(UserError, lambda say: f"{out / HUMAN}: {SCORE} says the run had no held-out "
                     f"repetition, but this file is here: remove it, or run again with {say('overwrite', True)}")
     recorded = settings.get("sha256", {})
     if not isinstance(recorded, dict):
-        raise ValueError(f"{where}: sha256 must be an object of file names and digests")
+        raise UserError(f"{where}: sha256 must be an object of file names and digests")
     for name, digest in recorded.items():   # the files as the run wrote them (cgda-gym 0.12 on)
         if name in (REFERENCE, HUMAN, EXECUTED) and (out / name).is_file() and file_sha256(out / name) != digest:
-            raise named(ValueError, lambda say: f"{out / name}: changed since the run wrote it (its sha256 "
+            raise named(UserError, lambda say: f"{out / name}: changed since the run wrote it (its sha256 "
                         f"is not the one {SCORE} records): the score would not be the run's; put it back, "
                         f"or run again with {say('overwrite', True)}")
     human = FeatureTrajectory.load(out / HUMAN) if held_out else None
@@ -112,7 +113,7 @@ def score_folder(out: str | os.PathLike) -> Score:
         judge = Judge(reference, executed.names, executed.tau, human=human, path_features=path_features,
                       in_place=in_place, objective=objective)
     except ValueError as err:
-        raise ValueError(f"{out}: {err}") from None
+        raise UserError(f"{out}: {err}") from None
     return judge.score(executed)
 
 
@@ -144,13 +145,13 @@ def check_result(out: str | os.PathLike, result: dict, checkpoint=None, score: S
         for key in _CHECKED:
             a, b = stored.get(key), score.get(key)
             if (a is None) != (b is None) or (a is not None and not math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)):
-                raise named(ValueError, lambda say: f"{where}: its score's {key} is {a!r}, the folder's "
+                raise named(UserError, lambda say: f"{where}: its score's {key} is {a!r}, the folder's "
                             f"files give {b!r}: {fix(say)}")
         if stored.get("path_features") != score.get("path_features"):
-            raise named(ValueError, lambda say: f"{where}: scored on {stored.get('path_features')!r}, "
+            raise named(UserError, lambda say: f"{where}: scored on {stored.get('path_features')!r}, "
                         f"{SCORE} says {score.get('path_features')!r}: {fix(say)}")
         if not math.isclose(result["best_discrepancy"], score["discrepancy"], rel_tol=1e-9, abs_tol=1e-12):
-            raise named(ValueError, lambda say: f"{where}: best_discrepancy {result['best_discrepancy']!r}, "
+            raise named(UserError, lambda say: f"{where}: best_discrepancy {result['best_discrepancy']!r}, "
                         f"the folder's files give {score['discrepancy']!r}: {fix(say)}")
     if checkpoint is not None and checkpoint.values:
         values = np.concatenate([np.ravel(v) for v in checkpoint.values]).astype(np.float64)
@@ -158,8 +159,8 @@ def check_result(out: str | os.PathLike, result: dict, checkpoint=None, score: S
         best = int(np.argmin(values))
         genome = np.asarray(result["best_genome"], dtype=np.float64)
         if genome.shape != (checkpoint.dimension,) or not np.array_equal(genome, candidates[best]):
-            raise named(ValueError, lambda say: f"{where}: its best_genome is not the best of the run's "
+            raise named(UserError, lambda say: f"{where}: its best_genome is not the best of the run's "
                         f"checkpoint: {fix(say)}")
         if not math.isclose(result["best_objective"], float(values[best]), rel_tol=1e-12, abs_tol=0.0):
-            raise named(ValueError, lambda say: f"{where}: best_objective {result['best_objective']!r}, the "
+            raise named(UserError, lambda say: f"{where}: best_objective {result['best_objective']!r}, the "
                         f"checkpoint's best is {float(values[best])!r}: {fix(say)}")

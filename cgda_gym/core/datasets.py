@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from ..errors import UserError
 from .trajectory import FeatureTrajectory
 
 __all__ = ["XGNITIVE_SENSORS", "XGNITIVE_INTERVALS", "find_xgnitive", "load_xgnitive"]
@@ -51,9 +52,9 @@ def load_xgnitive(action: str, sensor: str = "teo/rightArm",
     """The four demonstrations of ``action`` (``iron`` or ``paint``) from one
     sensor folder, with named features."""
     if action not in XGNITIVE_ACTIONS:
-        raise ValueError(f"unknown xgnitive action {action!r}; choose one of {XGNITIVE_ACTIONS}")
+        raise UserError(f"unknown xgnitive action {action!r}; choose one of {XGNITIVE_ACTIONS}")
     if sensor not in XGNITIVE_SENSORS:
-        raise ValueError(f"unknown xgnitive sensor {sensor!r}; choose one of {tuple(XGNITIVE_SENSORS)}")
+        raise UserError(f"unknown xgnitive sensor {sensor!r}; choose one of {tuple(XGNITIVE_SENSORS)}")
     root = Path(root) if root is not None else find_xgnitive()
     time_column, columns = XGNITIVE_SENSORS[sensor]
     files = sorted((root / action / sensor).glob("reduced-data-*.csv"))

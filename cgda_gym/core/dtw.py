@@ -59,7 +59,7 @@ def _radius(window) -> int:
 def _finite(array: np.ndarray, what: str) -> np.ndarray:
     if not np.isfinite(array).all():
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
-        raise ValueError(f"{what} holds a non-finite value {array[bad]} at index {bad}")
+        raise UserError(f"{what} holds a non-finite value {array[bad]} at index {bad}")
     return array
 
 
@@ -70,7 +70,7 @@ def _as_series(data, what: str) -> np.ndarray:
     if array.ndim == 1:
         array = array[:, None]
     if array.ndim != 2 or array.shape[0] < 1 or array.shape[1] < 1:
-        raise ValueError(f"{what} must have shape (samples, features) or (samples,), "
+        raise UserError(f"{what} must have shape (samples, features) or (samples,), "
                          f"got shape {array.shape}")
     return array
 
@@ -119,9 +119,9 @@ def _resolve(query, reference):
     else:
         y, r_names = _as_series(reference, "reference"), None
     if x.shape[1] != y.shape[1]:
-        raise ValueError(f"the query has {x.shape[1]} features but the reference has {y.shape[1]}")
+        raise UserError(f"the query has {x.shape[1]} features but the reference has {y.shape[1]}")
     if q_names is not None and r_names is not None and q_names != r_names:
-        raise ValueError(f"feature names differ: query {q_names}, reference {r_names}; "
+        raise UserError(f"feature names differ: query {q_names}, reference {r_names}; "
                          "select the same features in the same order on both")
     return x, y
 
@@ -138,7 +138,7 @@ def dtw_cost(x, y, window: int | None = None) -> float:
     x = np.ascontiguousarray(x, dtype=np.float64)
     y = np.ascontiguousarray(y, dtype=np.float64)
     if x.ndim != 1 or y.ndim != 1 or len(x) < 1 or len(y) < 1:
-        raise ValueError(f"dtw_cost takes two non-empty 1-D series, got shapes {x.shape} and {y.shape}")
+        raise UserError(f"dtw_cost takes two non-empty 1-D series, got shapes {x.shape} and {y.shape}")
     cost = float(_kernels().dtw_1d(x, y, _radius(window)))
     if not math.isfinite(cost):
         _non_finite(cost, (x, "x"), (y, "y"))
@@ -193,7 +193,7 @@ def discrepancy_batch(queries, reference, *, window: int | None = None,
         raise TypeError(f"queries must be an array (B, N, n) or a sequence of arrays, "
                         f"got {type(queries).__name__}")
     if not series:
-        raise ValueError("queries is empty")
+        raise UserError("queries is empty")
     if _is_generalization(reference):
         y = reference.g(np.linspace(0.0, 1.0, len(series[0])))
     elif isinstance(reference, FeatureTrajectory):
@@ -203,11 +203,11 @@ def discrepancy_batch(queries, reference, *, window: int | None = None,
     r_names = getattr(reference, "names", None)
     for b, q in enumerate(queries if r_names is not None else ()):
         if isinstance(q, FeatureTrajectory) and q.names != r_names:
-            raise ValueError(f"feature names differ: queries[{b}] {q.names}, reference {r_names}")
+            raise UserError(f"feature names differ: queries[{b}] {q.names}, reference {r_names}")
     n = y.shape[1]
     for b, q in enumerate(series):
         if q.ndim != 2 or q.shape[1] != n or len(q) < 1:
-            raise ValueError(f"queries[{b}] has shape {q.shape}; the reference has {n} features")
+            raise UserError(f"queries[{b}] has shape {q.shape}; the reference has {n} features")
     lengths = np.array([len(q) for q in series], dtype=np.int64)
     offsets = np.zeros(len(series) + 1, dtype=np.int64)
     np.cumsum(lengths, out=offsets[1:])
@@ -251,7 +251,7 @@ class IncrementalDiscrepancy:
             n_max = len(y)
         self.n_max = check_int(n_max, "n_max", 1)
         if self.prefix and self.n_max > len(y):
-            raise ValueError(f"n_max ({self.n_max}) is longer than the reference ({len(y)} samples): "
+            raise UserError(f"n_max ({self.n_max}) is longer than the reference ({len(y)} samples): "
                              "with prefix=True the query is compared with the reference's first "
                              "len(query) samples")
         self._yt = np.ascontiguousarray(y.T)
@@ -280,9 +280,9 @@ class IncrementalDiscrepancy:
             _finite(frames, "frames")
         k = len(frames)
         if frames.shape[1] != self.n_features:
-            raise ValueError(f"frames have {frames.shape[1]} features, the reference {self.n_features}")
+            raise UserError(f"frames have {frames.shape[1]} features, the reference {self.n_features}")
         if self.n + k > self.n_max:
-            raise ValueError(f"extending a query of {self.n} frames by {k} exceeds n_max={self.n_max}")
+            raise UserError(f"extending a query of {self.n} frames by {k} exceeds n_max={self.n_max}")
         n_old, n_new = self.n, self.n + k
         m_old = self._m
         m_new = n_new if self.prefix else self._yt.shape[1]
@@ -303,10 +303,10 @@ class IncrementalDiscrepancy:
         1`` samples of the reference are matched. Needs ``prefix=False`` and
         at least one frame."""
         if self.prefix:
-            raise ValueError("open_end compares with every prefix of the whole reference: "
+            raise UserError("open_end compares with every prefix of the whole reference: "
                              "make the IncrementalDiscrepancy with prefix=False")
         if not self.n:
-            raise ValueError("open_end before any frame: extend the query first")
+            raise UserError("open_end before any frame: extend the query first")
         m = self._yt.shape[1]
         hi = m - 1 if hi is None else min(int(hi), m - 1)
         lo = min(max(int(lo), 0), hi)

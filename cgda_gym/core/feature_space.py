@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..errors import UnknownName, UserError
 from ..validation import check_names
 
 __all__ = ["FEATURES", "feature_indices", "UNITS", "FEATURE_BOUNDS", "FEATURE_FLOORS", "SPATIAL_FRAMES", "check_features",
@@ -37,10 +38,10 @@ def check_features(features: Sequence[str], where: str) -> tuple[str, ...]:
     features = check_names(features, f"{where}: features", what="feature names", example=("x", "y", "z"))
     unknown = [f for f in features if f not in FEATURES]
     if unknown or not features:
-        raise ValueError(f"{where}: features {unknown or list(features)} not available; the camera "
+        raise UserError(f"{where}: features {unknown or list(features)} not available; the camera "
                          f"gives {FEATURES}")
     if len(set(features)) != len(features):
-        raise ValueError(f"{where}: features {list(features)} name a feature twice")
+        raise UserError(f"{where}: features {list(features)} name a feature twice")
     return features
 
 
@@ -58,7 +59,7 @@ def check_metres(values, names: Sequence[str], where: str) -> None:
         if column.size and (column.min() < low or column.max() > high):
             far = float(column[np.argmax(np.abs(column))])
             scaled = low <= far / 1000.0 <= high
-            raise ValueError(
+            raise UserError(
                 f"{where}: {f} reaches {far:g}, outside the scene's {low:g} to {high:g} m: "
                 + ("these look like millimetres or centimetres; metres are expected (divide x, y and "
                    "z by 1000 for millimetres, by 100 for centimetres)"
@@ -79,7 +80,7 @@ def check_same_units(trajectories) -> None:
         sizes = [(size, where) for size, where in sizes if size > 0]
         if len(sizes) > 1 and max(sizes)[0] > MIXED_UNITS * min(sizes)[0]:
             (big, big_at), (small, small_at) = max(sizes), min(sizes)
-            raise ValueError(f"{big_at}: {f} reaches {big:g}, but only {small:g} in {small_at}: the "
+            raise UserError(f"{big_at}: {f} reaches {big:g}, but only {small:g} in {small_at}: the "
                              "demonstrations are in different units (millimetres among metres?); "
                              "give them all in metres")
 
@@ -104,11 +105,11 @@ def to_camera_frame(trajectory, camera_position, camera_matrix, triples=(("x", "
     columns = [name for triple in triples for name in triple] if not isinstance(triples, str) else []
     if not triples or isinstance(triples, str) or any(isinstance(t, str) or len(t) != 3 for t in triples) \
             or len(set(columns)) != len(columns):
-        raise ValueError("to_camera_frame: triples must be (x, y, z) column-name triples, no column "
+        raise UserError("to_camera_frame: triples must be (x, y, z) column-name triples, no column "
                          f"twice, e.g. (('x', 'y', 'z'),); got {triples!r}")
     for triple in triples:
         if not set(triple) <= set(names):
-            raise ValueError(f"to_camera_frame needs {', '.join(triple)}; the trajectory has {names}")
+            raise UserError(f"to_camera_frame needs {', '.join(triple)}; the trajectory has {names}")
         index = [names.index(n) for n in triple]
         local = (values[:, index] - np.asarray(camera_position, dtype=np.float64)) @ rot
         values[:, index] = 1000.0 * local * np.array([1.0, -1.0, -1.0])
@@ -123,14 +124,14 @@ def feature_indices(names: Sequence[str], features: Sequence[str | int], where: 
     for feature in features:
         if isinstance(feature, (int, np.integer)) and not isinstance(feature, bool):
             if not 0 <= feature < len(names):
-                raise KeyError(f"{where}: feature index {feature} out of range "
+                raise UnknownName(f"{where}: feature index {feature} out of range "
                                f"for {len(names)} features {tuple(names)}")
             idx.append(int(feature))
         elif feature in names:
             idx.append(list(names).index(feature))
         else:
-            raise KeyError(f"{where}: no feature named {feature!r}; "
+            raise UnknownName(f"{where}: no feature named {feature!r}; "
                            f"it has {tuple(names)}")
     if not idx:
-        raise KeyError(f"{where}: no features selected")
+        raise UnknownName(f"{where}: no features selected")
     return idx

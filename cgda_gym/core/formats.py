@@ -31,7 +31,7 @@ import numpy as np
 
 from .. import limits
 from ..validation import check_regular_file, printable, read_npz
-from ..errors import TrajectoryError
+from ..errors import TrajectoryError, UserError
 from .feature_space import feature_indices
 
 __all__ = ["read_trajectory", "write_trajectory", "read_generalization", "write_generalization",
@@ -285,7 +285,7 @@ def write_generalization(path: str | os.PathLike, gen) -> Path:
     its attributes) to ``.npz``; see :func:`cgda_gym.core.io.save_generalization`."""
     path = Path(path)
     if path.suffix != ".npz":
-        raise ValueError(f"{path}: a generalization is saved as .npz")
+        raise UserError(f"{path}: a generalization is saved as .npz")
     path.parent.mkdir(parents=True, exist_ok=True)
     extra = {} if gen.demo_discrepancies is None else {"demo_discrepancies": gen.demo_discrepancies}
     np.savez(path, format_version=np.array(FORMAT_VERSION), points=gen.points, times=gen.times,
@@ -299,23 +299,23 @@ def read_generalization(path: str | os.PathLike) -> tuple[Path, dict]:
     :class:`~cgda_gym.core.generalization.Generalization` in the file; see
     :func:`cgda_gym.core.io.load_generalization` for the errors."""
     path = check_regular_file(path, "generalization file", missing=FileNotFoundError)
-    arrays = _read_npz(path, ValueError)
+    arrays = _read_npz(path, UserError)
     missing = set(_GENERALIZATION_KEYS) - set(arrays)
     if missing:
-        raise ValueError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
-    points = _numbers(arrays, "points", path, ValueError, kinds="iuf", ndims=(2,))
-    times = _numbers(arrays, "times", path, ValueError, kinds="iuf", ndims=(1,))
+        raise UserError(f"{path}: not a saved Generalization (missing {sorted(missing)})")
+    points = _numbers(arrays, "points", path, UserError, kinds="iuf", ndims=(2,))
+    times = _numbers(arrays, "times", path, UserError, kinds="iuf", ndims=(1,))
     # loading refits the interpolant: a dense K x K solve, so K is bounded first
     _check_extent(path, "points K", len(points), limits.MAX_REFERENCE_POINTS, "MAX_REFERENCE_POINTS",
-                  ValueError)
-    _check_extent(path, "features", points.shape[1], limits.MAX_FEATURES, "MAX_FEATURES", ValueError)
+                  UserError)
+    _check_extent(path, "features", points.shape[1], limits.MAX_FEATURES, "MAX_FEATURES", UserError)
     duration = float(_scalar(arrays, "duration", path))
-    names = _strings(arrays, "names", path, ValueError, ndim=1)
-    kernel = _strings(arrays, "kernel", path, ValueError, ndim=0)
+    names = _strings(arrays, "names", path, UserError, ndim=1)
+    kernel = _strings(arrays, "kernel", path, UserError, ndim=0)
     n_demos = _scalar(arrays, "n_demos", path, kinds="iu") if "n_demos" in arrays else 0
-    extrapolation = (_strings(arrays, "extrapolation", path, ValueError, ndim=0)
+    extrapolation = (_strings(arrays, "extrapolation", path, UserError, ndim=0)
                      if "extrapolation" in arrays else "clamp")
-    spread = (_numbers(arrays, "demo_discrepancies", path, ValueError)
+    spread = (_numbers(arrays, "demo_discrepancies", path, UserError)
               if "demo_discrepancies" in arrays else None)
     return path, {"points": points, "times": times, "duration": duration, "names": names, "kernel": kernel,
                   "n_demos": n_demos, "extrapolation": extrapolation, "demo_discrepancies": spread}
@@ -357,7 +357,7 @@ def _numbers(arrays: dict, key: str, path: Path, error: type[ValueError],
     return a
 
 
-def _scalar(arrays: dict, key: str, path: Path, error: type[ValueError] = ValueError,
+def _scalar(arrays: dict, key: str, path: Path, error: type[ValueError] = UserError,
             kinds: str = "biuf"):
     """The single number in ``arrays[key]``, as a Python int or float."""
     a = _numbers(arrays, key, path, error, kinds)

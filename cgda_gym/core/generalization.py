@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import limits
+from ..errors import UserError
 from ..validation import check_int
 from .feature_space import feature_indices
 from .formats import read_generalization, write_generalization
@@ -76,23 +77,23 @@ class Generalization:
         points = np.array(points, dtype=np.float64)
         times = np.array(times, dtype=np.float64)
         if points.ndim != 2 or times.shape != (len(points),) or len(points) < 2:
-            raise ValueError(f"a generalization needs points (K, n) and times (K,) with K >= 2, "
+            raise UserError(f"a generalization needs points (K, n) and times (K,) with K >= 2, "
                              f"got shapes {points.shape} and {times.shape}")
         check_intervals(len(points))
         if not (np.isfinite(points).all() and np.isfinite(times).all()):
-            raise ValueError("a generalization's points and times must be finite")
+            raise UserError("a generalization's points and times must be finite")
         if (np.diff(times) <= 0).any() or times[0] < 0 or times[-1] > 1:
-            raise ValueError(f"a generalization's times must increase strictly within [0, 1], got {times}")
+            raise UserError(f"a generalization's times must increase strictly within [0, 1], got {times}")
         if not (math.isfinite(duration) and MIN_DURATION_S <= duration):
-            raise ValueError(f"duration must be a number of seconds of at least {MIN_DURATION_S:g} (a "
+            raise UserError(f"duration must be a number of seconds of at least {MIN_DURATION_S:g} (a "
                              f"camera frame's worth), got {duration!r}")
         if kernel not in KERNELS:
-            raise ValueError(f"unknown kernel {kernel!r}; choose one of {KERNELS}")
+            raise UserError(f"unknown kernel {kernel!r}; choose one of {KERNELS}")
         if extrapolation not in EXTRAPOLATIONS:
-            raise ValueError(f"unknown extrapolation {extrapolation!r}; choose one of {EXTRAPOLATIONS}")
+            raise UserError(f"unknown extrapolation {extrapolation!r}; choose one of {EXTRAPOLATIONS}")
         names = tuple(str(n) for n in names)
         if len(names) != points.shape[1]:
-            raise ValueError(f"{len(names)} names {names} for {points.shape[1]} features")
+            raise UserError(f"{len(names)} names {names} for {points.shape[1]} features")
         points.flags.writeable = False
         times.flags.writeable = False
         self.points = points
@@ -106,7 +107,7 @@ class Generalization:
             demo_discrepancies = np.array(demo_discrepancies, dtype=np.float64)
             if demo_discrepancies.ndim != 2 or demo_discrepancies.shape[1] != points.shape[1] \
                     or not np.isfinite(demo_discrepancies).all() or (demo_discrepancies < 0).any():
-                raise ValueError(f"demo_discrepancies must be (demos, {points.shape[1]}) finite "
+                raise UserError(f"demo_discrepancies must be (demos, {points.shape[1]}) finite "
                                  f"non-negative values, got shape {demo_discrepancies.shape}")
             demo_discrepancies.flags.writeable = False
         self.demo_discrepancies = demo_discrepancies
@@ -133,10 +134,10 @@ class Generalization:
         shape (len(tau), n) (a scalar gives (1, n))."""
         tau = np.atleast_1d(np.asarray(tau, dtype=np.float64))
         if tau.ndim != 1:
-            raise ValueError(f"tau must be a scalar or 1-D, got shape {tau.shape}")
+            raise UserError(f"tau must be a scalar or 1-D, got shape {tau.shape}")
         if not np.isfinite(tau).all() or (tau < 0).any() or (tau > 1).any():
             bad = tau[~(np.isfinite(tau) & (tau >= 0) & (tau <= 1))][0]
-            raise ValueError(f"tau must lie in [0, 1] (rescaled time), got {bad}")
+            raise UserError(f"tau must lie in [0, 1] (rescaled time), got {bad}")
         if self.extrapolation == "clamp":
             tau = np.clip(tau, self.times[0], self.times[-1])
         if self._rbf is not None:
@@ -179,7 +180,7 @@ class Generalization:
         try:
             return cls(**fields)
         except ValueError as err:
-            raise ValueError(f"{path}: {err}") from None
+            raise UserError(f"{path}: {err}") from None
 
 
 def check_intervals(k: int) -> int:
@@ -187,7 +188,7 @@ def check_intervals(k: int) -> int:
     fits or reads (``limits.MAX_REFERENCE_POINTS``: fitting solves a dense
     K x K system), checked before anything is allocated."""
     if k > limits.MAX_REFERENCE_POINTS:
-        raise ValueError(f"K = {k:,} intervals, more than the {limits.MAX_REFERENCE_POINTS:,} points a "
+        raise UserError(f"K = {k:,} intervals, more than the {limits.MAX_REFERENCE_POINTS:,} points a "
                          "generalization may have (cgda_gym.limits.MAX_REFERENCE_POINTS: fitting one "
                          "solves a dense K x K system): give a longer interval (--interval SECONDS) or "
                          "fewer intervals (--n-intervals K); demonstrations of more than "
@@ -199,10 +200,10 @@ def n_intervals_for(durations: Sequence[float], interval: float) -> int:
     """The paper's K: the mean duration over ``interval`` seconds, rounded half
     up, and at least 2."""
     if not (math.isfinite(interval) and interval > 0):
-        raise ValueError(f"interval must be a positive number of seconds, got {interval!r}")
+        raise UserError(f"interval must be a positive number of seconds, got {interval!r}")
     k = float(np.mean(durations)) / interval + 0.5
     if not math.isfinite(k):
-        raise ValueError(f"interval {interval!r} s gives more intervals than a float holds")
+        raise UserError(f"interval {interval!r} s gives more intervals than a float holds")
     return max(2, math.floor(k))
 
 
@@ -211,7 +212,7 @@ def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
     interval holds no sample."""
     tau = np.concatenate([d.tau for d in demos])
     if k > len(tau):
-        raise ValueError(f"{float(k):.4g} intervals for {len(tau)} samples in all: an interval would hold no "
+        raise UserError(f"{float(k):.4g} intervals for {len(tau)} samples in all: an interval would hold no "
                          "sample; ask for fewer intervals (a longer interval)")
     check_intervals(k)
     values = np.concatenate([d.values for d in demos])
@@ -219,7 +220,7 @@ def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
     counts = np.bincount(bins, minlength=k)
     if (counts == 0).any():
         empty = int(np.argmax(counts == 0))
-        raise ValueError(f"interval {empty} of {k} holds no sample of any demonstration; "
+        raise UserError(f"interval {empty} of {k} holds no sample of any demonstration; "
                          f"the demonstrations have {min(len(d) for d in demos)} samples at "
                          f"the fewest: ask for fewer intervals")
     times = np.bincount(bins, weights=tau, minlength=k) / counts
@@ -265,7 +266,7 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
     durations = [d.duration for d in demos]
     for demo, duration in zip(demos, durations):
         if not duration >= MIN_DURATION_S:
-            raise ValueError(f"{demo.source or 'a demonstration'}: lasts {duration:g} s, less than a "
+            raise UserError(f"{demo.source or 'a demonstration'}: lasts {duration:g} s, less than a "
                              f"camera frame ({MIN_DURATION_S:g} s): are its times in seconds?")
     if n_intervals is None:
         k = n_intervals_for(durations, interval)

@@ -59,6 +59,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import UserError
 from ..limits import MAX_STREAM_REFERENCE_SAMPLES
 from ..validation import check_bool, check_choice, check_float
 from .dtw import IncrementalDiscrepancy, discrepancy
@@ -107,16 +108,16 @@ def _checked_thresholds(thresholds, actions, names) -> dict:
                         f"{type(thresholds).__name__}")
     own = getattr(thresholds, "names", None)
     if own is not None and tuple(own) != tuple(names):
-        raise ValueError(f"the thresholds are of the features {list(own)}, the references' are "
+        raise UserError(f"the thresholds are of the features {list(own)}, the references' are "
                          f"{list(names)}: make them from demonstrations of the same features")
     missing = [a for a in actions if a not in thresholds]
     if missing:
-        raise ValueError(f"no acceptance thresholds for {', '.join(map(repr, missing))}")
+        raise UserError(f"no acceptance thresholds for {', '.join(map(repr, missing))}")
     out = {}
     for action in actions:
         value = np.array(thresholds[action], dtype=np.float64).reshape(-1)
         if value.shape != (len(names),) or not np.isfinite(value).all() or (value < 0).any():
-            raise ValueError(f"the thresholds of {action!r} must be {len(names)} finite numbers >= 0, "
+            raise UserError(f"the thresholds of {action!r} must be {len(names)} finite numbers >= 0, "
                              f"one per feature ({', '.join(names)}), got {value.tolist()}")
         out[action] = value
     return out
@@ -146,13 +147,13 @@ def acceptance_thresholds(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
     accept = check_float(accept, "accept", above=0.0)
     floor = check_float(floor, "floor", 0.0)
     if not isinstance(demos, Mapping) or not demos:
-        raise ValueError("acceptance_thresholds needs a mapping of each action to its demonstrations")
+        raise UserError("acceptance_thresholds needs a mapping of each action to its demonstrations")
     demos = {a: check_demonstrations(trajs, f"the acceptance thresholds of {a!r} (leave-one-out)", 2)
              for a, trajs in demos.items()}
     names = next(iter(demos.values()))[0].names
     for action, trajs in demos.items():
         if trajs[0].names != names:
-            raise ValueError(f"the demonstrations of {action!r} have features {list(trajs[0].names)}, "
+            raise UserError(f"the demonstrations of {action!r} have features {list(trajs[0].names)}, "
                              f"the first action's {list(names)}")
     moves = np.concatenate([t.values - t.values[0] for trajs in demos.values() for t in trajs])
     level = np.max([np.abs(t.values).max(axis=0) for trajs in demos.values() for t in trajs], axis=0)
@@ -162,7 +163,7 @@ def acceptance_thresholds(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
     for action, trajs in demos.items():
         missing = [k for k, v in generalize_options.items() if isinstance(v, Mapping) and action not in v]
         if missing:
-            raise ValueError(f"{missing[0]} is given per action, but not for {action!r}")
+            raise UserError(f"{missing[0]} is given per action, but not for {action!r}")
         options = {k: v[action] if isinstance(v, Mapping) else v for k, v in generalize_options.items()}
         loo = [moved_discrepancy(t, generalize(trajs[:k] + trajs[k + 1:], **options))
                for k, t in enumerate(trajs)]
@@ -192,7 +193,7 @@ def recognize_open(query: FeatureTrajectory, references: Mapping[str, Generaliza
     (per action, one per feature, on :func:`moved_discrepancy`; None:
     closed-set): ``(label, scores)``."""
     if not references:
-        raise ValueError("recognize_open needs at least one reference")
+        raise UserError("recognize_open needs at least one reference")
     if thresholds is not None:
         thresholds = _checked_thresholds(thresholds, references, next(iter(references.values())).names)
     scores = {a: float(discrepancy(query, ref)) for a, ref in references.items()}
@@ -256,7 +257,7 @@ class StreamingRecognizer:
                  hold: float = HOLD, alignment: str = "open-end", open_set: bool = True,
                  speed: float | None = SPEED):
         if not references:
-            raise ValueError("a StreamingRecognizer needs at least one reference")
+            raise UserError("a StreamingRecognizer needs at least one reference")
         self.rate = check_float(rate, "rate (frames per second)", above=0.0)
         self.gap = check_float(gap, "gap", 0.0)
         self.hold = check_float(hold, "hold (seconds)", 0.0)
@@ -270,13 +271,13 @@ class StreamingRecognizer:
             if not isinstance(ref, Generalization):
                 raise TypeError(f"the reference of {action!r} is a {type(ref).__name__}, not a Generalization")
             if names is not None and ref.names != names:
-                raise ValueError(f"the references' features differ: {action!r} has {ref.names}, "
+                raise UserError(f"the references' features differ: {action!r} has {ref.names}, "
                                  f"the first {names}")
             names = ref.names
         self.names = names
         if thresholds is None:
             if self.open_set:
-                raise ValueError("an open-set StreamingRecognizer needs each action's acceptance "
+                raise UserError("an open-set StreamingRecognizer needs each action's acceptance "
                                  "thresholds (acceptance_thresholds(demonstrations)), or open_set=False")
             self.thresholds = None
         else:
@@ -287,7 +288,7 @@ class StreamingRecognizer:
     def _sampled(self, reference: Generalization) -> np.ndarray:
         m = max(2, int(round(reference.duration * self.rate)) + 1)
         if m > MAX_STREAM_REFERENCE_SAMPLES:
-            raise ValueError(f"a reference of {reference.duration:g} s at {self.rate:g} frames a second "
+            raise UserError(f"a reference of {reference.duration:g} s at {self.rate:g} frames a second "
                              f"is {m} samples, more than cgda_gym.limits.MAX_STREAM_REFERENCE_SAMPLES "
                              f"({MAX_STREAM_REFERENCE_SAMPLES}): resample the queries to at most "
                              f"{MAX_STREAM_REFERENCE_SAMPLES / reference.duration:.0f} Hz")
@@ -324,23 +325,23 @@ class StreamingRecognizer:
         the recognition so far."""
         frame = np.asarray(frame, dtype=np.float64).reshape(-1)
         if frame.shape != (len(self.names),):
-            raise ValueError(f"a frame has {len(self.names)} features ({', '.join(self.names)}), "
+            raise UserError(f"a frame has {len(self.names)} features ({', '.join(self.names)}), "
                              f"got {frame.size} values")
         if not np.isfinite(frame).all():
-            raise ValueError(f"frame {len(self._frames)} has a non-finite value: {frame.tolist()}")
+            raise UserError(f"frame {len(self._frames)} has a non-finite value: {frame.tolist()}")
         if time is None:
             time = self._times[-1] + 1.0 / self.rate if self._times else 0.0
         elif isinstance(time, (bool, np.bool_)) or not isinstance(time, numbers.Real) \
                 or not math.isfinite(time):
-            raise ValueError(f"frame {len(self._frames)}'s time must be a finite number of seconds, "
+            raise UserError(f"frame {len(self._frames)}'s time must be a finite number of seconds, "
                              f"got {time!r}")
         elif self._times and not time > self._times[-1]:
-            raise ValueError(f"frame {len(self._frames)} at {time!r} s does not follow the last "
+            raise UserError(f"frame {len(self._frames)} at {time!r} s does not follow the last "
                              f"one's {self._times[-1]} s")
         elif len(self._times) >= 2:   # the speed band counts frames at `rate`
             spacing = (time - self._times[0]) / len(self._times)
             if not 0.5 / self.rate <= spacing <= 2.0 / self.rate:
-                raise ValueError(f"frames come every {spacing:.4g} s on average, the recognizer was "
+                raise UserError(f"frames come every {spacing:.4g} s on average, the recognizer was "
                                  f"made for {self.rate:g} a second ({1 / self.rate:.4g} s apart): its "
                                  "rate must be the frames' own (are some times missing or repeated?)")
         self._frames.append(frame)
@@ -400,7 +401,7 @@ class StreamingRecognizer:
         generalization at the query's own times), with the thresholds when
         ``open_set``: ``(label, scores)``."""
         if len(self._frames) < 2:
-            raise ValueError(f"finish needs a query of 2 or more frames, got {len(self._frames)}")
+            raise UserError(f"finish needs a query of 2 or more frames, got {len(self._frames)}")
         query = FeatureTrajectory(np.array(self._times), np.array(self._frames), self.names)
         return recognize_open(query, self.references, self.thresholds if self.open_set else None)
 
@@ -431,7 +432,7 @@ class Streamed:
         """The label when ``fraction`` of the query's frames were seen (the
         last candidate held for ``hold``), and at 1.0 the whole query's label."""
         if not 0.0 < fraction <= 1.0:
-            raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
+            raise UserError(f"fraction must be in (0, 1], got {fraction!r}")
         if fraction == 1.0:
             return self.label
         return self.labels[max(0, int(math.ceil(fraction * len(self.labels))) - 1)]
@@ -441,7 +442,7 @@ def stream(query: FeatureTrajectory, recognizer: StreamingRecognizer) -> Streame
     """Feed ``query`` to ``recognizer`` (reset first) frame by frame, at its
     own times; returns what it said along the way and at the end."""
     if tuple(query.names) != tuple(recognizer.names):
-        raise ValueError(f"{query.source or 'the query'} has features {list(query.names)}, the "
+        raise UserError(f"{query.source or 'the query'} has features {list(query.names)}, the "
                          f"references {list(recognizer.names)}")
     recognizer.reset()
     for t, frame in zip(query.times, query.values):

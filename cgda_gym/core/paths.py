@@ -22,6 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..errors import UserError
 from .dtw import _resolve
 from .feature_space import FEATURE_FLOORS
 from .generalization import Generalization
@@ -55,7 +56,7 @@ def _weights(scales, n: int) -> np.ndarray:
         return np.ones(n)
     scales = np.asarray(scales, dtype=np.float64).reshape(-1)
     if scales.shape != (n,) or not (np.isfinite(scales).all() and (scales > 0).all()):
-        raise ValueError(f"scales must be {n} positive finite numbers, got {scales}")
+        raise UserError(f"scales must be {n} positive finite numbers, got {scales}")
     return 1.0 / scales
 
 
@@ -69,7 +70,7 @@ def dependent_discrepancy(query, reference, *, scales=None) -> float:
     x, y = _resolve(query, reference)
     cost = dependent_dtw(np.ascontiguousarray(x), np.ascontiguousarray(y), _weights(scales, x.shape[1]))
     if not np.isfinite(cost):
-        raise ValueError(f"the dependent discrepancy is {cost}: an input holds a non-finite value")
+        raise UserError(f"the dependent discrepancy is {cost}: an input holds a non-finite value")
     return float(cost) / (len(x) + len(y))
 
 
@@ -84,5 +85,5 @@ def path_error(query, reference, *, scales=None) -> float:
     x, y = _resolve(query, reference)
     d = discrete_frechet(np.ascontiguousarray(x), np.ascontiguousarray(y), _weights(scales, x.shape[1]))
     if not np.isfinite(d):
-        raise ValueError(f"the path error is {d}: an input holds a non-finite value")
+        raise UserError(f"the path error is {d}: an input holds a non-finite value")
     return float(d)

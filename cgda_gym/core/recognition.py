@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import UserError
 from .dtw import discrepancy
 from .generalization import Generalization, generalize
 from .trajectory import FeatureTrajectory
@@ -37,7 +38,7 @@ class FeatureScaler:
     def fit(self, demos: Sequence[FeatureTrajectory]) -> FeatureScaler:
         demos = list(demos)
         if not demos:
-            raise ValueError("FeatureScaler.fit needs at least one trajectory")
+            raise UserError("FeatureScaler.fit needs at least one trajectory")
         values = np.concatenate([d.values for d in demos])
         self.names_ = demos[0].names
         self.mean_ = values.mean(axis=0)
@@ -49,7 +50,7 @@ class FeatureScaler:
         if not hasattr(self, "mean_"):
             raise RuntimeError("FeatureScaler.transform before fit")
         if traj.names != self.names_:
-            raise ValueError(f"{traj.source or 'trajectory'} has features {traj.names}, "
+            raise UserError(f"{traj.source or 'trajectory'} has features {traj.names}, "
                              f"the scaler was fitted on {self.names_}")
         return FeatureTrajectory(traj.times, (traj.values - self.mean_) / self.scale_,
                                  traj.names, source=traj.source)
@@ -71,7 +72,7 @@ def recognize(query, references: Mapping[str, Generalization], *,
         ``(label, scores)``: the recognized action, and D for every action.
     """
     if not references:
-        raise ValueError("recognize needs at least one reference generalization")
+        raise UserError("recognize needs at least one reference generalization")
     if features is not None and isinstance(query, FeatureTrajectory):
         query = query.select(features)
     scores = {}
@@ -189,7 +190,7 @@ def leave_one_out(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
     """
     for action, trajs in demos.items():
         if len(trajs) < 2:
-            raise ValueError(f"leave_one_out needs at least 2 demonstrations of {action!r}, "
+            raise UserError(f"leave_one_out needs at least 2 demonstrations of {action!r}, "
                              f"got {len(trajs)}")
     if features is not None:
         demos = {a: [d.select(features) for d in trajs] for a, trajs in demos.items()}

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import UserError
 from ..validation import check_choice, check_float
 from .dtw import discrepancy
 from .trajectory import FeatureTrajectory, check_demonstrations
@@ -128,7 +129,7 @@ class Selection:
         recorded), each with the kept features."""
         demos = list(demos)
         if len(demos) != len(self.sources):
-            raise ValueError(f"the selection is of {len(self.sources)} demonstrations, got {len(demos)}")
+            raise UserError(f"the selection is of {len(self.sources)} demonstrations, got {len(demos)}")
         return [demos[i].select(self.features) for i in self.demonstrations]
 
     def to_dict(self) -> dict:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import TrajectoryError
+from ..errors import TrajectoryError, UserError
 from .feature_space import feature_indices
 from .formats import read_trajectory, write_trajectory
 
@@ -144,12 +144,12 @@ def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTraj
     demos = list(demos)
     if len(demos) < minimum:
         count = "one demonstration" if minimum == 1 else f"{minimum} demonstrations"
-        raise ValueError(f"{what} needs at least {count}, got {len(demos)}")
+        raise UserError(f"{what} needs at least {count}, got {len(demos)}")
     for i, demo in enumerate(demos):
         if not isinstance(demo, FeatureTrajectory):
             raise TypeError(f"demos[{i}] is a {type(demo).__name__}, not a FeatureTrajectory")
         if demo.names != demos[0].names:
-            raise ValueError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
+            raise UserError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
                              f"but demos[0] has {demos[0].names}")
     return demos
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import UserError
 from .measures import spatial_columns
 from .spec import _from
 
@@ -55,7 +56,7 @@ def check_start(spec, start: np.ndarray, names, judge=None) -> None:
     for what, first, given in firsts:
         gap = float(np.linalg.norm(first - seen))
         if gap > START_TOLERANCE_M:
-            raise ValueError(
+            raise UserError(
                 f"action {spec.name!r}: its {what}{_from(given)} starts at x, y, z = {_xyz(first)} m, "
                 f"{100 * gap:.1f} cm from where the camera sees the object when an episode starts, "
                 f"{_xyz(seen)} m: demonstrations are the object's positions in the world frame, from "
@@ -78,7 +79,7 @@ def _check_reachable_from(spec, judge, seen: np.ndarray) -> None:
     if score.at_human_level:
         return
     human_gap = float(np.linalg.norm(judge.human_samples[0, cols] - first))
-    raise ValueError(
+    raise UserError(
         f"action {spec.name!r}: its reference{_from(spec.reference)} starts at x, y, z = {_xyz(first)} m, "
         f"{100 * float(np.linalg.norm(seen - first)):.1f} cm from where the camera sees the object "
         f"when an episode starts, {_xyz(seen)} m, and its held-out repetition "

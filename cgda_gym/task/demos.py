@@ -35,6 +35,7 @@ import numpy as np
 
 from ..core.feature_space import FEATURES
 from ..core.trajectory import FeatureTrajectory
+from ..errors import UserError
 from ..world.camera import DepthCamera, KinectNoise
 from ..world.features import ObjectSensor
 from ..world.kinematics import BodyFrame, rotation_matrix, solve
@@ -104,7 +105,7 @@ class ArmVariability:
         for name in ("grasp_offset", "grasp_turn", "posture"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < math.inf:
-                raise ValueError(f"ArmVariability.{name} must be a finite number >= 0, got {value!r}")
+                raise UserError(f"ArmVariability.{name} must be a finite number >= 0, got {value!r}")
 
 
 def min_jerk(x: np.ndarray) -> np.ndarray:
@@ -133,7 +134,7 @@ class Demonstrator:
                  arm_variability: ArmVariability = ArmVariability()):
         self.action = get_action(action)
         if self.action.demonstrator is None:
-            raise ValueError(f"action {self.action.name!r} has no scripted demonstrator")
+            raise UserError(f"action {self.action.name!r} has no scripted demonstrator")
         self.rate = rate
         self.variability = variability
         self.scene = Scene()
@@ -167,7 +168,7 @@ class Demonstrator:
                 hand more than 1 cm or 0.5 rad off in some frame).
         """
         if not self.arm:
-            raise ValueError("perform_with_arm needs a Demonstrator(..., arm=True)")
+            raise UserError("perform_with_arm needs a Demonstrator(..., arm=True)")
         return self._perform(rng)
 
     def _perform(self, rng: np.random.Generator) -> tuple[FeatureTrajectory, FeatureTrajectory | None]:
@@ -208,7 +209,7 @@ class Demonstrator:
                 self.painter.spray(self.scene.data, *tool, times[k] - times[k - 1] if k else 0.0)
             values[k], visible = self.sensor.observe(self.scene.data)
             if not visible:   # no features to record: zeros would pass for a recording
-                raise ValueError(f"{self.action.name} demo: the camera "
+                raise UserError(f"{self.action.name} demo: the camera "
                                  f"({self.camera.intrinsics.width}x{self.camera.intrinsics.height}) "
                                  f"does not see the object at t = {times[k]:.2f} s; a recording needs "
                                  "it in every frame: give a larger resolution (the default is 160x120)")
@@ -222,7 +223,7 @@ class Demonstrator:
         far = ~((errors[:, 0] <= ARM_TOLERANCE) & (errors[:, 1] <= ARM_ANGLE_TOLERANCE))  # NaN is far
         if far.any():
             k = int(np.argmax(far))
-            raise ValueError(f"{source}: the arm cannot follow the demonstrated path: at t = "
+            raise UserError(f"{source}: the arm cannot follow the demonstrated path: at t = "
                              f"{times[k]:.2f} s its hand is {1000 * errors[k, 0]:.1f} mm and "
                              f"{math.degrees(errors[k, 1]):.1f} degrees off (at most "
                              f"{1000 * ARM_TOLERANCE:g} mm and {math.degrees(ARM_ANGLE_TOLERANCE):.1f} "
@@ -298,7 +299,7 @@ def _record(action, n: int, seed: int, arm: bool, kwargs: dict):
         try:
             observed, points = demonstrator._perform(np.random.default_rng(stream))
         except ValueError as error:
-            raise ValueError(f"{label} (seed {seed}): {error}") from None
+            raise UserError(f"{label} (seed {seed}): {error}") from None
         out.append((_renamed(observed, label),
                     None if points is None else _renamed(points, f"{label}-arm")))
     return out

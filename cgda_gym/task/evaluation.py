@@ -17,6 +17,7 @@ import functools
 
 import numpy as np
 
+from ..errors import UserError
 from ..validation import check_choice, check_int
 from .backends import BACKENDS, ProcessBackend, RayBackend, SerialBackend, ThreadBackend
 from .genome import GenomeSpace
@@ -68,15 +69,15 @@ class TrajectoryEvaluator:
     def __init__(self, env_kwargs: dict | None = None, workers: int = 1, seed: int | None = 0,
                  backend: str | None = None, ray_address: str | None = None):
         if ray_address is not None and (not isinstance(ray_address, str) or not ray_address):
-            raise ValueError(f"ray_address must be a cluster's host:port or None, got {ray_address!r}")
+            raise UserError(f"ray_address must be a cluster's host:port or None, got {ray_address!r}")
         self.workers = check_int(workers, "workers", 1)
         self.backend_name = backend or ("ray" if ray_address else "serial" if workers == 1 else "process")
         check_choice(self.backend_name, "backend", BACKENDS)
         if self.backend_name == "serial" and self.workers != 1:
-            raise ValueError(f"the serial backend evaluates with 1 worker, not {workers}: "
+            raise UserError(f"the serial backend evaluates with 1 worker, not {workers}: "
                              "choose backend='thread', 'process' or 'ray' for more")
         if ray_address is not None and self.backend_name != "ray":
-            raise ValueError(f"ray_address is for the ray backend, not {self.backend_name!r}")
+            raise UserError(f"ray_address is for the ray backend, not {self.backend_name!r}")
         env_kwargs = {"ground_truth": False, **(env_kwargs or {})}
         env_kwargs["action"] = get_action(env_kwargs.get("action", "wax")).portable()
         self.env_kwargs = env_kwargs
@@ -138,10 +139,10 @@ class TrajectoryEvaluator:
         if genomes.ndim == 1:
             genomes = genomes[None]
         if genomes.ndim != 2 or genomes.shape[1] != self.genome_size:
-            raise ValueError(f"genomes must have shape (batch, {self.genome_size}), got {genomes.shape}")
+            raise UserError(f"genomes must have shape (batch, {self.genome_size}), got {genomes.shape}")
         if not np.isfinite(genomes).all():
             row = int(np.argmax(~np.isfinite(genomes).all(axis=1)))
-            raise ValueError(f"genome {row} holds a non-finite value")
+            raise UserError(f"genome {row} holds a non-finite value")
         if len(genomes) == 0:
             return np.zeros(0)
         backend = self._local if self._backend is None or len(genomes) == 1 else self._backend

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.paths import SPATIAL
+from ..errors import UserError
 from ..world.kinematics import frame_in_body, rotation_matrix, solve
 from .demos import min_jerk
 from .genome import GenomeSpace
@@ -100,7 +101,7 @@ def imitate(env) -> Imitation:
     else:
         names = list(base.reference.names)
         if not set(SPATIAL) <= set(names):
-            raise ValueError(f"replay: the action {spec.name!r} has no scripted demonstrator and its "
+            raise UserError(f"replay: the action {spec.name!r} has no scripted demonstrator and its "
                              f"reference has no x, y and z (it has {', '.join(names)}): there is no "
                              "motion to imitate")
         cols = [names.index(f) for f in SPATIAL]

@@ -49,6 +49,7 @@ from ..core.feature_space import FEATURE_BOUNDS, FEATURE_FLOORS
 from ..core.generalization import Generalization
 from ..core.paths import SPATIAL, feature_scales, path_error
 from ..core.trajectory import FeatureTrajectory
+from ..errors import UserError
 from .measures import aligned_error, peak_gap, peak_gaps, resample, spatial_columns, stray, time_error
 from .objectives import EXECUTION_OBJECTIVE, OBJECTIVES, get_objective
 
@@ -222,7 +223,7 @@ class Judge:
         self.path_features = tuple(path_features or self.features)
         missing = sorted(set(self.path_features) - set(self.features))
         if missing:
-            raise ValueError(f"path features {missing} are not among the features {list(self.features)}")
+            raise UserError(f"path features {missing} are not among the features {list(self.features)}")
         self._path = [self.features.index(f) for f in self.path_features]
         self.in_place = bool(in_place)
         if bounds is None:
@@ -245,7 +246,7 @@ class Judge:
         else:
             self.units = self.aligned_units = None
             if self._objective.needs_yardstick:
-                raise ValueError(f"the objective {objective!r} needs a yardstick: a held-out human "
+                raise UserError(f"the objective {objective!r} needs a yardstick: a held-out human "
                                  "repetition, or a reference that records its demonstrations' spread")
         floor = UNIT_FLOOR * FEATURE_FLOORS[SPATIAL[0]]
         #: The score's unit of stray: the human's, never below half the centroid's floor (None: no stray).
@@ -325,7 +326,7 @@ class Judge:
             executed = executed.values
         values = np.asarray(executed, dtype=np.float64)
         if values.shape != self.reference_samples.shape:
-            raise ValueError(f"the execution has shape {values.shape}; this judge's frames and "
+            raise UserError(f"the execution has shape {values.shape}; this judge's frames and "
                              f"features are {self.reference_samples.shape}")
         d, per_feature = discrepancy(values, self.reference_samples, per_feature=True)
         measures, ratios = self.measures(values, self.reference_samples, d, per_feature)

@@ -20,6 +20,7 @@ from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
+from ..errors import UserError
 from ..limits import usable_cores
 from ..validation import check_int
 
@@ -40,7 +41,7 @@ MAX_WORKER_DEATHS = 3
 def _check_workers(workers, limit: int, what: str) -> int:
     workers = check_int(workers, "workers", 1)
     if workers > limit:
-        raise ValueError(f"workers={workers} is more than {what}: use at most {limit} workers")
+        raise UserError(f"workers={workers} is more than {what}: use at most {limit} workers")
     return workers
 
 
@@ -62,7 +63,7 @@ class SerialBackend:
 
     def __init__(self, env_factory, workers: int = 1):
         if workers != 1:
-            raise ValueError(f"the serial backend evaluates with 1 worker, not {workers}")
+            raise UserError(f"the serial backend evaluates with 1 worker, not {workers}")
         self.workers = 1
         self.env = env_factory()
 

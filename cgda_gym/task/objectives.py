@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.paths import dependent_discrepancy
+from ..errors import UserError
 from .measures import aligned_error, peak_gap
 
 __all__ = ["Objective", "REGISTRY", "OBJECTIVES", "EXECUTION_OBJECTIVE", "get_objective"]
@@ -134,5 +135,5 @@ EXECUTION_OBJECTIVE = "human-level+excess"
 def get_objective(name: str) -> Objective:
     """The objective named ``name``; a ValueError naming the choices otherwise."""
     if not isinstance(name, str) or name not in REGISTRY:
-        raise ValueError(f"objective must be one of {OBJECTIVES}, got {name!r}")
+        raise UserError(f"objective must be one of {OBJECTIVES}, got {name!r}")
     return REGISTRY[name]

@@ -20,6 +20,7 @@ from collections.abc import Mapping
 import gymnasium as gym
 
 from ..core.online import StreamingRecognizer
+from ..errors import UserError
 
 __all__ = ["RecognitionInfo"]
 
@@ -43,7 +44,7 @@ class RecognitionInfo(gym.Wrapper):
         names = next(iter(references.values())).names if references else ()
         missing = [f for f in names if f not in base.features]
         if missing:
-            raise ValueError(f"the references' features {list(names)} are not all observed: the "
+            raise UserError(f"the references' features {list(names)} are not all observed: the "
                              f"environment has {list(base.features)}; make it with "
                              f"features={list(names)!r} or more")
         self._columns = [list(base.features).index(f) for f in names]

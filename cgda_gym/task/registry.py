@@ -13,6 +13,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 
 from ..core.generalization import Generalization
+from ..errors import UserError
 from ..validation import check_regular_file
 from .actions import BUILTIN
 from .spec import ENTRY_POINT_GROUP, NAME, ActionSpec
@@ -30,7 +31,7 @@ def register_action(spec: ActionSpec, *, gym: bool = True) -> ActionSpec:
         raise TypeError(f"register_action takes an ActionSpec, got {type(spec).__name__}")
     known = _ACTIONS.get(spec.name)
     if known is not None and known != spec:
-        raise ValueError(f"an action named {spec.name!r} is registered already")
+        raise UserError(f"an action named {spec.name!r} is registered already")
     _ACTIONS[spec.name] = spec
     if gym:
         from gymnasium.envs.registration import register, registry
@@ -66,7 +67,7 @@ def get_action(action: ActionSpec | str | os.PathLike) -> ActionSpec:
             spec = plugin.load()
             spec = spec() if callable(spec) and not isinstance(spec, ActionSpec) else spec
             if not isinstance(spec, ActionSpec) or spec.name != action:
-                raise ValueError(f"the entry point {action!r} of {ENTRY_POINT_GROUP} must give an "
+                raise UserError(f"the entry point {action!r} of {ENTRY_POINT_GROUP} must give an "
                                  f"ActionSpec named {action!r}")
             return register_action(spec)
     path = Path(action)
@@ -75,7 +76,7 @@ def get_action(action: ActionSpec | str | os.PathLike) -> ActionSpec:
     if path.suffix == ".npz":
         check_regular_file(path, "generalization file", missing=FileNotFoundError)
         return ActionSpec.from_generalization(path)
-    raise ValueError(f"action must be one of {action_names()}, a spec file (.toml, .json) or "
+    raise UserError(f"action must be one of {action_names()}, a spec file (.toml, .json) or "
                      f"the path of a saved Generalization (.npz), got {os.fspath(action)!r}")
 
 

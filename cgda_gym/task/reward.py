@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.dtw import IncrementalDiscrepancy, discrepancy
+from ..errors import UserError
 
 __all__ = ["REWARD_MODES", "discrepancy_so_far", "discrepancy_bound", "reward", "EpisodeDiscrepancy"]
 
@@ -65,6 +66,6 @@ class EpisodeDiscrepancy:
         """(D, D per feature) of ``observed[:frames]``, whose first
         :attr:`frames` rows are those of the previous update."""
         if frames < self._dtw.n:
-            raise ValueError(f"frames went back from {self._dtw.n} to {frames}: call reset() "
+            raise UserError(f"frames went back from {self._dtw.n} to {frames}: call reset() "
                              "for a new episode")
         return self._dtw.extend(observed[self._dtw.n:frames])

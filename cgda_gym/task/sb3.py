@@ -36,6 +36,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from ..errors import UserError
 from ..sb3_threads import ThreadVecEnv
 from ..validation import check_int
 
@@ -70,7 +71,7 @@ class SB3VecEnv(VecEnv):
     def __init__(self, vector_env: VectorEnv):
         mode = vector_env.metadata.get("autoreset_mode")
         if mode != AutoresetMode.SAME_STEP:
-            raise ValueError(f"SB3VecEnv needs a vector environment that resets a world on the step its "
+            raise UserError(f"SB3VecEnv needs a vector environment that resets a world on the step its "
                              f"episode ends (AutoresetMode.SAME_STEP), got {mode}: make it with "
                              "autoreset_mode=AutoresetMode.SAME_STEP, or use make_sb3_vec_env")
         self.venv = vector_env

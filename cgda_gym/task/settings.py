@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.feature_space import FEATURE_BOUNDS, check_features
+from ..errors import UserError
 from ..validation import check_float, check_int, check_names
 from .objectives import get_objective
 from .reward import REWARD_MODES
@@ -74,34 +75,34 @@ class EnvSettings:
         reference = spec.generalization
         missing = [f for f in features if f not in reference.names]
         if missing:
-            raise ValueError(f"features {missing} not available: the reference of "
+            raise UserError(f"features {missing} not available: the reference of "
                              f"{spec.name!r} has {reference.names}")
         if joints is not None:
             joints = check_names(joints, "joints", what="joint names", example=spec.joints)
         check_int(n_waypoints, "n_waypoints", 1)
         for name, flag in (("camera_noise", camera_noise), ("ground_truth", ground_truth)):
             if not isinstance(flag, (bool, np.bool_)):
-                raise ValueError(f"{name} must be True or False, got {flag!r}")
+                raise UserError(f"{name} must be True or False, got {flag!r}")
         for name, size in (("camera_resolution", camera_resolution),
                            ("render_resolution", render_resolution)):
             if isinstance(size, (str, bytes)) or not isinstance(size, Sequence) or len(size) != 2 \
                     or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size):
-                raise ValueError(f"{name} must be (width, height), two integers, got {size!r}")
+                raise UserError(f"{name} must be (width, height), two integers, got {size!r}")
         check_float(reset_noise_scale, "reset_noise_scale (radians)", 0, math.pi)
         # bounded so that the objective plus it cannot overflow to inf
         obstacle_cost = check_float(obstacle_cost, "obstacle_cost", 0, MAX_OBSTACLE_COST)
         check_float(timestep, "timestep (seconds)", above=0, maximum=1.0)
         check_float(sample_rate, "sample_rate (frames per second)", above=0, maximum=1e4)
         if tracked_body is not None and (not isinstance(tracked_body, str) or not tracked_body):
-            raise ValueError(f"tracked_body must be a body's name (a string) or None, got {tracked_body!r}")
+            raise UserError(f"tracked_body must be a body's name (a string) or None, got {tracked_body!r}")
         if reward_mode not in REWARD_MODES:
-            raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
+            raise UserError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
         get_objective(objective)
         if not (timestep > 0 and sample_rate > 0 and 1.0 / sample_rate >= timestep):
-            raise ValueError(f"need timestep > 0 and sample_rate > 0 with one frame per at least "
+            raise UserError(f"need timestep > 0 and sample_rate > 0 with one frame per at least "
                              f"one time step; got timestep={timestep}, sample_rate={sample_rate}")
         if render_mode is not None and render_mode not in render_modes:
-            raise ValueError(f"render_mode must be None or one of {render_modes}")
+            raise UserError(f"render_mode must be None or one of {render_modes}")
         return cls(spec, features, joints, int(n_waypoints), camera_backend, tuple(camera_resolution),
                    camera_noise, sample_rate, timestep, reward_mode, float(reset_noise_scale),
                    bool(ground_truth), tracked_body or spec.tracked_body, render_mode,
@@ -122,7 +123,7 @@ class EnvSettings:
         try:
             return spec.judge(timing.sample_times / timing.sample_times[-1], self.features, objective)
         except ValueError as err:
-            raise ValueError(f"CGDAEnv(action={spec.name!r}, objective={objective!r}): {err}") from None
+            raise UserError(f"CGDAEnv(action={spec.name!r}, objective={objective!r}): {err}") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,7 +156,7 @@ class Timing:
         frames_per_waypoint = max(1, round(reference.duration / n_waypoints / frame_dt))
         n_frames = n_waypoints * frames_per_waypoint + 1
         if n_frames > MAX_EPISODE_FRAMES or n_frames * steps_per_frame > MAX_EPISODE_PHYSICS_STEPS:
-            raise ValueError(
+            raise UserError(
                 f"an episode of {n_waypoints} waypoints over the {spec.name!r} reference's "
                 f"{reference.duration:g} s, at {1.0 / frame_dt:g} frames per second and "
                 f"{steps_per_frame} physics steps per frame, would take {n_frames} camera frames "

@@ -46,6 +46,7 @@ from ..core.feature_space import check_features, check_metres
 from ..core.generalization import Generalization
 from ..core.toml_writer import toml_text
 from ..core.trajectory import FeatureTrajectory
+from ..errors import UserError
 from ..validation import (check_bool, check_format_version, check_names, check_path_within,
                           check_regular_file, check_unknown_keys, parse_document, read_text)
 from .spec_parts import Demonstration, StartState
@@ -121,19 +122,19 @@ class ActionSpec:
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not NAME.match(self.name):
-            raise ValueError(f"ActionSpec.name must be letters, digits, '-' or '_' (starting with a "
+            raise UserError(f"ActionSpec.name must be letters, digits, '-' or '_' (starting with a "
                              f"letter or digit), got {self.name!r}")
         where = f"action {self.name!r}"
         object.__setattr__(self, "features", check_features(self.features, where))
         if self.path_features is not None:
             path = check_features(self.path_features, f"{where}, path_features")
             if set(path) - set(self.features):
-                raise ValueError(f"{where}: path_features {list(path)} must be among its features "
+                raise UserError(f"{where}: path_features {list(path)} must be among its features "
                                  f"{list(self.features)}")
             object.__setattr__(self, "path_features", path)
         joints = _as_tuple(self.joints, "joints", where)
         if not joints or len(set(joints)) != len(joints) or not all(isinstance(j, str) for j in joints):
-            raise ValueError(f"{where}: joints must be distinct joint names, got {list(joints)}")
+            raise UserError(f"{where}: joints must be distinct joint names, got {list(joints)}")
         object.__setattr__(self, "joints", joints)
         if not isinstance(self.reference, (Generalization, str, os.PathLike)):
             raise TypeError(f"{where}: reference must be a Generalization or the path of one, "
@@ -143,22 +144,22 @@ class ActionSpec:
         if not isinstance(self.start, StartState):
             raise TypeError(f"{where}: start must be a StartState, got {self.start!r}")
         if not isinstance(self.tracked_body, str) or not self.tracked_body or self.tracked_body == "world":
-            raise ValueError(f"{where}: tracked_body must name a body of the scene that the camera "
+            raise UserError(f"{where}: tracked_body must name a body of the scene that the camera "
                              f"tracks (such as 'object'; not the fixed 'world'), got {self.tracked_body!r}")
         if not isinstance(self.description, str):
-            raise ValueError(f"{where}: description must be text, got {self.description!r}")
+            raise UserError(f"{where}: description must be text, got {self.description!r}")
         if self.variant is not None:
             from ..world.variants import get_variant
             try:
                 get_variant(self.variant)
             except ValueError as err:
-                raise ValueError(f"{where}: {err}") from None
+                raise UserError(f"{where}: {err}") from None
         if self.robot is not None:
             from ..world.robot import get_robot
             try:
                 get_robot(self.robot)
             except ValueError as err:
-                raise ValueError(f"{where}: {err}") from None
+                raise UserError(f"{where}: {err}") from None
 
     # ------------------------------------------------------------ contents
     @cached_property
@@ -168,7 +169,7 @@ class ActionSpec:
             else Generalization.load(self.reference)
         missing = [f for f in self.features if f not in ref.names]
         if missing:
-            raise ValueError(f"action {self.name!r}: its reference has no {missing} "
+            raise UserError(f"action {self.name!r}: its reference has no {missing} "
                              f"(it has {list(ref.names)})")
         check_metres(ref.points, ref.names, f"action {self.name!r}: its reference{_from(self.reference)}")
         return ref
@@ -218,10 +219,10 @@ class ActionSpec:
         The files it names must exist."""
         path = Path(path)
         if path.suffix not in (".toml", ".json"):
-            raise ValueError(f"{path}: an action spec file ends in .toml or .json")
+            raise UserError(f"{path}: an action spec file ends in .toml or .json")
         check_regular_file(path, "action spec file", missing=FileNotFoundError)
         if path.stat().st_size > limits.MAX_SPEC_FILE_BYTES:
-            raise ValueError(f"{path}: {path.stat().st_size:,} bytes, more than the "
+            raise UserError(f"{path}: {path.stat().st_size:,} bytes, more than the "
                              f"{limits.MAX_SPEC_FILE_BYTES:,} of a spec file "
                              "(cgda_gym.limits.MAX_SPEC_FILE_BYTES)")
         text = read_text(path, what="action spec file")
@@ -231,13 +232,13 @@ class ActionSpec:
     @classmethod
     def _from_mapping(cls, raw: Mapping, path: Path, confined: bool = True) -> ActionSpec:
         if not isinstance(raw, Mapping):
-            raise ValueError(f"{path}: expected a table of fields")
+            raise UserError(f"{path}: expected a table of fields")
         check_format_version(raw.get("format_version"), str(path), (SPEC_FORMAT_VERSION,))
         allowed = {f.name for f in fields(cls)} - {"demonstrator"} | {"format_version"}
         check_unknown_keys(raw, allowed, str(path), what="fields")
         for key in ("name", "reference", "features"):
             if key not in raw:
-                raise ValueError(f"{path}: the field {key!r} is missing")
+                raise UserError(f"{path}: the field {key!r} is missing")
         kwargs = {k: v for k, v in raw.items() if k != "format_version"}
         named = {}
         from ..world.robot import ROBOTS
@@ -247,7 +248,7 @@ class ActionSpec:
                 continue
             if kwargs.get(key) is not None:
                 if not isinstance(kwargs[key], str) or not kwargs[key]:
-                    raise ValueError(f"{path}: {key} must be a path (a string)")
+                    raise UserError(f"{path}: {key} must be a path (a string)")
                 if confined:
                     target = check_path_within(kwargs[key], path.parent, f"{path}: {key}")
                 else:
@@ -257,16 +258,16 @@ class ActionSpec:
         if "start" in kwargs:
             start = kwargs["start"]
             if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position", "fixed", "arm"}:
-                raise ValueError(f"{path}: start takes grasped, object_position, fixed and arm, "
+                raise UserError(f"{path}: start takes grasped, object_position, fixed and arm, "
                                  f"got {start!r}")
             try:
                 kwargs["start"] = StartState(**start)
             except (TypeError, ValueError) as err:
-                raise ValueError(f"{path}: {err}") from None
+                raise UserError(f"{path}: {err}") from None
         try:
             spec = cls(**kwargs)
         except (TypeError, ValueError) as err:
-            raise ValueError(f"{path}: {err}") from None
+            raise UserError(f"{path}: {err}") from None
         for key, (given, target) in named.items():
             if not target.exists():
                 raise FileNotFoundError(f"{path}: {key} {given!r}: no such file (looked for "
@@ -280,7 +281,7 @@ class ActionSpec:
         objects rather than paths. Returns the path."""
         path = Path(path)
         if path.suffix not in (".toml", ".json"):
-            raise ValueError(f"{path}: an action spec file ends in .toml or .json")
+            raise UserError(f"{path}: an action spec file ends in .toml or .json")
         for key in ("reference", "held_out"):
             value = getattr(self, key)
             if isinstance(value, (str, os.PathLike)) and not Path(value).is_file():
@@ -335,7 +336,7 @@ class ActionSpec:
         gen = Generalization.load(path)
         features = [f for f in gen.names if f in FEATURES]
         if not features:
-            raise ValueError(f"{path}: the generalization has none of the camera's features "
+            raise UserError(f"{path}: the generalization has none of the camera's features "
                              f"{FEATURES} (it has {list(gen.names)})")
         stem = re.sub(r"[^A-Za-z0-9_-]", "_", Path(path).stem) or "action"
         if not stem[0].isalnum():
@@ -365,7 +366,7 @@ def _robot_entry(robot, folder: Path) -> str:
         return source.relative_to(folder).as_posix()
     copy = folder / f"{found.name}-robot.toml"
     if copy.exists() and get_robot(copy).fingerprint != found.fingerprint:
-        raise ValueError(f"{copy}: a robot file of another robot {found.name!r} is there already; the "
+        raise UserError(f"{copy}: a robot file of another robot {found.name!r} is there already; the "
                          f"spec would carry its copy of {found.where} under that name: save the spec "
                          "in another folder")
     return found.save(copy).name

@@ -35,6 +35,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import limits
+from ..errors import UserError
 from ..limits import usable_cores
 from ..validation import check_int
 
@@ -67,7 +68,7 @@ class CGDAVectorEnv(VectorEnv):
         try:
             self.autoreset_mode = AutoresetMode(autoreset_mode)
         except ValueError:
-            raise ValueError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
+            raise UserError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
                              f"got {autoreset_mode!r}") from None
         threads = min(self.num_envs, usable_cores()) if threads is None else threads
         self.threads = min(check_int(threads, "threads", 1), self.num_envs)
@@ -115,14 +116,14 @@ class CGDAVectorEnv(VectorEnv):
         else:
             seeds = list(seed)
             if len(seeds) != self.num_envs:
-                raise ValueError(f"seed: a list of {self.num_envs} seeds (one per world), got {len(seeds)}")
+                raise UserError(f"seed: a list of {self.num_envs} seeds (one per world), got {len(seeds)}")
         options = dict(options) if options else {}
         mask = options.pop("reset_mask", None)
         if mask is None:
             mask = np.ones(self.num_envs, dtype=bool)
         elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_
                   and mask.shape == (self.num_envs,) and mask.any()):
-            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) "
+            raise UserError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) "
                              f"with at least one True, got {mask!r}")
         env_options = options or None
 
@@ -141,7 +142,7 @@ class CGDAVectorEnv(VectorEnv):
     def step(self, actions):
         actions = np.asarray(actions)
         if actions.shape != self.action_space.shape:
-            raise ValueError(f"actions must have shape {self.action_space.shape} (num_envs, "
+            raise UserError(f"actions must have shape {self.action_space.shape} (num_envs, "
                              f"actions per world), got {actions.shape}")
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset.any():
@@ -202,7 +203,7 @@ class CGDAVectorEnv(VectorEnv):
         if not isinstance(values, (list, tuple)):
             values = [values] * self.num_envs
         if len(values) != self.num_envs:
-            raise ValueError(f"set_attr({name!r}): {self.num_envs} values (one per world), got {len(values)}")
+            raise UserError(f"set_attr({name!r}): {self.num_envs} values (one per world), got {len(values)}")
         for env, value in zip(self.envs, values):
             setattr(env, name, value)
 

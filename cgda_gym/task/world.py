@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from ..errors import UserError
 from ..world.camera import DepthCamera, KinectNoise
 from ..world.engine import FrameEngine
 from ..world.features import ObjectSensor
@@ -98,10 +99,10 @@ class World:
         model = self.scene.model
         cameras = [model.camera(i).name for i in range(model.ncam)]
         if camera_name not in cameras:
-            raise ValueError(f"camera_name must be one of the scene's cameras {cameras}, got {camera_name!r}")
+            raise UserError(f"camera_name must be one of the scene's cameras {cameras}, got {camera_name!r}")
         off = (model.vis.global_.offwidth, model.vis.global_.offheight)
         if not all(1 <= v <= limit for v, limit in zip(render_resolution, off)):
-            raise ValueError(f"render_resolution {render_resolution[0]}x{render_resolution[1]} "
+            raise UserError(f"render_resolution {render_resolution[0]}x{render_resolution[1]} "
                              f"outside 1x1 to {off[0]}x{off[1]} (the model's offscreen buffer)")
 
     def frame_engine(self, steps_per_frame: int, bounds, frame_by_frame: bool) -> FrameEngine | None:
@@ -154,7 +155,7 @@ class World:
             model, data = self.scene.model, self.scene.data
             body = model.body(model.geom_bodyid[self.sensor.geoms[0]])
             where = ", ".join(f"{v:.3g}" for v in data.xpos[body.id])
-            raise ValueError(f"the tracked body {body.name!r} is not visible to the camera at the "
+            raise UserError(f"the tracked body {body.name!r} is not visible to the camera at the "
                              f"start of the {action_name!r} action: it is at ({where}) m "
                              "in the world frame, out of the camera's view or hidden; put it where "
                              "the camera sees it (the spec's start.object_position)")
@@ -166,11 +167,11 @@ class World:
         # float32 like the action space, so every path (genome, policy, vector env) gives the same D
         action, shape = np.asarray(action), (len(self.joints),)
         if action.dtype.kind not in "iuf":  # complex: its imaginary part would be dropped; bools are no angles
-            raise ValueError(f"action must hold real numbers, got dtype {action.dtype}")
+            raise UserError(f"action must hold real numbers, got dtype {action.dtype}")
         if action.shape != shape:
-            raise ValueError(f"action must have shape {shape}, got {action.shape}")
+            raise UserError(f"action must have shape {shape}, got {action.shape}")
         if not np.isfinite(action).all():
-            raise ValueError(f"action holds a non-finite value: {action}")
+            raise UserError(f"action holds a non-finite value: {action}")
         # clipped first, so that a finite action beyond float32's range is not taken for inf
         action = np.minimum(np.maximum(action, -1.0), 1.0).astype(np.float32).astype(np.float64)
         return self.ctrl_low + (action + 1.0) / 2.0 * (self.ctrl_high - self.ctrl_low)

@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..errors import UserError
+
 __all__ = ["DepthCamera", "Frame", "Intrinsics", "KinectNoise", "BACKENDS"]
 
 BACKENDS = ("raycast", "opengl")
@@ -166,16 +168,16 @@ class DepthCamera:
                  height: int = 120, backend: str = "raycast", noise: KinectNoise | None = None,
                  rng: np.random.Generator | None = None):
         if backend not in BACKENDS:
-            raise ValueError(f"unknown camera backend {backend!r}; choose one of {BACKENDS}")
+            raise UserError(f"unknown camera backend {backend!r}; choose one of {BACKENDS}")
         if not (1 <= width <= MAX_RESOLUTION[0] and 1 <= height <= MAX_RESOLUTION[1]):
-            raise ValueError(f"camera resolution {width}x{height} outside 1x1 to "
+            raise UserError(f"camera resolution {width}x{height} outside 1x1 to "
                              f"{MAX_RESOLUTION[0]}x{MAX_RESOLUTION[1]}")
         cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam_id < 0:
             names = [model.camera(i).name for i in range(model.ncam)]
-            raise ValueError(f"no camera named {camera!r} in the model; it has {names}")
+            raise UserError(f"no camera named {camera!r} in the model; it has {names}")
         if noise is not None and rng is None:
-            raise ValueError("a noisy camera needs rng, a numpy.random.Generator")
+            raise UserError("a noisy camera needs rng, a numpy.random.Generator")
         self.model = model
         self.camera = camera
         self.cam_id = cam_id

@@ -30,6 +30,8 @@ import os
 import mujoco
 import numpy as np
 
+from ..errors import UserError
+
 __all__ = ["FrameEngine", "compiled_mj_step"]
 
 #: The compiled path runs while the data's arena (contacts, constraints, the
@@ -93,7 +95,7 @@ class FrameEngine:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, sensor, actuators: np.ndarray,
                  nstep: int, low: np.ndarray, high: np.ndarray, touch: np.ndarray | None = None):
         if not sensor.lean:
-            raise ValueError("FrameEngine needs a lean sensor (the raycast camera, no noise)")
+            raise UserError("FrameEngine needs a lean sensor (the raycast camera, no noise)")
         self.model, self.data, self.sensor = model, data, sensor
         self._step = compiled_mj_step()
         self._actuators = np.ascontiguousarray(actuators, dtype=np.int64)

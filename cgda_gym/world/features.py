@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 
 from ..core.feature_space import FEATURES, UNITS
+from ..errors import UserError
 from .camera import DepthCamera, Frame, Intrinsics
 
 __all__ = ["FEATURES", "UNITS", "ObjectSensor", "region_features", "features_from_sums", "body_geoms"]
@@ -84,9 +85,9 @@ def body_geoms(model: mujoco.MjModel, body: str) -> np.ndarray:
     """Ids of the geoms of ``body`` and of the bodies below it."""
     root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
     if root < 0:
-        raise ValueError(f"no body named {body!r} in the model")
+        raise UserError(f"no body named {body!r} in the model")
     if root == 0:  # every geom is below the world: the floor, the robot, the object
-        raise ValueError(f"the body {body!r} is the fixed world, not an object the camera can track; "
+        raise UserError(f"the body {body!r} is the fixed world, not an object the camera can track; "
                          "name the object's body (such as 'object')")
     bodies = {root}
     for b in range(root + 1, model.nbody):  # children come after their parent
@@ -114,7 +115,7 @@ class ObjectSensor:
                  features: Sequence[str] = FEATURES):
         unknown = [f for f in features if f not in FEATURES]
         if unknown or not features:
-            raise ValueError(f"unknown features {unknown}; choose from {FEATURES}")
+            raise UserError(f"unknown features {unknown}; choose from {FEATURES}")
         self.camera = camera
         self.model = camera.model
         self.features = tuple(features)

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..errors import UserError
+
 __all__ = ["BodyFrame", "Solution", "solve", "frame_in_body", "rotation_matrix"]
 
 #: Metres of position error one radian of orientation error weighs: 0.01 makes
@@ -88,7 +90,7 @@ def solve(model: mujoco.MjModel, qpos: np.ndarray, joints: Sequence[str], frame:
     smallest weighted error met (a target out of reach ends as near as the
     steps got, not wherever they wandered)."""
     if rotation is not None and aim is not None:
-        raise ValueError("solve: give a rotation or an aim, not both")
+        raise UserError("solve: give a rotation or an aim, not both")
     if rotation is not None:
         rotation = np.asarray(rotation, dtype=np.float64)
     if aim is not None:

@@ -29,6 +29,8 @@ import math
 import mujoco
 import numpy as np
 
+from ..errors import UserError
+
 __all__ = ["Painter", "PAINT_RGBA", "SprayNozzle"]
 
 #: The paint: blue (hue 232.5 degrees), against the object's green (hue 124).
@@ -48,7 +50,7 @@ class SprayNozzle:
     def __init__(self, rate: float = 0.05, cone: float = 40.0, spread: float = 15.0, reach: float = 0.6):
         for name, value in (("rate", rate), ("cone", cone), ("spread", spread), ("reach", reach)):
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"SprayNozzle.{name} must be a positive number, got {value!r}")
+                raise UserError(f"SprayNozzle.{name} must be a positive number, got {value!r}")
         self.rate, self.reach = float(rate), float(reach)
         self.cos_cone = math.cos(math.radians(cone))
         self.spread = math.radians(spread)
@@ -68,13 +70,13 @@ class Painter:
                  colour=PAINT_RGBA):
         body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
         if body_id < 0:
-            raise ValueError(f"no body named {body!r} in the model")
+            raise UserError(f"no body named {body!r} in the model")
         self.model = model
         self.body = body_id
         self.tiles = np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] == body_id
                                and model.geom(g).name.startswith("paint")], dtype=np.int32)
         if not len(self.tiles):
-            raise ValueError(f"the body {body!r} has no paint tiles (geoms named paint*)")
+            raise UserError(f"the body {body!r} has no paint tiles (geoms named paint*)")
         self.nozzle = nozzle or SprayNozzle()
         self.colour = np.array(colour, dtype=np.float64)
         self._clean = model.geom_rgba[self.tiles].copy()

@@ -21,6 +21,7 @@ from functools import cached_property
 import mujoco
 import numpy as np
 
+from ..errors import UserError
 from ..resources import asset_path
 from .kinematics import BodyFrame, frame_in_body
 from .robot import ROBOTS, Robot, get_robot
@@ -63,11 +64,11 @@ def robot_of(variant, robot=None) -> Robot:
     if variant.scene != "scene.xml":   # a variant of another robot (other-arm)
         own = next(r for r in ROBOTS if get_robot(r).scene == variant.scene)
         if robot is not None and chosen.name != own:
-            raise ValueError(f"the variant {variant.name!r} is the robot {own!r}; the robot "
+            raise UserError(f"the variant {variant.name!r} is the robot {own!r}; the robot "
                              f"{chosen.name!r} was given too: give one of them")
         return get_robot(own)
     if chosen.composed and variant.arm_offset:
-        raise ValueError(f"the variant {variant.name!r} shifts the start of TEO's joints "
+        raise UserError(f"the variant {variant.name!r} shifts the start of TEO's joints "
                          f"({', '.join(n for n, _ in variant.arm_offset)}), which the robot "
                          f"{chosen.name!r} ({chosen.where}) does not have")
     return chosen
@@ -118,7 +119,7 @@ class Scene:
         try:
             return np.array([self.model.site(f"{point}_point").id for point in ARM_POINTS])
         except KeyError:
-            raise ValueError(f"the robot {self.robot.name!r} has no sites "
+            raise UserError(f"the robot {self.robot.name!r} has no sites "
                              f"{', '.join(p + '_point' for p in ARM_POINTS)}: its arm's points "
                              "cannot be tracked (the demonstrator's arm is TEO's)") from None
 
@@ -136,7 +137,7 @@ class Scene:
         joints = tuple(joints)
         bad = [j for j in joints if j not in self.arm_joints]
         if bad or not joints or len(set(joints)) != len(joints):
-            raise ValueError(f"{where} must be distinct arm joints from {self.arm_joints}, got {joints}")
+            raise UserError(f"{where} must be distinct arm joints from {self.arm_joints}, got {joints}")
         return joints
 
     def actuators(self, joints: Sequence[str]) -> np.ndarray:
@@ -178,7 +179,7 @@ class Scene:
         if not start.arm:
             return
         if not self.robot.teo:
-            raise ValueError(f"{where}.arm is a pose of the TEO arm's joints, and the robot "
+            raise UserError(f"{where}.arm is a pose of the TEO arm's joints, and the robot "
                              f"{self.robot.name!r} is another: an action that starts from "
                              "an arm pose (such as PAINT) cannot run there")
         names, angles = zip(*start.arm)
@@ -187,7 +188,7 @@ class Scene:
         bad = [f"{n} = {a:g} (range {lo:g} to {hi:g})"
                for n, a, lo, hi in zip(names, angles, low, high) if not lo <= a <= hi]
         if bad:
-            raise ValueError(f"{where}.arm outside the joints' ranges: {', '.join(bad)}")
+            raise UserError(f"{where}.arm outside the joints' ranges: {', '.join(bad)}")
 
     def object_home_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """(position, quaternion) of the object in the ``home`` keyframe."""

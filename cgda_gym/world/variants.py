@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..errors import UserError
+
 __all__ = ["Obstacle", "Variant", "VARIANTS", "get_variant", "build"]
 
 
@@ -112,7 +114,7 @@ def get_variant(variant: str | Variant | None) -> Variant:
     if isinstance(variant, Variant):
         return variant
     if not isinstance(variant, str) or variant not in VARIANTS:
-        raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r} "
+        raise UserError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r} "
                          "(cgda variants lists them)")
     return VARIANTS[variant]
 

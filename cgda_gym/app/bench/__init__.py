@@ -57,6 +57,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from ...errors import UserError
 from ..options import key_values, with_variant
 from .config import (AGENT_KEYS, AGENT_VARIANTS, PRESETS, BenchConfig, BenchError, _agent_table,
                      agent_variants, config_from_dict, load_config, parse_agent, preset, preset_names,
@@ -177,8 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.run(args)
-    except (ValueError, KeyError, FileNotFoundError) as err:
-        message = err.args[0] if isinstance(err, KeyError) and err.args else err
-        print(f"cgda bench: error: {message}", file=sys.stderr)
+    except (UserError, OSError) as err:
+        print(f"cgda bench: error: {err}", file=sys.stderr)
         return 2
 

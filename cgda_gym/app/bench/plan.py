@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ... import limits
+from ...errors import UserError
 from ...validation import read_text
 from ..config import ConfigError, RunConfig
 from ..results import RESULT_FILE
@@ -75,9 +76,8 @@ def plan(bench: BenchConfig, out: str | os.PathLike | None = None) -> list[Job]:
         for agent_label, agent in bench.agents.items():
             try:
                 made_by = agents.factory(agent["agent"])
-            except (KeyError, ImportError) as err:
-                message = err.args[0] if err.args else err
-                raise BenchError(f"agent {agent_label!r}: {message}") from None
+            except (UserError, ImportError) as err:
+                raise BenchError(f"agent {agent_label!r}: {err}") from None
             episodes = agent["episodes"] or bench.budget
             if agent["steps"] is not None:
                 waypoints = int(env.get("n_waypoints", _default_waypoints()))
@@ -161,8 +161,8 @@ def check_jobs(jobs: list[Job]) -> None:
                                      evaluate.waypoint_size, evaluate.demonstration)
             except TypeError as err:
                 raise BenchError(f"{where}: environment options {dict(config.env)}: {err}") from None
-            except (ValueError, KeyError, OSError) as err:
-                raise BenchError(f"{where}: {err.args[0] if isinstance(err, KeyError) else err}") from None
+            except (UserError, OSError) as err:
+                raise BenchError(f"{where}: {err}") from None
         agent_key = (key, config.agent, json.dumps(config.agent_options, sort_keys=True), config.batch)
         if agent_key in checked:
             continue
@@ -170,13 +170,14 @@ def check_jobs(jobs: list[Job]) -> None:
         dimension, x0, make_env, waypoint_size, demonstration = problems[key]
         problem = agents.Problem(dimension=dimension, seed=config.seed, x0=x0, make_env=make_env,
                                  batch=config.batch, waypoint_size=waypoint_size,
-                                 demonstration=demonstration)   # replay plays it
+                                 demonstration=demonstration,   # replay plays it
+                                 budget=config.max_evals)
         try:
             agent = agents.make(config.agent, problem, **config.agent_options)
         except TypeError as err:
             raise BenchError(f"{where}: agent options {dict(config.agent_options)}: {err}") from None
-        except (ValueError, KeyError, ImportError) as err:
-            raise BenchError(f"{where}: {err.args[0] if isinstance(err, KeyError) else err}") from None
+        except (UserError, ImportError) as err:
+            raise BenchError(f"{where}: {err}") from None
         except MemoryError:
             raise BenchError(f"{where}: agent options {dict(config.agent_options)}: the agent "
                              "would not fit in memory") from None

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ...errors import UserError
 from .arguments import camera_kwargs
 from .inputs import (MAX_DEMONSTRATION_S, check_feature_list, check_output, figure_suffixes, generalize_demos,
                      load_demos, once)
@@ -47,16 +48,16 @@ def cmd_select(args) -> int:
         check_output(args.plot, "--plot", figure_suffixes(), "figure", "selection.png")
         outputs.claim(args.plot, "--plot")
     if bool(args.files) == bool(args.xgnitive):
-        raise ValueError("cgda select takes demonstration FILEs or --xgnitive ACTION:SENSOR, one of them")
+        raise UserError("cgda select takes demonstration FILEs or --xgnitive ACTION:SENSOR, one of them")
     if args.dataset is not None and not args.xgnitive:
-        raise ValueError("--dataset names the folder of --xgnitive's recordings: give --xgnitive too")
+        raise UserError("--dataset names the folder of --xgnitive's recordings: give --xgnitive too")
     alpha = ALPHA if args.alpha is None else args.alpha
     if args.xgnitive:
         from ...core.datasets import load_xgnitive
 
         action, sep, sensor = args.xgnitive.partition(":")
         if not sep:
-            raise ValueError(f"--xgnitive {args.xgnitive!r}: expected ACTION:SENSOR, e.g. iron:teo/rightArm")
+            raise UserError(f"--xgnitive {args.xgnitive!r}: expected ACTION:SENSOR, e.g. iron:teo/rightArm")
         demos = load_xgnitive(action, sensor, args.dataset)
         where = f"xgnitive {action} {sensor}"
     else:
@@ -104,12 +105,12 @@ def cmd_spec(args) -> int:
     check_feature_list(args.features, "auto, or leave the option out for all of them")
     auto = args.features == "auto"
     if not auto and (args.alpha is not None or args.normalize is not None):
-        raise ValueError("--alpha and --normalize are for --features auto (cgda select's): give "
+        raise UserError("--alpha and --normalize are for --features auto (cgda select's): give "
                          "--features auto, or leave them out")
     held = args.held_out if args.held_out is not None else args.files[-1]
     train = [f for f in args.files if f != held]
     if len(train) < 2:
-        raise ValueError(f"cgda spec: {len(train)} demonstration(s) besides the held-out {held}; give at "
+        raise UserError(f"cgda spec: {len(train)} demonstration(s) besides the held-out {held}; give at "
                          "least two to generalize and one more to hold out")
     from ..outputs import Outputs
 
@@ -122,12 +123,12 @@ def cmd_spec(args) -> int:
     for path, demo in zip([*train, held], [*demos, human]):
         check_metres(demo.values, demo.names, f"{path}")
         if demo.duration > MAX_DEMONSTRATION_S:
-            raise ValueError(f"{path}: lasts {demo.duration:g} s; times are seconds (milliseconds? "
+            raise UserError(f"{path}: lasts {demo.duration:g} s; times are seconds (milliseconds? "
                              "divide the time column by 1000)")
     typical = float(np.median([d.duration for d in demos]))
     if not typical / SAME_ACTION_SPAN <= human.duration <= typical * SAME_ACTION_SPAN:
         unit = " (milliseconds? divide its time column by 1000)" if human.duration > 100 * typical else ""
-        raise ValueError(f"--held-out {held}: lasts {human.duration:g} s, the other demonstrations "
+        raise UserError(f"--held-out {held}: lasts {human.duration:g} s, the other demonstrations "
                          f"{typical:g} s (median): not a repetition of the same action in the same "
                          f"time unit{unit}")
     description = ""
@@ -141,7 +142,7 @@ def cmd_spec(args) -> int:
         spec = ActionSpec(name=name, reference=reference, features=features, held_out=human, joints=joints,
                           description=description)
     except ValueError as err:
-        raise ValueError(f"-o {args.output}: the action is named after the file ({name!r}): {err}") from None
+        raise UserError(f"-o {args.output}: the action is named after the file ({name!r}): {err}") from None
     env = gym.make("CGDA-v0", action=spec)
     try:
         check_start(spec, env.reset(seed=0)[1]["features"], env.unwrapped.features, env.unwrapped.judge)
@@ -167,7 +168,7 @@ def _auto_features(demos: list, args) -> tuple[list, tuple, str]:
     result = select(demos, alpha=alpha, normalization=normalize)
     kept = [demos[i] for i in result.demonstrations]
     if len(kept) < 2:
-        raise ValueError(f"--features auto: the selection keeps {len(kept)} of the {len(demos)} "
+        raise UserError(f"--features auto: the selection keeps {len(kept)} of the {len(demos)} "
                          "demonstrations; give more, or a larger --alpha")
     drops = [f"{n} (z {z:+.2f})" for n, z, k in zip(result.names, result.feature_z, result.feature_kept)
              if not k]
@@ -190,7 +191,7 @@ def cmd_demos(args) -> int:
 
     out = Path(args.output)
     if out.exists() and not out.is_dir():
-        raise ValueError(f"-o {out}: is a file; give the folder to write the demonstrations into")
+        raise UserError(f"-o {out}: is a file; give the folder to write the demonstrations into")
     outputs = Outputs("cgda demos", overwrite=args.overwrite)
     name = get_action(args.action).name
     for k in range(1, args.n + 1):

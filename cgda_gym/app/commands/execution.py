@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ...errors import UserError
 from .summary import advice, budget_note, cost_label, measures, start_note
 
 #: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
@@ -22,11 +23,11 @@ def cmd_execute(args) -> int:
     given = sorted(getattr(args, "given", set()) | ({"overwrite"} if args.overwrite else set()))
     if args.resume is not None:
         if not args.resume.strip():
-            raise ValueError("--resume needs a folder: the output folder of the run to continue")
+            raise UserError("--resume needs a folder: the output folder of the run to continue")
         others = [name for name in given if name != "max_evals"]
         if others:
             flags = ", ".join("--" + name.replace("_", "-") for name in others)
-            raise ValueError(f"--resume {args.resume} continues that run with the settings in its "
+            raise UserError(f"--resume {args.resume} continues that run with the settings in its "
                              f"run.json; it takes no other run options but a larger --max-evals "
                              f"(got {flags}): to change them, start a new run with --out")
         where = Path(args.resume)

@@ -8,6 +8,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from ...errors import UserError
+
 #: The longest demonstration cgda spec takes, seconds (an hour: longer, the times are not seconds).
 MAX_DEMONSTRATION_S = 3600.0
 
@@ -28,7 +30,7 @@ def load_demos(paths, args):
     if args.names is not None:
         names = [n.strip() for n in args.names.split(",")]
         if not all(names):
-            raise ValueError(f"--names {args.names!r}: give a name for every feature column, "
+            raise UserError(f"--names {args.names!r}: give a name for every feature column, "
                              "separated by commas (e.g. --names x,y,z)")
     return [FeatureTrajectory.load(p, time_column=time_column[0] if time_column else None,
                                    columns=_columns(args.columns), names=names)
@@ -41,7 +43,7 @@ def generalize_demos(demos, args):
     from ...core.generalization import check_intervals, generalize, n_intervals_for
 
     if not demos:
-        raise ValueError("generalize needs at least one demonstration")
+        raise UserError("generalize needs at least one demonstration")
     from ...core.feature_space import check_same_units
 
     check_same_units(demos)
@@ -54,19 +56,19 @@ def generalize_demos(demos, args):
         option = f"--interval {interval:g} (K = mean duration / interval = {shown})"
     samples = sum(len(d) for d in demos)
     if k > samples:
-        raise ValueError(f"{option}: more intervals than the {samples} samples of the "
+        raise UserError(f"{option}: more intervals than the {samples} samples of the "
                          f"demonstrations; K must be at most {samples}")
     try:
         check_intervals(k)
     except ValueError as err:
-        raise ValueError(f"{option}: {err}") from None
+        raise UserError(f"{option}: {err}") from None
     return generalize(demos, n_intervals=k, kernel=args.kernel or "linear", anchor_ends=args.anchor_ends)
 
 
 def _interval(args) -> float:
     """--interval (default 1 s); ValueError if --n-intervals is given too (one would be ignored)."""
     if args.interval is not None and args.n_intervals is not None:
-        raise ValueError(f"--interval {args.interval:g} and --n-intervals {args.n_intervals}: give one "
+        raise UserError(f"--interval {args.interval:g} and --n-intervals {args.n_intervals}: give one "
                          "(K is the number of intervals, or the mean duration over the interval)")
     return 1.0 if args.interval is None else args.interval
 
@@ -90,14 +92,14 @@ def once(files, command: str) -> None:
     """ValueError naming the demonstrations given twice (a repetition would count twice)."""
     twice = repeated(list(files))
     if twice:
-        raise ValueError(f"cgda {command}: {', '.join(map(str, twice))} given more than once; give each "
+        raise UserError(f"cgda {command}: {', '.join(map(str, twice))} given more than once; give each "
                          "demonstration once")
 
 
 def check_feature_list(text: str | None, otherwise: str) -> None:
     """ValueError unless ``--features`` (``text``; None: not given) names a feature between every comma."""
     if text is not None and not all(f.strip() for f in text.split(",")):
-        raise ValueError(f"--features {text!r}: give the features to compare, separated by commas "
+        raise UserError(f"--features {text!r}: give the features to compare, separated by commas "
                          f"(e.g. --features x,y,z), {otherwise}")
 
 
@@ -105,9 +107,9 @@ def check_output(path: str, option: str, suffixes, what: str, usual: str) -> Non
     """ValueError naming ``option`` unless ``path`` can be a file of one of
     ``suffixes`` (checked before any work, so nothing is written in vain)."""
     if Path(path).is_dir():
-        raise ValueError(f"{option} {path}: is a folder; give the path of the {what} file to write")
+        raise UserError(f"{option} {path}: is a folder; give the path of the {what} file to write")
     if Path(path).suffix.lower() not in suffixes:
-        raise ValueError(f"{option} {path}: a {what} is written as {', '.join(sorted(suffixes))}; "
+        raise UserError(f"{option} {path}: a {what} is written as {', '.join(sorted(suffixes))}; "
                          f"give a path ending in one of these, e.g. {usual}")
 
 

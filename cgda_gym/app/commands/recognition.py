@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ...errors import UserError
 from .arguments import ACCEPT_DEFAULT, camera_kwargs
 from .inputs import (MAX_DEMONSTRATION_S, check_feature_list, generalize_demos, generalize_options, load_demos,
                      once, repeated)
@@ -18,14 +19,14 @@ def cmd_recognize(args) -> int:
     for spec in args.reference:
         name, reference, shown = _reference(spec, args)
         if name in refs:
-            raise ValueError(f"--reference {spec!r}: an action named {name!r} is given twice; "
+            raise UserError(f"--reference {spec!r}: an action named {name!r} is given twice; "
                              "give each action once (NAME=FILE,FILE,... for several files)")
         refs[name], demos[name] = reference, shown
     given = [option for option, value in (("--interval", args.interval), ("--n-intervals", args.n_intervals),
                                           ("--kernel", args.kernel), ("--anchor-ends", args.anchor_ends or None))
              if value is not None]
     if given and all(shown is None for shown in demos.values()):
-        raise ValueError(f"{', '.join(given)}: for references given as demonstrations "
+        raise UserError(f"{', '.join(given)}: for references given as demonstrations "
                          "(--reference NAME=FILE,FILE,...), which are generalized here; every "
                          "reference here is already generalized: leave the option out")
     queries = load_demos(args.queries, args)
@@ -35,7 +36,7 @@ def cmd_recognize(args) -> int:
         for name, reference in refs.items():
             _check_same_features(query, name, reference, features)
     if args.accept is not None and not args.open_set:
-        raise ValueError("--accept scales the acceptance thresholds of --open-set: give --open-set, "
+        raise UserError("--accept scales the acceptance thresholds of --open-set: give --open-set, "
                          "or leave --accept out")
     if args.online or args.open_set:
         return _recognize_open(refs, demos, queries, features, args)
@@ -65,7 +66,7 @@ def _reference(spec: str, args):
         action = get_action(spec)  # an action by name, or its spec file
         return action.name, action.generalization, None
     if not name or not files:
-        raise ValueError(f"--reference {spec!r}: expected ACTION or NAME=FILE[,FILE...]")
+        raise UserError(f"--reference {spec!r}: expected ACTION or NAME=FILE[,FILE...]")
     paths = [f for f in files.split(",") if f]
     once(paths, f"recognize --reference {name}=...")
     if len(paths) == 1 and paths[0].endswith(".npz") and _holds_points(paths[0]):
@@ -98,7 +99,7 @@ def _check_same_features(query, name: str, reference, features) -> None:
         shared = [f for f in query.names if f in reference.names]
         hint = (f"compare the ones they share with --features {','.join(shared)}" if shared else
                 "they share none: is it a recording of the same sensor?")
-        raise ValueError(f"{query.source}: its features {list(query.names)} are not the "
+        raise UserError(f"{query.source}: its features {list(query.names)} are not the "
                          f"{'features ' + str(wanted) + ' of' if features else 'features of'} the "
                          f"reference {name!r} ({list(reference.names)}): {hint}")
 
@@ -107,7 +108,7 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
     """``cgda recognize --online`` and ``--open-set``: each query fed frame by
     frame (online) or whole; open-set with each action's acceptance thresholds."""
     if args.window is not None:
-        raise ValueError("--window is for whole-query recognition; --online and --open-set align "
+        raise UserError("--window is for whole-query recognition; --online and --open-set align "
                          "without a band")
     names = features or list(next(iter(refs.values())).names)
     refs = {a: r.select(names) for a, r in refs.items()}
@@ -115,7 +116,7 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
     longest = max(r.duration for r in refs.values())
     for query in queries:
         if query.duration > min(MAX_DEMONSTRATION_S, 100 * longest):
-            raise ValueError(f"{query.source}: lasts {query.duration:g} s, the references at most "
+            raise UserError(f"{query.source}: lasts {query.duration:g} s, the references at most "
                              f"{longest:g} s; times are seconds (milliseconds? divide the time column "
                              "by 1000)")
     thresholds, shown = _open_set_thresholds(refs, demos, names, args) if args.open_set else (None, {})
@@ -149,12 +150,12 @@ def _open_set_thresholds(refs: dict, demos: dict, names, args):
     for action, given in demos.items():
         twice = repeated([d.source for d in given or ()])
         if twice:
-            raise ValueError(f"--reference {action!r}: {twice[0]} is given twice; its thresholds come "
+            raise UserError(f"--reference {action!r}: {twice[0]} is given twice; its thresholds come "
                              "from how its demonstrations differ: give each file once")
     shown = {a: [d.select(names) for d in demos[a]] for a in refs if demos[a] is not None}
     few = [a for a in refs if len(shown.get(a, ())) < 2]
     if few:
-        raise ValueError(f"--reference {few[0]!r}: --open-set sets each action's acceptance thresholds "
+        raise UserError(f"--reference {few[0]!r}: --open-set sets each action's acceptance thresholds "
                          "from its demonstrations (leave-one-out): give it as NAME=FILE,FILE,... with 2 "
                          "or more demonstrations, not a saved generalization or an action's name")
     accept = ACCEPT_DEFAULT if args.accept is None else args.accept
@@ -175,7 +176,7 @@ def _recognized(query, refs: dict, thresholds, args) -> dict:
     try:
         result = stream(query, recognizer)
     except ValueError as err:
-        raise ValueError(f"{query.source}: {err}") from None
+        raise UserError(f"{query.source}: {err}") from None
     return {"source": query.source, "label": result.label, "decided_at": result.decided_at,
             "decision": result.decision,
             "labels_at": {f: result.label_at(float(f)) for f in ("0.25", "0.5", "0.75", "1.0")},
@@ -188,7 +189,7 @@ def cmd_loo(args) -> int:
 
     setups = [("teo/rightArm", ["x", "y", "z"]), ("teo/rightArm", None), ("jr3", None)]
     if args.features and not args.sensor:
-        raise ValueError("--features picks columns of --sensor's recordings: give --sensor too "
+        raise UserError("--features picks columns of --sensor's recordings: give --sensor too "
                          "(without either, cgda loo runs its three set-ups)")
     if args.sensor:
         setups = [(args.sensor, args.features.split(",") if args.features else None)]

@@ -12,6 +12,8 @@ TensorBoard then shows the training curves (``tensorboard --logdir runs/tb``).
 
 from pathlib import Path
 
+from ...errors import UserError
+
 __all__ = ["conf_file", "ALGORITHMS"]
 
 ALGORITHMS = ("ppo", "sac", "td3")
@@ -20,6 +22,6 @@ ALGORITHMS = ("ppo", "sac", "td3")
 def conf_file(algorithm: str) -> Path:
     """The shipped hyperparameter file of ``algorithm`` (ppo, sac or td3)."""
     if algorithm not in ALGORITHMS:
-        raise ValueError(f"no shipped rl_zoo3 hyperparameters for {algorithm!r}; available: "
+        raise UserError(f"no shipped rl_zoo3 hyperparameters for {algorithm!r}; available: "
                          f"{', '.join(ALGORITHMS)}")
     return Path(__file__).with_name(f"{algorithm}.yml")
