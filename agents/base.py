@@ -103,13 +103,13 @@ class Problem:
             if isinstance(self.refine, bool) or not isinstance(self.refine, (int, float, np.floating)) \
                     or not 0.0 < self.refine <= 1.0:
                 raise UserError(f"Problem.refine must be None or a step in (0, 1] of the box's width, "
-                                 f"got {self.refine!r}")
+                                f"got {self.refine!r}")
             if self.x0 is None:
                 raise UserError("Problem.refine needs an x0 to refine")
             put(self, "refine", float(self.refine))
         if self.make_env is not None and not callable(self.make_env):
             raise UserError(f"Problem.make_env must be None or a callable making an environment, "
-                             f"got {self.make_env!r}")
+                            f"got {self.make_env!r}")
         if self.batch is not None:
             put(self, "batch", check_int(self.batch, "Problem.batch", 1))
         if self.budget is not None:
@@ -118,7 +118,7 @@ class Problem:
             put(self, "waypoint_size", check_int(self.waypoint_size, "Problem.waypoint_size", 1))
             if self.dimension % self.waypoint_size:
                 raise UserError(f"Problem.waypoint_size must divide the dimension {self.dimension}, "
-                                 f"got {self.waypoint_size}")
+                                f"got {self.waypoint_size}")
 
     def _genome(self, name: str, low: float, high: float) -> np.ndarray:
         """The genome field ``name`` checked (shape, finite, within the bounds), read-only."""
@@ -129,7 +129,7 @@ class Problem:
             raise UserError(f"Problem.{name} must be finite")
         if genome.min() < low or genome.max() > high:
             raise UserError(f"Problem.{name} must lie within the bounds {self.bounds}, got values "
-                             f"from {genome.min():g} to {genome.max():g}")
+                            f"from {genome.min():g} to {genome.max():g}")
         genome.flags.writeable = False
         return genome
 
@@ -237,11 +237,11 @@ def check_told(agent, candidates, values) -> tuple[np.ndarray, np.ndarray]:
     values = np.asarray(values, dtype=np.float64).reshape(-1)
     if candidates.ndim != 2 or candidates.shape[1] != agent.dimension:
         raise UserError(f"{type(agent).__name__}.tell: candidates must have shape "
-                         f"(k, {agent.dimension}), got {candidates.shape}")
+                        f"(k, {agent.dimension}), got {candidates.shape}")
     if len(values) != len(candidates):
         raise UserError(f"{type(agent).__name__}.tell: {len(candidates)} candidates but "
-                         f"{len(values)} values")
+                        f"{len(values)} values")
     if not np.isfinite(values).all():
         raise UserError(f"{type(agent).__name__}.tell: non-finite value at "
-                         f"{int(np.argmax(~np.isfinite(values)))}")
+                        f"{int(np.argmax(~np.isfinite(values)))}")
     return candidates, values

@@ -138,10 +138,10 @@ class TournamentGA(Agent):
             raise UserError("init='x0' needs a problem with a first guess x0")
         if crossover not in CROSSOVERS:
             raise UserError(f"crossover must be one of {', '.join(map(repr, CROSSOVERS))}, "
-                             f"got {crossover!r}")
+                            f"got {crossover!r}")
         if mutation not in MUTATIONS:
             raise UserError(f"mutation must be one of {', '.join(map(repr, MUTATIONS))}, "
-                             f"got {mutation!r}")
+                            f"got {mutation!r}")
         if restarts is not None and (isinstance(restarts, bool) or not isinstance(restarts, int)
                                      or restarts < 0):
             raise UserError(f"restarts must be None or an integer >= 0, got {restarts!r}")
@@ -154,7 +154,7 @@ class TournamentGA(Agent):
             raise UserError(f"waypoint_share must be a number in [0, 1], got {waypoint_share!r}")
         if waypoint_share > 0 and problem.waypoint_size is None:
             raise UserError("waypoint_share > 0 needs a problem with a waypoint_size (the genes of "
-                             "one waypoint; cgda execute and cgda bench give it)")
+                            "one waypoint; cgda execute and cgda bench give it)")
         # bounded as CMA-ES's sigma0: steps beyond the box's width are clipped to its walls
         sigma = check_float(sigma, "ga: sigma (in units of the range)", above=0, maximum=1.0)
         init_sigma = check_float(init_sigma, "ga: init_sigma (in units of the range)", 0, 1.0)
@@ -171,7 +171,7 @@ class TournamentGA(Agent):
             raise UserError(f"population must be at least {TOURNAMENT}, got {population}")
         if not 1 <= batch <= population // TOURNAMENT:
             raise UserError(f"batch must be between 1 and population // {TOURNAMENT} = "
-                             f"{population // TOURNAMENT}, got {batch}")
+                            f"{population // TOURNAMENT}, got {batch}")
         self.population = int(population)
         self.crossover = crossover
         self.alpha = float(alpha)
@@ -230,12 +230,12 @@ class TournamentGA(Agent):
         if self.genomes is None:
             if len(candidates) != self.population:
                 raise UserError(f"TournamentGA.tell: the first tell takes the {self.population} "
-                                 f"initial individuals, got {len(candidates)}")
+                                f"initial individuals, got {len(candidates)}")
             self.genomes, self.values = candidates.copy(), values.copy()
         else:
             if len(candidates) != len(self._pending):
                 raise UserError(f"TournamentGA.tell: asked for {len(self._pending)} offspring, "
-                                 f"told {len(candidates)}")
+                                f"told {len(candidates)}")
             for slot, child, value in zip(self._pending, candidates, values):
                 self.genomes[slot], self.values[slot] = child, value
             self.steps += len(candidates)

@@ -112,7 +112,7 @@ def _optimizer_class(name: str):
     registry = _nevergrad().optimizers.registry
     if name not in registry:
         raise UnknownName(close_matches_message("nevergrad optimizer", name, registry)
-                       + " (nevergrad.optimizers.registry lists them)")
+                          + " (nevergrad.optimizers.registry lists them)")
     return registry[name]
 
 

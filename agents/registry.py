@@ -57,7 +57,7 @@ def register(name: str, factory: str | Callable) -> None:
     capabilities as attributes (an agent class), or its ``"module:attribute"`` path."""
     if any(name.startswith(prefix) for prefix in FAMILIES):
         raise UserError(f"agent names starting with {', '.join(FAMILIES)} are reserved for their "
-                         f"families; got {name!r}")
+                        f"families; got {name!r}")
     if name in names():
         raise UserError(f"an agent named {name!r} is registered already; taken: {', '.join(names())}")
     _REGISTRY[name] = factory
@@ -89,7 +89,7 @@ def factory(name: str) -> Callable:
         made = _resolve(FAMILIES[family])(name[len(family):])
     elif spec is None:
         raise UnknownName(f"no agent named {name!r}; available: {', '.join(names())}, or any "
-                       f"{', '.join(p + 'NAME' for p in FAMILIES)}")
+                          f"{', '.join(p + 'NAME' for p in FAMILIES)}")
     elif callable(spec):
         made = spec
     else:

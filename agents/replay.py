@@ -34,9 +34,9 @@ class Replay(Agent):
         super().__init__(problem)
         if problem.demonstration is None:
             raise UserError("replay: the problem has no demonstration (the genome of the "
-                             "demonstrated motion through inverse kinematics; cgda execute gives "
-                             "it, and TrajectoryEvaluator.demonstration computes it), so there is "
-                             "nothing to replay")
+                            "demonstrated motion through inverse kinematics; cgda execute gives "
+                            "it, and TrajectoryEvaluator.demonstration computes it), so there is "
+                            "nothing to replay")
         self._genome = problem.demonstration
 
     def ask(self) -> np.ndarray:

@@ -90,7 +90,7 @@ class EpisodeLog(gymnasium.Wrapper):
         name = state.get("bit_generator") if isinstance(state, dict) else None
         if name not in BIT_GENERATORS:
             raise UserError(f"an environment's episode began from {began!r}, not from a seed "
-                             f"or a generator of {', '.join(BIT_GENERATORS)}")
+                            f"or a generator of {', '.join(BIT_GENERATORS)}")
         bit_generator = getattr(np.random, name)()
         bit_generator.state = state
         self.unwrapped.np_random = np.random.Generator(bit_generator)
@@ -136,7 +136,7 @@ class _StableBaselinesAgent(Agent):
         per_step = int(np.prod(self.eval_env.action_space.shape))
         if problem.dimension % per_step:
             raise UserError(f"{name}: the environment's steps take {per_step} actions each, which "
-                             f"do not divide problem.dimension {problem.dimension} into whole steps")
+                            f"do not divide problem.dimension {problem.dimension} into whole steps")
         self.n_waypoints = problem.dimension // per_step
         self.seed = problem.seed
         self.chunk_episodes = int(chunk_episodes)
@@ -182,8 +182,8 @@ class _StableBaselinesAgent(Agent):
             ended = f"end after {len(genome)} steps" if terminated or truncated else \
                 f"go on past {len(genome)} steps"
             raise UserError(f"{self.algorithm.lower()}: the environment's episodes {ended}, but "
-                             f"problem.dimension {self.dimension} is {self.n_waypoints} steps of "
-                             f"{self.dimension // self.n_waypoints} actions")
+                            f"problem.dimension {self.dimension} is {self.n_waypoints} steps of "
+                            f"{self.dimension // self.n_waypoints} actions")
         genome += [genome[-1]] * (self.n_waypoints - len(genome))   # an episode cut short by a blow-up
         return np.concatenate(genome)[None]
 
@@ -246,7 +246,7 @@ class _StableBaselinesAgent(Agent):
         model, norm = self.model, self.venv
         if len(state["episodes"]) != len(self.episodes):
             raise UserError(f"the state is of {len(state['episodes'])} environments, this "
-                             f"agent trains on {len(self.episodes)}")
+                            f"agent trains on {len(self.episodes)}")
         params = {}
         for name, saved in state["parameters"].items():
             target = recursive_getattr(model, name)
@@ -290,7 +290,7 @@ class _StableBaselinesAgent(Agent):
                     obs = env.step(action)[0]
                 if not np.array_equal(np.asarray(obs, dtype=old_obs.dtype), old_obs[i]):
                     raise UserError(f"training environment {i} did not come back to the saved "
-                                     "observation (another environment, or not deterministic?)")
+                                    "observation (another environment, or not deterministic?)")
             norm.old_obs = old_obs
             model._last_obs = np.array(last["obs"])
             model._last_original_obs = None if last["original_obs"] is None else np.array(last["original_obs"])
@@ -336,7 +336,7 @@ def _fitting(saved, like: np.ndarray, where: str, rows: bool = False) -> np.ndar
         else saved.shape == like.shape
     if not fits or saved.dtype != like.dtype:
         raise UserError(f"{where} is {saved.dtype} of shape {saved.shape}, the agent's "
-                         f"{like.dtype} of shape {like.shape}")
+                        f"{like.dtype} of shape {like.shape}")
     return np.array(saved)
 
 

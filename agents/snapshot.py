@@ -101,7 +101,7 @@ def _unflatten(tree, arrays: dict, used: set, where: str, place: str):
             name = tree[_ARRAY]
             if len(tree) != 1 or name not in arrays or name in used:
                 raise UserError(f"{where}: {place} names array {name!r}, which the archive does "
-                                 "not hold once")
+                                "not hold once")
             used.add(name)
             return arrays[name]
         return {k: _unflatten(v, arrays, used, where, f"{place}.{k}") for k, v in tree.items()}

@@ -58,6 +58,17 @@ def test_each_layer_imports_only_the_layers_before_it(layer):
     assert wrong == []
 
 
+#: the most lines a module of cgda_gym or agents may have: past it, a module holds two jobs
+MAX_MODULE_LINES = 450
+
+
+def test_no_module_is_over_450_lines():
+    modules = [*PACKAGE.rglob("*.py"), *(PACKAGE.parent / "agents").rglob("*.py")]
+    long = {str(p.relative_to(PACKAGE.parent)): n for p in modules
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES}
+    assert long == {}
+
+
 #: what the agents may import of cgda_gym: the shared checks, errors, limits and SB3 threads, nothing of a layer
 AGENTS_MAY_IMPORT = {"cgda_gym", "cgda_gym.errors", "cgda_gym.limits", "cgda_gym.validation",
                      "cgda_gym.sb3_threads"}

@@ -48,7 +48,7 @@ def recorded(folder) -> dict | None:
         return None
     if not path.is_file():
         raise UserError(f"{path}: not a regular file; a run writes its milestones.json there: "
-                         "remove or rename it")
+                        "remove or rename it")
     from ..validation import parse_document, read_text
 
     raw = parse_document(read_text(path, what=MILESTONES), str(path))

@@ -60,7 +60,7 @@ def _check_manifest(folder: Path, option: str) -> None:
     record = folder / MANIFEST
     if record.is_symlink() or (record.exists() and not record.is_file()):
         raise UserError(f"{option}: {record} is not a regular file (cgda's record of the files it "
-                         "wrote there): remove it, or write elsewhere")
+                        "wrote there): remove it, or write elsewhere")
 
 
 def _manifest(folder: Path) -> dict:
@@ -97,7 +97,7 @@ class Outputs:
         for given in self.inputs:
             if path.exists() and given.exists() and os.path.samefile(path, given):
                 raise UserError(f"{option} {path}: is one of the command's inputs ({given}); "
-                                 "write the output elsewhere")
+                                "write the output elsewhere")
         if path.is_dir():
             raise UserError(f"{option} {path}: is a folder; give the path of a file to write")
         _check_manifest(path.parent, f"{option} {path}")
@@ -106,7 +106,7 @@ class Outputs:
                 raise UserError(f"{option} {path}: exists and is not a regular file; give another path")
             if not self.overwrite and _manifest(path.parent).get(path.name) != file_sha256(path):
                 raise UserError(f"{option} {path}: exists, and cgda did not write it (or it was "
-                                 "changed since): give --overwrite to replace it, or another path")
+                                "changed since): give --overwrite to replace it, or another path")
         self._clean(path.parent)
         return path
 

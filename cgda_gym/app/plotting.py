@@ -129,7 +129,7 @@ def plot_features(reference_times, reference, executed_times, executed, names: S
             values = values[:, None]
         if times.ndim != 1 or values.shape != (len(times), len(names)):
             raise UserError(f"{label}: times {times.shape} and values {values.shape} do not "
-                             f"match each other or the {len(names)} names {tuple(names)}")
+                            f"match each other or the {len(names)} names {tuple(names)}")
         curves.append((label, times, values))
     if plane is not None and (len(plane) != 2 or not set(plane) <= set(names) or plane[0] == plane[1]):
         raise UserError(f"plane must be two different names of {tuple(names)}, got {plane!r}")

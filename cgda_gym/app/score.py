@@ -88,7 +88,7 @@ def score_folder(out: str | os.PathLike) -> Score:
     if not (isinstance(path_features, list) and path_features
             and all(isinstance(f, str) for f in path_features)) or len(set(path_features)) < len(path_features):
         raise UserError(f"{where}: path_features must be a non-empty list of distinct feature names, "
-                         f"got {path_features!r}"[:300])
+                        f"got {path_features!r}"[:300])
     objective = check_choice(settings["objective"], f"{where}: objective", OBJECTIVES)
     held_out = check_bool(settings.get("held_out", (out / HUMAN).exists()), f"{where}: held_out")
     if held_out and not (out / HUMAN).exists():

@@ -71,7 +71,7 @@ def _as_series(data, what: str) -> np.ndarray:
         array = array[:, None]
     if array.ndim != 2 or array.shape[0] < 1 or array.shape[1] < 1:
         raise UserError(f"{what} must have shape (samples, features) or (samples,), "
-                         f"got shape {array.shape}")
+                        f"got shape {array.shape}")
     return array
 
 
@@ -122,7 +122,7 @@ def _resolve(query, reference):
         raise UserError(f"the query has {x.shape[1]} features but the reference has {y.shape[1]}")
     if q_names is not None and r_names is not None and q_names != r_names:
         raise UserError(f"feature names differ: query {q_names}, reference {r_names}; "
-                         "select the same features in the same order on both")
+                        "select the same features in the same order on both")
     return x, y
 
 
@@ -252,8 +252,8 @@ class IncrementalDiscrepancy:
         self.n_max = check_int(n_max, "n_max", 1)
         if self.prefix and self.n_max > len(y):
             raise UserError(f"n_max ({self.n_max}) is longer than the reference ({len(y)} samples): "
-                             "with prefix=True the query is compared with the reference's first "
-                             "len(query) samples")
+                            "with prefix=True the query is compared with the reference's first "
+                            "len(query) samples")
         self._yt = np.ascontiguousarray(y.T)
         self.n_features = y.shape[1]
         self._xt = np.zeros((self.n_features, self.n_max))
@@ -304,7 +304,7 @@ class IncrementalDiscrepancy:
         at least one frame."""
         if self.prefix:
             raise UserError("open_end compares with every prefix of the whole reference: "
-                             "make the IncrementalDiscrepancy with prefix=False")
+                            "make the IncrementalDiscrepancy with prefix=False")
         if not self.n:
             raise UserError("open_end before any frame: extend the query first")
         m = self._yt.shape[1]

@@ -39,7 +39,7 @@ def check_features(features: Sequence[str], where: str) -> tuple[str, ...]:
     unknown = [f for f in features if f not in FEATURES]
     if unknown or not features:
         raise UserError(f"{where}: features {unknown or list(features)} not available; the camera "
-                         f"gives {FEATURES}")
+                        f"gives {FEATURES}")
     if len(set(features)) != len(features):
         raise UserError(f"{where}: features {list(features)} name a feature twice")
     return features
@@ -81,8 +81,8 @@ def check_same_units(trajectories) -> None:
         if len(sizes) > 1 and max(sizes)[0] > MIXED_UNITS * min(sizes)[0]:
             (big, big_at), (small, small_at) = max(sizes), min(sizes)
             raise UserError(f"{big_at}: {f} reaches {big:g}, but only {small:g} in {small_at}: the "
-                             "demonstrations are in different units (millimetres among metres?); "
-                             "give them all in metres")
+                            "demonstrations are in different units (millimetres among metres?); "
+                            "give them all in metres")
 
 
 #: How x, y, z are reported: the world frame in metres (the default), or the
@@ -106,7 +106,7 @@ def to_camera_frame(trajectory, camera_position, camera_matrix, triples=(("x", "
     if not triples or isinstance(triples, str) or any(isinstance(t, str) or len(t) != 3 for t in triples) \
             or len(set(columns)) != len(columns):
         raise UserError("to_camera_frame: triples must be (x, y, z) column-name triples, no column "
-                         f"twice, e.g. (('x', 'y', 'z'),); got {triples!r}")
+                        f"twice, e.g. (('x', 'y', 'z'),); got {triples!r}")
     for triple in triples:
         if not set(triple) <= set(names):
             raise UserError(f"to_camera_frame needs {', '.join(triple)}; the trajectory has {names}")
@@ -125,13 +125,13 @@ def feature_indices(names: Sequence[str], features: Sequence[str | int], where: 
         if isinstance(feature, (int, np.integer)) and not isinstance(feature, bool):
             if not 0 <= feature < len(names):
                 raise UnknownName(f"{where}: feature index {feature} out of range "
-                               f"for {len(names)} features {tuple(names)}")
+                                  f"for {len(names)} features {tuple(names)}")
             idx.append(int(feature))
         elif feature in names:
             idx.append(list(names).index(feature))
         else:
             raise UnknownName(f"{where}: no feature named {feature!r}; "
-                           f"it has {tuple(names)}")
+                              f"it has {tuple(names)}")
     if not idx:
         raise UnknownName(f"{where}: no features selected")
     return idx

@@ -78,7 +78,7 @@ class Generalization:
         times = np.array(times, dtype=np.float64)
         if points.ndim != 2 or times.shape != (len(points),) or len(points) < 2:
             raise UserError(f"a generalization needs points (K, n) and times (K,) with K >= 2, "
-                             f"got shapes {points.shape} and {times.shape}")
+                            f"got shapes {points.shape} and {times.shape}")
         check_intervals(len(points))
         if not (np.isfinite(points).all() and np.isfinite(times).all()):
             raise UserError("a generalization's points and times must be finite")
@@ -86,7 +86,7 @@ class Generalization:
             raise UserError(f"a generalization's times must increase strictly within [0, 1], got {times}")
         if not (math.isfinite(duration) and MIN_DURATION_S <= duration):
             raise UserError(f"duration must be a number of seconds of at least {MIN_DURATION_S:g} (a "
-                             f"camera frame's worth), got {duration!r}")
+                            f"camera frame's worth), got {duration!r}")
         if kernel not in KERNELS:
             raise UserError(f"unknown kernel {kernel!r}; choose one of {KERNELS}")
         if extrapolation not in EXTRAPOLATIONS:
@@ -108,7 +108,7 @@ class Generalization:
             if demo_discrepancies.ndim != 2 or demo_discrepancies.shape[1] != points.shape[1] \
                     or not np.isfinite(demo_discrepancies).all() or (demo_discrepancies < 0).any():
                 raise UserError(f"demo_discrepancies must be (demos, {points.shape[1]}) finite "
-                                 f"non-negative values, got shape {demo_discrepancies.shape}")
+                                f"non-negative values, got shape {demo_discrepancies.shape}")
             demo_discrepancies.flags.writeable = False
         self.demo_discrepancies = demo_discrepancies
         if kernel == "linear":
@@ -189,10 +189,10 @@ def check_intervals(k: int) -> int:
     K x K system), checked before anything is allocated."""
     if k > limits.MAX_REFERENCE_POINTS:
         raise UserError(f"K = {k:,} intervals, more than the {limits.MAX_REFERENCE_POINTS:,} points a "
-                         "generalization may have (cgda_gym.limits.MAX_REFERENCE_POINTS: fitting one "
-                         "solves a dense K x K system): give a longer interval (--interval SECONDS) or "
-                         "fewer intervals (--n-intervals K); demonstrations of more than "
-                         f"{limits.MAX_REFERENCE_POINTS:,} s at one interval a second are not in seconds")
+                        "generalization may have (cgda_gym.limits.MAX_REFERENCE_POINTS: fitting one "
+                        "solves a dense K x K system): give a longer interval (--interval SECONDS) or "
+                        "fewer intervals (--n-intervals K); demonstrations of more than "
+                        f"{limits.MAX_REFERENCE_POINTS:,} s at one interval a second are not in seconds")
     return k
 
 
@@ -213,7 +213,7 @@ def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
     tau = np.concatenate([d.tau for d in demos])
     if k > len(tau):
         raise UserError(f"{float(k):.4g} intervals for {len(tau)} samples in all: an interval would hold no "
-                         "sample; ask for fewer intervals (a longer interval)")
+                        "sample; ask for fewer intervals (a longer interval)")
     check_intervals(k)
     values = np.concatenate([d.values for d in demos])
     bins = np.minimum((tau * k).astype(np.int64), k - 1)
@@ -221,8 +221,8 @@ def interval_averages(demos: Sequence[FeatureTrajectory], k: int):
     if (counts == 0).any():
         empty = int(np.argmax(counts == 0))
         raise UserError(f"interval {empty} of {k} holds no sample of any demonstration; "
-                         f"the demonstrations have {min(len(d) for d in demos)} samples at "
-                         f"the fewest: ask for fewer intervals")
+                        f"the demonstrations have {min(len(d) for d in demos)} samples at "
+                        f"the fewest: ask for fewer intervals")
     times = np.bincount(bins, weights=tau, minlength=k) / counts
     points = np.stack([np.bincount(bins, weights=values[:, c], minlength=k)
                        for c in range(values.shape[1])], axis=1) / counts[:, None]
@@ -267,7 +267,7 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
     for demo, duration in zip(demos, durations):
         if not duration >= MIN_DURATION_S:
             raise UserError(f"{demo.source or 'a demonstration'}: lasts {duration:g} s, less than a "
-                             f"camera frame ({MIN_DURATION_S:g} s): are its times in seconds?")
+                            f"camera frame ({MIN_DURATION_S:g} s): are its times in seconds?")
     if n_intervals is None:
         k = n_intervals_for(durations, interval)
     else:

@@ -20,7 +20,7 @@ Each reference is sampled at the query's frame rate over its own duration
 (the demonstrations' mean), and scored by one
 :class:`~cgda_gym.core.dtw.IncrementalDiscrepancy` (O(M) a frame and feature).
 
-**Open set.** An action accepts a query when every feature's displacement
+**Open set** (:mod:`cgda_gym.core.open_set`). An action accepts a query when every feature's displacement
 from the query's first frame is near the reference's from its start: its D
 (:func:`moved_discrepancy`) within the action's threshold for the feature
 (:func:`acceptance_thresholds`: ``accept`` times the largest leave-one-out
@@ -62,17 +62,18 @@ import numpy as np
 from ..errors import UserError
 from ..limits import MAX_STREAM_REFERENCE_SAMPLES
 from ..validation import check_bool, check_choice, check_float
-from .dtw import IncrementalDiscrepancy, discrepancy
-from .generalization import Generalization, generalize
-from .trajectory import FeatureTrajectory, check_demonstrations
+from .dtw import IncrementalDiscrepancy
+from .generalization import Generalization
+from .open_set import (ACCEPT, FLOOR, NONE, RESOLUTION, Thresholds, acceptance_thresholds, accepting,
+                       checked_thresholds, moved_discrepancy, open_set_label, recognize_open)
+from .trajectory import FeatureTrajectory
 
 __all__ = ["StreamingRecognizer", "OnlineState", "Streamed", "stream", "acceptance_thresholds",
            "moved_discrepancy", "open_set_label", "recognize_open", "ALIGNMENTS", "UNDECIDED", "NONE",
            "GAP", "HOLD", "ACCEPT", "FLOOR", "RESOLUTION", "SPEED", "Thresholds"]
 
-#: The labels that are no action's.
+#: The label before a candidate has held (:data:`~cgda_gym.core.open_set.NONE`: no action's).
 UNDECIDED = "undecided"
-NONE = "none"
 ALIGNMENTS = ("open-end", "whole")
 
 #: The decision's lead over the runner-up, in the sum of the candidate's thresholds.
@@ -82,126 +83,6 @@ HOLD = 0.5
 #: The open-end match's band: the query is at most this many times faster or slower than the
 #: reference (None: any prefix of the reference may match).
 SPEED = 1.5
-#: The acceptance thresholds, in units of the largest leave-one-out D of each feature.
-ACCEPT = 4.0
-#: ... and at least this many standard deviations of the feature's displacements over every
-#: action's demonstrations,
-FLOOR = 0.1
-#: ... and at least this share of the feature's largest magnitude (for a feature none moves).
-RESOLUTION = 1e-3
-
-
-class Thresholds(dict):
-    """Acceptance thresholds: action name -> one threshold per feature (an
-    array), with the features' ``names`` (:func:`acceptance_thresholds` makes
-    them), so that they are never applied to other features."""
-
-    def __init__(self, values: Mapping, names: Sequence[str]):
-        super().__init__(values)
-        self.names = tuple(names)
-
-
-def _checked_thresholds(thresholds, actions, names) -> dict:
-    """``thresholds`` for ``actions`` over the features ``names``, checked."""
-    if not isinstance(thresholds, Mapping):
-        raise TypeError(f"thresholds must map each action to its thresholds, got a "
-                        f"{type(thresholds).__name__}")
-    own = getattr(thresholds, "names", None)
-    if own is not None and tuple(own) != tuple(names):
-        raise UserError(f"the thresholds are of the features {list(own)}, the references' are "
-                         f"{list(names)}: make them from demonstrations of the same features")
-    missing = [a for a in actions if a not in thresholds]
-    if missing:
-        raise UserError(f"no acceptance thresholds for {', '.join(map(repr, missing))}")
-    out = {}
-    for action in actions:
-        value = np.array(thresholds[action], dtype=np.float64).reshape(-1)
-        if value.shape != (len(names),) or not np.isfinite(value).all() or (value < 0).any():
-            raise UserError(f"the thresholds of {action!r} must be {len(names)} finite numbers >= 0, "
-                             f"one per feature ({', '.join(names)}), got {value.tolist()}")
-        out[action] = value
-    return out
-
-
-def moved_discrepancy(query: FeatureTrajectory, reference: Generalization) -> np.ndarray:
-    """Per feature, the D of the query's displacement from its first frame
-    against the reference's from its start (the reference sampled at the
-    query's own times): what the acceptance thresholds bound."""
-    y = reference.g(query.tau)
-    return discrepancy(query.values - query.values[0], y - y[0], per_feature=True)[1]
-
-
-def acceptance_thresholds(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
-                          accept: float = ACCEPT, floor: float = FLOOR,
-                          **generalize_options) -> Thresholds:
-    """Each action's acceptance thresholds, one per feature: ``accept`` times
-    the largest leave-one-out :func:`moved_discrepancy` of the feature over its
-    demonstrations (each against the generalization of the others, made with
-    ``generalize_options``, each of which may be a mapping action -> value,
-    as the lab's intervals are), and at least ``floor`` times the standard
-    deviation of the feature's displacements over every demonstration given
-    (of every action), and at least :data:`RESOLUTION` of the feature's
-    largest magnitude (for a feature no demonstration moves). Needs 2 or
-    more demonstrations an action, all of the same features. Returns
-    :class:`Thresholds` (they know their features' names)."""
-    accept = check_float(accept, "accept", above=0.0)
-    floor = check_float(floor, "floor", 0.0)
-    if not isinstance(demos, Mapping) or not demos:
-        raise UserError("acceptance_thresholds needs a mapping of each action to its demonstrations")
-    demos = {a: check_demonstrations(trajs, f"the acceptance thresholds of {a!r} (leave-one-out)", 2)
-             for a, trajs in demos.items()}
-    names = next(iter(demos.values()))[0].names
-    for action, trajs in demos.items():
-        if trajs[0].names != names:
-            raise UserError(f"the demonstrations of {action!r} have features {list(trajs[0].names)}, "
-                             f"the first action's {list(names)}")
-    moves = np.concatenate([t.values - t.values[0] for trajs in demos.values() for t in trajs])
-    level = np.max([np.abs(t.values).max(axis=0) for trajs in demos.values() for t in trajs], axis=0)
-    # a feature no demonstration moves has no spread: a part in RESOLUTION of its size stands in
-    least = np.maximum(floor * moves.std(axis=0), RESOLUTION * level)
-    out = {}
-    for action, trajs in demos.items():
-        missing = [k for k, v in generalize_options.items() if isinstance(v, Mapping) and action not in v]
-        if missing:
-            raise UserError(f"{missing[0]} is given per action, but not for {action!r}")
-        options = {k: v[action] if isinstance(v, Mapping) else v for k, v in generalize_options.items()}
-        loo = [moved_discrepancy(t, generalize(trajs[:k] + trajs[k + 1:], **options))
-               for k, t in enumerate(trajs)]
-        out[action] = np.maximum(accept * np.max(loo, axis=0), least)
-    return Thresholds(out, names)
-
-
-def open_set_label(scores: Mapping[str, float], moved: Mapping[str, np.ndarray] | None = None,
-                   thresholds: Mapping[str, np.ndarray] | None = None) -> str:
-    """The best-scoring action among those that accept the query (every
-    feature's displacement D, ``moved``, within its threshold; every action,
-    without thresholds); :data:`NONE` when none does."""
-    accepted = _accepting(scores, moved, thresholds)
-    return min(accepted, key=scores.get) if accepted else NONE
-
-
-def _accepting(actions, moved, thresholds) -> list:
-    """The ``actions`` whose every feature's displacement D (``moved``) is
-    within its threshold (all of them, without thresholds)."""
-    return [a for a in actions if thresholds is None or bool(np.all(moved[a] <= thresholds[a]))]
-
-
-def recognize_open(query: FeatureTrajectory, references: Mapping[str, Generalization],
-                   thresholds: Mapping[str, np.ndarray] | None) -> tuple[str, dict]:
-    """The paper's recognition of a whole query (D against each
-    generalization at the query's own times), open-set with ``thresholds``
-    (per action, one per feature, on :func:`moved_discrepancy`; None:
-    closed-set): ``(label, scores)``."""
-    if not references:
-        raise UserError("recognize_open needs at least one reference")
-    if thresholds is not None:
-        thresholds = _checked_thresholds(thresholds, references, next(iter(references.values())).names)
-    scores = {a: float(discrepancy(query, ref)) for a, ref in references.items()}
-    moved = None if thresholds is None else {a: moved_discrepancy(query, ref)
-                                             for a, ref in references.items()}
-    return open_set_label(scores, moved, thresholds), scores
-
-
 @dataclass(frozen=True)
 class OnlineState:
     """The recognition after one frame.
@@ -272,16 +153,16 @@ class StreamingRecognizer:
                 raise TypeError(f"the reference of {action!r} is a {type(ref).__name__}, not a Generalization")
             if names is not None and ref.names != names:
                 raise UserError(f"the references' features differ: {action!r} has {ref.names}, "
-                                 f"the first {names}")
+                                f"the first {names}")
             names = ref.names
         self.names = names
         if thresholds is None:
             if self.open_set:
                 raise UserError("an open-set StreamingRecognizer needs each action's acceptance "
-                                 "thresholds (acceptance_thresholds(demonstrations)), or open_set=False")
+                                "thresholds (acceptance_thresholds(demonstrations)), or open_set=False")
             self.thresholds = None
         else:
-            self.thresholds = _checked_thresholds(thresholds, self.references, names)
+            self.thresholds = checked_thresholds(thresholds, self.references, names)
         self._samples = {a: self._sampled(ref) for a, ref in self.references.items()}
         self.reset()
 
@@ -289,9 +170,9 @@ class StreamingRecognizer:
         m = max(2, int(round(reference.duration * self.rate)) + 1)
         if m > MAX_STREAM_REFERENCE_SAMPLES:
             raise UserError(f"a reference of {reference.duration:g} s at {self.rate:g} frames a second "
-                             f"is {m} samples, more than cgda_gym.limits.MAX_STREAM_REFERENCE_SAMPLES "
-                             f"({MAX_STREAM_REFERENCE_SAMPLES}): resample the queries to at most "
-                             f"{MAX_STREAM_REFERENCE_SAMPLES / reference.duration:.0f} Hz")
+                            f"is {m} samples, more than cgda_gym.limits.MAX_STREAM_REFERENCE_SAMPLES "
+                            f"({MAX_STREAM_REFERENCE_SAMPLES}): resample the queries to at most "
+                            f"{MAX_STREAM_REFERENCE_SAMPLES / reference.duration:.0f} Hz")
         return reference.g(np.linspace(0.0, 1.0, m))
 
     def reset(self) -> None:
@@ -326,7 +207,7 @@ class StreamingRecognizer:
         frame = np.asarray(frame, dtype=np.float64).reshape(-1)
         if frame.shape != (len(self.names),):
             raise UserError(f"a frame has {len(self.names)} features ({', '.join(self.names)}), "
-                             f"got {frame.size} values")
+                            f"got {frame.size} values")
         if not np.isfinite(frame).all():
             raise UserError(f"frame {len(self._frames)} has a non-finite value: {frame.tolist()}")
         if time is None:
@@ -334,16 +215,16 @@ class StreamingRecognizer:
         elif isinstance(time, (bool, np.bool_)) or not isinstance(time, numbers.Real) \
                 or not math.isfinite(time):
             raise UserError(f"frame {len(self._frames)}'s time must be a finite number of seconds, "
-                             f"got {time!r}")
+                            f"got {time!r}")
         elif self._times and not time > self._times[-1]:
             raise UserError(f"frame {len(self._frames)} at {time!r} s does not follow the last "
-                             f"one's {self._times[-1]} s")
+                            f"one's {self._times[-1]} s")
         elif len(self._times) >= 2:   # the speed band counts frames at `rate`
             spacing = (time - self._times[0]) / len(self._times)
             if not 0.5 / self.rate <= spacing <= 2.0 / self.rate:
                 raise UserError(f"frames come every {spacing:.4g} s on average, the recognizer was "
-                                 f"made for {self.rate:g} a second ({1 / self.rate:.4g} s apart): its "
-                                 "rate must be the frames' own (are some times missing or repeated?)")
+                                f"made for {self.rate:g} a second ({1 / self.rate:.4g} s apart): its "
+                                "rate must be the frames' own (are some times missing or repeated?)")
         self._frames.append(frame)
         self._times.append(float(time))
         self._grow(len(self._frames))
@@ -386,7 +267,7 @@ class StreamingRecognizer:
         runner-up among the actions that accept it too, in its thresholds
         (closed-set, without them: in its score); inf for NONE or when no other
         action accepts)."""
-        accepted = _accepting(scores, moved, self.thresholds if self.open_set else None)
+        accepted = accepting(scores, moved, self.thresholds if self.open_set else None)
         if not accepted:
             return NONE, math.inf
         best = min(accepted, key=scores.get)
@@ -443,7 +324,7 @@ def stream(query: FeatureTrajectory, recognizer: StreamingRecognizer) -> Streame
     own times; returns what it said along the way and at the end."""
     if tuple(query.names) != tuple(recognizer.names):
         raise UserError(f"{query.source or 'the query'} has features {list(query.names)}, the "
-                         f"references {list(recognizer.names)}")
+                        f"references {list(recognizer.names)}")
     recognizer.reset()
     for t, frame in zip(query.times, query.values):
         recognizer.update(frame, float(t))

@@ -51,7 +51,7 @@ class FeatureScaler:
             raise RuntimeError("FeatureScaler.transform before fit")
         if traj.names != self.names_:
             raise UserError(f"{traj.source or 'trajectory'} has features {traj.names}, "
-                             f"the scaler was fitted on {self.names_}")
+                            f"the scaler was fitted on {self.names_}")
         return FeatureTrajectory(traj.times, (traj.values - self.mean_) / self.scale_,
                                  traj.names, source=traj.source)
 
@@ -191,7 +191,7 @@ def leave_one_out(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
     for action, trajs in demos.items():
         if len(trajs) < 2:
             raise UserError(f"leave_one_out needs at least 2 demonstrations of {action!r}, "
-                             f"got {len(trajs)}")
+                            f"got {len(trajs)}")
     if features is not None:
         demos = {a: [d.select(features) for d in trajs] for a, trajs in demos.items()}
     per_action = lambda option, action: option.get(action) if isinstance(option, Mapping) else option

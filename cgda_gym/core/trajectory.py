@@ -150,7 +150,7 @@ def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTraj
             raise TypeError(f"demos[{i}] is a {type(demo).__name__}, not a FeatureTrajectory")
         if demo.names != demos[0].names:
             raise UserError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
-                             f"but demos[0] has {demos[0].names}")
+                            f"but demos[0] has {demos[0].names}")
     return demos
 
 

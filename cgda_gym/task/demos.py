@@ -210,9 +210,9 @@ class Demonstrator:
             values[k], visible = self.sensor.observe(self.scene.data)
             if not visible:   # no features to record: zeros would pass for a recording
                 raise UserError(f"{self.action.name} demo: the camera "
-                                 f"({self.camera.intrinsics.width}x{self.camera.intrinsics.height}) "
-                                 f"does not see the object at t = {times[k]:.2f} s; a recording needs "
-                                 "it in every frame: give a larger resolution (the default is 160x120)")
+                                f"({self.camera.intrinsics.width}x{self.camera.intrinsics.height}) "
+                                f"does not see the object at t = {times[k]:.2f} s; a recording needs "
+                                "it in every frame: give a larger resolution (the default is 160x120)")
             if points is not None:
                 points[k] = self.scene.arm_points().reshape(-1)
         self.arm_errors, self.arm_angle_errors = errors[:, 0].copy(), errors[:, 1].copy()
@@ -224,10 +224,10 @@ class Demonstrator:
         if far.any():
             k = int(np.argmax(far))
             raise UserError(f"{source}: the arm cannot follow the demonstrated path: at t = "
-                             f"{times[k]:.2f} s its hand is {1000 * errors[k, 0]:.1f} mm and "
-                             f"{math.degrees(errors[k, 1]):.1f} degrees off (at most "
-                             f"{1000 * ARM_TOLERANCE:g} mm and {math.degrees(ARM_ANGLE_TOLERANCE):.1f} "
-                             "degrees); a smaller ArmVariability keeps it within reach")
+                            f"{times[k]:.2f} s its hand is {1000 * errors[k, 0]:.1f} mm and "
+                            f"{math.degrees(errors[k, 1]):.1f} degrees off (at most "
+                            f"{1000 * ARM_TOLERANCE:g} mm and {math.degrees(ARM_ANGLE_TOLERANCE):.1f} "
+                            "degrees); a smaller ArmVariability keeps it within reach")
         return observed, FeatureTrajectory(times, points, ARM_FEATURES, source=f"{source} (arm)")
 
     def _arm_hold(self, rng: np.random.Generator):

@@ -75,7 +75,7 @@ class TrajectoryEvaluator:
         check_choice(self.backend_name, "backend", BACKENDS)
         if self.backend_name == "serial" and self.workers != 1:
             raise UserError(f"the serial backend evaluates with 1 worker, not {workers}: "
-                             "choose backend='thread', 'process' or 'ray' for more")
+                            "choose backend='thread', 'process' or 'ray' for more")
         if ray_address is not None and self.backend_name != "ray":
             raise UserError(f"ray_address is for the ray backend, not {self.backend_name!r}")
         env_kwargs = {"ground_truth": False, **(env_kwargs or {})}

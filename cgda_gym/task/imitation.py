@@ -102,8 +102,8 @@ def imitate(env) -> Imitation:
         names = list(base.reference.names)
         if not set(SPATIAL) <= set(names):
             raise UserError(f"replay: the action {spec.name!r} has no scripted demonstrator and its "
-                             f"reference has no x, y and z (it has {', '.join(names)}): there is no "
-                             "motion to imitate")
+                            f"reference has no x, y and z (it has {', '.join(names)}): there is no "
+                            "motion to imitate")
         cols = [names.index(f) for f in SPATIAL]
         path = base.reference.g(np.concatenate([[0.0], times]))[:, cols]
         targets = [(held, held_pos + displacement, held_rot, None) for displacement in path[1:] - path[0]]

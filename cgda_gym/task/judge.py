@@ -247,7 +247,7 @@ class Judge:
             self.units = self.aligned_units = None
             if self._objective.needs_yardstick:
                 raise UserError(f"the objective {objective!r} needs a yardstick: a held-out human "
-                                 "repetition, or a reference that records its demonstrations' spread")
+                                "repetition, or a reference that records its demonstrations' spread")
         floor = UNIT_FLOOR * FEATURE_FLOORS[SPATIAL[0]]
         #: The score's unit of stray: the human's, never below half the centroid's floor (None: no stray).
         self.stray_unit = None
@@ -327,7 +327,7 @@ class Judge:
         values = np.asarray(executed, dtype=np.float64)
         if values.shape != self.reference_samples.shape:
             raise UserError(f"the execution has shape {values.shape}; this judge's frames and "
-                             f"features are {self.reference_samples.shape}")
+                            f"features are {self.reference_samples.shape}")
         d, per_feature = discrepancy(values, self.reference_samples, per_feature=True)
         measures, ratios = self.measures(values, self.reference_samples, d, per_feature)
         return Score(float(d), dict(zip(self.features, map(float, per_feature))),

@@ -45,8 +45,8 @@ class RecognitionInfo(gym.Wrapper):
         missing = [f for f in names if f not in base.features]
         if missing:
             raise UserError(f"the references' features {list(names)} are not all observed: the "
-                             f"environment has {list(base.features)}; make it with "
-                             f"features={list(names)!r} or more")
+                            f"environment has {list(base.features)}; make it with "
+                            f"features={list(names)!r} or more")
         self._columns = [list(base.features).index(f) for f in names]
         rate = 1.0 / base.frame_dt
         self.recognizer = StreamingRecognizer(references, rate=rate, **options)

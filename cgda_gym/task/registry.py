@@ -68,7 +68,7 @@ def get_action(action: ActionSpec | str | os.PathLike) -> ActionSpec:
             spec = spec() if callable(spec) and not isinstance(spec, ActionSpec) else spec
             if not isinstance(spec, ActionSpec) or spec.name != action:
                 raise UserError(f"the entry point {action!r} of {ENTRY_POINT_GROUP} must give an "
-                                 f"ActionSpec named {action!r}")
+                                f"ActionSpec named {action!r}")
             return register_action(spec)
     path = Path(action)
     if path.suffix in (".toml", ".json"):
@@ -77,7 +77,7 @@ def get_action(action: ActionSpec | str | os.PathLike) -> ActionSpec:
         check_regular_file(path, "generalization file", missing=FileNotFoundError)
         return ActionSpec.from_generalization(path)
     raise UserError(f"action must be one of {action_names()}, a spec file (.toml, .json) or "
-                     f"the path of a saved Generalization (.npz), got {os.fspath(action)!r}")
+                    f"the path of a saved Generalization (.npz), got {os.fspath(action)!r}")
 
 
 def action_references(actions: Iterable[ActionSpec | str | os.PathLike],

@@ -67,5 +67,5 @@ class EpisodeDiscrepancy:
         :attr:`frames` rows are those of the previous update."""
         if frames < self._dtw.n:
             raise UserError(f"frames went back from {self._dtw.n} to {frames}: call reset() "
-                             "for a new episode")
+                            "for a new episode")
         return self._dtw.extend(observed[self._dtw.n:frames])

@@ -72,8 +72,8 @@ class SB3VecEnv(VecEnv):
         mode = vector_env.metadata.get("autoreset_mode")
         if mode != AutoresetMode.SAME_STEP:
             raise UserError(f"SB3VecEnv needs a vector environment that resets a world on the step its "
-                             f"episode ends (AutoresetMode.SAME_STEP), got {mode}: make it with "
-                             "autoreset_mode=AutoresetMode.SAME_STEP, or use make_sb3_vec_env")
+                            f"episode ends (AutoresetMode.SAME_STEP), got {mode}: make it with "
+                            "autoreset_mode=AutoresetMode.SAME_STEP, or use make_sb3_vec_env")
         self.venv = vector_env
         super().__init__(vector_env.num_envs, vector_env.single_observation_space,
                          vector_env.single_action_space)

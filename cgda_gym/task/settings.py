@@ -76,7 +76,7 @@ class EnvSettings:
         missing = [f for f in features if f not in reference.names]
         if missing:
             raise UserError(f"features {missing} not available: the reference of "
-                             f"{spec.name!r} has {reference.names}")
+                            f"{spec.name!r} has {reference.names}")
         if joints is not None:
             joints = check_names(joints, "joints", what="joint names", example=spec.joints)
         check_int(n_waypoints, "n_waypoints", 1)
@@ -100,7 +100,7 @@ class EnvSettings:
         get_objective(objective)
         if not (timestep > 0 and sample_rate > 0 and 1.0 / sample_rate >= timestep):
             raise UserError(f"need timestep > 0 and sample_rate > 0 with one frame per at least "
-                             f"one time step; got timestep={timestep}, sample_rate={sample_rate}")
+                            f"one time step; got timestep={timestep}, sample_rate={sample_rate}")
         if render_mode is not None and render_mode not in render_modes:
             raise UserError(f"render_mode must be None or one of {render_modes}")
         return cls(spec, features, joints, int(n_waypoints), camera_backend, tuple(camera_resolution),

@@ -123,14 +123,14 @@ class ActionSpec:
     def __post_init__(self):
         if not isinstance(self.name, str) or not NAME.match(self.name):
             raise UserError(f"ActionSpec.name must be letters, digits, '-' or '_' (starting with a "
-                             f"letter or digit), got {self.name!r}")
+                            f"letter or digit), got {self.name!r}")
         where = f"action {self.name!r}"
         object.__setattr__(self, "features", check_features(self.features, where))
         if self.path_features is not None:
             path = check_features(self.path_features, f"{where}, path_features")
             if set(path) - set(self.features):
                 raise UserError(f"{where}: path_features {list(path)} must be among its features "
-                                 f"{list(self.features)}")
+                                f"{list(self.features)}")
             object.__setattr__(self, "path_features", path)
         joints = _as_tuple(self.joints, "joints", where)
         if not joints or len(set(joints)) != len(joints) or not all(isinstance(j, str) for j in joints):
@@ -145,7 +145,7 @@ class ActionSpec:
             raise TypeError(f"{where}: start must be a StartState, got {self.start!r}")
         if not isinstance(self.tracked_body, str) or not self.tracked_body or self.tracked_body == "world":
             raise UserError(f"{where}: tracked_body must name a body of the scene that the camera "
-                             f"tracks (such as 'object'; not the fixed 'world'), got {self.tracked_body!r}")
+                            f"tracks (such as 'object'; not the fixed 'world'), got {self.tracked_body!r}")
         if not isinstance(self.description, str):
             raise UserError(f"{where}: description must be text, got {self.description!r}")
         if self.variant is not None:
@@ -170,7 +170,7 @@ class ActionSpec:
         missing = [f for f in self.features if f not in ref.names]
         if missing:
             raise UserError(f"action {self.name!r}: its reference has no {missing} "
-                             f"(it has {list(ref.names)})")
+                            f"(it has {list(ref.names)})")
         check_metres(ref.points, ref.names, f"action {self.name!r}: its reference{_from(self.reference)}")
         return ref
 
@@ -223,8 +223,8 @@ class ActionSpec:
         check_regular_file(path, "action spec file", missing=FileNotFoundError)
         if path.stat().st_size > limits.MAX_SPEC_FILE_BYTES:
             raise UserError(f"{path}: {path.stat().st_size:,} bytes, more than the "
-                             f"{limits.MAX_SPEC_FILE_BYTES:,} of a spec file "
-                             "(cgda_gym.limits.MAX_SPEC_FILE_BYTES)")
+                            f"{limits.MAX_SPEC_FILE_BYTES:,} of a spec file "
+                            "(cgda_gym.limits.MAX_SPEC_FILE_BYTES)")
         text = read_text(path, what="action spec file")
         raw = parse_document(text, str(path), path.suffix[1:].upper())
         return cls._from_mapping(raw, path, confined)
@@ -259,7 +259,7 @@ class ActionSpec:
             start = kwargs["start"]
             if not isinstance(start, Mapping) or set(start) - {"grasped", "object_position", "fixed", "arm"}:
                 raise UserError(f"{path}: start takes grasped, object_position, fixed and arm, "
-                                 f"got {start!r}")
+                                f"got {start!r}")
             try:
                 kwargs["start"] = StartState(**start)
             except (TypeError, ValueError) as err:
@@ -337,7 +337,7 @@ class ActionSpec:
         features = [f for f in gen.names if f in FEATURES]
         if not features:
             raise UserError(f"{path}: the generalization has none of the camera's features "
-                             f"{FEATURES} (it has {list(gen.names)})")
+                            f"{FEATURES} (it has {list(gen.names)})")
         stem = re.sub(r"[^A-Za-z0-9_-]", "_", Path(path).stem) or "action"
         if not stem[0].isalnum():
             stem = "a" + stem
@@ -367,6 +367,6 @@ def _robot_entry(robot, folder: Path) -> str:
     copy = folder / f"{found.name}-robot.toml"
     if copy.exists() and get_robot(copy).fingerprint != found.fingerprint:
         raise UserError(f"{copy}: a robot file of another robot {found.name!r} is there already; the "
-                         f"spec would carry its copy of {found.where} under that name: save the spec "
-                         "in another folder")
+                        f"spec would carry its copy of {found.where} under that name: save the spec "
+                        "in another folder")
     return found.save(copy).name

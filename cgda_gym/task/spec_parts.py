@@ -49,27 +49,27 @@ class StartState:
             raise UserError("StartState: a grasped object cannot also be fixed; give grasped=False")
         if self.grasped and self.object_position is not None:
             raise UserError("StartState: a grasped object starts where the hand holds it; "
-                             "object_position is for a released one: give grasped=False, or leave "
-                             "object_position out")
+                            "object_position is for a released one: give grasped=False, or leave "
+                            "object_position out")
         if self.object_position is not None:
             pos = tuple(float(v) for v in self.object_position)
             if len(pos) != 3 or not all(np.isfinite(pos)):
                 raise UserError(f"StartState.object_position must be 3 finite numbers, "
-                                 f"got {self.object_position!r}")
+                                f"got {self.object_position!r}")
             object.__setattr__(self, "object_position", pos)
         arm = self.arm.items() if isinstance(self.arm, Mapping) else self.arm
         try:
             pairs = tuple(sorted((str(name), float(angle)) for name, angle in arm))
         except (TypeError, ValueError):
             raise UserError(f"StartState.arm must map joint names to angles in radians, "
-                             f"got {self.arm!r}") from None
+                            f"got {self.arm!r}") from None
         if not all(np.isfinite(angle) for _, angle in pairs) or \
                 len({name for name, _ in pairs}) != len(pairs):
             raise UserError(f"StartState.arm must map distinct joint names to finite angles, "
-                             f"got {self.arm!r}")
+                            f"got {self.arm!r}")
         if pairs and self.grasped:
             raise UserError("StartState: an arm pose other than home's needs a released object "
-                             "(grasped=False); a grasped object starts where home puts the hand")
+                            "(grasped=False); a grasped object starts where home puts the hand")
         object.__setattr__(self, "arm", pairs)
 
 

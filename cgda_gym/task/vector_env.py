@@ -69,7 +69,7 @@ class CGDAVectorEnv(VectorEnv):
             self.autoreset_mode = AutoresetMode(autoreset_mode)
         except ValueError:
             raise UserError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
-                             f"got {autoreset_mode!r}") from None
+                            f"got {autoreset_mode!r}") from None
         threads = min(self.num_envs, usable_cores()) if threads is None else threads
         self.threads = min(check_int(threads, "threads", 1), self.num_envs)
         self.copy = bool(copy)
@@ -124,7 +124,7 @@ class CGDAVectorEnv(VectorEnv):
         elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_
                   and mask.shape == (self.num_envs,) and mask.any()):
             raise UserError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) "
-                             f"with at least one True, got {mask!r}")
+                            f"with at least one True, got {mask!r}")
         env_options = options or None
 
         def work(i):
@@ -143,7 +143,7 @@ class CGDAVectorEnv(VectorEnv):
         actions = np.asarray(actions)
         if actions.shape != self.action_space.shape:
             raise UserError(f"actions must have shape {self.action_space.shape} (num_envs, "
-                             f"actions per world), got {actions.shape}")
+                            f"actions per world), got {actions.shape}")
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset.any():
             raise RuntimeError(f"worlds {np.nonzero(self._autoreset)[0].tolist()} ended their episodes: "

@@ -103,7 +103,7 @@ class World:
         off = (model.vis.global_.offwidth, model.vis.global_.offheight)
         if not all(1 <= v <= limit for v, limit in zip(render_resolution, off)):
             raise UserError(f"render_resolution {render_resolution[0]}x{render_resolution[1]} "
-                             f"outside 1x1 to {off[0]}x{off[1]} (the model's offscreen buffer)")
+                            f"outside 1x1 to {off[0]}x{off[1]} (the model's offscreen buffer)")
 
     def frame_engine(self, steps_per_frame: int, bounds, frame_by_frame: bool) -> FrameEngine | None:
         """The compiled frames (:class:`~cgda_gym.world.engine.FrameEngine`,
@@ -156,9 +156,9 @@ class World:
             body = model.body(model.geom_bodyid[self.sensor.geoms[0]])
             where = ", ".join(f"{v:.3g}" for v in data.xpos[body.id])
             raise UserError(f"the tracked body {body.name!r} is not visible to the camera at the "
-                             f"start of the {action_name!r} action: it is at ({where}) m "
-                             "in the world frame, out of the camera's view or hidden; put it where "
-                             "the camera sees it (the spec's start.object_position)")
+                            f"start of the {action_name!r} action: it is at ({where}) m "
+                            "in the world frame, out of the camera's view or hidden; put it where "
+                            "the camera sees it (the spec's start.object_position)")
 
     def targets(self, action) -> np.ndarray:
         """The driven actuators' targets for ``action``, one value in [-1, 1]

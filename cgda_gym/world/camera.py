@@ -171,7 +171,7 @@ class DepthCamera:
             raise UserError(f"unknown camera backend {backend!r}; choose one of {BACKENDS}")
         if not (1 <= width <= MAX_RESOLUTION[0] and 1 <= height <= MAX_RESOLUTION[1]):
             raise UserError(f"camera resolution {width}x{height} outside 1x1 to "
-                             f"{MAX_RESOLUTION[0]}x{MAX_RESOLUTION[1]}")
+                            f"{MAX_RESOLUTION[0]}x{MAX_RESOLUTION[1]}")
         cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam_id < 0:
             names = [model.camera(i).name for i in range(model.ncam)]

@@ -88,7 +88,7 @@ def body_geoms(model: mujoco.MjModel, body: str) -> np.ndarray:
         raise UserError(f"no body named {body!r} in the model")
     if root == 0:  # every geom is below the world: the floor, the robot, the object
         raise UserError(f"the body {body!r} is the fixed world, not an object the camera can track; "
-                         "name the object's body (such as 'object')")
+                        "name the object's body (such as 'object')")
     bodies = {root}
     for b in range(root + 1, model.nbody):  # children come after their parent
         if model.body_parentid[b] in bodies:

@@ -65,12 +65,12 @@ def robot_of(variant, robot=None) -> Robot:
         own = next(r for r in ROBOTS if get_robot(r).scene == variant.scene)
         if robot is not None and chosen.name != own:
             raise UserError(f"the variant {variant.name!r} is the robot {own!r}; the robot "
-                             f"{chosen.name!r} was given too: give one of them")
+                            f"{chosen.name!r} was given too: give one of them")
         return get_robot(own)
     if chosen.composed and variant.arm_offset:
         raise UserError(f"the variant {variant.name!r} shifts the start of TEO's joints "
-                         f"({', '.join(n for n, _ in variant.arm_offset)}), which the robot "
-                         f"{chosen.name!r} ({chosen.where}) does not have")
+                        f"({', '.join(n for n, _ in variant.arm_offset)}), which the robot "
+                        f"{chosen.name!r} ({chosen.where}) does not have")
     return chosen
 
 
@@ -120,8 +120,8 @@ class Scene:
             return np.array([self.model.site(f"{point}_point").id for point in ARM_POINTS])
         except KeyError:
             raise UserError(f"the robot {self.robot.name!r} has no sites "
-                             f"{', '.join(p + '_point' for p in ARM_POINTS)}: its arm's points "
-                             "cannot be tracked (the demonstrator's arm is TEO's)") from None
+                            f"{', '.join(p + '_point' for p in ARM_POINTS)}: its arm's points "
+                            "cannot be tracked (the demonstrator's arm is TEO's)") from None
 
     # ------------------------------------------------------------ names
     def action_joints(self, joints: Sequence[str]) -> tuple[str, ...]:
@@ -180,8 +180,8 @@ class Scene:
             return
         if not self.robot.teo:
             raise UserError(f"{where}.arm is a pose of the TEO arm's joints, and the robot "
-                             f"{self.robot.name!r} is another: an action that starts from "
-                             "an arm pose (such as PAINT) cannot run there")
+                            f"{self.robot.name!r} is another: an action that starts from "
+                            "an arm pose (such as PAINT) cannot run there")
         names, angles = zip(*start.arm)
         self.check_joints(names, f"{where}.arm's joints")
         low, high = self.joint_ranges(names)

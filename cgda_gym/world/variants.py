@@ -115,7 +115,7 @@ def get_variant(variant: str | Variant | None) -> Variant:
         return variant
     if not isinstance(variant, str) or variant not in VARIANTS:
         raise UserError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r} "
-                         "(cgda variants lists them)")
+                        "(cgda variants lists them)")
     return VARIANTS[variant]
 
 

@@ -106,12 +106,12 @@ def cmd_spec(args) -> int:
     auto = args.features == "auto"
     if not auto and (args.alpha is not None or args.normalize is not None):
         raise UserError("--alpha and --normalize are for --features auto (cgda select's): give "
-                         "--features auto, or leave them out")
+                        "--features auto, or leave them out")
     held = args.held_out if args.held_out is not None else args.files[-1]
     train = [f for f in args.files if f != held]
     if len(train) < 2:
         raise UserError(f"cgda spec: {len(train)} demonstration(s) besides the held-out {held}; give at "
-                         "least two to generalize and one more to hold out")
+                        "least two to generalize and one more to hold out")
     from ..outputs import Outputs
 
     outputs = Outputs("cgda spec", args.files, overwrite=args.overwrite)
@@ -124,13 +124,13 @@ def cmd_spec(args) -> int:
         check_metres(demo.values, demo.names, f"{path}")
         if demo.duration > MAX_DEMONSTRATION_S:
             raise UserError(f"{path}: lasts {demo.duration:g} s; times are seconds (milliseconds? "
-                             "divide the time column by 1000)")
+                            "divide the time column by 1000)")
     typical = float(np.median([d.duration for d in demos]))
     if not typical / SAME_ACTION_SPAN <= human.duration <= typical * SAME_ACTION_SPAN:
         unit = " (milliseconds? divide its time column by 1000)" if human.duration > 100 * typical else ""
         raise UserError(f"--held-out {held}: lasts {human.duration:g} s, the other demonstrations "
-                         f"{typical:g} s (median): not a repetition of the same action in the same "
-                         f"time unit{unit}")
+                        f"{typical:g} s (median): not a repetition of the same action in the same "
+                        f"time unit{unit}")
     description = ""
     if auto:    # the lab's selection picks the features and the demonstrations
         demos, features, description = _auto_features(demos, args)
@@ -169,7 +169,7 @@ def _auto_features(demos: list, args) -> tuple[list, tuple, str]:
     kept = [demos[i] for i in result.demonstrations]
     if len(kept) < 2:
         raise UserError(f"--features auto: the selection keeps {len(kept)} of the {len(demos)} "
-                         "demonstrations; give more, or a larger --alpha")
+                        "demonstrations; give more, or a larger --alpha")
     drops = [f"{n} (z {z:+.2f})" for n, z, k in zip(result.names, result.feature_z, result.feature_kept)
              if not k]
     gone = [f"{Path(s).name} (z {z:+.2f})" for s, z, k in zip(result.sources, result.demo_z,

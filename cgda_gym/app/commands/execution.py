@@ -28,8 +28,8 @@ def cmd_execute(args) -> int:
         if others:
             flags = ", ".join("--" + name.replace("_", "-") for name in others)
             raise UserError(f"--resume {args.resume} continues that run with the settings in its "
-                             f"run.json; it takes no other run options but a larger --max-evals "
-                             f"(got {flags}): to change them, start a new run with --out")
+                            f"run.json; it takes no other run options but a larger --max-evals "
+                            f"(got {flags}): to change them, start a new run with --out")
         where = Path(args.resume)
     else:
         settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}

@@ -31,7 +31,7 @@ def load_demos(paths, args):
         names = [n.strip() for n in args.names.split(",")]
         if not all(names):
             raise UserError(f"--names {args.names!r}: give a name for every feature column, "
-                             "separated by commas (e.g. --names x,y,z)")
+                            "separated by commas (e.g. --names x,y,z)")
     return [FeatureTrajectory.load(p, time_column=time_column[0] if time_column else None,
                                    columns=_columns(args.columns), names=names)
             for p in paths]
@@ -57,7 +57,7 @@ def generalize_demos(demos, args):
     samples = sum(len(d) for d in demos)
     if k > samples:
         raise UserError(f"{option}: more intervals than the {samples} samples of the "
-                         f"demonstrations; K must be at most {samples}")
+                        f"demonstrations; K must be at most {samples}")
     try:
         check_intervals(k)
     except ValueError as err:
@@ -69,7 +69,7 @@ def _interval(args) -> float:
     """--interval (default 1 s); ValueError if --n-intervals is given too (one would be ignored)."""
     if args.interval is not None and args.n_intervals is not None:
         raise UserError(f"--interval {args.interval:g} and --n-intervals {args.n_intervals}: give one "
-                         "(K is the number of intervals, or the mean duration over the interval)")
+                        "(K is the number of intervals, or the mean duration over the interval)")
     return 1.0 if args.interval is None else args.interval
 
 
@@ -93,14 +93,14 @@ def once(files, command: str) -> None:
     twice = repeated(list(files))
     if twice:
         raise UserError(f"cgda {command}: {', '.join(map(str, twice))} given more than once; give each "
-                         "demonstration once")
+                        "demonstration once")
 
 
 def check_feature_list(text: str | None, otherwise: str) -> None:
     """ValueError unless ``--features`` (``text``; None: not given) names a feature between every comma."""
     if text is not None and not all(f.strip() for f in text.split(",")):
         raise UserError(f"--features {text!r}: give the features to compare, separated by commas "
-                         f"(e.g. --features x,y,z), {otherwise}")
+                        f"(e.g. --features x,y,z), {otherwise}")
 
 
 def check_output(path: str, option: str, suffixes, what: str, usual: str) -> None:
@@ -110,7 +110,7 @@ def check_output(path: str, option: str, suffixes, what: str, usual: str) -> Non
         raise UserError(f"{option} {path}: is a folder; give the path of the {what} file to write")
     if Path(path).suffix.lower() not in suffixes:
         raise UserError(f"{option} {path}: a {what} is written as {', '.join(sorted(suffixes))}; "
-                         f"give a path ending in one of these, e.g. {usual}")
+                        f"give a path ending in one of these, e.g. {usual}")
 
 
 def figure_suffixes() -> set[str]:

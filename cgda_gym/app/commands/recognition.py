@@ -20,15 +20,15 @@ def cmd_recognize(args) -> int:
         name, reference, shown = _reference(spec, args)
         if name in refs:
             raise UserError(f"--reference {spec!r}: an action named {name!r} is given twice; "
-                             "give each action once (NAME=FILE,FILE,... for several files)")
+                            "give each action once (NAME=FILE,FILE,... for several files)")
         refs[name], demos[name] = reference, shown
     given = [option for option, value in (("--interval", args.interval), ("--n-intervals", args.n_intervals),
                                           ("--kernel", args.kernel), ("--anchor-ends", args.anchor_ends or None))
              if value is not None]
     if given and all(shown is None for shown in demos.values()):
         raise UserError(f"{', '.join(given)}: for references given as demonstrations "
-                         "(--reference NAME=FILE,FILE,...), which are generalized here; every "
-                         "reference here is already generalized: leave the option out")
+                        "(--reference NAME=FILE,FILE,...), which are generalized here; every "
+                        "reference here is already generalized: leave the option out")
     queries = load_demos(args.queries, args)
     check_feature_list(args.features, "or leave the option out for all of them")
     features = args.features.split(",") if args.features else None
@@ -37,7 +37,7 @@ def cmd_recognize(args) -> int:
             _check_same_features(query, name, reference, features)
     if args.accept is not None and not args.open_set:
         raise UserError("--accept scales the acceptance thresholds of --open-set: give --open-set, "
-                         "or leave --accept out")
+                        "or leave --accept out")
     if args.online or args.open_set:
         return _recognize_open(refs, demos, queries, features, args)
     table = confusion_table([(None, q) for q in queries], refs,
@@ -100,8 +100,8 @@ def _check_same_features(query, name: str, reference, features) -> None:
         hint = (f"compare the ones they share with --features {','.join(shared)}" if shared else
                 "they share none: is it a recording of the same sensor?")
         raise UserError(f"{query.source}: its features {list(query.names)} are not the "
-                         f"{'features ' + str(wanted) + ' of' if features else 'features of'} the "
-                         f"reference {name!r} ({list(reference.names)}): {hint}")
+                        f"{'features ' + str(wanted) + ' of' if features else 'features of'} the "
+                        f"reference {name!r} ({list(reference.names)}): {hint}")
 
 
 def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> int:
@@ -109,7 +109,7 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
     frame (online) or whole; open-set with each action's acceptance thresholds."""
     if args.window is not None:
         raise UserError("--window is for whole-query recognition; --online and --open-set align "
-                         "without a band")
+                        "without a band")
     names = features or list(next(iter(refs.values())).names)
     refs = {a: r.select(names) for a, r in refs.items()}
     queries = [q.select(names) for q in queries]
@@ -117,8 +117,8 @@ def _recognize_open(refs: dict, demos: dict, queries: list, features, args) -> i
     for query in queries:
         if query.duration > min(MAX_DEMONSTRATION_S, 100 * longest):
             raise UserError(f"{query.source}: lasts {query.duration:g} s, the references at most "
-                             f"{longest:g} s; times are seconds (milliseconds? divide the time column "
-                             "by 1000)")
+                            f"{longest:g} s; times are seconds (milliseconds? divide the time column "
+                            "by 1000)")
     thresholds, shown = _open_set_thresholds(refs, demos, names, args) if args.open_set else (None, {})
     out = [_recognized(query, refs, thresholds, args) for query in queries]
     if args.json:
@@ -151,13 +151,13 @@ def _open_set_thresholds(refs: dict, demos: dict, names, args):
         twice = repeated([d.source for d in given or ()])
         if twice:
             raise UserError(f"--reference {action!r}: {twice[0]} is given twice; its thresholds come "
-                             "from how its demonstrations differ: give each file once")
+                            "from how its demonstrations differ: give each file once")
     shown = {a: [d.select(names) for d in demos[a]] for a in refs if demos[a] is not None}
     few = [a for a in refs if len(shown.get(a, ())) < 2]
     if few:
         raise UserError(f"--reference {few[0]!r}: --open-set sets each action's acceptance thresholds "
-                         "from its demonstrations (leave-one-out): give it as NAME=FILE,FILE,... with 2 "
-                         "or more demonstrations, not a saved generalization or an action's name")
+                        "from its demonstrations (leave-one-out): give it as NAME=FILE,FILE,... with 2 "
+                        "or more demonstrations, not a saved generalization or an action's name")
     accept = ACCEPT_DEFAULT if args.accept is None else args.accept
     return acceptance_thresholds(shown, accept=accept, **generalize_options(args)), shown
 
@@ -190,7 +190,7 @@ def cmd_loo(args) -> int:
     setups = [("teo/rightArm", ["x", "y", "z"]), ("teo/rightArm", None), ("jr3", None)]
     if args.features and not args.sensor:
         raise UserError("--features picks columns of --sensor's recordings: give --sensor too "
-                         "(without either, cgda loo runs its three set-ups)")
+                        "(without either, cgda loo runs its three set-ups)")
     if args.sensor:
         setups = [(args.sensor, args.features.split(",") if args.features else None)]
     summary = []

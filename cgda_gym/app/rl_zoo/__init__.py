@@ -23,5 +23,5 @@ def conf_file(algorithm: str) -> Path:
     """The shipped hyperparameter file of ``algorithm`` (ppo, sac or td3)."""
     if algorithm not in ALGORITHMS:
         raise UserError(f"no shipped rl_zoo3 hyperparameters for {algorithm!r}; available: "
-                         f"{', '.join(ALGORITHMS)}")
+                        f"{', '.join(ALGORITHMS)}")
     return Path(__file__).with_name(f"{algorithm}.yml")
