@@ -396,6 +396,12 @@ def test_each_objective_is_one_record_the_judge_and_the_env_read():
             assert Judge(bare, ["x", "y"], TAU, objective=name).objective == name
     with pytest.raises(ValueError, match=r"objective must be one of \('paper'"):
         gym.make("CGDA-v0", objective="papers")
+    # the bench's convergence plot names what its runs optimized from the same records
+    from cgda_gym.app.report_plots import _objective_label
+
+    assert _objective_label([{"objective": "goal-only"}] * 2) == "goal-only objective"
+    assert _objective_label([{}]) == "D" and _objective_label([{"objective": "paper"}, {"objective": "dependent"}]) \
+        == "objective"
 
 
 def test_path_and_time_errors_are_in_units_of_the_references_spread():

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..task.objectives import REGISTRY
 from .report_statistics import TARGETS, _episodes_to, _labels
 
 __all__ = ["plot_convergence", "plot_ecdf", "plot_human_level_ecdf", "plot_profiles"]
@@ -80,8 +81,7 @@ def plot_convergence(records, path: Path) -> None:
         ax.set_yscale("log")
         ax.set_title(action)
         ax.set_xlabel("episodes")
-        ax.set_ylabel("best objective so far" if any(r.get("objective", "paper") != "paper" for r in runs)
-                      else "best D so far")
+        ax.set_ylabel(f"best {_objective_label(runs)} so far")
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(fontsize=8, loc="best")
     fig.suptitle("Convergence: median best objective over seeds (band: interquartile range)")
@@ -188,3 +188,12 @@ def plot_profiles(aggregate: dict, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _objective_label(runs) -> str:
+    """What the runs optimized, in the objective registry's words (one
+    objective), else "objective"."""
+    names = {r.get("objective", "paper") for r in runs}
+    if len(names) == 1 and names <= set(REGISTRY):
+        return REGISTRY[next(iter(names))].label
+    return "objective"

@@ -20,7 +20,7 @@ from ..errors import TrajectoryError, UserError
 from .feature_space import feature_indices
 from .formats import read_trajectory, write_trajectory
 
-__all__ = ["FeatureTrajectory", "TrajectoryError", "feature_indices"]
+__all__ = ["FeatureTrajectory", "feature_indices"]   # TrajectoryError too, from cgda_gym.errors
 
 
 class FeatureTrajectory:

@@ -44,8 +44,9 @@ from ..validation import check_int
 from .local_backends import (LOG, MAX_WORKER_DEATHS, ORPHAN_EXIT_STATUS, PARENT_POLL_S, ProcessBackend,
                              SerialBackend, ThreadBackend, _check_workers, _chunks, play)
 
-__all__ = ["BACKENDS", "SerialBackend", "ThreadBackend", "ProcessBackend", "RayBackend",
-           "usable_cores", "play"]
+# (SerialBackend, ThreadBackend, ProcessBackend and play import from here too;
+# cgda_gym.task.local_backends documents them)
+__all__ = ["BACKENDS", "RayBackend", "usable_cores"]
 
 #: How long Ray may take to place and start an actor (import, environment).
 RAY_ACTOR_START_TIMEOUT_S = 300.0
