@@ -91,6 +91,12 @@ def test_the_agents_see_only_their_problem():
     assert wrong == []
 
 
+def _python(code: str, folder) -> str:
+    """What ``code`` prints in a fresh process of this checkout."""
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          cwd=folder, env={**os.environ, "PYTHONPATH": str(PACKAGE.parent)}).stdout
+
+
 def test_import_agents_loads_no_layer_and_no_simulator(tmp_path):
     """``import agents`` (and the agents' modules) is their protocol and the
     optimizers: of cgda_gym only its package (which registers CGDA-v0 with
@@ -101,8 +107,7 @@ def test_import_agents_loads_no_layer_and_no_simulator(tmp_path):
             "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
             "('mujoco', 'torch', 'stable_baselines3') or m.split('.')[:2] in "
             "[['cgda_gym', layer] for layer in ('core', 'world', 'task', 'app')])))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(PACKAGE.parent)}).stdout
+    out = _python(code, tmp_path)
     assert json.loads(out) == []
 
 
@@ -116,8 +121,7 @@ def test_import_cgda_gym_registers_the_builtin_ids_without_their_layer(tmp_path)
             "and m.split('.')[1] in ('core', 'world', 'task', 'app')}); "
             "cgda_gym.FeatureTrajectory; from cgda_gym import get_action; "
             "print(json.dumps([ids, layers, 'cgda_gym.task.registry' in sys.modules]))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(PACKAGE.parent)}).stdout
+    out = _python(code, tmp_path)
     from cgda_gym import BUILTIN_ACTIONS
     from cgda_gym.task.actions import BUILTIN
 

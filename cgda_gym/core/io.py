@@ -1,19 +1,9 @@
-"""Files of the numerics: trajectories and generalizations on disk, the
-public face of :mod:`cgda_gym.core.formats` (which holds the formats, their
-versions and their checks) and of the classes' ``load`` and ``save``.
-
-* Trajectories: comma-separated text (``.csv``), with or without a header line
-  of names; whitespace-separated text such as YARP's logs (any other suffix,
-  or a ``.csv`` whose first line holds no comma); NumPy archives (``.npz``)
-  with the arrays ``times``, ``values`` and ``names``.
-* Generalizations: ``.npz`` with ``points``, ``times``, ``duration``,
-  ``names``, ``kernel``, ``n_demos`` and ``extrapolation``.
-
-Both ``.npz`` kinds carry ``format_version`` (:data:`FORMAT_VERSION`); a file
-without it is the legacy version 0 (same arrays). Readers refuse versions they
-do not know, complex and object arrays, and files that are not what they claim,
-with a :class:`~cgda_gym.core.trajectory.TrajectoryError` (trajectories) or a
-ValueError (generalizations) naming the file, and the line and column in text.
+"""Files of the numerics: trajectories (``.csv``, whitespace-separated text,
+``.npz``) and generalizations (``.npz``) on disk, read and written; the
+public face of :mod:`cgda_gym.core.formats`, which describes the formats,
+their versions (:data:`FORMAT_VERSION`) and their checks, and of the classes'
+``load`` and ``save``; and :func:`fingerprint`, what defines a
+generalization's g(tau) as one digest.
 """
 
 from __future__ import annotations

@@ -136,16 +136,11 @@ class CGDAEnv(gym.Env, EzPickle):
     | `robot` | **str, path or None** | `None` | the robot (`cgda_gym.world.robot`, `cgda robots`): `"teo"` (the TEO-like arm the demonstrations were made with), `"other-arm"`, or a robot file (.toml) naming any MuJoCo arm; None: the spec's, else `"teo"`. A robot file's robot drives all its joints (`joints` its `[joints] drive`) |
 
     ## Version History
-    From cgda-gym 0.14, Gymnasium's rule: a change to a registered id's
-    reward, observation or dynamics gets a new version (`CGDA-v1`), and
-    `CGDA-v0` stays as it is. What stays comparable on `CGDA-v0`: for the
-    same arguments, seed and actions, the observations, rewards and
-    `info["objective"]` of cgda-gym 0.13 (`tests/test_pinned.py` replays
-    eleven pinned episodes within a relative 1e-5). Before 0.14 the id stayed
-    `v0` while rewards changed, listed below; see CHANGELOG.md.
-    * v0 (cgda-gym 0.14): no episode changes (the environment's parts made
-      objects of their own; the built-in `CGDA-<Name>-v0` are registered with
-      the action's name, `kwargs={"action": "wax"}`, not its spec).
+    From cgda-gym 0.14 a change to the reward, observation or dynamics gets
+    a new id (`CGDA-v1`): for the same arguments, seed and actions, the
+    observations, rewards and `info["objective"]` stay 0.13's (eleven pinned
+    episodes, relative 1e-5: `tests/test_pinned.py`). Before, the id stayed
+    `v0` while rewards changed (below; CHANGELOG.md).
     * v0 (cgda-gym 0.12): `robot` (a built-in name or a robot file; the
       default robot's episodes are bit for bit 0.11's).
     * v0 (cgda-gym 0.10): `objective="human-level+excess"` also pays the
