@@ -19,6 +19,7 @@ from cgda_gym.app.cli import main
 from cgda_gym.app.config import RunConfig
 from cgda_gym.app.results import RunResult
 from cgda_gym.core.generalization import Generalization
+from cgda_gym.task.spec import StartState
 from cgda_gym.validation import read_npz
 
 
@@ -49,7 +50,7 @@ def _far_object():
     from cgda_gym.task.registry import get_action
     from cgda_gym.task.spec import StartState
     far = get_action("move").with_options(name="far", start=StartState(grasped=False,
-                                                                       object_position=(1e6, 0, 0)))
+                                                                       object_position=(2.9, 0, 0.5)))
     _env(action=far).reset(seed=0)
 
 
@@ -267,7 +268,10 @@ CASES = [
     ("a complex action", _complex_action, "action must hold real numbers, got dtype complex128"),
     ("an object the camera never sees", _far_object,
      "the tracked body 'object' is not visible to the camera at the start of the 'far' action: it "
-     "is at (1e+06, "),   # released there, it has fallen a little by the settled start
+     "is at ("),   # released there, it has rolled a little by the settled start
+    ("an object started a million metres away", lambda: StartState(grasped=False, object_position=(1e6, 0, 1)),
+     "StartState.object_position: x 1e+06 m is outside the scene the camera observes (x (-3.0, 3.0), "
+     "y (-3.0, 3.0), z (-1.0, 4.0) m): positions are in metres"),
     # --- issue 20, second hostile pass: stored files edited by hand, and inputs nested or huge
     ("cgda score: score.json format_version 2.0", ["score", "score-v2.0"],
      "score-v2.0/score.json: format_version 2.0; this cgda-gym reads version 2"),
@@ -409,7 +413,7 @@ def _issue_20_files(tmp_path):
                        ("world", 'reference = "ref.npz"\ntracked_body = "world"\n'),
                        ("grasp", 'reference = "ref.npz"\n[start]\ngrasped = "yes"\n'),
                        ("far", 'reference = "wax.npz"\n[start]\ngrasped = false\n'
-                               'object_position = [1000000.0, 0.0, 0.0]\n')]:
+                               'object_position = [2.9, 0.0, 0.5]\n')]:
         (specs / f"{name}.toml").write_text(head + text)
     (specs / "true.toml").write_text(head.replace("= 1", "= true") + 'reference = "ref.npz"\n')
     (specs / "huge.toml").write_text(head + 'reference = "ref.npz"\n' + "# padding\n" * 2 ** 18)
@@ -803,6 +807,64 @@ def test_a_robot_model_that_includes_a_fifo_is_refused_not_read(tmp_path):
         'file = "envs/mujoco/assets/pusher_v5.xml"', 'file = "arm.xml"'))
     with pytest.raises(RobotError, match="names 'inc.fifo' .*is a FIFO"):
         Scene(robot=tmp_path / "r.toml")
+    # a cube texture names its six faces in attributes of their own (fileright=, ...): it hung MuJoCo
+    os.mkfifo(tmp_path / "face.png")
+    cube = '<asset><texture name="t" type="cube" fileright="face.png" fileleft="face.png"/></asset>'
+    (tmp_path / "arm.xml").write_text(source.read_text().replace("<worldbody>", cube + "<worldbody>", 1))
+    with pytest.raises(RobotError, match="names 'face.png' .*is a FIFO"):
+        Scene(robot=tmp_path / "r.toml")
+
+
+def test_a_sixth_passes_findings(tmp_path, capsys, monkeypatch):
+    import subprocess
+    import sys
+
+    import cgda_gym
+    from cgda_gym.core.io import load_trajectory
+
+    corpus = Path(__file__).resolve().parent / "fuzz_corpus"
+    demo = tmp_path / "demo.npz"
+    demo.write_bytes((corpus / "demo.npz").read_bytes())
+    other = tmp_path / "other.npz"
+    other.write_bytes(demo.read_bytes())
+    wax = load_trajectory(demo)
+    # a header of names none of which is the time's: column 0 was taken as the time, silently
+    (tmp_path / "zeit.csv").write_text("x,y,z,Zeit\n" + "".join(f"{0.1 * i},0,1,{i}\n" for i in range(5)))
+    with pytest.raises(ValueError, match=r"names no time column \(one of time, t, timestamp\): give time_column"):
+        load_trajectory(tmp_path / "zeit.csv")
+    assert load_trajectory(tmp_path / "zeit.csv", time_column="Zeit").names == ("x", "y", "z")
+    # saving a spec does not replace a file beside it that holds other data, unless told
+    spec = cgda_gym.ActionSpec(name="lift", reference=cgda_gym.generalize([wax, wax], n_intervals=3),
+                               held_out=wax, features=("x", "y", "z"))
+    spec.save(tmp_path / "lift.toml")
+    spec.save(tmp_path / "lift.toml")                 # the same files again: nothing lost
+    (tmp_path / "lift-held-out.npz").write_text("precious")
+    with pytest.raises(ValueError, match="would replace lift-held-out.npz beside it"):
+        spec.save(tmp_path / "lift.toml")
+    assert (tmp_path / "lift-held-out.npz").read_text() == "precious"
+    assert not list(tmp_path.glob(".*writing*"))     # nothing half-written left
+    spec.save(tmp_path / "lift.toml", overwrite=True)
+    assert cgda_gym.ActionSpec.load(tmp_path / "lift.toml").human.names == ("x", "y", "z")
+    # the process's settings: matplotlib's backend is not ours to break, an ASCII terminal gets escapes
+    monkeypatch.setenv("MPLBACKEND", "nonsense")
+    assert main(["generalize", str(demo), str(other), "-o", str(tmp_path / "g.npz"), "--n-intervals", "3",
+                 "--plot", str(tmp_path / "g.png")]) == 0 and (tmp_path / "g.png").is_file()
+    capsys.readouterr()
+    env = {**os.environ, "PYTHONIOENCODING": "ascii", "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    done = subprocess.run([sys.executable, "-m", "cgda_gym", "recognize", "--reference", f"l\u00e9={demo},{other}",
+                           "--n-intervals", "3", str(demo)], capture_output=True, text=True, env=env,
+                          cwd=tmp_path, timeout=300)
+    assert done.returncode == 0 and "l\\xe9" in done.stdout, done.stderr[-500:]
+    # an OpenGL library that does not start is the machine's setting, said as such
+    from cgda_gym.world import camera
+
+    def no_gl(*args, **kwargs):
+        raise OSError("libOSMesa.so: cannot open shared object file")
+
+    monkeypatch.setattr(camera.mujoco, "Renderer", no_gl)
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    assert main(["demos", "--action", "wax", "-n", "1", "-o", str(tmp_path / "d"), "--backend", "opengl"]) == 2
+    assert "OpenGL rendering did not start with MUJOCO_GL=osmesa (OSError" in capsys.readouterr().err
 
 
 def test_ga_steps_are_bounded():

@@ -86,6 +86,13 @@ def test_bad_configs_say_what_is_wrong(tmp_path):
     path.write_text("bugdet = 3\n")
     with pytest.raises(BenchError, match=r"unknown settings \['bugdet'\]"):
         bench.load_config(path)
+    # an action's spec file beside the config is found from any working folder; one that is not there
+    # is, as before 0.14, looked for from the working folder
+    (tmp_path / "lift.toml").write_text("")
+    path.write_text('[actions]\nlift = { action = "lift.toml" }\nelse = { action = "away.toml" }\n'
+                    "[agents]\nga = {}\n")
+    actions = bench.load_config(path).actions
+    assert actions["lift"]["action"] == str(tmp_path / "lift.toml") and actions["else"]["action"] == "away.toml"
 
 
 def test_the_normalized_score_is_zero_at_random_and_one_at_human_level():

@@ -220,7 +220,10 @@ MUJOCO_GL_VALUES = ("egl", "osmesa", "glfw", "glx", "enable", "enabled", "on", "
 
 def _check_environment() -> None:
     """UserError naming the environment variable that MuJoCo would refuse
-    deep inside a run (a user's setting, not a bug of ours)."""
+    deep inside a run (a user's setting, not a bug of ours); matplotlib is
+    set to its file backend."""
+    # cgda only writes figures (matplotlib's Agg): a backend of the user's, valid or not, is not used
+    os.environ["MPLBACKEND"] = "Agg"
     gl = os.environ.get("MUJOCO_GL")
     if gl is not None and sys.platform.startswith("linux") and gl.lower().strip() not in MUJOCO_GL_VALUES:
         raise UserError(f"the environment variable MUJOCO_GL={gl!r} is not one MuJoCo takes: use "
@@ -246,6 +249,9 @@ class _Printable:
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    for stream in (sys.stdout, sys.stderr):   # a terminal in ASCII (PYTHONIOENCODING=ascii) gets \xe9
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
     stdout = sys.stdout
     sys.stdout = _Printable(stdout)
     try:

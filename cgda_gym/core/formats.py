@@ -218,7 +218,12 @@ def _pick_columns(path: Path, header, width: int, time_column, columns) -> tuple
 
     if time_column is None:
         lowered = [h.lower() for h in header] if header else []
-        time_column = next((lowered.index(n) for n in TIME_NAMES if n in lowered), 0)
+        time_column = next((lowered.index(n) for n in TIME_NAMES if n in lowered), None)
+        if time_column is None and header is not None:   # a header of names, none of them the time's
+            raise TrajectoryError(f"{path}: the header {header} names no time column (one of "
+                                  f"{', '.join(TIME_NAMES)}): give time_column, its index or name "
+                                  "(--time-column on the command line)")
+        time_column = 0 if time_column is None else time_column
     t_col = column_index(time_column, "time column")
     if columns is None:
         cols = [c for c in range(width) if c != t_col]

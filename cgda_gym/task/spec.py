@@ -275,10 +275,14 @@ class ActionSpec:
             check_regular_file(target, "file", f"{path}: {key} {given!r}")
         return spec
 
-    def save(self, path: str | os.PathLike) -> Path:
+    def save(self, path: str | os.PathLike, *, overwrite: bool = False) -> Path:
         """Write the spec as TOML or JSON (by the suffix) and, beside it, its
-        reference (and held-out repetition) as ``.npz`` files when they are
-        objects rather than paths. Returns the path."""
+        reference (and held-out repetition) as ``NAME-reference.npz`` and
+        ``NAME-held-out.npz`` when they are objects rather than paths (or
+        files outside the folder, copied in). A file of those names that is
+        there already with other content is not the user's to lose: a
+        UserError unless ``overwrite``, and nothing is written. Returns the
+        path."""
         path = Path(path)
         if path.suffix not in (".toml", ".json"):
             raise UserError(f"{path}: an action spec file ends in .toml or .json")
@@ -290,21 +294,40 @@ class ActionSpec:
         path.parent.mkdir(parents=True, exist_ok=True)
         folder = path.parent.resolve()
         raw = {"format_version": SPEC_FORMAT_VERSION, "name": self.name}
-        for key, value, suffix in (("reference", self.reference, "reference"),
-                                   ("held_out", self.held_out, "held-out")):
-            if value is None:
-                continue
-            if isinstance(value, (str, os.PathLike)):
-                source = Path(value).resolve()
-                if folder not in source.parents:  # a spec reaches only its folder: copy it there
-                    target = folder / f"{self.name}-{suffix}{source.suffix}"
-                    if target != source:
-                        shutil.copyfile(source, target)
-                    source = target
-                raw[key] = source.relative_to(folder).as_posix()
-            else:
-                target = value.save(path.parent / f"{self.name}-{suffix}.npz")
-                raw[key] = target.name
+        beside = {}   # target -> the file that becomes it (a copy, or a fresh save), once every one is checked
+        try:
+            for key, value, suffix in (("reference", self.reference, "reference"),
+                                       ("held_out", self.held_out, "held-out")):
+                if value is None:
+                    continue
+                if isinstance(value, (str, os.PathLike)):
+                    source = Path(value).resolve()
+                    if folder not in source.parents:  # a spec reaches only its folder: copy it there
+                        target = folder / f"{self.name}-{suffix}{source.suffix}"
+                        if target != source:
+                            beside[target] = source
+                        source = target
+                    raw[key] = source.relative_to(folder).as_posix()
+                else:
+                    target = folder / f"{self.name}-{suffix}.npz"
+                    beside[target] = value.save(folder / f".{self.name}-{suffix}.writing.npz")
+                    raw[key] = target.name
+            if not overwrite:
+                taken = [t.name for t, made in beside.items()
+                         if t.exists() and t.read_bytes() != made.read_bytes()]
+                if taken:
+                    raise UserError(f"{path}: saving it would replace {', '.join(taken)} beside it, "
+                                    "already there with other data: give overwrite=True, or save it "
+                                    "elsewhere")
+            for target, made in beside.items():
+                if made.name.endswith(".writing.npz"):
+                    os.replace(made, target)
+                else:
+                    shutil.copyfile(made, target)
+        finally:   # a fresh save not moved into place (refused, or failed) is removed
+            for made in beside.values():
+                if made.name.endswith(".writing.npz"):
+                    made.unlink(missing_ok=True)
         if self.path_features is not None:
             raw["path_features"] = list(self.path_features)
         if self.variant is not None:

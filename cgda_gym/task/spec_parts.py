@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.feature_space import FEATURE_BOUNDS
+from ..core.paths import SPATIAL
 from ..errors import UserError
 
 __all__ = ["StartState", "Demonstration"]
@@ -56,6 +58,13 @@ class StartState:
             if len(pos) != 3 or not all(np.isfinite(pos)):
                 raise UserError(f"StartState.object_position must be 3 finite numbers, "
                                 f"got {self.object_position!r}")
+            outside = [f"{f} {v:g}" for f, v in zip(SPATIAL, pos)
+                       if not FEATURE_BOUNDS[f][0] <= v <= FEATURE_BOUNDS[f][1]]
+            if outside:
+                scene = ", ".join(f"{f} {FEATURE_BOUNDS[f]}" for f in SPATIAL)
+                raise UserError(f"StartState.object_position: {', '.join(outside)} m is outside the "
+                                f"scene the camera observes ({scene} m): positions are in metres, "
+                                "in the world frame")
             object.__setattr__(self, "object_position", pos)
         arm = self.arm.items() if isinstance(self.arm, Mapping) else self.arm
         try:

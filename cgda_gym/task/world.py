@@ -15,7 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..errors import UserError
-from ..world.camera import DepthCamera, KinectNoise
+from ..world.camera import DepthCamera, KinectNoise, open_renderer
 from ..world.engine import FrameEngine
 from ..world.features import ObjectSensor
 from ..world.paint import Painter
@@ -132,14 +132,14 @@ class World:
         """Let the physics settle in the start pose set (:meth:`Scene.settle
         <cgda_gym.world.scene.Scene.settle>`), or copy the settled state kept
         from a first time; ``keep``: keep it (the same start every episode).
-        RuntimeError if the start pose of ``action_name`` blows up."""
+        UserError if the start pose of ``action_name`` blows up."""
         model, data = self.scene.model, self.scene.data
         if self.settled is not None:   # the same start every episode: settled once, then copied
             mujoco.mj_setState(model, data, self.settled, _START_STATE)
         else:
             self.scene.settle()
             if self.blown_up(0):
-                raise RuntimeError(f"the {action_name!r} action's start pose went unstable "
+                raise UserError(f"the {action_name!r} action's start pose went unstable "
                                    f"while it settled (timestep {model.opt.timestep:g} s): give a "
                                    "smaller timestep, or a start pose within the joints' reach")
             if keep:   # with noise, every start is its own
@@ -190,7 +190,7 @@ class SceneRenderer:
         """The current state: (H, W, 3) uint8, or (H, W) float32 metres."""
         if self._renderer is None:
             width, height = self.resolution
-            self._renderer = mujoco.Renderer(self.scene.model, height=height, width=width)
+            self._renderer = open_renderer(self.scene.model, width, height)
         r = self._renderer
         r.update_scene(self.scene.data, camera=self.camera_name)
         if self.depth:

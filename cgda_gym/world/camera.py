@@ -28,6 +28,7 @@ product, whose rounding depends on the machine).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import mujoco
@@ -35,7 +36,7 @@ import numpy as np
 
 from ..errors import UserError
 
-__all__ = ["DepthCamera", "Frame", "Intrinsics", "KinectNoise", "BACKENDS"]
+__all__ = ["open_renderer", "DepthCamera", "Frame", "Intrinsics", "KinectNoise", "BACKENDS"]
 
 BACKENDS = ("raycast", "opengl")
 #: Geom groups the camera sees: 0 to 2, like MuJoCo's renderer by default.
@@ -43,6 +44,23 @@ VISIBLE_GROUPS = (1, 1, 1, 0, 0, 0)
 MAX_RESOLUTION = (640, 480)
 _NO_EFFECTS = (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
                mujoco.mjtRndFlag.mjRND_SKYBOX)
+
+
+
+def open_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """MuJoCo's offscreen renderer, or a UserError naming ``MUJOCO_GL`` when
+    the OpenGL library it picks does not start (``osmesa`` without libOSMesa,
+    ``glfw`` without a display): the machine's setting, not a bug. Sizes
+    beyond the model's offscreen buffer stay MuJoCo's ValueError."""
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except ValueError:
+        raise
+    except Exception as err:   # PyOpenGL's own errors (NullFunctionError, ...) have no common base
+        gl = os.environ.get("MUJOCO_GL", "(unset)")
+        raise UserError(f"OpenGL rendering did not start with MUJOCO_GL={gl} ({type(err).__name__}: "
+                        f"{err}): use MUJOCO_GL=egl (headless), or a backend whose library is "
+                        "installed") from None
 
 
 @dataclass(frozen=True)
@@ -189,7 +207,7 @@ class DepthCamera:
         self._renderer = None
         self._window = np.zeros(4, dtype=np.int64)
         if backend == "opengl":
-            self._renderer = mujoco.Renderer(model, height=height, width=width)
+            self._renderer = open_renderer(model, width, height)
             # see what the rays see: geoms of the visible groups, no sites
             self._scene_option = mujoco.MjvOption()
             self._scene_option.geomgroup[:] = self._groups

@@ -63,7 +63,8 @@ def _quat(euler_degrees) -> list[float]:
 
 
 #: A file an MJCF names (an include, a mesh, a texture, a height field, a skin).
-_FILE_ATTRIBUTE = re.compile(r"""\bfile\s*=\s*(["'])(.*?)\1""", re.S)
+#: MJCF's attributes that name a file: ``file`` and a cube texture's six faces
+_FILE_ATTRIBUTE = re.compile(r"""\bfile(?:right|left|up|down|front|back)?\s*=\s*(["'])(.*?)\1""", re.S)
 #: How deep includes may nest, and how many files an MJCF may name, before it is refused.
 _MAX_INCLUDE_DEPTH, _MAX_NAMED_FILES = 16, 10_000
 

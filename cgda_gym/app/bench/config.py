@@ -156,7 +156,8 @@ def agent_variants() -> dict:
 def config_from_dict(raw: dict, where: str = "the bench config", base: Path | None = None) -> BenchConfig:
     """A BenchConfig from a TOML file's tables; errors name ``where``; robot
     files (in ``robots``, ``[env]`` and the actions' ``env``) are relative to
-    ``base`` (the config's folder)."""
+    ``base`` (the config's folder), and so are the actions' spec files found
+    there (others, as before 0.14, to the working folder)."""
     check_unknown_keys(raw, [f.name for f in fields(BenchConfig)], where, error=BenchError)
     variants = agent_variants()
     actions = raw.get("actions", {})
@@ -176,9 +177,9 @@ def config_from_dict(raw: dict, where: str = "the bench config", base: Path | No
     settings = {k: raw[k] for k in ("budget", "workers", "jobs", "out", "description", "init", "until")
                 if k in raw}
 
-    def beside(robot):   # a robot file named in the config: relative to the config's folder
-        return os.fspath(base / robot) if base is not None and isinstance(robot, str) \
-            and robot.endswith(".toml") else robot
+    def beside(name, suffixes=(".toml",)):   # a file named in the config: relative to the config's folder
+        return os.fspath(base / name) if base is not None and isinstance(name, str) \
+            and name.endswith(suffixes) else name
 
     robots = raw.get("robots", ())
     if isinstance(robots, list):
@@ -190,6 +191,12 @@ def config_from_dict(raw: dict, where: str = "the bench config", base: Path | No
             table["env"] = {**table["env"], "robot": beside(table["env"]["robot"])}
     tables = {"actions": {label: _action_table(label, t, where) for label, t in actions.items()},
               "agents": {label: _agent_table(label, t, variants, where) for label, t in agents.items()}}
+    for table in tables["actions"].values():
+        # an action's spec file beside the config, as a robot file; one not there is looked for,
+        # as before 0.14, from the working folder
+        found = beside(table["action"], (".toml", ".json", ".npz"))
+        if found != table["action"] and Path(found).exists():
+            table["action"] = found
     try:
         seeds = raw.get("seeds", (0,))
         return BenchConfig(**tables, seeds=tuple(seeds) if isinstance(seeds, list) else seeds,

@@ -148,7 +148,7 @@ def cmd_spec(args) -> int:
         check_start(spec, env.reset(seed=0)[1]["features"], env.unwrapped.features, env.unwrapped.judge)
     finally:
         env.close()
-    path = spec.save(output)
+    path = spec.save(output, overwrite=True)   # Outputs has said which files may be replaced
     outputs.record(writes)
     if description:
         print(description)
