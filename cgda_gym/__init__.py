@@ -45,6 +45,7 @@ for _name in BUILTIN_ACTIONS:
     if f"CGDA-{_name.capitalize()}-v0" not in _registry:
         _register(id=f"CGDA-{_name.capitalize()}-v0", entry_point="cgda_gym.task.env:CGDAEnv",
                   vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv", kwargs={"action": _name})
+del _name
 
 #: the public names, each imported from its module on first use (PEP 562)
 _LAZY = {
@@ -60,7 +61,13 @@ _LAZY = {
 }
 
 
+#: the subpackages and modules, imported on first use as attributes too (``cgda_gym.core``)
+_SUBMODULES = ("core", "world", "task", "app", "errors", "limits", "validation", "resources", "sb3_threads")
+
+
 def __getattr__(name: str):
+    if name in _SUBMODULES:
+        return _import_module(f"{__name__}.{name}")
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'cgda_gym' has no attribute {name!r}")

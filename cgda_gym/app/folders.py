@@ -83,8 +83,8 @@ class FolderLock:
                 if err.errno == errno.EROFS or (err.errno in (errno.EACCES, errno.EPERM)
                                                 and not os.access(self.folder, os.W_OK)):
                     return self
-                raise named(FolderBusy, lambda say: f"{say(self.what, self.folder)}: cannot create its "
-                            f"lock file ({err.strerror or err})") from None
+                raise named(FolderBusy, lambda say, err=err: f"{say(self.what, self.folder)}: cannot create "
+                            f"its lock file ({err.strerror or err})") from None
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
@@ -202,11 +202,11 @@ def claim(config: RunConfig, out: Path, *, overwrite: bool) -> dict | None:
         existing = RunConfig.from_json(settings_text(out / SETTINGS), where=str(out / SETTINGS))
     except ConfigError as err:
         if not _a_run_json(out / SETTINGS):  # marks no run of ours: nothing there is ours to replace
-            raise named(ConfigError, lambda say: f"{say.of(err)}; it is not a cgda run's {SETTINGS}, so the "
-                        f"folder is never written over: give another {say('out')}") from None
+            raise named(ConfigError, lambda say, err=err: f"{say.of(err)}; it is not a cgda run's {SETTINGS}, "
+                        f"so the folder is never written over: give another {say('out')}") from None
         if overwrite:
             return None  # a run of ours that this version cannot read
-        raise named(ConfigError, lambda say: f"{say.of(err)}; {again(say)}") from None
+        raise named(ConfigError, lambda say, err=err: f"{say.of(err)}; {again(say)}") from None
     if overwrite:
         return None
     wrong = config.differences(existing.settings())

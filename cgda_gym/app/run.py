@@ -63,6 +63,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from .. import limits
+from ..errors import UserError
 from ..validation import check_int
 from .config import INPUTS, ConfigError, RunConfig
 from .folders import FolderLock, claim, drop_if_empty, refuse_links, remove_ours, remove_temporaries
@@ -145,7 +146,7 @@ def run(config: RunConfig, *, progress: bool = True, resume: bool = False,
         try:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as err:
-            raise named(ConfigError, lambda say: f"{say('out', out)}: cannot create the folder "
+            raise named(ConfigError, lambda say, err=err: f"{say('out', out)}: cannot create the folder "
                         f"({err.strerror or err})") from None
     try:
         with FolderLock(out, "cgda execute"):
@@ -202,7 +203,9 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         problem = problem_for(config, evaluate, start)
         try:
             agent = agents.make(config.agent, problem, **config.agent_options)
-        except TypeError as err:
+        except UserError:
+            raise
+        except (TypeError, ValueError) as err:   # the options reach the agent's library (SB3, pycma) as given
             raise ConfigError(f"agent options {dict(config.agent_options)}: {err}") from None
         except MemoryError:
             raise ConfigError(f"agent options {dict(config.agent_options)}: {config.agent} would "
@@ -298,7 +301,7 @@ def _start(config: RunConfig, spec, out: Path, *, overwrite: bool) -> None:
         text = json.dumps({**json.loads(config.to_json()), INPUTS: inputs}, indent=2) + "\n"
         write_atomically(out / SETTINGS, lambda f: f.write(text.encode("utf-8")))
     except OSError as err:
-        raise named(ConfigError, lambda say: f"{say('out', out)}: cannot write there "
+        raise named(ConfigError, lambda say, err=err: f"{say('out', out)}: cannot write there "
                     f"({err.strerror or err})") from None
 
 

@@ -34,7 +34,7 @@ def finished(config: RunConfig, out: Path) -> dict | None:
     try:
         result = RunResult.read(path).to_dict()
     except ResultError as err:
-        raise named(ConfigError, lambda say: f"{say.of(err)}: {again(say)}") from None
+        raise named(ConfigError, lambda say, err=err: f"{say.of(err)}: {again(say)}") from None
     recorded = result["config"]
     differences = config.differences(recorded)
     wrong = beyond_a_larger_budget(differences)
@@ -55,11 +55,11 @@ def finished(config: RunConfig, out: Path) -> dict | None:
         try:
             checkpoint = read_checkpoint(out / CHECKPOINT)
         except CheckpointError as err:
-            raise named(ConfigError, lambda say: f"{err}: {again(say)}") from None
+            raise named(ConfigError, lambda say, err=err: f"{err}: {again(say)}") from None
     try:
         check_result(out, result, checkpoint)
     except (ValueError, OSError) as err:
-        raise named(ConfigError, lambda say: say.of(err)) from None
+        raise named(ConfigError, lambda say, err=err: say.of(err)) from None
     return result
 
 

@@ -78,8 +78,8 @@ def score_folder(out: str | os.PathLike) -> Score:
     try:
         check_format_version(settings.get("format_version"), where, (SCORE_FORMAT_VERSION,))
     except ValueError as err:
-        raise named(UserError, lambda say: f"{err} (a folder of cgda-gym 0.5 or later; run it again with "
-                    f"{say('overwrite', True)})") from None
+        raise named(UserError, lambda say, err=err: f"{err} (a folder of cgda-gym 0.5 or later; run it again "
+                    f"with {say('overwrite', True)})") from None
     check_unknown_keys(settings, _SCORE_KEYS + _OPTIONAL_KEYS, where, what="keys")
     missing = [k for k in _SCORE_KEYS if k not in settings]
     if missing:

@@ -179,6 +179,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except (UserError, OSError) as err:
-        print(f"cgda bench: error: {err}", file=sys.stderr)
+        from ..naming import command_line
+
+        print(f"cgda bench: error: {command_line(err)}", file=sys.stderr)
         return 2
 

@@ -174,10 +174,10 @@ def check_jobs(jobs: list[Job]) -> None:
                                  budget=config.max_evals)
         try:
             agent = agents.make(config.agent, problem, **config.agent_options)
-        except TypeError as err:
-            raise BenchError(f"{where}: agent options {dict(config.agent_options)}: {err}") from None
         except (UserError, ImportError) as err:
             raise BenchError(f"{where}: {err}") from None
+        except (TypeError, ValueError) as err:   # the options reach the agent's library as given
+            raise BenchError(f"{where}: agent options {dict(config.agent_options)}: {err}") from None
         except MemoryError:
             raise BenchError(f"{where}: agent options {dict(config.agent_options)}: the agent "
                              "would not fit in memory") from None

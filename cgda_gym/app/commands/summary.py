@@ -9,12 +9,16 @@ from __future__ import annotations
 def budget_note(result: dict) -> str:
     """`` of 40 (the next batch of 14 would exceed it)`` when the budget stopped
     the run short of it (``budget_stop``, :class:`agents.loop.BudgetStop`'s
-    numbers), else nothing."""
+    numbers; a result of 0.13 or before, without them: `` of 40``), else
+    nothing."""
     from agents.loop import BudgetStop
 
     numbers = result.get("budget_stop")
     if not numbers:
-        return ""
+        budget, evaluations = result.get("budget"), result.get("evaluations")
+        short = "max_evaluations" in (result.get("stop") or {}) and isinstance(budget, int) \
+            and isinstance(evaluations, int) and evaluations < budget
+        return f" of {budget}" if short else ""
     budget = BudgetStop(**numbers)
     if budget.spent:
         return ""
