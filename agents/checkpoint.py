@@ -65,7 +65,7 @@ from pathlib import Path
 import numpy as np
 
 from cgda_gym.errors import UserError
-from cgda_gym.validation import check_format_version, check_regular_file, differences, read_npz
+from cgda_gym.validation import check_format_version, check_regular_file, differences, read_npz, unique_keys
 
 from . import snapshot
 
@@ -426,7 +426,7 @@ def _header(array: np.ndarray, path: Path, part: bool = False) -> dict:
         raise CheckpointError(f"{path}: 'header' must be one JSON text, got {array.dtype} of "
                               f"shape {array.shape}")
     try:
-        header = json.loads(str(array))
+        header = json.loads(str(array), object_pairs_hook=unique_keys)
     except ValueError as err:
         raise CheckpointError(f"{path}: the header is not valid JSON ({err})") from None
     if not isinstance(header, dict):

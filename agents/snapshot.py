@@ -29,7 +29,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from cgda_gym.errors import UserError
-from cgda_gym.validation import check_format_version, read_npz
+from cgda_gym.validation import check_format_version, read_npz, unique_keys
 
 __all__ = ["pack", "unpack", "SNAPSHOT_FORMAT_VERSION"]
 
@@ -61,7 +61,7 @@ def unpack(data: bytes, where: str) -> tuple[dict, object]:
     if text is None or text.dtype.kind != "U" or text.ndim != 0:
         raise UserError(f"{where}: no JSON 'header' in the archive")
     try:
-        header = json.loads(str(text))
+        header = json.loads(str(text), object_pairs_hook=unique_keys)
     except ValueError as err:
         raise UserError(f"{where}: the header is not valid JSON ({err})") from None
     check_format_version(header.get("format_version") if isinstance(header, dict) else None, where,

@@ -27,6 +27,7 @@ import math
 import numbers
 import os
 import struct
+import unicodedata
 import zipfile
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
@@ -39,11 +40,19 @@ from .errors import UserError
 
 __all__ = ["check_int", "check_float", "check_bool", "check_choice", "check_names", "check_path_within",
            "check_format_version", "check_unknown_keys", "read_npz", "read_text", "parse_document",
-           "differences", "no_content", "check_regular_file", "printable"]
+           "differences", "no_content", "check_regular_file", "printable", "check_column",
+           "check_columns", "unique_keys"]
 
 #: What a damaged archive raises somewhere inside zipfile or numpy's reader.
 UNREADABLE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
               struct.error, NotImplementedError, RuntimeError)
+
+
+#: The control characters a name may not hold: NUL (a text file holding it is
+#: binary) and those that break a line or a field (newline, tab, ...). Others,
+#: such as a terminal's escape, are kept and shown escaped (:func:`printable`).
+BREAKS = frozenset(c for c in map(chr, range(0x100)) if unicodedata.category(c) == "Cc"
+                   and (c == "\0" or c.isspace()))
 
 
 def _bounds(minimum, maximum) -> str:
@@ -119,15 +128,39 @@ def check_names(value, name: str, *, what: str = "names", example: Iterable[str]
                 error: type[Exception] = TypeError) -> tuple[str, ...]:
     """``value`` as a tuple of strings, or ``error`` naming ``name`` unless it
     is a sequence (a list, a tuple, a 1-D array) of strings: a string, a
-    number or a table is refused (``tuple("xyz")`` would be three names)."""
+    number or a table is refused (``tuple("xyz")`` would be three names); a
+    name holding one of :data:`BREAKS` is refused with ``error`` if it is a
+    ValueError, else UserError."""
     if (isinstance(value, Sequence) and not isinstance(value, (str, bytes))) \
             or (isinstance(value, np.ndarray) and value.ndim == 1):
         names = tuple(value)
         if all(isinstance(v, str) for v in names):
+            broken = next((n for n in names if any(c in BREAKS for c in n)), None)
+            if broken is not None:
+                raise (error if issubclass(error, ValueError) else UserError)(
+                    f"{name}: {broken!r} holds a control character that no text "
+                    "file's header keeps (a NUL, a line break, a tab, ...): remove it")
             return names
     shown = f"not the string {value!r}" if isinstance(value, str) else f"got {value!r}"
     eg = f", e.g. {list(example)}" if example is not None else ""
     raise error(f"{name} must be a list of {what}{eg}, {shown}")
+
+
+def check_column(value, name: str, *, error: type[Exception] = UserError) -> int | str:
+    """``value`` unless it is neither a column's index (an integer, not a
+    bool, not a float such as 1.5) nor its header name (a string): ``True``
+    and ``1.5`` would both be read as column 1."""
+    if isinstance(value, str) or (isinstance(value, numbers.Integral) and not isinstance(value, bool)):
+        return value if isinstance(value, str) else int(value)
+    raise error(f"{name} must be a column index (an integer) or a header name (a string), got {value!r}")
+
+
+def check_columns(value, name: str, *, error: type[Exception] = UserError) -> list[int | str]:
+    """``value`` (one column, or a sequence of them) as a list of columns,
+    each checked by :func:`check_column`."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+        value = [value]
+    return [check_column(v, name, error=error) for v in value]
 
 
 def check_path_within(path: str | os.PathLike, folder: str | os.PathLike, name: str, *,
@@ -252,12 +285,26 @@ def read_text(path: str | os.PathLike, where: str | None = None, *, what: str = 
         raise error(f"{where}: not UTF-8 text ({err.reason} at byte {err.start})") from None
 
 
+def unique_keys(pairs) -> dict:
+    """``object_pairs_hook`` of ``json.loads``: a JSON object as a dict, or
+    ValueError naming a key it holds twice (``json`` would keep the last one
+    silently; TOML refuses a duplicate key too)."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            shown = key if len(key) <= 40 else key[:37] + "..."
+            raise ValueError(f"the key {shown!r} appears twice in one object: keep one")
+        out[key] = value
+    return out
+
+
 def parse_document(text: str, where: str, kind: str = "JSON", *,
                    error: type[Exception] = UserError):
     """``text`` parsed as ``kind`` (JSON or TOML), or ``error`` naming
     ``where`` and the position: a parser's own message (which never quotes
     the text for these two), or that the document nests too deeply (Python's
-    parsers recurse: ``[[[[...]]]]`` would raise RecursionError)."""
+    parsers recurse: ``[[[[...]]]]`` would raise RecursionError), or that a
+    JSON object holds a key twice (:func:`unique_keys`)."""
     if text.startswith("\ufeff"):   # a byte-order mark, as some editors write: not part of the text
         text = text[1:]
     try:
@@ -267,7 +314,7 @@ def parse_document(text: str, where: str, kind: str = "JSON", *,
             except ModuleNotFoundError:  # Python 3.10
                 import tomli as tomllib
             return tomllib.loads(text)
-        return json.loads(text)
+        return json.loads(text, object_pairs_hook=unique_keys)
     except RecursionError:
         raise error(f"{where}: not valid {kind}: it nests lists or tables too deeply") from None
     except ValueError as err:  # JSONDecodeError and TOMLDecodeError both are

@@ -992,3 +992,123 @@ def test_a_run_folder_is_checked_against_its_own_files(tmp_path, capsys):
     assert main(["execute", "--resume", str(linked), "--max-evals", "40"]) == 2
     assert "a symbolic link in the run folder" in capsys.readouterr().err
     assert not victim.exists()
+
+
+def _demos(n=3):
+    from cgda_gym import FeatureTrajectory
+
+    t = np.linspace(0.0, 3.0, 31)
+    return [FeatureTrajectory(t, np.column_stack([t * (1 + 0.1 * k), np.sin(t)]), ("x", "y"))
+            for k in range(n)]
+
+
+def test_generalize_refuses_options_it_would_read_wrong():
+    """anchor_ends='no' anchored the ends, interval=True was 1 s, and interval
+    beside n_intervals was dropped silently."""
+    import cgda_gym
+
+    demos = _demos()
+    with pytest.raises(cgda_gym.UserError, match="anchor_ends must be True or False .*, got 'no'"):
+        cgda_gym.generalize(demos, anchor_ends="no")
+    with pytest.raises(cgda_gym.UserError, match="interval must be a positive number of seconds, got True"):
+        cgda_gym.generalize(demos, interval=True)
+    with pytest.raises(cgda_gym.UserError, match=r"interval 2.0 and n_intervals 4: give one \(drop interval"):
+        cgda_gym.generalize(demos, interval=2.0, n_intervals=4)
+    assert len(cgda_gym.generalize(demos, n_intervals=4).points) == 4
+    assert len(cgda_gym.generalize(demos, interval=1.5).points) == 2
+
+
+def test_load_refuses_columns_it_would_read_wrong(tmp_path):
+    """time_column=1.5 and columns=True both read column 1: a column is an
+    index (an integer) or a header name, in text and in .npz alike."""
+    from cgda_gym import FeatureTrajectory, UserError
+
+    demo = _demos(1)[0]
+    text, archive = demo.save(tmp_path / "d.csv"), demo.save(tmp_path / "d.npz")
+    for path, kwargs, argument in ((text, {"time_column": 1.5}, "time_column"),
+                                   (text, {"columns": True}, "columns"),
+                                   (text, {"columns": [1, 2.0]}, "columns"),
+                                   (archive, {"columns": True}, "columns"),
+                                   (archive, {"columns": 1.5}, "columns")):
+        with pytest.raises(UserError, match=f"{path.name}: {argument} must be a column index "
+                                            r"\(an integer\) or a header name \(a string\), got"):
+            FeatureTrajectory.load(path, **kwargs)
+    assert FeatureTrajectory.load(text, columns=2).names == ("y",)
+    assert FeatureTrajectory.load(archive, columns=np.int64(1)).names == ("y",)
+
+
+def test_a_trajectory_refuses_names_and_numbers_it_would_read_wrong(tmp_path):
+    """'xyz' as names was three names, complex values lost their imaginary
+    parts with a warning only, and a name holding a NUL or a newline was
+    taken, then written to a file that no reader takes back."""
+    from cgda_gym import FeatureTrajectory, TrajectoryError
+
+    t, v = np.arange(3.0), np.zeros((3, 3))
+    for names in ("xyz", b"xyz"):
+        with pytest.raises(TrajectoryError, match="demo.csv: names must be a list of feature names"):
+            FeatureTrajectory(t, v, names, source="demo.csv")
+    with pytest.raises(TrajectoryError, match=r"demo.csv: values are complex numbers \(complex128\)"):
+        FeatureTrajectory(t, v + 1j, source="demo.csv")
+    with pytest.raises(TrajectoryError, match="trajectory: times are complex numbers"):
+        FeatureTrajectory(t.astype(complex), v)
+    for name in ("a\0b", "a\nb", "a\tb"):
+        with pytest.raises(TrajectoryError, match=r"demo.csv: names: 'a\\(x00|n|t)b' holds a control character"):
+            FeatureTrajectory(t, v[:, :1], [name], source="demo.csv")
+    escaped = FeatureTrajectory(t, v[:, :1], ["x\x1b[31m"])   # kept, shown escaped (test_command_line_findings)
+    assert FeatureTrajectory.load(escaped.save(tmp_path / "e.csv")).names == ("x\x1b[31m",)
+
+
+def test_an_action_whose_gym_id_another_has_is_refused_whole():
+    """'my-act' and 'my_act' share CGDA-My-Act-v0, and 'Wax' the built-in
+    CGDA-Wax-v0: the second is refused, and nothing of it registered."""
+    import gymnasium as gym
+
+    from cgda_gym import UserError, action_names, get_action, register_action
+
+    wax = get_action("wax")
+    first = register_action(wax.with_options(name="bad-inputs-act"))
+    assert gym.spec(first.gym_id).kwargs["action"] is first
+    for name, other, gym_id in (("bad_inputs_act", "bad-inputs-act", "CGDA-Bad-Inputs-Act-v0"),
+                                ("Wax", "wax", "CGDA-Wax-v0")):
+        with pytest.raises(UserError, match=f"action '{name}': its Gymnasium id {gym_id} is registered "
+                                            f"already for the action '{other}'; name the action"):
+            register_action(wax.with_options(name=name))
+        assert name not in action_names()
+    assert gym.spec("CGDA-Wax-v0").kwargs["action"] == "wax"
+    assert register_action(wax) is wax and register_action(first) is first   # their own ids: no-ops
+    assert register_action(wax.with_options(name="bad_inputs_act"), gym=False).name in action_names()
+
+
+def test_a_json_file_naming_a_key_twice_is_refused(tmp_path):
+    """json keeps the last of two equal keys silently; TOML refuses them, and
+    so does every reader of a user's JSON file now, naming the file and key."""
+    from cgda_gym import ActionSpec, UserError
+    from cgda_gym.validation import parse_document
+
+    spec = tmp_path / "push.json"
+    spec.write_text('{"format_version": 1, "name": "push", "name": "pull"}')
+    with pytest.raises(UserError, match=r"push.json: not valid JSON: the key 'name' appears twice in one "
+                                        "object: keep one"):
+        ActionSpec.load(spec)
+    with pytest.raises(UserError, match="run.json: not valid JSON: the key 'b' appears twice"):
+        parse_document('{"a": {"b": 1, "b": 2}}', "run.json")
+    assert parse_document('{"a": {"b": 1}, "b": [{"b": 2}]}', "run.json") == {"a": {"b": 1}, "b": [{"b": 2}]}
+
+
+def test_an_empty_list_option_is_refused_everywhere(tmp_path, capsys):
+    """--features '' meant all columns to cgda loo and --joints '' the default
+    joints to cgda spec (an unset shell variable), while cgda recognize refused
+    it: every comma-separated list option refuses an empty item alike."""
+    demos = [str(d.save(tmp_path / f"d{k}.csv")) for k, d in enumerate(_demos())]
+    for argv, fragment in (
+            (["loo", "--features", ""], "--features '': give the features to compare"),
+            (["loo", "--sensor", "jr3", "--features", "x,"], "--features 'x,': give the features"),
+            (["recognize", "--reference", "wax", demos[0], "--features", ""], "--features '': give the features"),
+            (["spec", *demos, "-o", str(tmp_path / "s.toml"), "--joints", ""],
+             "--joints '': give the arm joints to drive, separated by commas (e.g. --joints shoulder_pitch,"),
+            (["generalize", *demos, "-o", str(tmp_path / "g.npz"), "--columns", ""],
+             "--columns '': give the feature columns (indices or header names), separated by commas"),
+            (["generalize", *demos, "-o", str(tmp_path / "g.npz"), "--columns", "1,,2"], "--columns '1,,2'")):
+        assert main(argv) == 2, argv
+        assert fragment in capsys.readouterr().err, argv
+    assert not (tmp_path / "s.toml").exists() and not (tmp_path / "g.npz").exists()

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import UnknownName, UserError
-from ..validation import check_names
+from ..validation import check_columns, check_names
 
 __all__ = ["FEATURES", "feature_indices", "UNITS", "FEATURE_BOUNDS", "FEATURE_FLOORS", "SPATIAL_FRAMES", "check_features",
            "check_same_units", "MIXED_UNITS",
@@ -116,13 +116,12 @@ def to_camera_frame(trajectory, camera_position, camera_matrix, triples=(("x", "
     return type(trajectory)(trajectory.times, values, names, source=trajectory.source)
 
 
-def feature_indices(names: Sequence[str], features: Sequence[str | int], where: str) -> list[int]:
-    """Indices of ``features`` (names or indices) among ``names``, checked."""
-    if isinstance(features, (str, int)):
-        features = [features]
+def feature_indices(names: Sequence[str], features: Sequence[str | int], where: str,
+                    argument: str = "features") -> list[int]:
+    """Indices of ``features`` (names or indices, the argument ``argument``) among ``names``, checked."""
     idx = []
-    for feature in features:
-        if isinstance(feature, (int, np.integer)) and not isinstance(feature, bool):
+    for feature in check_columns(features, f"{where}: {argument}"):
+        if isinstance(feature, int):
             if not 0 <= feature < len(names):
                 raise UnknownName(f"{where}: feature index {feature} out of range "
                                   f"for {len(names)} features {tuple(names)}")

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import limits
-from ..validation import check_regular_file, printable, read_npz
+from ..validation import check_column, check_columns, check_regular_file, printable, read_npz
 from ..errors import TrajectoryError, UserError
 from .feature_space import feature_indices
 
@@ -106,7 +106,7 @@ def _load_trajectory_npz(path: Path, columns, names) -> dict:
     else:
         stored = [f"f{i}" for i in range(values.shape[-1])]
     if columns is not None:
-        idx = feature_indices(stored, columns, str(path))
+        idx = feature_indices(stored, columns, str(path), "columns")
         values, stored = values[:, idx], [stored[i] for i in idx]
     return {"times": times, "values": values, "names": names if names is not None else stored,
             "source": printable(path, keep="")}
@@ -203,7 +203,8 @@ def _line_at(data: bytes, offset: int) -> int:
 
 def _pick_columns(path: Path, header, width: int, time_column, columns) -> tuple[int, list[int]]:
     """The time column's index and the feature columns' indices, checked."""
-    def column_index(col, role):
+    def column_index(col, role, argument):
+        col = check_column(col, f"{path}: {argument}", error=TrajectoryError)
         if isinstance(col, str):
             if header is None:
                 raise TrajectoryError(f"{path}: {role} {col!r} given by name, "
@@ -219,13 +220,12 @@ def _pick_columns(path: Path, header, width: int, time_column, columns) -> tuple
     if time_column is None:
         lowered = [h.lower() for h in header] if header else []
         time_column = next((lowered.index(n) for n in TIME_NAMES if n in lowered), 0)
-    t_col = column_index(time_column, "time column")
+    t_col = column_index(time_column, "time column", "time_column")
     if columns is None:
         cols = [c for c in range(width) if c != t_col]
     else:
-        if isinstance(columns, (str, int)):
-            columns = [columns]
-        cols = [column_index(c, "column") for c in columns]
+        cols = [column_index(c, "column", "columns")
+                for c in check_columns(columns, f"{path}: columns", error=TrajectoryError)]
     if not cols:
         raise TrajectoryError(f"{path}: no feature columns besides the time column {t_col}")
     if t_col in cols:

@@ -23,6 +23,7 @@ instead; ``extrapolation="rbf"`` evaluates the paper's formula everywhere.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -31,7 +32,7 @@ import numpy as np
 
 from .. import limits
 from ..errors import UserError
-from ..validation import check_int
+from ..validation import check_bool, check_int
 from .feature_space import feature_indices
 from .formats import read_generalization, write_generalization
 from .trajectory import FeatureTrajectory, check_demonstrations
@@ -199,7 +200,8 @@ def check_intervals(k: int) -> int:
 def n_intervals_for(durations: Sequence[float], interval: float) -> int:
     """The paper's K: the mean duration over ``interval`` seconds, rounded half
     up, and at least 2."""
-    if not (math.isfinite(interval) and interval > 0):
+    if isinstance(interval, bool) or not isinstance(interval, numbers.Real) \
+            or not (math.isfinite(interval) and interval > 0):
         raise UserError(f"interval must be a positive number of seconds, got {interval!r}")
     k = float(np.mean(durations)) / interval + 0.5
     if not math.isfinite(k):
@@ -239,7 +241,7 @@ def _anchored(demos, points, times):
             np.concatenate([[0.0], times[inner], [1.0]]))
 
 
-def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
+def generalize(demos: Sequence[FeatureTrajectory], interval: float | None = None,
                n_intervals: int | None = None, kernel: str = "linear",
                extrapolation: str = "clamp", anchor_ends: bool = False) -> Generalization:
     """Generalize demonstrations of one action into a :class:`Generalization`.
@@ -247,8 +249,8 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
     Args:
         demos: one or more :class:`FeatureTrajectory` with the same features.
         interval: seconds per interval: K is the mean demonstration duration
-            divided by this, rounded, at least 2 (the paper: one per second).
-        n_intervals: K itself, overriding ``interval``.
+            divided by this, rounded, at least 2 (default 1 s: the paper's).
+        n_intervals: K itself, instead of ``interval`` (give one of them).
         kernel: the radial basis function; ``"linear"`` is the paper's.
         extrapolation: ``"clamp"`` holds the first and last points before and
             after them; ``"rbf"`` is the paper's formula everywhere.
@@ -268,8 +270,12 @@ def generalize(demos: Sequence[FeatureTrajectory], interval: float = 1.0,
         if not duration >= MIN_DURATION_S:
             raise UserError(f"{demo.source or 'a demonstration'}: lasts {duration:g} s, less than a "
                             f"camera frame ({MIN_DURATION_S:g} s): are its times in seconds?")
+    anchor_ends = check_bool(anchor_ends, "anchor_ends")
+    if interval is not None and n_intervals is not None:
+        raise UserError(f"interval {interval!r} and n_intervals {n_intervals!r}: give one (drop interval "
+                        "to fit K = n_intervals points, or n_intervals for K = mean duration / interval)")
     if n_intervals is None:
-        k = n_intervals_for(durations, interval)
+        k = n_intervals_for(durations, 1.0 if interval is None else interval)
     else:
         k = check_int(n_intervals, "n_intervals", 2)
     from .dtw import discrepancy

@@ -204,15 +204,19 @@ def leave_one_out(demos: Mapping[str, Sequence[FeatureTrajectory]], *,
                 scaler = FeatureScaler().fit([d for ds in training.values() for d in ds])
                 training = {a: [scaler.transform(d) for d in ds] for a, ds in training.items()}
                 query = scaler.transform(query)
-            refs = {a: generalize(ds, interval=per_action(interval, a) or 1.0,
-                                  n_intervals=per_action(n_intervals, a), kernel=kernel,
-                                  anchor_ends=anchor_ends)
+            refs = {a: generalize(ds, **_intervals(per_action(interval, a), per_action(n_intervals, a)),
+                                  kernel=kernel, anchor_ends=anchor_ends)
                     for a, ds in training.items()}
             _, s = recognize(query, refs, window=window)
             rows.append(_row_name(action, trajs[k], k))
             labels.append(action)
             scores.append([s[a] for a in demos])
     return ConfusionTable(rows, labels, list(demos), np.array(scores), title)
+
+
+def _intervals(interval, n_intervals) -> dict:
+    """generalize's K: ``n_intervals`` if given, else ``interval`` (default 1 s)."""
+    return {"interval": interval or 1.0} if n_intervals is None else {"n_intervals": n_intervals}
 
 
 def _row_name(label: str | None, traj, k: int | None = None) -> str:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TrajectoryError, UserError
+from ..validation import check_names
 from .feature_space import feature_indices
 from .formats import read_trajectory, write_trajectory
 
@@ -33,9 +34,10 @@ class FeatureTrajectory:
         source: where the data came from (a file name), used in error messages.
 
     Raises:
-        TrajectoryError: fewer than 2 samples, mismatched lengths, non-finite
-            values or times, times that do not strictly increase, or a wrong
-            number of names.
+        TrajectoryError: fewer than 2 samples, mismatched lengths, complex or
+            non-finite values or times, times that do not strictly increase,
+            names that are no sequence of strings (a string is refused), hold
+            a control character, or are of the wrong number.
     """
 
     __slots__ = ("times", "values", "names", "source")
@@ -43,8 +45,7 @@ class FeatureTrajectory:
     def __init__(self, times, values, names: Sequence[str] | None = None, *,
                  source: str | None = None, _lines: Sequence[int] | None = None):
         where = _Locator(source, _lines)
-        times = np.array(times, dtype=np.float64)
-        values = np.array(values, dtype=np.float64)
+        times, values = (_real(a, what, where) for a, what in ((times, "times"), (values, "values")))
         if values.ndim == 1:
             values = values[:, None]
         if times.ndim != 1:
@@ -74,7 +75,8 @@ class FeatureTrajectory:
         if names is None:
             names = tuple(f"f{i}" for i in range(values.shape[1]))
         else:
-            names = tuple(str(name) for name in names)
+            names = check_names(names, f"{where()}: names", what="feature names", error=TrajectoryError)
+            names = tuple(str(name) for name in names)   # numpy's strings as str
             if not all(names):
                 raise TrajectoryError(f"{where()}: a feature has no name (an empty string): {names}")
             if len(names) != values.shape[1]:
@@ -152,6 +154,16 @@ def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTraj
             raise UserError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
                             f"but demos[0] has {demos[0].names}")
     return demos
+
+
+def _real(array, what: str, where) -> np.ndarray:
+    """``array`` as float64, unless it holds complex numbers (numpy would only
+    warn and drop their imaginary parts)."""
+    given = np.asarray(array)
+    if given.dtype.kind == "c":
+        raise TrajectoryError(f"{where()}: {what} are complex numbers ({given.dtype}); a trajectory "
+                              "holds real ones: give the real parts (numpy's .real) if they are meant")
+    return np.array(given, dtype=np.float64)
 
 
 class _Locator:

@@ -26,12 +26,15 @@ _ACTIONS: dict[str, ActionSpec] = {}
 def register_action(spec: ActionSpec, *, gym: bool = True) -> ActionSpec:
     """Add ``spec`` to this process's actions (and, with ``gym``, register the
     Gymnasium id :attr:`ActionSpec.gym_id` for it). Registering the same spec
-    again is a no-op; another spec under a taken name is an error."""
+    again is a no-op; another spec under a taken name, or (with ``gym``)
+    whose id another action has, is an error, and nothing is registered."""
     if not isinstance(spec, ActionSpec):
         raise TypeError(f"register_action takes an ActionSpec, got {type(spec).__name__}")
     known = _ACTIONS.get(spec.name)
     if known is not None and known != spec:
         raise UserError(f"an action named {spec.name!r} is registered already")
+    if gym:
+        _check_gym_id(spec)
     _ACTIONS[spec.name] = spec
     if gym:
         from gymnasium.envs.registration import register, registry
@@ -40,6 +43,26 @@ def register_action(spec: ActionSpec, *, gym: bool = True) -> ActionSpec:
                      vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv",
                      kwargs={"action": spec})
     return spec
+
+
+def _check_gym_id(spec: ActionSpec) -> None:
+    """UserError unless ``spec``'s Gymnasium id is free or registered for
+    ``spec``'s own action (by spec or by name, as ``import cgda_gym`` does the
+    built-ins'): 'my-act' and 'my_act', or 'Wax' and 'wax', share an id, which
+    would keep making the first."""
+    from gymnasium.envs.registration import registry
+
+    taken = registry.get(spec.gym_id)
+    if taken is None:
+        return
+    owner = (taken.kwargs or {}).get("action")
+    owner = owner.name if isinstance(owner, ActionSpec) else owner
+    if owner != spec.name:
+        other = (f"the action {owner!r}" if isinstance(owner, str)
+                 else f"another environment ({taken.entry_point})")
+        raise UserError(f"action {spec.name!r}: its Gymnasium id {spec.gym_id} is registered already for "
+                        f"{other}; name the action so that its id differs (the id capitalizes the "
+                        "name's parts between '-' and '_')")
 
 
 def _plugins() -> dict:

@@ -9,8 +9,8 @@ from pathlib import Path
 
 from ...errors import UserError
 from .arguments import camera_kwargs
-from .inputs import (MAX_DEMONSTRATION_S, check_feature_list, check_output, figure_suffixes, generalize_demos,
-                     load_demos, once)
+from .inputs import (MAX_DEMONSTRATION_S, check_feature_list, check_list, check_output, figure_suffixes,
+                     generalize_demos, load_demos, once)
 
 def cmd_generalize(args) -> int:
     from ..outputs import Outputs
@@ -103,6 +103,8 @@ def cmd_spec(args) -> int:
     name = output.stem
     once(args.files, "spec")
     check_feature_list(args.features, "auto, or leave the option out for all of them")
+    check_list(args.joints, "--joints", "the arm joints to drive", ",".join(DEFAULT_JOINTS),
+               f"or leave the option out for the default {','.join(DEFAULT_JOINTS)}")
     auto = args.features == "auto"
     if not auto and (args.alpha is not None or args.normalize is not None):
         raise UserError("--alpha and --normalize are for --features auto (cgda select's): give "

@@ -25,6 +25,8 @@ def _columns(text: str | None):
 def load_demos(paths, args):
     from ...core.trajectory import FeatureTrajectory
 
+    check_list(args.columns, "--columns", "the feature columns (indices or header names)", "1,2,3",
+               "or leave the option out for all but the time column")
     time_column = _columns(args.time_column)
     names = None
     if args.names is not None:
@@ -96,11 +98,18 @@ def once(files, command: str) -> None:
                         "demonstration once")
 
 
+def check_list(text: str | None, option: str, what: str, example: str, otherwise: str) -> None:
+    """ValueError unless the comma-separated ``option`` (``text``; None: not
+    given) names an item between every comma: ``''`` (an unset shell
+    variable) is refused, never read as all or as the default."""
+    if text is not None and not all(f.strip() for f in text.split(",")):
+        raise UserError(f"{option} {text!r}: give {what}, separated by commas (e.g. {option} {example}), "
+                        f"{otherwise}")
+
+
 def check_feature_list(text: str | None, otherwise: str) -> None:
     """ValueError unless ``--features`` (``text``; None: not given) names a feature between every comma."""
-    if text is not None and not all(f.strip() for f in text.split(",")):
-        raise UserError(f"--features {text!r}: give the features to compare, separated by commas "
-                        f"(e.g. --features x,y,z), {otherwise}")
+    check_list(text, "--features", "the features to compare", "x,y,z", otherwise)
 
 
 def check_output(path: str, option: str, suffixes, what: str, usual: str) -> None:

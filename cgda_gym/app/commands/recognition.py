@@ -187,6 +187,7 @@ def cmd_loo(args) -> int:
     from ...core.datasets import XGNITIVE_ACTIONS, XGNITIVE_INTERVALS, load_xgnitive
     from ...core.recognition import leave_one_out
 
+    check_feature_list(args.features, "or leave the option out for all columns")
     setups = [("teo/rightArm", ["x", "y", "z"]), ("teo/rightArm", None), ("jr3", None)]
     if args.features and not args.sensor:
         raise UserError("--features picks columns of --sensor's recordings: give --sensor too "
