@@ -4,7 +4,9 @@
 # `make test-slow` runs the slow ones (end-to-end runs, the docs' code, an
 # installed wheel, the tslearn cross-checks), `make check` is the fast lane
 # (the numerical kernels and data formats, no simulation), `make docs` the
-# documentation site (strict: a warning fails). CI runs test, test-slow, docs.
+# documentation site (strict: a warning fails), `make mutation` mutation
+# testing of core/ and the judge (tens of minutes; docs/development.md). CI
+# runs test, test-slow, docs.
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -14,7 +16,7 @@ STAMP  := $(VENV)/.installed
 # resolve to a multi-gigabyte CUDA build. Override with `make TORCH=torch`.
 TORCH  ?= torch==2.13.0
 
-.PHONY: run test test-slow check docs loo bench clean
+.PHONY: run test test-slow check docs mutation loo bench clean
 
 # pytest-xdist workers: one per core of this 2-core machine
 WORKERS ?= 2
@@ -53,10 +55,24 @@ $(DOCS_STAMP): $(STAMP)
 docs: $(DOCS_STAMP)
 	$(BIN)/python -m sphinx -W --keep-going -q -b html docs docs/_build/html
 
+MUTATION_STAMP := $(VENV)/.installed-mutation
+# the real recordings some of the tests read (tests/conftest.py); mutmut runs them from mutants/
+XGNITIVE ?= $(abspath ../shared/datasets/xgnitive-icra2018)
+
+$(MUTATION_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[mutation]"
+	touch $(MUTATION_STAMP)
+
+# mutmut's settings are pyproject.toml's [tool.mutmut]; its state (and the mutated copy) is mutants/
+mutation: $(MUTATION_STAMP)
+	CGDA_XGNITIVE=$(XGNITIVE) MUJOCO_GL=egl $(BIN)/mutmut run --max-children $(WORKERS)
+	$(BIN)/mutmut export-cicd-stats
+	cat mutants/mutmut-cicd-stats.json
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_dtw.py
 	$(BIN)/python benchmarks/bench_camera.py
 	$(BIN)/python benchmarks/bench_env.py
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info docs/_build docs/generated
+	rm -rf $(VENV) build dist *.egg-info docs/_build docs/generated mutants

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from cgda_gym import FeatureTrajectory, discrepancy, discrepancy_batch, dtw_cost, generalize
+from cgda_gym.core.dtw import IncrementalDiscrepancy
 
 from reference_dtw import accumulated_cost, discrepancy as reference_discrepancy
 
@@ -214,3 +215,58 @@ def test_incremental_errors_are_clear():
         inc.extend(np.ones((2, 2)))
     d, _ = inc.extend(np.ones((1, 2)))  # the refused calls left the state alone
     assert d == discrepancy(np.ones((5, 2)), y)
+
+
+def test_batch_takes_rows_trajectories_and_one_sample_queries_and_names_its_inputs():
+    """A 2-D array of queries is B one-feature series; FeatureTrajectory
+    queries against an array and an array against a FeatureTrajectory are
+    scored as their values; a one-sample query is a query; integer arrays
+    score as floats; each bad input is named (queries[b], reference)."""
+    from cgda_gym.core.dtw import DiscrepancyOverflow
+
+    rng = np.random.default_rng(9)
+    ref = rng.normal(size=(12, 1))
+    rows = rng.normal(size=(4, 7))
+    np.testing.assert_allclose(discrepancy_batch(rows, ref), [discrepancy(r[:, None], ref) for r in rows], rtol=1e-13)
+    trajectory = FeatureTrajectory(np.arange(7.0), rows[0][:, None], ["x"])
+    named = FeatureTrajectory(np.arange(12.0), ref, ["x"])
+    assert discrepancy_batch([trajectory], ref)[0] == pytest.approx(discrepancy(rows[0][:, None], ref), rel=1e-13)
+    assert discrepancy_batch([rows[1][:, None]], named)[0] == pytest.approx(discrepancy(rows[1][:, None], ref))
+    assert discrepancy_batch([ref[:1]], ref)[0] == pytest.approx(discrepancy(ref[:1], ref), rel=1e-13)
+    ints = rng.integers(-5, 5, size=(3, 6, 2))
+    np.testing.assert_allclose(discrepancy_batch(ints, ints[0]), [discrepancy(q * 1.0, ints[0] * 1.0) for q in ints])
+    for queries, reference, error, message in (
+            (5, ref, TypeError, "queries must be an array (B, N, n) or a sequence of arrays, got int"),
+            ([], ref, ValueError, "queries is empty"),
+            ([np.zeros((2, 1, 1))], ref, ValueError,
+             "queries[0] must have shape (samples, features) or (samples,), got shape (2, 1, 1)"),
+            ([ref], np.zeros((2, 1, 1)), ValueError,
+             "reference must have shape (samples, features) or (samples,), got shape (2, 1, 1)"),
+            ([ref, np.array([[1.0], [np.nan]])], ref, ValueError,
+             "queries[1] holds a non-finite value nan at index (1, 0)"),
+            ([ref], np.array([[1.0], [np.inf]]), ValueError, "reference holds a non-finite value inf at index (1, 0)"),
+            ([ref, np.full((2, 1), 1e308)], -np.full((2, 1), 1e308), DiscrepancyOverflow,
+             "the discrepancy overflowed to inf on finite inputs: values this large square beyond a float's "
+             "range; rescale the features")):
+        with pytest.raises(error) as info:
+            discrepancy_batch(queries, reference)
+        assert str(info.value) == message
+
+
+def test_open_end_by_default_looks_at_every_prefix_and_says_what_it_needs():
+    rng = np.random.default_rng(1)
+    x, y = rng.normal(size=(5, 2)), rng.normal(size=(8, 2))
+    scorer = IncrementalDiscrepancy(y, 5, prefix=False)
+    with pytest.raises(ValueError) as info:
+        scorer.open_end()
+    assert str(info.value) == "open_end before any frame: extend the query first"
+    for frame in x:
+        scorer.extend(frame)
+    d, _, j = scorer.open_end()
+    assert (d, j) == scorer.open_end(0, 7)[::2]
+    ends = [discrepancy(x, y[:k + 1]) for k in range(8)]   # D against each prefix of the reference
+    assert d == pytest.approx(min(ends), rel=1e-12) and j == int(np.argmin(ends))
+    with pytest.raises(ValueError) as info:
+        IncrementalDiscrepancy(y, 5).open_end()
+    assert str(info.value) == ("open_end compares with every prefix of the whole reference: make the "
+                               "IncrementalDiscrepancy with prefix=False")

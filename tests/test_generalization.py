@@ -203,3 +203,13 @@ def test_cgda_generalize_anchors_the_ends_when_asked(tmp_path):
     plain, anchored = (Generalization.load(tmp_path / f"{n}.npz") for n in ("plain", "anchored"))
     assert anchored.g(0.0)[0, 0] == pytest.approx(0.1) and plain.g(0.0)[0, 0] > 0.2
     assert len(anchored.points) == len(plain.points) + 2
+
+
+def test_a_sample_is_a_named_trajectory_of_f_over_the_duration():
+    rng = np.random.default_rng(3)
+    demos = [FeatureTrajectory(np.linspace(0, 4, 30), rng.normal(size=(30, 2)), ["a", "b"]) for _ in range(3)]
+    gen = generalize(demos, n_intervals=5)
+    sample = gen.sample(7)
+    np.testing.assert_allclose(sample.times, np.linspace(0, 1, 7) * gen.duration)
+    np.testing.assert_allclose(sample.values, gen.g(np.linspace(0, 1, 7)))
+    assert sample.names == ("a", "b") and sample.source == "generalization"

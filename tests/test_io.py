@@ -1,5 +1,6 @@
 """cgda_gym.core.io: format versions, fingerprints, and clear errors for bad files."""
 
+import re
 import zipfile
 from pathlib import Path
 
@@ -297,3 +298,77 @@ def test_zip_that_is_not_numpy(tmp_path):
     with pytest.raises(TrajectoryError, match=r"z.npz: 'times' is not a NumPy array \(the "
                                               r"archive holds other data under that name\)"):
         io.load_trajectory(path)
+
+
+def test_a_binary_or_odd_field_is_placed_by_line_and_shown_cut_at_40_characters(tmp_path):
+    """The NUL byte's line counts every newline before it, the first one
+    too; a field that is not a number is quoted whole up to 40 characters
+    and cut with '...' past them."""
+    path = tmp_path / "nul.csv"
+    path.write_bytes(b"\n0 1\n2\x003\n")
+    with pytest.raises(TrajectoryError, match=r"^.*nul.csv: not UTF-8 text: a binary file "
+                                              r"\(NUL byte at offset 6, line 3\)$"):
+        io.load_trajectory(path)
+    for field, shown in (("a" * 40, repr("a" * 40)), ("b" * 41, repr("b" * 40 + "..."))):
+        path = tmp_path / "odd.csv"
+        path.write_text(f"time,x\n0,1\n1,{field}\n")
+        with pytest.raises(TrajectoryError) as info:
+            io.load_trajectory(path)
+        assert str(info.value) == f"{path}, line 3, column 1: {shown} is not a number (columns count from 0)"
+
+
+@pytest.mark.parametrize("arrays, message", [
+    ({"times": np.arange(3.0)}, "missing arrays ['values'] (it holds ['times'])"),
+    ({"times": np.zeros((3, 1)), "values": np.zeros((3, 1))},
+     "array 'times' has 2 dimensions (shape (3, 1)); it must have 1"),
+    ({"times": np.arange(3.0), "values": np.zeros((3, 1, 1))},
+     "array 'values' has 3 dimensions (shape (3, 1, 1)); it must have 1 or 2"),
+    ({"times": np.array([True, False]), "values": np.zeros(2)}, "array 'times' has dtype bool, not real numbers"),
+    ({"times": np.arange(2.0), "values": np.array([True, False])}, "array 'values' has dtype bool, not real numbers"),
+    ({"times": np.arange(2.0), "values": np.zeros((2, 3)), "names": np.array(["a", "b"])},
+     "2 names for 3 columns of values"),
+    ({"times": np.arange(2.0), "values": np.zeros((2, 2)), "names": np.array([1, 2])},
+     "'names' must be a 1-D array of text, got int64 of shape (2,)"),
+])
+def test_a_bad_trajectory_archive_is_named_with_what_is_wrong(tmp_path, arrays, message):
+    path = tmp_path / "bad.npz"
+    np.savez(path, **arrays)
+    with pytest.raises(TrajectoryError) as info:
+        io.load_trajectory(path)
+    assert str(info.value) == f"{path}: {message}"
+
+
+def test_an_archive_reads_with_default_names_chosen_columns_and_limits(tmp_path, monkeypatch):
+    """Without names the columns are f0, f1, ...; columns pick by those names
+    (an unknown one is refused naming the file), names= renames; one column
+    stored 1-D is one feature; the limits on samples and features apply."""
+    import cgda_gym.limits as limits
+
+    path = tmp_path / "plain.npz"
+    np.savez(path, times=np.arange(3.0), values=np.arange(6.0).reshape(3, 2))
+    loaded = io.load_trajectory(path)
+    assert loaded.names == ("f0", "f1") and loaded.source == str(path)
+    picked = io.load_trajectory(path, columns=["f1"], names=["speed"])
+    assert picked.names == ("speed",) and picked.values[:, 0].tolist() == [1.0, 3.0, 5.0]
+    with pytest.raises(KeyError, match=re.escape(f"{path}: no feature named 'g'; it has ('f0', 'f1')")):
+        io.load_trajectory(path, columns=["g"])
+    single = tmp_path / "single.npz"
+    np.savez(single, times=np.arange(3.0), values=np.arange(3.0))
+    assert io.load_trajectory(single).values.shape == (3, 1)
+    monkeypatch.setattr(limits, "MAX_FEATURES", 1)
+    with pytest.raises(TrajectoryError) as info:
+        io.load_trajectory(path)
+    assert str(info.value) == f"{path}: 2 features, more than the 1 cgda-gym reads (cgda_gym.limits.MAX_FEATURES)"
+    monkeypatch.setattr(limits, "MAX_TRAJECTORY_SAMPLES", 2)
+    with pytest.raises(TrajectoryError) as info:
+        io.load_trajectory(single)
+    assert str(info.value) == (f"{single}: 3 samples, more than the 2 cgda-gym reads "
+                               "(cgda_gym.limits.MAX_TRAJECTORY_SAMPLES)")
+
+
+def test_load_trajectory_passes_on_time_column_names_and_delimiter(tmp_path):
+    path = tmp_path / "semi.txt"
+    path.write_text("1;2;0\n3;4;0.5\n")
+    loaded = io.load_trajectory(path, time_column=2, columns=[0], names=["p"], delimiter=";")
+    assert loaded.times.tolist() == [0.0, 0.5] and loaded.values[:, 0].tolist() == [1.0, 3.0]
+    assert loaded.names == ("p",)

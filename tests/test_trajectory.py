@@ -120,3 +120,10 @@ def test_load_errors_name_file_and_line(tmp_path, text, kwargs, message):
 def test_load_missing_file(tmp_path):
     with pytest.raises(FileNotFoundError, match="no such trajectory file"):
         FeatureTrajectory.load(tmp_path / "nope.csv")
+
+
+def test_the_repr_names_size_duration_features_and_source():
+    trajectory = FeatureTrajectory([0.0, 1.0, 2.5], [[1.0], [2.0], [3.0]], ["x"])
+    assert repr(trajectory) == "FeatureTrajectory(3 samples over 2.5 s, names=('x',))"
+    named = FeatureTrajectory([0.0, 1.0], [[1.0], [2.0]], ["x"], source="demo.csv")
+    assert repr(named) == "FeatureTrajectory(2 samples over 1 s, names=('x',), source='demo.csv')"
