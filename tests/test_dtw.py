@@ -147,8 +147,6 @@ def test_incremental_equals_recomputing_every_prefix_bit_for_bit(prefix):
     D and per-feature costs of discrepancy() on the query so far against the reference's
     same-length prefix (prefix=True, what CGDA-v0 scores) or the whole reference; the
     plain full-matrix DTW agrees."""
-    from cgda_gym.core.dtw import IncrementalDiscrepancy
-
     rng = np.random.default_rng(7 + prefix)
     for trial in range(25):
         m = int(rng.integers(1, 70))
@@ -198,8 +196,6 @@ def test_episode_discrepancy_is_discrepancy_so_far():
 
 
 def test_incremental_errors_are_clear():
-    from cgda_gym.core.dtw import IncrementalDiscrepancy
-
     y = np.zeros((5, 2))
     with pytest.raises(ValueError, match="n_max .* longer than the reference"):
         IncrementalDiscrepancy(y, 6)
@@ -266,6 +262,11 @@ def test_open_end_by_default_looks_at_every_prefix_and_says_what_it_needs():
     assert (d, j) == scorer.open_end(0, 7)[::2]
     ends = [discrepancy(x, y[:k + 1]) for k in range(8)]   # D against each prefix of the reference
     assert d == pytest.approx(min(ends), rel=1e-12) and j == int(np.argmin(ends))
+    rising = np.cumsum(np.ones((8, 1)), axis=0)
+    for query, end in ((rising, 7), (rising[:1].repeat(3, axis=0), 0)):   # the whole, or the first sample
+        scorer = IncrementalDiscrepancy(rising, 8, prefix=False)
+        scorer.extend(query)
+        assert scorer.open_end()[::2] == (0.0, end)
     with pytest.raises(ValueError) as info:
         IncrementalDiscrepancy(y, 5).open_end()
     assert str(info.value) == ("open_end compares with every prefix of the whole reference: make the "

@@ -83,6 +83,8 @@ def test_the_verdict_names_the_ratios_above_one():
     assert verdict_of({}) == "at human level on every measure"
     assert verdict_of({"D": 0.5, "stray": 1.0, "gap[x]": 0.25}) == \
         "at human level on every measure (worst: stray at 1.00x the human's)"
+    assert verdict_of({"D": 0.9, "stray": 0.2, "gap[x]": 0.25}) == \
+        "at human level on every measure (worst: D at 0.90x the human's)"   # the largest ratio, not name
     assert verdict_of({"D": 1.5, "stray": 0.2, "gap[x]": 2.254}) == \
         "not at human level: D 1.50x, gap[x] 2.25x the human's"
 
@@ -268,6 +270,12 @@ def test_to_camera_frame_turns_points_by_the_cameras_rotation():
         np.testing.assert_allclose(moved.values[i], [1000 * local[0], -1000 * local[1], -1000 * local[2], p[3]])
     assert moved.names == trajectory.names and moved.source == "cam.csv"
     np.testing.assert_array_equal(moved.times, trajectory.times)
+    only = FeatureTrajectory([0.0, 0.5], points[:, :3], ["x", "y", "z"])   # the triple is all it has
+    np.testing.assert_allclose(to_camera_frame(only, [1, 2, 3], rot).values, moved.values[:, :3])
+    with pytest.raises(ValueError) as info:
+        to_camera_frame(only, [0, 0, 0], rot, triples="xyz")
+    assert str(info.value) == ("to_camera_frame: triples must be (x, y, z) column-name triples, no column twice, "
+                               "e.g. (('x', 'y', 'z'),); got 'xyz'")
 
 
 def test_check_features_names_what_is_unknown_missing_or_twice():

@@ -15,6 +15,7 @@ from cgda_gym.core.dtw import discrepancy
 
 
 def _two_actions(rng, count=3, frames=40):
+    """Two actions of two features, rising on a or on b over 3.9 s at 10 Hz."""
     tau = np.linspace(0.0, 1.0, frames)
     make = {"rise": np.column_stack([tau, 0 * tau]), "side": np.column_stack([0 * tau, tau])}
     return {a: [FeatureTrajectory(np.arange(frames) / 10.0, shape + rng.normal(0, 0.02, shape.shape), ["a", "b"])
@@ -86,15 +87,18 @@ def test_the_thresholds_are_a_plain_leave_one_out_with_options_per_action():
     demos = _two_actions(rng)
     demos["side"] = [FeatureTrajectory(d.times, d.values + [5.0, 0.0], d.names) for d in demos["side"]]
     n_intervals = {"rise": 3, "side": 5}
-    got = acceptance_thresholds(demos, accept=2.5, floor=0.3, n_intervals=n_intervals, anchor_ends=True)
+    got = acceptance_thresholds(demos, accept=2.5, floor=0.0, n_intervals=n_intervals, anchor_ends=True)
     assert got.names == ("a", "b") and list(got) == ["rise", "side"]
     moves = np.concatenate([d.values - d.values[0] for ds in demos.values() for d in ds])
     level = np.max([np.abs(d.values).max(axis=0) for ds in demos.values() for d in ds], axis=0)
-    least = np.maximum(0.3 * moves.std(axis=0), RESOLUTION * level)
+    least = np.maximum(0.0 * moves.std(axis=0), RESOLUTION * level)
     for action, ds in demos.items():
         loo = [moved_discrepancy(d, cgda_gym.generalize(ds[:k] + ds[k + 1:], n_intervals=n_intervals[action],
                                                         anchor_ends=True)) for k, d in enumerate(ds)]
         np.testing.assert_allclose(got[action], np.maximum(2.5 * np.max(loo, axis=0), least), rtol=1e-12)
+        assert (2.5 * np.max(loo, axis=0) > least).all()   # the leave-one-out part is what counts here
+    floored = acceptance_thresholds(demos, floor=0.3)
+    np.testing.assert_allclose(floored["rise"], np.maximum(floored["rise"], 0.3 * moves.std(axis=0)))
     still = {a: [FeatureTrajectory(d.times, 0 * d.values + [1.0, -4.0], d.names) for d in ds] for a, ds in demos.items()}
     np.testing.assert_allclose(acceptance_thresholds(still)["rise"], [RESOLUTION * 1.0, RESOLUTION * 4.0])
     for call, message in (
@@ -117,7 +121,8 @@ def test_the_thresholds_are_a_plain_leave_one_out_with_options_per_action():
 
 
 @pytest.mark.parametrize("speed", [1.5, None])
-def test_the_open_end_score_is_the_best_prefix_within_the_speed_band(speed):
+@pytest.mark.parametrize("ahead", [False, True])
+def test_the_open_end_score_is_the_best_prefix_within_the_speed_band(speed, ahead):
     """alignment='open-end': after n frames, each action's score is the
     smallest D of the prefix against the reference's first j + 1 samples,
     j within the band [ceil(n / speed), floor(n * speed)] - 1 (every j
@@ -129,7 +134,8 @@ def test_the_open_end_score_is_the_best_prefix_within_the_speed_band(speed):
     rng = np.random.default_rng(7)
     refs = {a: cgda_gym.generalize(d) for a, d in _two_actions(rng).items()}
     recognizer = StreamingRecognizer(refs, rate=10.0, open_set=False, speed=speed)
-    query = np.column_stack([np.linspace(0, 1, 70) ** 2, 0.05 * np.cos(np.linspace(0, 3, 70))])
+    rise = np.linspace(0, 1, 70) ** (0.3 if ahead else 2)     # far ahead of the reference, or behind it
+    query = np.column_stack([rise, 0.05 * np.cos(np.linspace(0, 3, 70))])
     for k, frame in enumerate(query):
         recognizer.update(frame, 5.0 + k / 10.0)
     for n in (1, 2, 3, 17, 40, 70):
@@ -242,3 +248,57 @@ def test_a_recognizer_and_its_thresholds_are_checked_with_clear_messages():
     with pytest.raises(ValueError) as info:
         stream(query.select(["b", "a"]), zero)
     assert str(info.value) == "the query has features ['b', 'a'], the references ['a', 'b']"
+
+
+def test_displacements_are_from_the_first_sample_of_a_reference_that_moves_at_once():
+    """moved_discrepancy and the streaming moved D subtract the reference's
+    first sample (anchored ends: its first samples differ)."""
+    from cgda_gym.core.online import StreamingRecognizer, moved_discrepancy
+
+    rng = np.random.default_rng(10)
+    demos = _two_actions(rng)
+    refs = {a: cgda_gym.generalize(d, anchor_ends=True, n_intervals=8) for a, d in demos.items()}
+    query = demos["rise"][0]
+    y = refs["side"].g(query.tau)
+    assert not np.allclose(y[0], y[1])
+    np.testing.assert_allclose(moved_discrepancy(query, refs["side"]),
+                               discrepancy(query.values - query.values[0], y - y[0], per_feature=True)[1])
+    recognizer = StreamingRecognizer(refs, rate=10.0, alignment="whole", open_set=False)
+    for frame in query.values[:5]:
+        state = recognizer.update(frame)
+    samples = recognizer._samples["side"]
+    np.testing.assert_allclose(state.moved["side"], discrepancy(query.values[:5] - query.values[0],
+                                                                samples - samples[0], per_feature=True)[1])
+
+
+def test_stream_feeds_the_querys_own_times_and_reports_source_labels_and_decision():
+    """Frames 0.15 s apart to a recognizer made for 10 a second (within its
+    band): a candidate is the label after hold seconds of the query's own
+    times (a plain loop here); a two-frame query finishes."""
+    from cgda_gym.core.online import UNDECIDED, StreamingRecognizer, stream
+
+    rng = np.random.default_rng(11)
+    demos = _two_actions(rng)
+    refs = {a: cgda_gym.generalize(d) for a, d in demos.items()}
+    recognizer = StreamingRecognizer(refs, rate=10.0, open_set=False, hold=0.5, gap=0.0)
+    take = demos["rise"][1]
+    query = FeatureTrajectory(np.arange(20) * 0.15, take.values[:20], take.names, source="take.csv")
+    result = stream(query, recognizer)
+    assert result.source == "take.csv" and len(result.candidates) == len(result.labels) == 20
+    label, start, expected = UNDECIDED, None, []
+    for i, candidate in enumerate(result.candidates):   # the hold rule on the query's own times
+        if i == 0 or candidate != result.candidates[i - 1]:
+            start = query.times[i]
+        if query.times[i] - start >= 0.5 - 1e-9:
+            label = candidate
+        expected.append(label)
+    assert result.labels == expected and expected[:4] == [UNDECIDED] * 4
+    first = next(i for i, label in enumerate(expected) if label != UNDECIDED)   # gap 0: the first label
+    assert result.decision == recognizer.decision[0] == expected[first]
+    assert result.decided_at == (first + 1) / 20
+    undecided = stream(query, StreamingRecognizer(refs, rate=10.0, open_set=False, hold=100.0))
+    assert undecided.decision == UNDECIDED and undecided.decided_at is None
+    short = StreamingRecognizer(refs, rate=10.0, open_set=False)
+    for frame in take.values[:2]:
+        short.update(frame)
+    assert short.finish()[0] in refs

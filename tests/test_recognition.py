@@ -177,3 +177,15 @@ def test_the_scaler_learns_from_one_trajectory_and_keeps_names_and_source():
         FeatureScaler().transform(later)
     with pytest.raises(ValueError, match="^FeatureScaler.fit needs at least one trajectory$"):
         FeatureScaler().fit([])
+
+
+def test_leave_one_out_takes_n_intervals_per_action_and_numbers_unnamed_rows():
+    rng = np.random.default_rng(9)
+    demos = {"up": action(lambda t: 3 * t, rng, count=3), "down": action(lambda t: 3 - 3 * t, rng, count=3)}
+    per_action = leave_one_out(demos, n_intervals={"up": 3, "down": 3})
+    np.testing.assert_allclose(per_action.scores, leave_one_out(demos, n_intervals=3).scores, rtol=1e-12)
+    assert not np.allclose(per_action.scores, leave_one_out(demos).scores)
+    assert per_action.rows == ["up: #1", "up: #2", "up: #3", "down: #1", "down: #2", "down: #3"]
+    refs = {a: generalize(d) for a, d in demos.items()}
+    array = demos["up"][0].values
+    assert confusion_table([(None, array)], refs).rows == ["#1"]

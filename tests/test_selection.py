@@ -133,6 +133,9 @@ def test_a_move_among_wax_demonstrations_is_dropped():
     result = select(demos)
     assert result.demo_kept.tolist() == [True, True, True, True, False]
     assert len(result.apply(demos)) == 4
+    with pytest.raises(ValueError) as info:
+        result.apply(demos[:3])
+    assert str(info.value) == "the selection is of 5 demonstrations, got 3"
 
 
 def test_a_random_walk_column_is_dropped_and_the_position_kept():
