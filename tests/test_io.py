@@ -372,3 +372,58 @@ def test_load_trajectory_passes_on_time_column_names_and_delimiter(tmp_path):
     loaded = io.load_trajectory(path, time_column=2, columns=[0], names=["p"], delimiter=";")
     assert loaded.times.tolist() == [0.0, 0.5] and loaded.values[:, 0].tolist() == [1.0, 3.0]
     assert loaded.names == ("p",)
+
+
+def _broken_generalization(tmp_path, **changes):
+    """A saved generalization's arrays with ``changes`` (None: left out)."""
+    with np.load(gen_of().save(tmp_path / "good.npz")) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays.update(changes)
+    path = tmp_path / "bad.npz"
+    np.savez(path, **{k: v for k, v in arrays.items() if v is not None})
+    return path
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"points": np.zeros(4)}, "array 'points' has 1 dimensions (shape (4,)); it must have 2"),
+    ({"points": np.zeros((4, 2), dtype=bool)}, "array 'points' has dtype bool, not real numbers"),
+    ({"times": np.zeros((4, 1))}, "array 'times' has 2 dimensions (shape (4, 1)); it must have 1"),
+    ({"times": np.zeros(4, dtype=bool)}, "array 'times' has dtype bool, not real numbers"),
+    ({"duration": np.zeros(2)}, "'duration' must hold one number, got shape (2,)"),
+    ({"names": np.array([1, 2])}, "'names' must be a 1-D array of text, got int64 of shape (2,)"),
+    ({"kernel": np.array(["linear"])}, "'kernel' must be one string of text, got <U6 of shape (1,)"),
+    ({"n_demos": np.array(2.5)}, "array 'n_demos' has dtype float64, not integers"),
+    ({"extrapolation": np.array(1)}, "'extrapolation' must be one string of text, got int64 of shape ()"),
+    ({"demo_discrepancies": np.array(["a"])}, "array 'demo_discrepancies' has dtype <U1, not real numbers"),
+])
+def test_a_bad_generalization_archive_is_named_with_what_is_wrong(tmp_path, changes, message):
+    path = _broken_generalization(tmp_path, **changes)
+    with pytest.raises(ValueError) as info:
+        io.load_generalization(path)
+    assert str(info.value) == f"{path}: {message}"
+
+
+def test_a_generalization_file_is_bounded_and_must_be_a_file(tmp_path, monkeypatch):
+    import cgda_gym.limits as limits
+
+    path = _broken_generalization(tmp_path)
+    points = len(np.load(path)["points"])
+    gen = io.load_generalization(path)
+    assert gen.extrapolation == "clamp" and gen.n_demos == gen_of().n_demos
+    plain = _broken_generalization(tmp_path, n_demos=None, extrapolation=None, demo_discrepancies=None)
+    assert (io.load_generalization(plain).n_demos, io.load_generalization(plain).demo_discrepancies) == (0, None)
+    monkeypatch.setattr(limits, "MAX_FEATURES", 1)
+    with pytest.raises(ValueError) as info:
+        io.load_generalization(path)
+    assert str(info.value) == f"{path}: 2 features, more than the 1 cgda-gym reads (cgda_gym.limits.MAX_FEATURES)"
+    monkeypatch.setattr(limits, "MAX_REFERENCE_POINTS", points - 1)
+    with pytest.raises(ValueError) as info:
+        io.load_generalization(path)
+    assert str(info.value) == (f"{path}: {points} points K, more than the {points - 1} cgda-gym reads "
+                               "(cgda_gym.limits.MAX_REFERENCE_POINTS)")
+    with pytest.raises(FileNotFoundError) as info:
+        io.load_generalization(tmp_path / "none.npz")
+    assert str(info.value) == f"{tmp_path / 'none.npz'}: no such generalization file"
+    with pytest.raises(ValueError) as info:
+        io.load_generalization(tmp_path)
+    assert str(info.value) == f"{tmp_path}: is a folder, not a generalization file"

@@ -192,6 +192,8 @@ def test_frames_without_times_come_at_the_rate_and_bad_times_are_named():
     with pytest.raises(ValueError) as info:
         recognizer.update([0.0, 0.0, 0.0])
     assert str(info.value) == "a frame has 2 features (a, b), got 3 values"
+    recognizer.reset()
+    assert recognizer.update([[0.5, 0.25]]).frames == 1   # a frame of any shape holding the two values
 
 
 def test_a_recognizer_and_its_thresholds_are_checked_with_clear_messages():

@@ -36,7 +36,7 @@ def find_xgnitive() -> Path:
     candidates = []
     if os.environ.get("CGDA_XGNITIVE"):
         candidates.append(Path(os.environ["CGDA_XGNITIVE"]))
-    for base in (Path.cwd(), Path(__file__).resolve().parents[1]):
+    for base in (Path.cwd(), Path(__file__).resolve().parents[2]):   # the checkout: above cgda_gym/
         candidates += [base / _FOLDER, base.parent / _FOLDER]
     for path in candidates:
         if (path / "iron").is_dir() and (path / "paint").is_dir():
