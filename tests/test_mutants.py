@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import cgda_gym
-from cgda_gym import FeatureTrajectory, Generalization
+from cgda_gym import FeatureTrajectory, Generalization, TrajectoryError
 from cgda_gym.core.dtw import discrepancy
 from cgda_gym.task.judge import Judge, verdict_of
 
@@ -379,3 +379,74 @@ def test_dtw_cost_names_a_bad_series():
         with pytest.raises(error) as info:
             dtw_cost(x, y)
         assert str(info.value) == message
+
+
+def test_extend_takes_one_frame_a_one_feature_series_or_a_block_and_refuses_the_rest():
+    from cgda_gym.core.dtw import IncrementalDiscrepancy
+
+    rng = np.random.default_rng(13)
+    y = rng.normal(size=(6, 1))
+    single = IncrementalDiscrepancy(y, 6, prefix=False)
+    single.extend([0.5, -0.5, 1.0])                      # one feature: a 1-D input is three frames
+    assert single.n == 3 and single.open_end()[0] == pytest.approx(
+        min(discrepancy(np.array([[0.5], [-0.5], [1.0]]), y[:j + 1]) for j in range(6)))
+    pair = IncrementalDiscrepancy(rng.normal(size=(6, 2)), 6, prefix=False)
+    pair.extend([0.5, 1.0])                              # two features: one frame
+    assert pair.n == 1
+    for frames, message in ((np.zeros((1, 1, 2)), "frames must have shape (samples, features) or (samples,), "
+                                                  "got shape (1, 1, 2)"),
+                            (np.zeros((0, 2)), "frames must have shape (samples, features) or (samples,), "
+                                               "got shape (0, 2)")):
+        with pytest.raises(ValueError) as info:
+            pair.extend(frames)
+        assert str(info.value) == message
+
+
+def test_names_stored_as_bytes_read_as_text_and_a_newer_format_is_refused(tmp_path):
+    from cgda_gym.core import io
+
+    path = tmp_path / "bytes.npz"
+    np.savez(path, times=np.arange(2.0), values=np.zeros((2, 2)), names=np.array([b"x", b"y"]))
+    assert io.load_trajectory(path).names == ("x", "y")
+    newer = tmp_path / "newer.npz"
+    np.savez(newer, format_version=np.array(9), times=np.arange(2.0), values=np.zeros(2))
+    with pytest.raises(TrajectoryError) as info:
+        io.load_trajectory(newer)
+    assert str(info.value) == (f"{newer}: format_version 9 is not understood; this cgda-gym reads versions 0 "
+                               "(no format_version) to 1: upgrade cgda-gym to read it")
+    two = tmp_path / "two.npz"
+    np.savez(two, format_version=np.array([1, 1]), times=np.arange(2.0), values=np.zeros(2))
+    with pytest.raises(TrajectoryError) as info:
+        io.load_trajectory(two)
+    assert str(info.value) == f"{two}: 'format_version' must hold one number, got shape (2,)"
+
+
+def test_the_selection_as_a_dictionary_names_every_feature_and_demonstration():
+    from cgda_gym.core.selection import select
+
+    rng = np.random.default_rng(14)
+    tau = np.linspace(0, 1, 30)
+    demos = [FeatureTrajectory(tau * 3, np.column_stack([tau + rng.normal(0, 0.01, 30), rng.normal(0, 1, 30)]),
+                               ["x", "y"], source=f"d{k}.csv") for k in range(4)]
+    result = select(demos)
+    got = result.to_dict()
+    assert json.loads(json.dumps(got)) == got
+    assert got == {
+        "features": [{"name": n, "dissimilarity": float(d), "z": float(z), "kept": bool(k)} for n, d, z, k in
+                     zip(["x", "y"], result.feature_dissimilarity, result.feature_z, result.feature_kept)],
+        "demonstrations": [{"source": f"d{i}.csv", "dissimilarity": float(result.demo_dissimilarity[i]),
+                            "z": float(result.demo_z[i]), "kept": bool(result.demo_kept[i])} for i in range(4)],
+        "alpha": result.alpha, "normalization": result.normalization}
+    assert [f["kept"] for f in got["features"]] == [True, False]   # the noise column is dropped
+
+
+def test_recognize_and_the_interval_name_their_refusals():
+    from cgda_gym.core.generalization import n_intervals_for
+    from cgda_gym.core.recognition import recognize
+
+    with pytest.raises(ValueError) as info:
+        recognize(np.zeros((3, 1)), {})
+    assert str(info.value) == "recognize needs at least one reference generalization"
+    with pytest.raises(ValueError) as info:
+        n_intervals_for([1e308, 1e308], 1e-300)
+    assert str(info.value) == "interval 1e-300 s gives more intervals than a float holds"

@@ -304,3 +304,17 @@ def test_stream_feeds_the_querys_own_times_and_reports_source_labels_and_decisio
     for frame in take.values[:2]:
         short.update(frame)
     assert short.finish()[0] in refs
+
+
+def test_the_candidates_lead_is_in_its_thresholds_or_its_score():
+    """The lead over the runner-up: in the sum of the candidate's thresholds,
+    or (without thresholds) in its score; infinite when the score is 0."""
+    from cgda_gym.core.online import StreamingRecognizer
+
+    rng = np.random.default_rng(12)
+    refs = {a: cgda_gym.generalize(d) for a, d in _two_actions(rng).items()}
+    closed = StreamingRecognizer(refs, rate=10.0, open_set=False)
+    assert closed._candidate({"rise": 1.0, "side": 3.0}, {}) == ("rise", 2.0)
+    assert closed._candidate({"rise": 0.0, "side": 3.0}, {}) == ("rise", math.inf)
+    scaled = StreamingRecognizer(refs, rate=10.0, open_set=False, thresholds={"rise": [1.0, 3.0], "side": [1, 1]})
+    assert scaled._candidate({"rise": 1.0, "side": 3.0}, {}) == ("rise", 0.5)
