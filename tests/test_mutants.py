@@ -315,53 +315,6 @@ def test_check_same_units_names_the_largest_and_the_smallest_beyond_a_hundredfol
         check_same_units([demo("x", 2.0), demo("x", 300.0)])
 
 
-def test_the_xgnitive_data_are_found_beside_the_checkout_and_read_by_sensor(tmp_path, monkeypatch):
-    """find_xgnitive looks in $CGDA_XGNITIVE, then in shared/datasets/
-    xgnitive-icra2018 in or beside the working folder and the checkout (the
-    folder above cgda_gym/), for a folder holding both iron/ and paint/;
-    load_xgnitive reads a sensor's reduced-data-*.csv files (default: the
-    right arm) from the root given, and names what is wrong."""
-    from cgda_gym.core import datasets
-
-    monkeypatch.delenv("CGDA_XGNITIVE", raising=False)
-    work, checkout = tmp_path / "work", tmp_path / "repo"
-    work.mkdir()
-    monkeypatch.chdir(work)
-    monkeypatch.setattr(datasets, "__file__", str(checkout / "cgda_gym" / "core" / "datasets.py"))
-    beside = tmp_path / "shared" / "datasets" / "xgnitive-icra2018"
-    (beside / "iron").mkdir(parents=True)
-    candidates = [work / datasets._FOLDER, tmp_path / datasets._FOLDER, checkout / datasets._FOLDER,
-                  tmp_path / datasets._FOLDER]
-    with pytest.raises(FileNotFoundError) as info:   # iron/ alone is not the data set
-        datasets.find_xgnitive()
-    assert str(info.value) == ("the xgnitive-icra2018 demonstrations were not found; set CGDA_XGNITIVE to their "
-                               "folder (looked in: " + ", ".join(map(str, candidates)) + ")")
-    (beside / "paint").mkdir()
-    assert datasets.find_xgnitive() == beside
-    arm = beside / "iron" / "teo" / "rightArm"
-    arm.mkdir(parents=True)
-    for k in (1, 2):
-        (arm / f"reduced-data-{k}.csv").write_text("\n".join(" ".join(str(10 * k + i + j) for j in range(9))
-                                                             for i in range(3)) + "\n")
-    other = tmp_path / "other"
-    (other / "iron" / "teo" / "rightArm").mkdir(parents=True)
-    (other / "iron" / "teo" / "rightArm" / "reduced-data-1.csv").write_text("0 0 1 2 3 4 5 6 7\n0 1 1 2 3 4 5 6 7\n")
-    demos = datasets.load_xgnitive("iron", root=beside)
-    assert len(demos) == 2 and demos[0].names == ("x", "y", "z", "axis_x", "axis_y", "axis_z", "angle")
-    assert demos[1].values[0].tolist() == [22.0, 23, 24, 25, 26, 27, 28] and demos[1].times.tolist() == [21.0, 22, 23]
-    assert len(datasets.load_xgnitive("iron", "teo/rightArm", other)) == 1
-    for call, error, message in (
-            (lambda: datasets.load_xgnitive("wax"), ValueError,
-             "unknown xgnitive action 'wax'; choose one of ('iron', 'paint')"),
-            (lambda: datasets.load_xgnitive("iron", "kinect"), ValueError,
-             f"unknown xgnitive sensor 'kinect'; choose one of {tuple(datasets.XGNITIVE_SENSORS)}"),
-            (lambda: datasets.load_xgnitive("paint", root=beside), FileNotFoundError,
-             f"{beside / 'paint' / 'teo/rightArm'}: no reduced-data-*.csv files")):
-        with pytest.raises(error) as info:
-            call()
-        assert str(info.value) == message
-
-
 def test_dtw_cost_names_a_bad_series():
     from cgda_gym.core.dtw import DiscrepancyOverflow, dtw_cost
 
@@ -448,5 +401,5 @@ def test_recognize_and_the_interval_name_their_refusals():
         recognize(np.zeros((3, 1)), {})
     assert str(info.value) == "recognize needs at least one reference generalization"
     with pytest.raises(ValueError) as info:
-        n_intervals_for([1e308, 1e308], 1e-300)
+        n_intervals_for([1e308], 1e-300)
     assert str(info.value) == "interval 1e-300 s gives more intervals than a float holds"

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from cgda_gym import FeatureTrajectory, generalize, leave_one_out
+from cgda_gym.core import datasets
 from cgda_gym.core.datasets import XGNITIVE_INTERVALS, load_xgnitive
 
 
@@ -70,3 +71,49 @@ def test_standardizing_all_arm_columns_helps(arm):
     scaled = leave_one_out(arm, scale=True, interval=XGNITIVE_INTERVALS)
     assert raw.accuracy == 7 / 8
     assert scaled.accuracy == 1.0
+
+
+def test_the_xgnitive_data_are_found_beside_the_checkout_and_read_by_sensor(tmp_path, monkeypatch):
+    """find_xgnitive looks in $CGDA_XGNITIVE, then in shared/datasets/
+    xgnitive-icra2018 in or beside the working folder and the checkout (the
+    folder above cgda_gym/), for a folder holding both iron/ and paint/;
+    load_xgnitive reads a sensor's reduced-data-*.csv files (default: the
+    right arm) from the root given, and names what is wrong."""
+    monkeypatch.delenv("CGDA_XGNITIVE", raising=False)
+    work, checkout = tmp_path / "work", tmp_path / "repo"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    monkeypatch.setattr(datasets, "__file__", str(checkout / "cgda_gym" / "core" / "datasets.py"))
+    beside = tmp_path / "shared" / "datasets" / "xgnitive-icra2018"
+    (beside / "iron").mkdir(parents=True)
+    candidates = [work / datasets._FOLDER, tmp_path / datasets._FOLDER, checkout / datasets._FOLDER,
+                  tmp_path / datasets._FOLDER]
+    with pytest.raises(FileNotFoundError) as info:   # iron/ alone is not the data set
+        datasets.find_xgnitive()
+    assert str(info.value) == ("the xgnitive-icra2018 demonstrations were not found; set CGDA_XGNITIVE to their "
+                               "folder (looked in: " + ", ".join(map(str, candidates)) + ")")
+    (beside / "paint").mkdir()
+    assert datasets.find_xgnitive() == beside
+    arm = beside / "iron" / "teo" / "rightArm"
+    arm.mkdir(parents=True)
+    for k in (1, 2):
+        (arm / f"reduced-data-{k}.csv").write_text("\n".join(" ".join(str(10 * k + i + j) for j in range(9))
+                                                             for i in range(3)) + "\n")
+    other = tmp_path / "other"
+    (other / "iron" / "teo" / "rightArm").mkdir(parents=True)
+    (other / "iron" / "teo" / "rightArm" / "reduced-data-1.csv").write_text("0 0 1 2 3 4 5 6 7\n0 1 1 2 3 4 5 6 7\n")
+    demos = datasets.load_xgnitive("iron", root=beside)
+    assert len(demos) == 2 and demos[0].names == ("x", "y", "z", "axis_x", "axis_y", "axis_z", "angle")
+    assert demos[1].values[0].tolist() == [22.0, 23, 24, 25, 26, 27, 28] and demos[1].times.tolist() == [21.0, 22, 23]
+    assert len(datasets.load_xgnitive("iron", "teo/rightArm", other)) == 1
+    for call, error, message in (
+            (lambda: datasets.load_xgnitive("wax"), ValueError,
+             "unknown xgnitive action 'wax'; choose one of ('iron', 'paint')"),
+            (lambda: datasets.load_xgnitive("iron", "kinect"), ValueError,
+             f"unknown xgnitive sensor 'kinect'; choose one of {tuple(datasets.XGNITIVE_SENSORS)}"),
+            (lambda: datasets.load_xgnitive("paint", root=beside), FileNotFoundError,
+             f"{beside / 'paint' / 'teo/rightArm'}: no reduced-data-*.csv files")):
+        with pytest.raises(error) as info:
+            call()
+        assert str(info.value) == message
+
