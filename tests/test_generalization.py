@@ -213,3 +213,36 @@ def test_a_sample_is_a_named_trajectory_of_f_over_the_duration():
     np.testing.assert_allclose(sample.times, np.linspace(0, 1, 7) * gen.duration)
     np.testing.assert_allclose(sample.values, gen.g(np.linspace(0, 1, 7)))
     assert sample.names == ("a", "b") and sample.source == "generalization"
+
+
+def test_generalize_passes_on_its_kernel_and_count_and_takes_one_trajectory():
+    """The spread is computed with the kernel asked for (its D against the
+    cubic f, not the linear one), n_demos counts the demonstrations, one
+    FeatureTrajectory is one demonstration; a frame's duration is enough."""
+    from cgda_gym.core.dtw import discrepancy
+    from cgda_gym.core.generalization import MIN_DURATION_S
+
+    rng = np.random.default_rng(5)
+    demos = [FeatureTrajectory(np.linspace(0, 3, 25), np.sin(np.linspace(0, 3, 25))[:, None]
+                               + rng.normal(0, 0.05, (25, 1)), ["a"]) for _ in range(3)]
+    cubic = generalize(demos, n_intervals=6, kernel="cubic")
+    assert cubic.kernel == "cubic" and cubic.n_demos == 3
+    np.testing.assert_allclose(cubic.demo_discrepancies[:, 0], [discrepancy(d, cubic) for d in demos])
+    one = generalize(demos[0], n_intervals=6)
+    np.testing.assert_array_equal(one.points, generalize([demos[0]], n_intervals=6).points)
+    short = FeatureTrajectory([0.0, MIN_DURATION_S], [[0.0], [1.0]], ["a"])
+    assert generalize(short, n_intervals=2).n_demos == 1
+
+
+def test_as_many_intervals_as_samples_is_allowed_and_an_empty_one_is_named():
+    from cgda_gym.core.generalization import interval_averages
+
+    demo = FeatureTrajectory(np.arange(4.0), np.arange(4.0)[:, None], ["a"])
+    points, times = interval_averages([demo], 4)             # one sample in each
+    np.testing.assert_allclose(points[:, 0], [0, 1, 2, 3])
+    np.testing.assert_allclose(times, [0, 1 / 3, 2 / 3, 1])
+    gappy = FeatureTrajectory([0.0, 0.1, 0.2, 3.0], np.zeros((4, 1)), ["a"])
+    with pytest.raises(ValueError) as info:
+        interval_averages([gappy], 3)
+    assert str(info.value) == ("interval 1 of 3 holds no sample of any demonstration; the demonstrations have 4 "
+                               "samples at the fewest: ask for fewer intervals")

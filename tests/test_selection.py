@@ -188,3 +188,15 @@ def test_a_spec_with_features_auto_keeps_what_the_selection_keeps(tmp_path, caps
         assert name in spec.description.split("dropped")[1]
     assert spec.generalization.n_demos == len(expected.demonstrations)
     assert "features by cgda select" in capsys.readouterr().out
+
+
+def test_normalize_keeps_names_and_sources_and_whole_scales_by_the_largest_value():
+    demos = [FeatureTrajectory([0, 1], [[2.0, -2.0], [4.0, 0.0]], ["a", "b"], source="one.csv"),
+             FeatureTrajectory([0, 1], [[1.0, -1.0], [8.0, 0.0]], ["a", "b"], source="two.csv")]
+    whole = normalize(demos, "whole")
+    np.testing.assert_allclose(whole[1].values, [[1 / 8, -1.0], [1.0, 0.0]])   # b's largest is 0: left as it is
+    assert [d.source for d in whole] == ["one.csv", "two.csv"] and whole[0].names == ("a", "b")
+    assert normalize(demos) == demos
+    for how in ("minmax", "standardize"):
+        assert [(d.names, d.source) for d in normalize(demos, how)] == [(("a", "b"), "one.csv"),
+                                                                      (("a", "b"), "two.csv")]
