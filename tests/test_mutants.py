@@ -403,3 +403,11 @@ def test_recognize_and_the_interval_name_their_refusals():
     with pytest.raises(ValueError) as info:
         n_intervals_for([1e308], 1e-300)
     assert str(info.value) == "interval 1e-300 s gives more intervals than a float holds"
+
+
+def test_a_trajectorys_source_shows_a_control_character_of_its_file_name_escaped(tmp_path):
+    from cgda_gym.core import io
+
+    path = tmp_path / "odd\nname.npz"
+    np.savez(path, times=np.arange(2.0), values=np.zeros(2))
+    assert io.load_trajectory(path).source == str(path).replace("\n", "\\n")
