@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from cgda_gym import FeatureTrajectory, discrepancy, discrepancy_batch, dtw_cost, generalize
-from cgda_gym.core.dtw import IncrementalDiscrepancy
+from cgda_gym.core.dtw import DiscrepancyOverflow, IncrementalDiscrepancy
 
 from reference_dtw import accumulated_cost, discrepancy as reference_discrepancy
 
@@ -213,13 +213,25 @@ def test_incremental_errors_are_clear():
     assert d == discrepancy(np.ones((5, 2)), y)
 
 
+#: What a discrepancy of finite inputs beyond a float's range says.
+OVERFLOW = ("the discrepancy overflowed to inf on finite inputs: values this large square beyond a float's range; "
+            "rescale the features")
+
+
+def assert_refusals(function, cases):
+    """For each (arguments, error, message) of ``cases``, ``function(*arguments)``
+    raises ``error`` saying exactly ``message``."""
+    for arguments, error, message in cases:
+        with pytest.raises(error) as info:
+            function(*arguments)
+        assert str(info.value) == message
+
+
 def test_batch_takes_rows_trajectories_and_one_sample_queries_and_names_its_inputs():
     """A 2-D array of queries is B one-feature series; FeatureTrajectory
     queries against an array and an array against a FeatureTrajectory are
     scored as their values; a one-sample query is a query; integer arrays
     score as floats; each bad input is named (queries[b], reference)."""
-    from cgda_gym.core.dtw import DiscrepancyOverflow
-
     rng = np.random.default_rng(9)
     ref = rng.normal(size=(12, 1))
     rows = rng.normal(size=(4, 7))
@@ -231,22 +243,17 @@ def test_batch_takes_rows_trajectories_and_one_sample_queries_and_names_its_inpu
     assert discrepancy_batch([ref[:1]], ref)[0] == pytest.approx(discrepancy(ref[:1], ref), rel=1e-13)
     ints = rng.integers(-5, 5, size=(3, 6, 2))
     np.testing.assert_allclose(discrepancy_batch(ints, ints[0]), [discrepancy(q * 1.0, ints[0] * 1.0) for q in ints])
-    for queries, reference, error, message in (
-            (5, ref, TypeError, "queries must be an array (B, N, n) or a sequence of arrays, got int"),
-            ([], ref, ValueError, "queries is empty"),
-            ([np.zeros((2, 1, 1))], ref, ValueError,
+    assert_refusals(discrepancy_batch, (
+            ((5, ref), TypeError, "queries must be an array (B, N, n) or a sequence of arrays, got int"),
+            (([], ref), ValueError, "queries is empty"),
+            (([np.zeros((2, 1, 1))], ref), ValueError,
              "queries[0] must have shape (samples, features) or (samples,), got shape (2, 1, 1)"),
-            ([ref], np.zeros((2, 1, 1)), ValueError,
+            (([ref], np.zeros((2, 1, 1))), ValueError,
              "reference must have shape (samples, features) or (samples,), got shape (2, 1, 1)"),
-            ([ref, np.array([[1.0], [np.nan]])], ref, ValueError,
+            (([ref, np.array([[1.0], [np.nan]])], ref), ValueError,
              "queries[1] holds a non-finite value nan at index (1, 0)"),
-            ([ref], np.array([[1.0], [np.inf]]), ValueError, "reference holds a non-finite value inf at index (1, 0)"),
-            ([ref, np.full((2, 1), 1e308)], -np.full((2, 1), 1e308), DiscrepancyOverflow,
-             "the discrepancy overflowed to inf on finite inputs: values this large square beyond a float's "
-             "range; rescale the features")):
-        with pytest.raises(error) as info:
-            discrepancy_batch(queries, reference)
-        assert str(info.value) == message
+            (([ref], np.array([[1.0], [np.inf]])), ValueError, "reference holds a non-finite value inf at index (1, 0)"),
+            (([ref, np.full((2, 1), 1e308)], -np.full((2, 1), 1e308)), DiscrepancyOverflow, OVERFLOW)))
 
 
 def test_open_end_by_default_looks_at_every_prefix_and_says_what_it_needs():
@@ -271,3 +278,17 @@ def test_open_end_by_default_looks_at_every_prefix_and_says_what_it_needs():
         IncrementalDiscrepancy(y, 5).open_end()
     assert str(info.value) == ("open_end compares with every prefix of the whole reference: make the "
                                "IncrementalDiscrepancy with prefix=False")
+
+
+def test_dtw_cost_names_a_bad_series():
+    assert dtw_cost([0, 3], [1]) == 3.0   # |0 - 1| + |3 - 1|
+    assert dtw_cost([0.0, 3.0], [1.0, 1.0, 3.0], window=0) == 2.0   # |0 - 1| twice, then 3 on 3
+    assert_refusals(dtw_cost, (
+            ((np.zeros((2, 1)), [1.0]), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (2, 1) and (1,)"),
+            (([1.0], np.zeros((2, 1))), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (1,) and (2, 1)"),
+            (([], [1.0]), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (0,) and (1,)"),
+            (([1.0], []), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (1,) and (0,)"),
+            (([1.0, np.nan], [1.0]), ValueError, "x holds a non-finite value nan at index (1,)"),
+            (([1.0], [np.inf]), ValueError, "y holds a non-finite value inf at index (0,)"),
+            (([1e308, 1e308], [-1e308]), DiscrepancyOverflow, OVERFLOW)))
+

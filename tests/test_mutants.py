@@ -315,25 +315,6 @@ def test_check_same_units_names_the_largest_and_the_smallest_beyond_a_hundredfol
         check_same_units([demo("x", 2.0), demo("x", 300.0)])
 
 
-def test_dtw_cost_names_a_bad_series():
-    from cgda_gym.core.dtw import DiscrepancyOverflow, dtw_cost
-
-    assert dtw_cost([0, 3], [1]) == 3.0   # |0 - 1| + |3 - 1|
-    assert dtw_cost([0.0, 3.0], [1.0, 1.0, 3.0], window=0) == 2.0   # |0 - 1| twice, then 3 on 3
-    for x, y, error, message in (
-            (np.zeros((2, 1)), [1.0], ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (2, 1) and (1,)"),
-            ([1.0], np.zeros((2, 1)), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (1,) and (2, 1)"),
-            ([], [1.0], ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (0,) and (1,)"),
-            ([1.0], [], ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (1,) and (0,)"),
-            ([1.0, np.nan], [1.0], ValueError, "x holds a non-finite value nan at index (1,)"),
-            ([1.0], [np.inf], ValueError, "y holds a non-finite value inf at index (0,)"),
-            ([1e308, 1e308], [-1e308], DiscrepancyOverflow, "the discrepancy overflowed to inf on finite inputs: "
-             "values this large square beyond a float's range; rescale the features")):
-        with pytest.raises(error) as info:
-            dtw_cost(x, y)
-        assert str(info.value) == message
-
-
 def test_extend_takes_one_frame_a_one_feature_series_or_a_block_and_refuses_the_rest():
     from cgda_gym.core.dtw import IncrementalDiscrepancy
 
