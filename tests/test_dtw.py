@@ -252,7 +252,8 @@ def test_batch_takes_rows_trajectories_and_one_sample_queries_and_names_its_inpu
              "reference must have shape (samples, features) or (samples,), got shape (2, 1, 1)"),
             (([ref, np.array([[1.0], [np.nan]])], ref), ValueError,
              "queries[1] holds a non-finite value nan at index (1, 0)"),
-            (([ref], np.array([[1.0], [np.inf]])), ValueError, "reference holds a non-finite value inf at index (1, 0)"),
+            (([ref], np.array([[1.0], [np.inf]])), ValueError,
+             "reference holds a non-finite value inf at index (1, 0)"),
             (([ref, np.full((2, 1), 1e308)], -np.full((2, 1), 1e308)), DiscrepancyOverflow, OVERFLOW)))
 
 
@@ -283,11 +284,12 @@ def test_open_end_by_default_looks_at_every_prefix_and_says_what_it_needs():
 def test_dtw_cost_names_a_bad_series():
     assert dtw_cost([0, 3], [1]) == 3.0   # |0 - 1| + |3 - 1|
     assert dtw_cost([0.0, 3.0], [1.0, 1.0, 3.0], window=0) == 2.0   # |0 - 1| twice, then 3 on 3
+    shapes = "dtw_cost takes two non-empty 1-D series, got shapes"
     assert_refusals(dtw_cost, (
-            ((np.zeros((2, 1)), [1.0]), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (2, 1) and (1,)"),
-            (([1.0], np.zeros((2, 1))), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (1,) and (2, 1)"),
-            (([], [1.0]), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (0,) and (1,)"),
-            (([1.0], []), ValueError, "dtw_cost takes two non-empty 1-D series, got shapes (1,) and (0,)"),
+            ((np.zeros((2, 1)), [1.0]), ValueError, f"{shapes} (2, 1) and (1,)"),
+            (([1.0], np.zeros((2, 1))), ValueError, f"{shapes} (1,) and (2, 1)"),
+            (([], [1.0]), ValueError, f"{shapes} (0,) and (1,)"),
+            (([1.0], []), ValueError, f"{shapes} (1,) and (0,)"),
             (([1.0, np.nan], [1.0]), ValueError, "x holds a non-finite value nan at index (1,)"),
             (([1.0], [np.inf]), ValueError, "y holds a non-finite value inf at index (0,)"),
             (([1e308, 1e308], [-1e308]), DiscrepancyOverflow, OVERFLOW)))

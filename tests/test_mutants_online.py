@@ -99,7 +99,8 @@ def test_the_thresholds_are_a_plain_leave_one_out_with_options_per_action():
         assert (2.5 * np.max(loo, axis=0) > least).all()   # the leave-one-out part is what counts here
     floored = acceptance_thresholds(demos, floor=0.3)
     np.testing.assert_allclose(floored["rise"], np.maximum(floored["rise"], 0.3 * moves.std(axis=0)))
-    still = {a: [FeatureTrajectory(d.times, 0 * d.values + [1.0, -4.0], d.names) for d in ds] for a, ds in demos.items()}
+    still = {a: [FeatureTrajectory(d.times, 0 * d.values + [1.0, -4.0], d.names) for d in ds]
+             for a, ds in demos.items()}
     np.testing.assert_allclose(acceptance_thresholds(still)["rise"], [RESOLUTION * 1.0, RESOLUTION * 4.0])
     for call, message in (
             (lambda: acceptance_thresholds(demos, accept=0), "accept must be a finite number > 0, got 0"),
