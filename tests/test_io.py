@@ -428,13 +428,3 @@ def test_a_generalization_file_is_bounded_and_must_be_a_file(tmp_path, monkeypat
         io.load_generalization(tmp_path)
     assert str(info.value) == f"{tmp_path}: is a folder, not a generalization file"
 
-
-def test_a_column_index_one_past_the_last_is_out_of_range(tmp_path):
-    path = tmp_path / "three.csv"
-    path.write_text("0,1,2\n1,2,3\n")
-    with pytest.raises(TrajectoryError) as info:
-        io.load_trajectory(path, columns=[3])
-    assert str(info.value) == f"{path}: column index 3 out of range; the file has 3 columns (0 to 2)"
-    with pytest.raises(TrajectoryError) as info:
-        io.load_trajectory(path, time_column="t")
-    assert str(info.value) == f"{path}: time column 't' given by name, but the file has no header line"

@@ -200,3 +200,19 @@ def test_normalize_keeps_names_and_sources_and_whole_scales_by_the_largest_value
     for how in ("minmax", "standardize"):
         assert [(d.names, d.source) for d in normalize(demos, how)] == [(("a", "b"), "one.csv"),
                                                                       (("a", "b"), "two.csv")]
+
+
+def test_identical_unnamed_demonstrations_share_the_dissimilarity_and_are_numbered():
+    """Every pair at D 0: each demonstration's share is 1 / n, each kept at
+    any alpha; sourceless ones are named #1, #2, ...; fewer than two, or a
+    negative alpha, are refused by name."""
+    same = [FeatureTrajectory([0, 1, 2], [[0.0, 1.0], [1.0, 2.0], [2.0, 0.0]], ["x", "y"]) for _ in range(4)]
+    result = select(same, alpha=0.0)
+    np.testing.assert_array_equal(result.demo_dissimilarity, [0.25] * 4)
+    assert result.sources == ("#1", "#2", "#3", "#4") and result.demo_kept.all() and result.feature_kept.all()
+    with pytest.raises(ValueError) as info:
+        select(same[:1])
+    assert str(info.value) == "select (it compares demonstrations with each other) needs at least 2 demonstrations, got 1"
+    with pytest.raises(ValueError) as info:
+        select(same, alpha=-1)
+    assert str(info.value) == "alpha (a z-score) must be a finite number >= 0, got -1"

@@ -127,3 +127,28 @@ def test_the_repr_names_size_duration_features_and_source():
     assert repr(trajectory) == "FeatureTrajectory(3 samples over 2.5 s, names=('x',))"
     named = FeatureTrajectory([0.0, 1.0], [[1.0], [2.0]], ["x"], source="demo.csv")
     assert repr(named) == "FeatureTrajectory(2 samples over 1 s, names=('x',), source='demo.csv')"
+
+
+def test_a_column_index_one_past_the_last_is_out_of_range(tmp_path):
+    path = tmp_path / "three.csv"
+    path.write_text("0,1,2\n1,2,3\n")
+    with pytest.raises(TrajectoryError) as info:
+        FeatureTrajectory.load(path, columns=[3])
+    assert str(info.value) == f"{path}: column index 3 out of range; the file has 3 columns (0 to 2)"
+    with pytest.raises(TrajectoryError) as info:
+        FeatureTrajectory.load(path, time_column="t")
+    assert str(info.value) == f"{path}: time column 't' given by name, but the file has no header line"
+
+
+@pytest.mark.parametrize("text, time_column, message", [
+    ("0,1,nan\n1,inf,2\n", None, "line 1: value of feature 1 is nan (column 2)"),          # the first row first
+    ("0,inf,nan\n1,2,3\n", 2, "line 1: time is nan (column 2)"),                          # then the time column
+    ("0,1,+Infinity\n1,2,3\n", None, "line 1: value of feature 1 is inf (column 2)"),
+    ("0,1,-1e999\n1,2,3\n", None, "line 1, column 2: '-1e999' overflows float64 (its largest magnitude is 1.798e+308)"),
+])
+def test_the_first_non_finite_value_is_named_by_row_then_the_time_column(tmp_path, text, time_column, message):
+    path = tmp_path / "odd.csv"
+    path.write_text(text)
+    with pytest.raises(TrajectoryError) as info:
+        FeatureTrajectory.load(path, time_column=time_column)
+    assert str(info.value) == f"{path}, {message}"
