@@ -114,6 +114,7 @@ def test_a_scores_dictionary_holds_every_measure_and_the_yardsticks_per_feature(
         "ratios": score.ratios, "above_human": score.above_human,
         "at_human_level": False, "verdict": score.verdict()}
     assert {"D[x]", "stray", "gap[x]"} <= set(score.above_human)
+    assert list(score.time_errors) == list(score.gaps) == NAMES and score.gaps["x"] > score.time_errors["x"] > 0
     assert all(score.ratios[f"{kind}[{f}]"] == 0 for kind in ("D", "time error", "gap") for f in NAMES[1:])
     assert got["verdict"].startswith("not at human level: D[x] ") and all(
         type(v) is float for v in got["human"]["per_feature"].values())
@@ -392,3 +393,11 @@ def test_a_trajectorys_source_shows_a_control_character_of_its_file_name_escaped
     path = tmp_path / "odd\nname.npz"
     np.savez(path, times=np.arange(2.0), values=np.zeros(2))
     assert io.load_trajectory(path).source == str(path).replace("\n", "\\n")
+
+
+def test_the_dependent_discrepancy_of_a_non_finite_input_is_refused():
+    from cgda_gym.core.paths import dependent_discrepancy
+
+    with pytest.raises(ValueError) as info:
+        dependent_discrepancy(np.array([[0.0], [np.nan]]), np.zeros((2, 1)))
+    assert str(info.value) == "the dependent discrepancy is nan: an input holds a non-finite value"
