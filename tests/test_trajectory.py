@@ -152,3 +152,27 @@ def test_the_first_non_finite_value_is_named_by_row_then_the_time_column(tmp_pat
     with pytest.raises(TrajectoryError) as info:
         FeatureTrajectory.load(path, time_column=time_column)
     assert str(info.value) == f"{path}, {message}"
+
+
+def test_a_text_file_skips_comments_reads_quoted_names_and_is_bounded(tmp_path, monkeypatch):
+    """'#' lines are comments; a quoted field loses its quotes (a doubled
+    quote inside is one); a first line mixing numbers and text names its
+    odd column (the number among names, the text among numbers); more
+    columns than MAX_FEATURES + 1 are refused."""
+    import cgda_gym.limits as limits
+
+    path = tmp_path / "quoted.csv"
+    path.write_text('# a comment, 1, 2\ntime,"x""y","z"\n0,1,2\n1,2,3\n')
+    assert FeatureTrajectory.load(path).names == ('x"y', "z")
+    for first, col in (("time,1,x", 1), ("0,x,2", 1)):
+        path.write_text(f"{first}\n0,1,2\n")
+        with pytest.raises(TrajectoryError) as info:
+            FeatureTrajectory.load(path)
+        assert str(info.value) == (f"{path}, line 1, column {col}: not a number (the first line mixes numbers and "
+                                   "text, so it is neither a header of names nor a row of data)")
+    monkeypatch.setattr(limits, "MAX_FEATURES", 1)
+    path.write_text("0,1,2\n")
+    with pytest.raises(TrajectoryError) as info:
+        FeatureTrajectory.load(path)
+    assert str(info.value) == (f"{path}: 3 columns, more than the 2 cgda-gym reads "
+                               "(cgda_gym.limits.MAX_FEATURES (+ 1 for time))")
