@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from cgda_gym import FeatureTrajectory, discrepancy, discrepancy_batch, dtw_cost, generalize
+from cgda_gym.core.dtw import DiscrepancyOverflow, IncrementalDiscrepancy
 
 from reference_dtw import accumulated_cost, discrepancy as reference_discrepancy
 
@@ -146,8 +147,6 @@ def test_incremental_equals_recomputing_every_prefix_bit_for_bit(prefix):
     D and per-feature costs of discrepancy() on the query so far against the reference's
     same-length prefix (prefix=True, what CGDA-v0 scores) or the whole reference; the
     plain full-matrix DTW agrees."""
-    from cgda_gym.core.dtw import IncrementalDiscrepancy
-
     rng = np.random.default_rng(7 + prefix)
     for trial in range(25):
         m = int(rng.integers(1, 70))
@@ -197,8 +196,6 @@ def test_episode_discrepancy_is_discrepancy_so_far():
 
 
 def test_incremental_errors_are_clear():
-    from cgda_gym.core.dtw import IncrementalDiscrepancy
-
     y = np.zeros((5, 2))
     with pytest.raises(ValueError, match="n_max .* longer than the reference"):
         IncrementalDiscrepancy(y, 6)
@@ -214,3 +211,86 @@ def test_incremental_errors_are_clear():
         inc.extend(np.ones((2, 2)))
     d, _ = inc.extend(np.ones((1, 2)))  # the refused calls left the state alone
     assert d == discrepancy(np.ones((5, 2)), y)
+
+
+#: What a discrepancy of finite inputs beyond a float's range says.
+OVERFLOW = ("the discrepancy overflowed to inf on finite inputs: values this large square beyond a float's range; "
+            "rescale the features")
+
+
+def assert_refusals(function, cases):
+    """For each (arguments, error, message) of ``cases``, ``function(*arguments)``
+    raises ``error`` saying exactly ``message``."""
+    for arguments, error, message in cases:
+        with pytest.raises(error) as info:
+            function(*arguments)
+        assert str(info.value) == message
+
+
+def test_batch_takes_rows_trajectories_and_one_sample_queries_and_names_its_inputs():
+    """A 2-D array of queries is B one-feature series; FeatureTrajectory
+    queries against an array and an array against a FeatureTrajectory are
+    scored as their values; a one-sample query is a query; integer arrays
+    score as floats; each bad input is named (queries[b], reference)."""
+    rng = np.random.default_rng(9)
+    ref = rng.normal(size=(12, 1))
+    rows = rng.normal(size=(4, 7))
+    np.testing.assert_allclose(discrepancy_batch(rows, ref), [discrepancy(r[:, None], ref) for r in rows], rtol=1e-13)
+    trajectory = FeatureTrajectory(np.arange(7.0), rows[0][:, None], ["x"])
+    named = FeatureTrajectory(np.arange(12.0), ref, ["x"])
+    assert discrepancy_batch([trajectory], ref)[0] == pytest.approx(discrepancy(rows[0][:, None], ref), rel=1e-13)
+    assert discrepancy_batch([rows[1][:, None]], named)[0] == pytest.approx(discrepancy(rows[1][:, None], ref))
+    assert discrepancy_batch([ref[:1]], ref)[0] == pytest.approx(discrepancy(ref[:1], ref), rel=1e-13)
+    ints = rng.integers(-5, 5, size=(3, 6, 2))
+    np.testing.assert_allclose(discrepancy_batch(ints, ints[0]), [discrepancy(q * 1.0, ints[0] * 1.0) for q in ints])
+    assert_refusals(discrepancy_batch, (
+            ((5, ref), TypeError, "queries must be an array (B, N, n) or a sequence of arrays, got int"),
+            (([], ref), ValueError, "queries is empty"),
+            (([np.zeros((2, 1, 1))], ref), ValueError,
+             "queries[0] must have shape (samples, features) or (samples,), got shape (2, 1, 1)"),
+            (([ref], np.zeros((2, 1, 1))), ValueError,
+             "reference must have shape (samples, features) or (samples,), got shape (2, 1, 1)"),
+            (([ref, np.array([[1.0], [np.nan]])], ref), ValueError,
+             "queries[1] holds a non-finite value nan at index (1, 0)"),
+            (([ref], np.array([[1.0], [np.inf]])), ValueError,
+             "reference holds a non-finite value inf at index (1, 0)"),
+            (([ref, np.full((2, 1), 1e308)], -np.full((2, 1), 1e308)), DiscrepancyOverflow, OVERFLOW)))
+
+
+def test_open_end_by_default_looks_at_every_prefix_and_says_what_it_needs():
+    rng = np.random.default_rng(1)
+    x, y = rng.normal(size=(5, 2)), rng.normal(size=(8, 2))
+    scorer = IncrementalDiscrepancy(y, 5, prefix=False)
+    with pytest.raises(ValueError) as info:
+        scorer.open_end()
+    assert str(info.value) == "open_end before any frame: extend the query first"
+    for frame in x:
+        scorer.extend(frame)
+    d, _, j = scorer.open_end()
+    assert (d, j) == scorer.open_end(0, 7)[::2]
+    ends = [discrepancy(x, y[:k + 1]) for k in range(8)]   # D against each prefix of the reference
+    assert d == pytest.approx(min(ends), rel=1e-12) and j == int(np.argmin(ends))
+    rising = np.cumsum(np.ones((8, 1)), axis=0)
+    for query, end in ((rising, 7), (rising[:1].repeat(3, axis=0), 0)):   # the whole, or the first sample
+        scorer = IncrementalDiscrepancy(rising, 8, prefix=False)
+        scorer.extend(query)
+        assert scorer.open_end()[::2] == (0.0, end)
+    with pytest.raises(ValueError) as info:
+        IncrementalDiscrepancy(y, 5).open_end()
+    assert str(info.value) == ("open_end compares with every prefix of the whole reference: make the "
+                               "IncrementalDiscrepancy with prefix=False")
+
+
+def test_dtw_cost_names_a_bad_series():
+    assert dtw_cost([0, 3], [1]) == 3.0   # |0 - 1| + |3 - 1|
+    assert dtw_cost([0.0, 3.0], [1.0, 1.0, 3.0], window=0) == 2.0   # |0 - 1| twice, then 3 on 3
+    shapes = "dtw_cost takes two non-empty 1-D series, got shapes"
+    assert_refusals(dtw_cost, (
+            ((np.zeros((2, 1)), [1.0]), ValueError, f"{shapes} (2, 1) and (1,)"),
+            (([1.0], np.zeros((2, 1))), ValueError, f"{shapes} (1,) and (2, 1)"),
+            (([], [1.0]), ValueError, f"{shapes} (0,) and (1,)"),
+            (([1.0], []), ValueError, f"{shapes} (1,) and (0,)"),
+            (([1.0, np.nan], [1.0]), ValueError, "x holds a non-finite value nan at index (1,)"),
+            (([1.0], [np.inf]), ValueError, "y holds a non-finite value inf at index (0,)"),
+            (([1e308, 1e308], [-1e308]), DiscrepancyOverflow, OVERFLOW)))
+

@@ -133,6 +133,9 @@ def test_a_move_among_wax_demonstrations_is_dropped():
     result = select(demos)
     assert result.demo_kept.tolist() == [True, True, True, True, False]
     assert len(result.apply(demos)) == 4
+    with pytest.raises(ValueError) as info:
+        result.apply(demos[:3])
+    assert str(info.value) == "the selection is of 5 demonstrations, got 3"
 
 
 def test_a_random_walk_column_is_dropped_and_the_position_kept():
@@ -185,3 +188,31 @@ def test_a_spec_with_features_auto_keeps_what_the_selection_keeps(tmp_path, caps
         assert name in spec.description.split("dropped")[1]
     assert spec.generalization.n_demos == len(expected.demonstrations)
     assert "features by cgda select" in capsys.readouterr().out
+
+
+def test_normalize_keeps_names_and_sources_and_whole_scales_by_the_largest_value():
+    demos = [FeatureTrajectory([0, 1], [[2.0, -2.0], [4.0, 0.0]], ["a", "b"], source="one.csv"),
+             FeatureTrajectory([0, 1], [[1.0, -1.0], [8.0, 0.0]], ["a", "b"], source="two.csv")]
+    whole = normalize(demos, "whole")
+    np.testing.assert_allclose(whole[1].values, [[1 / 8, -1.0], [1.0, 0.0]])   # b's largest is 0: left as it is
+    assert [d.source for d in whole] == ["one.csv", "two.csv"] and whole[0].names == ("a", "b")
+    assert normalize(demos) == demos
+    for how in ("minmax", "standardize"):
+        assert [(d.names, d.source) for d in normalize(demos, how)] == [(("a", "b"), "one.csv"),
+                                                                      (("a", "b"), "two.csv")]
+
+
+def test_identical_unnamed_demonstrations_share_the_dissimilarity_and_are_numbered():
+    """Every pair at D 0: each demonstration's share is 1 / n, each kept at
+    any alpha; sourceless ones are named #1, #2, ...; fewer than two, or a
+    negative alpha, are refused by name."""
+    same = [FeatureTrajectory([0, 1, 2], [[0.0, 1.0], [1.0, 2.0], [2.0, 0.0]], ["x", "y"]) for _ in range(4)]
+    result = select(same, alpha=0.0)
+    np.testing.assert_array_equal(result.demo_dissimilarity, [0.25] * 4)
+    assert result.sources == ("#1", "#2", "#3", "#4") and result.demo_kept.all() and result.feature_kept.all()
+    with pytest.raises(ValueError) as info:
+        select(same[:1])
+    assert str(info.value) == "select (it compares demonstrations with each other) needs at least 2 demonstrations, got 1"
+    with pytest.raises(ValueError) as info:
+        select(same, alpha=-1)
+    assert str(info.value) == "alpha (a z-score) must be a finite number >= 0, got -1"
