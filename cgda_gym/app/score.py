@@ -77,7 +77,7 @@ def score_folder(out: str | os.PathLike) -> Score:
         raise UserError(f"{where}: expected a JSON object")
     try:
         check_format_version(settings.get("format_version"), where, (SCORE_FORMAT_VERSION,))
-    except ValueError as err:
+    except UserError as err:
         raise named(UserError, lambda say, err=err: f"{err} (a folder of cgda-gym 0.5 or later; run it again "
                     f"with {say('overwrite', True)})") from None
     check_unknown_keys(settings, _SCORE_KEYS + _OPTIONAL_KEYS, where, what="keys")
@@ -112,7 +112,7 @@ def score_folder(out: str | os.PathLike) -> Score:
     try:
         judge = Judge(reference, executed.names, executed.tau, human=human, path_features=path_features,
                       in_place=in_place, objective=objective)
-    except ValueError as err:
+    except UserError as err:
         raise UserError(f"{out}: {err}") from None
     return judge.score(executed)
 

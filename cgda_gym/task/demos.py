@@ -298,7 +298,7 @@ def _record(action, n: int, seed: int, arm: bool, kwargs: dict):
         label = f"{name}-{k + 1}"
         try:
             observed, points = demonstrator._perform(np.random.default_rng(stream))
-        except ValueError as error:
+        except UserError as error:
             raise UserError(f"{label} (seed {seed}): {error}") from None
         out.append((_renamed(observed, label),
                     None if points is None else _renamed(points, f"{label}-arm")))

@@ -118,11 +118,11 @@ class EnvSettings:
 
     def judge(self, timing: Timing):
         """The :class:`~cgda_gym.task.judge.Judge` of the episodes at
-        ``timing``'s frames, or a ValueError naming the action and objective."""
+        ``timing``'s frames, or a UserError naming the action and objective."""
         spec, objective = self.spec, self.objective
         try:
             return spec.judge(timing.sample_times / timing.sample_times[-1], self.features, objective)
-        except ValueError as err:
+        except UserError as err:
             raise UserError(f"CGDAEnv(action={spec.name!r}, objective={objective!r}): {err}") from None
 
 

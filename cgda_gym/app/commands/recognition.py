@@ -175,7 +175,7 @@ def _recognized(query, refs: dict, thresholds, args) -> dict:
     recognizer = StreamingRecognizer(refs, rate=rate, thresholds=thresholds, open_set=args.open_set)
     try:
         result = stream(query, recognizer)
-    except ValueError as err:
+    except UserError as err:
         raise UserError(f"{query.source}: {err}") from None
     return {"source": query.source, "label": result.label, "decided_at": result.decided_at,
             "decision": result.decision,
