@@ -1129,7 +1129,8 @@ def test_an_action_whose_gym_id_another_has_is_refused_whole():
 
     wax = get_action("wax")
     first = register_action(wax.with_options(name="bad-inputs-act"))
-    assert gym.spec(first.gym_id).kwargs["action"] is first
+    # equal, not the same object: a second run of the suite in one process (mutmut) makes an equal spec
+    assert gym.spec(first.gym_id).kwargs["action"] == first
     for name, other, gym_id in (("bad_inputs_act", "bad-inputs-act", "CGDA-Bad-Inputs-Act-v0"),
                                 ("Wax", "wax", "CGDA-Wax-v0")):
         with pytest.raises(UserError, match=f"action '{name}': its Gymnasium id {gym_id} is registered "
