@@ -1120,16 +1120,19 @@ def test_a_trajectory_refuses_names_and_numbers_it_would_read_wrong(tmp_path):
     assert FeatureTrajectory.load(escaped.save(tmp_path / "e.csv")).names == ("x\x1b[31m",)
 
 
-def test_an_action_whose_gym_id_another_has_is_refused_whole():
+def test_an_action_whose_gym_id_another_has_is_refused_whole(monkeypatch):
     """'my-act' and 'my_act' share CGDA-My-Act-v0, and 'Wax' the built-in
     CGDA-Wax-v0: the second is refused, and nothing of it registered."""
     import gymnasium as gym
 
     from cgda_gym import UserError, action_names, get_action, register_action
+    from cgda_gym.task import registry
 
+    # this test's actions leave the process's registry as it was (gymnasium's keeps its ids: a
+    # second run of the suite in one process, as mutmut's, finds them registered for equal specs)
+    monkeypatch.setattr(registry, "_ACTIONS", dict(registry._ACTIONS))
     wax = get_action("wax")
     first = register_action(wax.with_options(name="bad-inputs-act"))
-    # equal, not the same object: a second run of the suite in one process (mutmut) makes an equal spec
     assert gym.spec(first.gym_id).kwargs["action"] == first
     for name, other, gym_id in (("bad_inputs_act", "bad-inputs-act", "CGDA-Bad-Inputs-Act-v0"),
                                 ("Wax", "wax", "CGDA-Wax-v0")):
