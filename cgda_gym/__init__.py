@@ -38,13 +38,20 @@ ENV_ID = "CGDA-v0"
 #: ``CGDA-<Name>-v0`` here so that registering them loads no layer
 BUILTIN_ACTIONS = ("move", "rotate", "wax", "paint")
 
-if ENV_ID not in _registry:
-    _register(id=ENV_ID, entry_point="cgda_gym.task.env:CGDAEnv",
-              vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv")
+
+
+def register_env(gym_id: str, **kwargs) -> None:
+    """Register ``gym_id`` with Gymnasium as ``CGDAEnv`` (and its vector
+    form) made with ``kwargs``, unless it is registered already: ``CGDA-v0``,
+    and each action's ``CGDA-<Name>-v0``."""
+    if gym_id not in _registry:
+        _register(id=gym_id, entry_point="cgda_gym.task.env:CGDAEnv",
+                  vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv", kwargs=kwargs)
+
+
+register_env(ENV_ID)
 for _name in BUILTIN_ACTIONS:
-    if f"CGDA-{_name.capitalize()}-v0" not in _registry:
-        _register(id=f"CGDA-{_name.capitalize()}-v0", entry_point="cgda_gym.task.env:CGDAEnv",
-                  vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv", kwargs={"action": _name})
+    register_env(f"CGDA-{_name.capitalize()}-v0", action=_name)
 del _name
 
 #: the public names, each imported from its module on first use (PEP 562)

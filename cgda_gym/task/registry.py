@@ -12,6 +12,7 @@ from collections.abc import Iterable
 from importlib.metadata import entry_points
 from pathlib import Path
 
+from .. import register_env
 from ..core.generalization import Generalization
 from ..errors import UserError
 from ..validation import check_regular_file
@@ -37,11 +38,7 @@ def register_action(spec: ActionSpec, *, gym: bool = True) -> ActionSpec:
         _check_gym_id(spec)
     _ACTIONS[spec.name] = spec
     if gym:
-        from gymnasium.envs.registration import register, registry
-        if spec.gym_id not in registry:
-            register(id=spec.gym_id, entry_point="cgda_gym.task.env:CGDAEnv",
-                     vector_entry_point="cgda_gym.task.vector_env:CGDAVectorEnv",
-                     kwargs={"action": spec})
+        register_env(spec.gym_id, action=spec)
     return spec
 
 
