@@ -80,3 +80,37 @@ def test_any_other_error_is_a_bug_of_ours(monkeypatch, capsys, error):
     for argv in (["--debug", "variants"], ["variants", "--debug"]):
         with pytest.raises(type(error)):
             main(argv)
+
+
+UNSTABLE = """
+import mujoco, sys
+if sys.argv[1] == "cli":
+    from cgda_gym.app.cli import _check_environment
+    _check_environment()
+model = mujoco.MjModel.from_xml_string(
+    '<mujoco><worldbody><body><freejoint/><geom size=".1"/></body></worldbody></mujoco>')
+data = mujoco.MjData(model)
+data.qvel[:] = float("nan")
+mujoco.mj_step(model, data)
+assert data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number == 1
+"""
+
+
+def test_the_command_line_leaves_no_mujoco_log_in_the_folder_it_runs_in(tmp_path):
+    """An unstable simulation makes MuJoCo warn; by itself it also appends the
+    warning to MUJOCO_LOG.TXT in the current folder, a file no user asked
+    for: the command line keeps it to the console."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    for how, leaves_a_log in (("plain", True), ("cli", False)):
+        folder = tmp_path / how
+        folder.mkdir()
+        done = subprocess.run([sys.executable, "-c", UNSTABLE, how], cwd=folder, env=env,
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        assert "The simulation is unstable" in done.stdout + done.stderr
+        assert (folder / "MUJOCO_LOG.TXT").exists() is leaves_a_log, how

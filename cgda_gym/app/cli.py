@@ -221,7 +221,9 @@ MUJOCO_GL_VALUES = ("egl", "osmesa", "glfw", "glx", "enable", "enabled", "on", "
 def _check_environment() -> None:
     """UserError naming the environment variable that MuJoCo would refuse
     deep inside a run (a user's setting, not a bug of ours); matplotlib is
-    set to its file backend."""
+    set to its file backend, and MuJoCo's warnings (an unstable simulation)
+    go to the console alone, never to a MUJOCO_LOG.TXT in the folder the
+    command was started from."""
     # cgda only writes figures (matplotlib's Agg): a backend of the user's, valid or not, is not used
     os.environ["MPLBACKEND"] = "Agg"
     gl = os.environ.get("MUJOCO_GL")
@@ -229,6 +231,11 @@ def _check_environment() -> None:
         raise UserError(f"the environment variable MUJOCO_GL={gl!r} is not one MuJoCo takes: use "
                         "egl (headless, software or GPU), osmesa or glfw, or unset it (cgda then "
                         "picks egl when there is no display)")
+    import mujoco
+
+    log = mujoco.MjLogConfig.get()
+    log.logto_file = False
+    log.set()
 
 
 class _Printable:
