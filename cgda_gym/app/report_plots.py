@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..task.objectives import REGISTRY
-from .report_statistics import TARGETS, _episodes_to, _labels
+from .report_statistics import TARGETS, episodes_to, labels_of
 
 __all__ = ["plot_convergence", "plot_ecdf", "plot_human_level_ecdf", "plot_profiles"]
 
@@ -53,7 +53,7 @@ def plot_convergence(records, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     done = [r for r in records if r.get("history")]
-    actions, agents = _labels(done, "action"), _labels(done, "agent")
+    actions, agents = labels_of(done, "action"), labels_of(done, "agent")
     if not actions:
         return
     colours = _colours(agents)
@@ -113,7 +113,7 @@ def plot_ecdf(records, path: Path) -> None:
 
     def hits(runs):
         return [e for r in runs for t in TARGETS
-                if (e := _episodes_to(r["history"], t * r["human_objective"])) is not None], \
+                if (e := episodes_to(r["history"], t * r["human_objective"])) is not None], \
             len(runs) * len(TARGETS)
 
     _plot_runtimes(done, hits, path, ylabel="fraction of (seed, target) pairs reached",
@@ -129,7 +129,7 @@ def _plot_runtimes(done: list[dict], hits, path: Path, *, ylabel: str, title: st
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    actions, agents = _labels(done, "action"), _labels(done, "agent")
+    actions, agents = labels_of(done, "action"), labels_of(done, "agent")
     if not actions:
         return
     colours = _colours(agents)

@@ -64,7 +64,7 @@ def collect(jobs, outcomes: dict) -> list[dict]:
                 "evaluations": result.evaluations,
                 "wall_time_s": result.wall_time_s,
                 "history": history,
-                "episodes_to_human": _episodes_to(history, target) if target else None,
+                "episodes_to_human": episodes_to(history, target) if target else None,
                 # the run's episodes when its best was first at human level on every measure
                 # (the agent's evaluations, and those that chose where it started)
                 "episodes_to_human_level": None if result.first_at_human_level is None else
@@ -84,7 +84,7 @@ def _outcome_from_files(job) -> dict:
     return {"status": "not run"}
 
 
-def _episodes_to(history, target: float) -> int | None:
+def episodes_to(history, target: float) -> int | None:
     """The episodes spent when the best D first reached ``target`` (None: never)."""
     return next((e for e, d in history if d <= target), None)
 
@@ -97,15 +97,16 @@ def _median_iqr(values) -> dict | None:
     return {"median": float(q50), "q25": float(q25), "q75": float(q75), "n": len(values)}
 
 
-def _labels(records, key) -> list[str]:
+def labels_of(records, key) -> list[str]:
+    """The values of ``key`` over ``records``, each once, in their first order."""
     return list(dict.fromkeys(r[key] for r in records))
 
 
 def table(records: list[dict]) -> list[dict]:
     """The per action and agent rows of the report."""
     rows = []
-    for action in _labels(records, "action"):
-        for agent in _labels(records, "agent"):
+    for action in labels_of(records, "action"):
+        for agent in labels_of(records, "agent"):
             runs = [r for r in records if r["action"] == action and r["agent"] == agent]
             done = [r for r in runs if r["status"] == "done" and "best_discrepancy" in r]
             row = {"action": action, "agent": agent, "seeds": len(runs), "finished": len(done)}
@@ -188,7 +189,7 @@ def normalized_scores(records: list[dict]) -> tuple[dict, list[str], list[str]]:
     done = [r for r in records if r["status"] == "done" and "best_discrepancy" in r]
     notes, actions = [], []
     random_d = {}
-    for action in _labels(records, "action"):
+    for action in labels_of(records, "action"):
         runs = [r for r in done if r["action"] == action]
         rand = {r["seed"]: r["best_discrepancy"] for r in runs if r["agent"] == RANDOM_AGENT}
         humans = [r["human_discrepancy"] for r in runs if r["human_discrepancy"]]
@@ -203,7 +204,7 @@ def normalized_scores(records: list[dict]) -> tuple[dict, list[str], list[str]]:
         actions.append(action)
         random_d[action] = (rand, float(np.median(list(rand.values()))), human)
     scores = {}
-    for agent in _labels(records, "agent"):
+    for agent in labels_of(records, "agent"):
         per_seed = {}
         for r in done:
             if r["agent"] == agent and r["action"] in random_d:

@@ -42,7 +42,7 @@ import numpy as np
 from ..limits import usable_cores
 from ..validation import check_int
 from .local_backends import (LOG, MAX_WORKER_DEATHS, ORPHAN_EXIT_STATUS, PARENT_POLL_S, ProcessBackend,
-                             SerialBackend, ThreadBackend, _check_workers, _chunks, play)
+                             SerialBackend, ThreadBackend, check_workers, chunks, play)
 
 # (SerialBackend, ThreadBackend, ProcessBackend and play import from here too;
 # cgda_gym.task.local_backends documents them)
@@ -176,7 +176,7 @@ class RayBackend:
             self._connected = True
         else:
             self.address = "a local Ray"
-            _check_workers(workers, usable_cores(),
+            check_workers(workers, usable_cores(),
                            f"the {usable_cores()} usable cores of this machine (a local Ray; "
                            "give an address to use a cluster)")
             os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # a run's own Ray reports nothing
@@ -190,7 +190,7 @@ class RayBackend:
             self._connected = True
         try:
             cpus = int(ray.cluster_resources().get("CPU", 0))
-            _check_workers(workers, cpus, f"the {cpus} CPUs of {self.address}")
+            check_workers(workers, cpus, f"the {cpus} CPUs of {self.address}")
             self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(_EnvWorker)
             self._actors = [self._actor_class.remote(env_factory, self._driver_pid)
                             for _ in range(self.workers)]
@@ -213,7 +213,7 @@ class RayBackend:
 
     def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
         ray = self._ray
-        parts = _chunks(len(genomes), self.workers)
+        parts = chunks(len(genomes), self.workers)
         results: list = [None] * len(parts)
         pending = {self._actors[i].evaluate.remote(genomes[part], seed): i
                    for i, part in enumerate(parts)}

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import UserError
 from .measures import spatial_columns
-from .spec import _from
+from .spec import source_of
 
 __all__ = ["check_start", "reach_note", "START_TOLERANCE_M", "REACH_TOLERANCE_M"]
 
@@ -57,7 +57,7 @@ def check_start(spec, start: np.ndarray, names, judge=None) -> None:
         gap = float(np.linalg.norm(first - seen))
         if gap > START_TOLERANCE_M:
             raise UserError(
-                f"action {spec.name!r}: its {what}{_from(given)} starts at x, y, z = {_xyz(first)} m, "
+                f"action {spec.name!r}: its {what}{source_of(given)} starts at x, y, z = {_xyz(first)} m, "
                 f"{100 * gap:.1f} cm from where the camera sees the object when an episode starts, "
                 f"{_xyz(seen)} m: demonstrations are the object's positions in the world frame, from "
                 "where it starts (add that start to data recorded from (0, 0, 0); "
@@ -80,7 +80,7 @@ def _check_reachable_from(spec, judge, seen: np.ndarray) -> None:
         return
     human_gap = float(np.linalg.norm(judge.human_samples[0, cols] - first))
     raise UserError(
-        f"action {spec.name!r}: its reference{_from(spec.reference)} starts at x, y, z = {_xyz(first)} m, "
+        f"action {spec.name!r}: its reference{source_of(spec.reference)} starts at x, y, z = {_xyz(first)} m, "
         f"{100 * float(np.linalg.norm(seen - first)):.1f} cm from where the camera sees the object "
         f"when an episode starts, {_xyz(seen)} m, and its held-out repetition "
         f"{100 * human_gap:.1f} cm from it: that offset alone puts every execution above the "

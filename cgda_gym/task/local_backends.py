@@ -38,14 +38,15 @@ ORPHAN_EXIT_STATUS = 3
 MAX_WORKER_DEATHS = 3
 
 
-def _check_workers(workers, limit: int, what: str) -> int:
+def check_workers(workers, limit: int, what: str) -> int:
+    """``workers``, an integer from 1 to ``limit`` (``what`` says what bounds it)."""
     workers = check_int(workers, "workers", 1)
     if workers > limit:
         raise UserError(f"workers={workers} is more than {what}: use at most {limit} workers")
     return workers
 
 
-def _chunks(n: int, parts: int) -> list[slice]:
+def chunks(n: int, parts: int) -> list[slice]:
     """``n`` items as at most ``parts`` contiguous, nearly equal slices."""
     bounds = np.linspace(0, n, min(parts, n) + 1).round().astype(int)
     return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
@@ -81,7 +82,7 @@ class ThreadBackend:
     stays on its thread)."""
 
     def __init__(self, env_factory, workers: int = 2):
-        self.workers = _check_workers(workers, usable_cores(),
+        self.workers = check_workers(workers, usable_cores(),
                                       f"the {usable_cores()} usable cores of this machine")
         self._threads = [ThreadPoolExecutor(1, thread_name_prefix=f"cgda-eval-{i}")
                          for i in range(self.workers)]
@@ -95,7 +96,7 @@ class ThreadBackend:
 
     def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
         futures = [thread.submit(play, env, genomes[part], seed)
-                   for thread, env, part in zip(self._threads, self._envs, _chunks(len(genomes), self.workers))]
+                   for thread, env, part in zip(self._threads, self._envs, chunks(len(genomes), self.workers))]
         return np.concatenate([f.result() for f in futures])
 
     def close(self) -> None:
@@ -180,7 +181,7 @@ class ProcessBackend:
     def __init__(self, env_factory, workers: int = 2):
         if _importing_the_script():
             raise RuntimeError(UNGUARDED)
-        self.workers = _check_workers(workers, usable_cores(),
+        self.workers = check_workers(workers, usable_cores(),
                                       f"the {usable_cores()} usable cores of this machine")
         self._env_factory = env_factory
         self._pool = self._new_pool()
@@ -196,7 +197,7 @@ class ProcessBackend:
         return sorted(getattr(self._pool, "_processes", None) or {})
 
     def evaluate(self, genomes: np.ndarray, seed) -> np.ndarray:
-        parts = _chunks(len(genomes), self.workers)
+        parts = chunks(len(genomes), self.workers)
         results: list = [None] * len(parts)
         todo, deaths = list(range(len(parts))), 0
         try:

@@ -62,7 +62,7 @@ DEFAULT_JOINTS = ("shoulder_pitch", "shoulder_roll", "elbow_pitch")
 NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 
 
-def _from(given) -> str:
+def source_of(given) -> str:
     """`` (FILE)`` for data given as a file's path, else nothing: where an error points."""
     return f" ({os.fspath(given)})" if isinstance(given, (str, os.PathLike)) else ""
 
@@ -171,7 +171,7 @@ class ActionSpec:
         if missing:
             raise UserError(f"action {self.name!r}: its reference has no {missing} "
                             f"(it has {list(ref.names)})")
-        check_metres(ref.points, ref.names, f"action {self.name!r}: its reference{_from(self.reference)}")
+        check_metres(ref.points, ref.names, f"action {self.name!r}: its reference{source_of(self.reference)}")
         return ref
 
     @cached_property
@@ -182,7 +182,7 @@ class ActionSpec:
             human = FeatureTrajectory.load(human)
         if human is not None:
             check_metres(human.values, human.names,
-                         f"action {self.name!r}: its held-out repetition{_from(self.held_out)}")
+                         f"action {self.name!r}: its held-out repetition{source_of(self.held_out)}")
         return human
 
     @property

@@ -59,7 +59,7 @@ from pathlib import Path
 
 from ...errors import UserError
 from ..options import key_values, with_variant
-from .config import (AGENT_KEYS, AGENT_VARIANTS, PRESETS, BenchConfig, BenchError, _agent_table,
+from .config import (AGENT_KEYS, AGENT_VARIANTS, PRESETS, BenchConfig, BenchError, agent_table,
                      agent_variants, config_from_dict, load_config, parse_agent, preset, preset_names,
                      safe_name)
 from .estimate import PROBE_EPISODES, dry_run, estimate
@@ -132,7 +132,7 @@ def config_from_args(args) -> BenchConfig:
         if twice:
             raise BenchError(f"--agents {', '.join(twice)} given more than once; give each agent once")
         parsed = [parse_agent(a) for a in args.agents]
-        changes["agents"] = {label: _agent_table(label, table, variants, "--agents")
+        changes["agents"] = {label: agent_table(label, table, variants, "--agents")
                              for label, table in parsed}
     for name in ("budget", "workers", "jobs", "out", "init", "until"):  # checked as the config's own
         if getattr(args, name) is not None:

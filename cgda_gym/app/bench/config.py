@@ -122,7 +122,9 @@ class BenchConfig:
                 raise BenchError(f"agent {label!r}: give episodes or steps, not both")
 
 
-def _agent_table(label: str, table, variants: dict, where: str) -> dict:
+def agent_table(label: str, table, variants: dict, where: str) -> dict:
+    """The agent table ``label`` of a config (or of ``--agents``), checked,
+    on top of its variant's options unless it names an agent itself."""
     if not isinstance(table, dict):
         raise BenchError(f"{where}: agent {label!r} must be a table of options, got {table!r}")
     base = dict(variants.get(label, {})) if "agent" not in table else {}
@@ -190,7 +192,7 @@ def config_from_dict(raw: dict, where: str = "the bench config", base: Path | No
         if isinstance(table, dict) and isinstance(table.get("env"), dict) and "robot" in table["env"]:
             table["env"] = {**table["env"], "robot": beside(table["env"]["robot"])}
     tables = {"actions": {label: _action_table(label, t, where) for label, t in actions.items()},
-              "agents": {label: _agent_table(label, t, variants, where) for label, t in agents.items()}}
+              "agents": {label: agent_table(label, t, variants, where) for label, t in agents.items()}}
     for table in tables["actions"].values():
         # an action's spec file beside the config, as a robot file; one not there is looked for,
         # as before 0.14, from the working folder

@@ -125,7 +125,8 @@ def job_state(job: Job) -> tuple[str, str]:
     return "unfinished", ""
 
 
-def _check_unchanged(jobs: list[Job]) -> None:
+def check_unchanged(jobs: list[Job]) -> None:
+    """BenchError naming every job whose folder holds a run of other inputs."""
     changed = [(job, detail) for job in jobs for state, detail in [job_state(job)] if state == "changed"]
     if changed:
         lines = "\n".join(f"  {job.folder}: {detail}" for job, detail in changed)

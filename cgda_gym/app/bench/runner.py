@@ -18,7 +18,7 @@ from ..config import RunConfig
 from ..naming import command_line
 from ..results import RESULT_FILE, ResultError, RunResult
 from .config import BenchConfig, BenchError
-from .plan import Job, _check_unchanged, check_jobs, job_state, plan
+from .plan import Job, check_unchanged, check_jobs, job_state, plan
 
 __all__ = ["run_bench", "POLL_S", "GRACE_S"]
 
@@ -129,7 +129,7 @@ def _run_held(bench: BenchConfig, root: Path, all_jobs: list[Job], jobs: int | N
     import multiprocessing
 
     _claim(root)
-    _check_unchanged(all_jobs)
+    check_unchanged(all_jobs)
     at_once = _at_once(jobs or bench.jobs, bench.workers, log)
     (root / BENCH_RECORD).write_text(json.dumps(_bench_record(bench), indent=2) + "\n")
     outcomes = {}
