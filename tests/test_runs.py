@@ -353,6 +353,26 @@ def test_demo_recognition_labels_its_tables_whole(capsys):
     assert "Table III (x\n" not in summary and "(x " not in summary.replace("(x, y, z)", "")
 
 
+def test_demo_recognition_with_features_auto_adds_the_table_of_what_the_selection_keeps(capsys):
+    """--features auto: a third table, on the features cgda select keeps for
+    every action and the repetitions it keeps, named in its title; the
+    queries are recognized on those features."""
+    from cgda_gym.core.selection import select_for_actions
+    from cgda_gym.task.actions import BUILTIN
+    from cgda_gym.task.demos import record_demos
+
+    code, out, err = cgda(capsys, "demo-recognition", "-n", "3", "--seeds", "0", "--features", "auto")
+    assert code == 0, err
+    expected = select_for_actions({s.name: record_demos(s, 3, 0)[:-1] for s in BUILTIN})
+    dropped = [s for c in expected.selections.values() for s, k in zip(c.sources, c.demo_kept) if not k]
+    title = (f"Table II (the object's features), those cgda select keeps ({', '.join(expected.features)}; "
+             f"repetitions dropped: {', '.join(dropped) or 'none'}), ")
+    tables = out[:out.index("summary")]
+    assert tables.count(title) == 2   # raw and standardized
+    assert "  Table II (the object's features) raw " in out[out.index("summary"):]
+    assert cgda(capsys, "demo-recognition", "-n", "3", "--alpha", "1")[0] == 2
+
+
 @pytest.mark.slow
 def test_demos_and_demo_recognition_with_the_arm(capsys, tmp_path):
     """``cgda demos --arm`` writes NAME-arm.csv beside each NAME.csv, loadable as a

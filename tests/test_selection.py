@@ -216,3 +216,78 @@ def test_identical_unnamed_demonstrations_share_the_dissimilarity_and_are_number
     with pytest.raises(ValueError) as info:
         select(same, alpha=-1)
     assert str(info.value) == "alpha (a z-score) must be a finite number >= 0, got -1"
+
+
+def _with_walk(demos, rng, scale=0.02):
+    """``demos`` with one more column, a random walk of its own in each."""
+    return [FeatureTrajectory(d.times, np.column_stack([d.values, np.cumsum(rng.normal(0.0, scale, len(d)))]),
+                              [*d.names, "walk"], source=d.source) for d in demos]
+
+
+def test_recognition_keeps_the_features_that_every_actions_selection_keeps():
+    """select_for_actions is select on each action, and keeps a feature
+    only if every action's selection does: the walk, noise to both, goes."""
+    from cgda_gym.core.selection import select_for_actions
+
+    rng = np.random.default_rng(3)
+    demos = {"wax": _with_walk(_recorded("wax", 4, 0), rng), "move": _with_walk(_recorded("move", 4, 0), rng)}
+    found = select_for_actions(demos)
+    alone = {a: select(d) for a, d in demos.items()}
+    for action, chosen in found.selections.items():
+        assert chosen.feature_kept.tolist() == alone[action].feature_kept.tolist()
+        assert chosen.demo_kept.tolist() == alone[action].demo_kept.tolist()
+    every = [n for n in demos["wax"][0].names if all(n in s.features for s in alone.values())]
+    assert list(found.features) == every and "walk" not in every and every
+    kept = found.apply(demos)
+    for action in demos:
+        assert [d.source for d in kept[action]] == [demos[action][i].source
+                                                    for i in alone[action].demonstrations]
+        assert all(d.names == tuple(every) for d in kept[action])
+    assert "walk (z +" in found.describe() and "every action (alpha 0.5" in found.describe()
+    with pytest.raises(ValueError, match="the first action's"):
+        select_for_actions({"wax": demos["wax"], "move": _recorded("move", 3, 0)})
+    t = np.linspace(0.0, 2.0, 21)
+    steady = [FeatureTrajectory(t, np.column_stack([t, t * k]), ["a", "b"]) for k in (1, 2, 3)]
+    swapped = [FeatureTrajectory(t, d.values[:, ::-1], ["a", "b"]) for d in steady]
+    with pytest.raises(ValueError, match="no feature is kept by every action at alpha 0"):
+        select_for_actions({"one": steady, "other": swapped})   # a is one's, b the other's
+    with pytest.raises(ValueError, match="mapping of action names"):
+        select_for_actions([demos["wax"]])
+
+
+def test_cgda_recognize_with_features_auto_generalizes_what_the_selection_keeps(tmp_path, capsys):
+    from cgda_gym.core.selection import select_for_actions
+
+    rng = np.random.default_rng(4)
+    demos = {"wax": _with_walk(_recorded("wax", 5, 0), rng), "move": _with_walk(_recorded("move", 5, 0), rng)}
+    files = {a: [str(d.save(tmp_path / f"{d.source}.csv")) for d in ds] for a, ds in demos.items()}
+    references = [f"--reference={a}={','.join(f[:-1])}" for a, f in files.items()]
+    queries = [files["wax"][-1], files["move"][-1]]
+    assert main(["recognize", *references, *queries, "--features", "auto", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    expected = select_for_actions({a: [FeatureTrajectory.load(f) for f in fs[:-1]] for a, fs in files.items()})
+    assert out["selection"]["features"] == list(expected.features) and "walk" not in expected.features
+    assert [q["label"] for q in out["queries"]] == ["wax", "move"]
+    assert out["selection"]["wax"]["demonstrations"][0]["kept"] == bool(expected.selections["wax"].demo_kept[0])
+    assert main(["recognize", *references, *queries, "--features", "auto"]) == 0
+    assert "kept by every action" in capsys.readouterr().out
+    assert main(["recognize", references[0], "--reference", "move", queries[0], "--features", "auto"]) == 2
+    assert "give move as NAME=FILE,FILE" in capsys.readouterr().err
+    assert main(["recognize", *references, queries[0], "--normalize", "minmax"]) == 2
+    assert "--features auto" in capsys.readouterr().err
+
+
+def test_cgda_generalize_with_features_auto_or_by_name(tmp_path, capsys):
+    from cgda_gym import Generalization
+
+    demos = _with_walk(_recorded("wax", 5, 0), np.random.default_rng(5))
+    files = [str(d.save(tmp_path / f"{d.source}.csv")) for d in demos]
+    expected = select(demos)
+    assert main(["generalize", *files, "-o", str(tmp_path / "g.npz"), "--features", "auto"]) == 0
+    assert "dropped walk (z +" in capsys.readouterr().out
+    gen = Generalization.load(tmp_path / "g.npz")
+    assert gen.names == expected.features and gen.n_demos == len(expected.demonstrations)
+    assert main(["generalize", *files, "-o", str(tmp_path / "xy.npz"), "--features", "y,x"]) == 0
+    assert Generalization.load(tmp_path / "xy.npz").names == ("y", "x")
+    assert main(["generalize", *files, "-o", str(tmp_path / "q.npz"), "--features", "x,q"]) == 2
+    assert "'q'" in capsys.readouterr().err

@@ -25,8 +25,9 @@ import sys
 
 from ..errors import UserError
 from ..validation import printable
-from .commands.arguments import (ACCEPT_DEFAULT, MAX_DEMOS, NORMALIZATIONS, OVERWRITE_HELP, add_camera_options,
-                                 add_generalize_options, add_load_options, integer, number)
+from .commands.arguments import (ACCEPT_DEFAULT, MAX_DEMOS, NORMALIZATIONS, OVERWRITE_HELP, add_auto_options,
+                                 add_camera_options, add_generalize_options, add_load_options, integer,
+                                 number)
 from .commands.data import cmd_demos, cmd_generalize, cmd_select, cmd_spec
 from .commands.execution import (INTERRUPTED, AgentOptionsHelp, add_run_options, cmd_execute, cmd_robots,
                                  cmd_score, cmd_variants, quiet_interrupt)
@@ -51,6 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("files", nargs="+", metavar="FILE", help="demonstration trajectories")
     p.add_argument("-o", "--output", required=True, help="where to save the generalization (.npz)")
     p.add_argument("--plot", help="also save a figure of demos and generalization (.png)")
+    p.add_argument("--features", help="comma-separated features generalized (default: all the files "
+                   "have); auto: those and the demonstrations that cgda select keeps")
+    add_auto_options(p, "the features and demonstrations cgda select keeps")
     p.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
     add_load_options(p)
     add_generalize_options(p)
@@ -85,10 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--features", help="comma-separated features compared (default: all the files have); "
                    "auto: those and the demonstrations that cgda select keeps (the spec records what "
                    "it dropped)")
-    p.add_argument("--alpha", type=number(),
-                   help="with --features auto: cgda select's --alpha (default 0.5)")
-    p.add_argument("--normalize", choices=NORMALIZATIONS,
-                   help="with --features auto: cgda select's --normalize (default none)")
+    add_auto_options(p, "the features and demonstrations cgda select keeps")
     p.add_argument("--joints", help="comma-separated arm joints driven (default: the shoulder and elbow)")
     p.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
     add_load_options(p)
@@ -100,7 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="an action: a registered action's name or spec file, a saved "
                         "generalization, or demonstrations to generalize (repeat for each action)")
     p.add_argument("queries", nargs="+", metavar="QUERY", help="trajectories to recognize")
-    p.add_argument("--features", help="compare only these comma-separated feature names")
+    p.add_argument("--features", help="compare only these comma-separated feature names; auto: "
+                   "those that cgda select keeps for every action, and each action's demonstrations "
+                   "that it keeps (every --reference given as NAME=FILE,FILE,...)")
+    add_auto_options(p, "the features kept for every action, and each action's demonstrations")
     p.add_argument("--window", type=int, help="Sakoe-Chiba radius in samples (default: none)")
     p.add_argument("--online", action="store_true",
                    help="feed each query frame by frame, as a camera gives them: the label as it "
@@ -151,6 +155,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--arm", action="store_true", help="the demonstrations performed with the arm: "
                    "Table IV (the arm's shoulder, elbow, wrist and hand paths) beside Table II "
                    "(the object's features of the same repetitions)")
+    p.add_argument("--features", choices=("auto",),
+                   help="auto: one more table, of the features that cgda select keeps for every "
+                        "action (with --arm, of the object's and the arm's together) and each "
+                        "action's demonstrations that it keeps")
+    add_auto_options(p, "the features kept for every action, and each action's demonstrations")
     add_camera_options(p)
     p.set_defaults(run=cmd_demo_recognition)
 

@@ -4,9 +4,14 @@ the demonstrator's arm, Table IV (the arm's points)."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..core.feature_space import SPATIAL_FRAMES, to_camera_frame
 from ..core.generalization import generalize
 from ..core.recognition import ConfusionTable, FeatureScaler, confusion_table
+from ..core.selection import select_for_actions
+from ..core.trajectory import FeatureTrajectory
+from ..errors import UserError
 from ..task.actions import BUILTIN
 from ..task.demos import ARM_FEATURES, record_arm_demos, record_demos
 from ..validation import check_choice
@@ -44,11 +49,15 @@ def arm_recognition(seed: int, n: int = 7, scale: bool = False, spatial: str = "
 
 
 def recognition_tables(seed: int, n: int = 7, spatial: str = "world-m", *, arm: bool = False,
-                       scales=(False, True), anchor_ends: bool = False,
-                       **kwargs) -> list[tuple[ConfusionTable, ConfusionTable]]:
+                       scales=(False, True), anchor_ends: bool = False, selection: dict | None = None,
+                       **kwargs) -> list[tuple[ConfusionTable, ...]]:
     """The two tables of :func:`paper_recognition` (or, with ``arm``, of
     :func:`arm_recognition`) for each of ``scales``, from one recording of the
-    demonstrations."""
+    demonstrations. With ``selection`` (the ``alpha`` and ``normalization`` of
+    :func:`~cgda_gym.core.selection.select_for_actions`), a third table: the
+    features kept for every action (with ``arm``, of the object's and the
+    arm's together, the paper's question of which matter) and each action's
+    kept training repetitions; the queries are not selected on."""
     check_choice(spatial, "spatial", SPATIAL_FRAMES)
     if arm:
         recorded = {spec.name: record_arm_demos(spec, n, seed, **kwargs) for spec in BUILTIN}
@@ -62,8 +71,39 @@ def recognition_tables(seed: int, n: int = 7, spatial: str = "world-m", *, arm: 
         sets = ((demos, "Table II (all features)"),
                 ({a: [t.select(["x", "y", "z"]) for t in d] for a, d in demos.items()},
                  "Table III (x, y, z)"))
+    if selection is not None:
+        both = ({a: [_beside(o, t) for o, t in d] for a, d in _joined(sets)} if arm else sets[0][0])
+        sets = (*sets, _selected(both, "Table II+IV (the object's and the arm's features)" if arm
+                                 else "Table II (the object's features)", selection))
     return [tuple(_table(chosen, f"{name}, {_setting(scale, spatial, seed)}", scale, anchor_ends)
                   for chosen, name in sets) for scale in scales]
+
+
+def _joined(sets) -> list:
+    """(action, [(object, arm) recording of each repetition]) from the Table II and IV sets."""
+    (objects, _), (arms, _) = sets
+    return [(a, list(zip(objects[a], arms[a]))) for a in objects]
+
+
+def _beside(obj: FeatureTrajectory, arm: FeatureTrajectory) -> FeatureTrajectory:
+    """One repetition's object features and arm points as one trajectory."""
+    if obj.times.shape != arm.times.shape or not np.array_equal(obj.times, arm.times):
+        raise UserError(f"{obj.source} and {arm.source}: the object's and the arm's recordings "
+                        "are not at the same times")
+    return FeatureTrajectory(obj.times, np.hstack([obj.values, arm.values]), [*obj.names, *arm.names],
+                             source=obj.source)
+
+
+def _selected(demos: dict, title: str, settings: dict) -> tuple[dict, str]:
+    """The training repetitions (all but each action's last) that the lab's
+    selection keeps, with the features it keeps for every action, and the
+    query with those features; the title says what was kept and dropped."""
+    chosen = select_for_actions({a: d[:-1] for a, d in demos.items()}, **settings)
+    kept = chosen.apply({a: d[:-1] for a, d in demos.items()})
+    dropped = [s for c in chosen.selections.values() for s, k in zip(c.sources, c.demo_kept) if not k]
+    out = {a: [*kept[a], d[-1].select(chosen.features)] for a, d in demos.items()}
+    return out, (f"{title}, those cgda select keeps ({', '.join(chosen.features)}; repetitions "
+                 f"dropped: {', '.join(dropped) or 'none'})")
 
 
 def _setting(scale: bool, spatial: str, seed: int) -> str:

@@ -39,7 +39,7 @@ dissimilarity equally, and nothing is dropped.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,7 +49,8 @@ from ..validation import check_choice, check_float
 from .dtw import discrepancy
 from .trajectory import FeatureTrajectory, check_demonstrations
 
-__all__ = ["select", "Selection", "normalize", "zscores", "NORMALIZATIONS", "ALPHA"]
+__all__ = ["select", "Selection", "select_for_actions", "ActionsSelection", "normalize", "zscores",
+           "NORMALIZATIONS", "ALPHA"]
 
 NORMALIZATIONS = ("none", "minmax", "standardize", "whole")
 #: The z-score above which a feature or a demonstration is dropped (the lab's).
@@ -167,3 +168,67 @@ def select(demos: Sequence[FeatureTrajectory], *, alpha: float = ALPHA,
     return Selection(tuple(demos[0].names), per_feature, feature_z, feature_z <= alpha,
                      tuple(d.source or f"#{k + 1}" for k, d in enumerate(demos)), demo_dis, demo_z,
                      demo_z <= alpha, float(alpha), normalization)
+
+
+@dataclass(frozen=True)
+class ActionsSelection:
+    """What :func:`select_for_actions` found: each action's :class:`Selection`,
+    and the features that every one of them keeps (recognition compares a
+    query with every action on one set of features)."""
+
+    selections: dict
+
+    @property
+    def features(self) -> tuple[str, ...]:
+        """The features every action's selection keeps, in input order."""
+        first = next(iter(self.selections.values()))
+        return tuple(n for n in first.names
+                     if all(n in s.features for s in self.selections.values()))
+
+    def apply(self, demos: Mapping[str, Sequence[FeatureTrajectory]]) -> dict:
+        """Each action's kept demonstrations with :attr:`features`."""
+        if set(demos) != set(self.selections):
+            raise UserError(f"the selection is of the actions {sorted(self.selections)}, got {sorted(demos)}")
+        return {a: [d.select(self.features) for i, d in enumerate(demos[a]) if self.selections[a].demo_kept[i]]
+                for a in self.selections}
+
+    def describe(self) -> str:
+        """What was kept and dropped, and why: one line per action, then the features kept."""
+        lines = []
+        for action, chosen in self.selections.items():
+            drops = [f"{n} (z {z:+.2f})" for n, z, k in zip(chosen.names, chosen.feature_z,
+                                                           chosen.feature_kept) if not k]
+            gone = [f"{s} (z {z:+.2f})" for s, z, k in zip(chosen.sources, chosen.demo_z,
+                                                           chosen.demo_kept) if not k]
+            lines.append(f"{action}: features dropped {', '.join(drops) or 'none'}; demonstrations "
+                         f"dropped {', '.join(gone) or 'none'}")
+        first = next(iter(self.selections.values()))
+        lines.append(f"kept by every action (alpha {first.alpha:g}, normalization {first.normalization}, "
+                     f"a z-score of the dissimilarity above alpha drops): {', '.join(self.features)}")
+        return "\n".join(lines)
+
+
+def select_for_actions(demos: Mapping[str, Sequence[FeatureTrajectory]], *, alpha: float = ALPHA,
+                       normalization: str = "none") -> ActionsSelection:
+    """:func:`select` on each action's demonstrations (2 or more each, every
+    action's with the same features). A feature that one action's
+    repetitions disagree on is noise to that action, and a score that sums
+    it over the features would compare the actions on it too: recognition
+    keeps the features that every action keeps. UserError when none is
+    left."""
+    if not isinstance(demos, Mapping) or not demos:
+        raise UserError("select_for_actions takes a mapping of action names to their demonstrations")
+    selections = {}
+    names = None
+    for action, trajs in demos.items():
+        chosen = select(trajs, alpha=alpha, normalization=normalization)
+        if names is not None and chosen.names != names:
+            raise UserError(f"action {action!r}: its demonstrations have the features {list(chosen.names)}, "
+                            f"the first action's {list(names)}: give every action the same features")
+        names = chosen.names
+        selections[action] = chosen
+    found = ActionsSelection(selections)
+    if not found.features:
+        raise UserError(f"no feature is kept by every action at alpha {float(alpha):g}:\n"
+                        f"{found.describe()}\ngive a larger alpha, or choose the features by name")
+    return found

@@ -73,6 +73,14 @@ def add_generalize_options(p: argparse.ArgumentParser) -> None:
                         "the paper; the shipped references do; default: the paper's clamped ends)")
 
 
+def add_auto_options(p: argparse.ArgumentParser, what: str) -> None:
+    """``--alpha`` and ``--normalize`` of ``--features auto``; ``what`` says
+    what the selection picks for the command."""
+    g = p.add_argument_group(f"--features auto: {what}")
+    g.add_argument("--alpha", type=number(), help="cgda select's --alpha (default 0.5)")
+    g.add_argument("--normalize", choices=NORMALIZATIONS, help="cgda select's --normalize (default none)")
+
+
 def _resolution(text: str) -> tuple[int, int]:
     width, sep, height = text.lower().partition("x")
     if not sep or not width.isdigit() or not height.isdigit():

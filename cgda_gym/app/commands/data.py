@@ -9,8 +9,8 @@ from pathlib import Path
 
 from ...errors import UserError
 from .arguments import camera_kwargs
-from .inputs import (MAX_DEMONSTRATION_S, check_feature_list, check_list, check_output, figure_suffixes,
-                     generalize_demos, load_demos, once)
+from .inputs import (MAX_DEMONSTRATION_S, auto_features, auto_settings, check_feature_list, check_list,
+                     check_output, figure_suffixes, generalize_demos, load_demos, once)
 
 def cmd_generalize(args) -> int:
     from ..outputs import Outputs
@@ -22,7 +22,15 @@ def cmd_generalize(args) -> int:
         check_output(args.plot, "--plot", figure_suffixes(), "figure", "g.png")
         outputs.claim(args.plot, "--plot")
     once(args.files, "generalize")
+    check_feature_list(args.features, "auto, or leave the option out for all of them")
+    auto = auto_features(args)
     demos = load_demos(args.files, args)
+    description = ""
+    if auto:    # the lab's selection picks the features and the demonstrations
+        kept, features, description = _auto_features(demos, args)
+        demos = [d.select(features) for d in kept]
+    elif args.features:
+        demos = [d.select(args.features.split(",")) for d in demos]
     gen = generalize_demos(demos, args)
     writes = [(args.output, gen.save)]
     if args.plot:
@@ -30,6 +38,8 @@ def cmd_generalize(args) -> int:
         writes.append((args.plot, lambda path: plot_generalization(gen, demos, path,
                                                                    title=Path(args.output).stem)))
     outputs.write_all(writes)   # both or neither
+    if description:
+        print(description)
     print(f"{gen} from {len(demos)} demonstrations -> {args.output}")
     if args.plot:
         print(f"plot -> {args.plot}")
@@ -105,10 +115,7 @@ def cmd_spec(args) -> int:
     check_feature_list(args.features, "auto, or leave the option out for all of them")
     check_list(args.joints, "--joints", "the arm joints to drive", ",".join(DEFAULT_JOINTS),
                f"or leave the option out for the default {','.join(DEFAULT_JOINTS)}")
-    auto = args.features == "auto"
-    if not auto and (args.alpha is not None or args.normalize is not None):
-        raise UserError("--alpha and --normalize are for --features auto (cgda select's): give "
-                        "--features auto, or leave them out")
+    auto = auto_features(args)
     held = args.held_out if args.held_out is not None else args.files[-1]
     train = [f for f in args.files if f != held]
     if len(train) < 2:
@@ -163,11 +170,11 @@ def _auto_features(demos: list, args) -> tuple[list, tuple, str]:
     """``--features auto``: the demonstrations and features that the lab's
     selection keeps (at --alpha, after --normalize), and a line saying what
     it dropped and why (the spec's description records it)."""
-    from ...core.selection import ALPHA, select
+    from ...core.selection import select
 
-    alpha = ALPHA if args.alpha is None else args.alpha
-    normalize = args.normalize or "none"
-    result = select(demos, alpha=alpha, normalization=normalize)
+    settings = auto_settings(args)
+    alpha, normalize = settings["alpha"], settings["normalization"]
+    result = select(demos, **settings)
     kept = [demos[i] for i in result.demonstrations]
     if len(kept) < 2:
         raise UserError(f"--features auto: the selection keeps {len(kept)} of the {len(demos)} "

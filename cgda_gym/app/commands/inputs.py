@@ -127,3 +127,20 @@ def figure_suffixes() -> set[str]:
     from matplotlib.backend_bases import FigureCanvasBase
 
     return {f".{suffix}" for suffix in FigureCanvasBase.get_supported_filetypes()}
+
+
+def auto_features(args) -> bool:
+    """True for ``--features auto``; UserError for ``--alpha`` or
+    ``--normalize`` without it."""
+    auto = args.features == "auto"
+    if not auto and (args.alpha is not None or args.normalize is not None):
+        raise UserError("--alpha and --normalize are for --features auto (cgda select's): give "
+                        "--features auto, or leave them out")
+    return auto
+
+
+def auto_settings(args) -> dict:
+    """The selection's ``alpha`` and ``normalization`` of ``--features auto``."""
+    from ...core.selection import ALPHA
+
+    return {"alpha": ALPHA if args.alpha is None else args.alpha, "normalization": args.normalize or "none"}

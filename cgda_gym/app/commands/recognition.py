@@ -9,8 +9,8 @@ from pathlib import Path
 
 from ...errors import UserError
 from .arguments import ACCEPT_DEFAULT, camera_kwargs
-from .inputs import (MAX_DEMONSTRATION_S, check_feature_list, generalize_demos, generalize_options, load_demos,
-                     once, repeated)
+from .inputs import (MAX_DEMONSTRATION_S, auto_features, auto_settings, check_feature_list, generalize_demos,
+                     generalize_options, load_demos, once, repeated)
 
 def cmd_recognize(args) -> int:
     from ...core.recognition import confusion_table
@@ -30,8 +30,13 @@ def cmd_recognize(args) -> int:
                         "(--reference NAME=FILE,FILE,...), which are generalized here; every "
                         "reference here is already generalized: leave the option out")
     queries = load_demos(args.queries, args)
-    check_feature_list(args.features, "or leave the option out for all of them")
-    features = args.features.split(",") if args.features else None
+    check_feature_list(args.features, "auto, or leave the option out for all of them")
+    selection = None
+    if auto_features(args):
+        refs, demos, selection = _auto_references(demos, args)
+        features = list(selection.features)
+    else:
+        features = args.features.split(",") if args.features else None
     for query in queries:
         for name, reference in refs.items():
             _check_same_features(query, name, reference, features)
@@ -43,15 +48,41 @@ def cmd_recognize(args) -> int:
     table = confusion_table([(None, q) for q in queries], refs,
                             features=features, window=args.window)
     if args.json:
-        print(json.dumps({"queries": [
+        found = {"queries": [
             {"source": q.source, "label": label, "scores": dict(zip(table.columns, map(float, row)))}
-            for q, label, row in zip(queries, table.predicted, table.scores)]}))
+            for q, label, row in zip(queries, table.predicted, table.scores)]}
+        if selection is not None:
+            found["selection"] = {"features": features, **{a: s.to_dict() for a, s in
+                                                           selection.selections.items()}}
+        print(json.dumps(found))
         return 0
+    if selection is not None:
+        print(selection.describe(), end="\n\n")
     for row, label in zip(table.rows, table.predicted):
         print(f"{row}: {label}")
     print()
     print(table.format())
     return 0
+
+
+def _auto_references(demos: dict, args) -> tuple[dict, dict, object]:
+    """``--features auto``: each action generalized again from the
+    demonstrations that the lab's selection keeps, with the features it keeps
+    for every action (:func:`~cgda_gym.core.selection.select_for_actions`)."""
+    from ...core.selection import select_for_actions
+
+    given = [name for name, shown in demos.items() if shown is None]
+    if given:
+        raise UserError(f"--features auto selects from each action's demonstrations: give "
+                        f"{', '.join(given)} as NAME=FILE,FILE,... (demonstration files), not as a "
+                        "generalization or an action")
+    selection = select_for_actions(demos, **auto_settings(args))
+    kept = selection.apply(demos)
+    short = [f"{a} ({len(d)})" for a, d in kept.items() if len(d) < 2]
+    if short:
+        raise UserError(f"--features auto: the selection keeps fewer than two demonstrations of "
+                        f"{', '.join(short)}; give more, or a larger --alpha")
+    return {a: generalize_demos(d, args) for a, d in kept.items()}, kept, selection
 
 
 def _reference(spec: str, args):
@@ -218,9 +249,10 @@ def cmd_demo_recognition(args) -> int:
 
     summary = []
     scales = (False, True)
+    selection = auto_settings(args) if auto_features(args) else None
     for seed in args.seeds:
         recognized = recognition_tables(seed, n=args.n, spatial=args.spatial, arm=args.arm,
-                                        scales=scales, **camera_kwargs(args))
+                                        scales=scales, selection=selection, **camera_kwargs(args))
         for scale, tables in zip(scales, recognized):
             for table in tables:
                 print(table.format(), end="\n\n")
