@@ -41,7 +41,11 @@ UNTILS = ("human-level",)
 #: lacks: what that version did (0.9 searched from the home pose).
 _BEFORE = {"init": "home"}
 #: Environment options a run may not set: the run sets them itself.
-_RUN_OWNED_ENV = ("action", "ground_truth", "render_mode")
+#: CGDA-v0's options that a run sets itself, and what the user gives instead.
+_RUN_OWNED_ENV = {"action": "give the action as `action` (--action)",
+                  "ground_truth": "the run records the camera's features; ground truth is for "
+                                  "gym.make(\"CGDA-v0\", ground_truth=True)",
+                  "render_mode": "a run renders its video with --video"}
 
 
 class ConfigError(UserError):
@@ -113,8 +117,8 @@ class RunConfig:
             object.__setattr__(self, "env", {"objective": EXECUTION_OBJECTIVE, **self.env})
         owned = [k for k in self.env if k in _RUN_OWNED_ENV]
         if owned:
-            raise ConfigError(f"env options {owned} are set by the run itself; give the action "
-                              "as `action`")
+            raise ConfigError(f"env options {owned} are set by the run itself: "
+                              + "; ".join(f"{k}: {_RUN_OWNED_ENV[k]}" for k in owned))
 
     @property
     def out_dir(self) -> Path:

@@ -31,6 +31,24 @@ def key_values(items: Iterable[str] | None, option: str, error: type[ValueError]
     return out
 
 
+#: CGDA-v0's options that take a list, and an example of one given to --env.
+_LIST_OPTIONS = {"features": '\'["x","y","z"]\'', "joints": '\'["shoulder_pitch","elbow_pitch"]\'',
+                 "camera_resolution": "[160,120]", "render_resolution": "[640,480]"}
+
+
+def env_options(items: Iterable[str] | None, option: str = "--env",
+                error: type[ValueError] = UserError) -> dict:
+    """:func:`key_values` of CGDA-v0's options; ``error`` for a list option
+    given as plain text (``features=x,y,z``, ``camera_resolution=160x120``),
+    saying how a list is written."""
+    env = key_values(items, option, error)
+    for key, example in _LIST_OPTIONS.items():
+        if isinstance(env.get(key), str):
+            raise error(f"{option} {key}={env[key]}: {key} takes a list, written as JSON: "
+                        f"{option} {key}={example}")
+    return env
+
+
 def with_variant(env: dict, variant: str | None, other: str = "--env",
                  error: type[ValueError] = UserError) -> dict:
     """``env`` (CGDA-v0 options) with ``--variant``'s scene, the same as

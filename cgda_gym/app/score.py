@@ -67,6 +67,8 @@ def write_artifacts(out: str | os.PathLike, spec, judge: Judge, executed: Featur
 def score_folder(out: str | os.PathLike) -> Score:
     """Re-score a run folder from its files alone (see the module docstring)."""
     out = Path(out)
+    if not out.is_dir():
+        raise FileNotFoundError(f"{out}: no such folder; give a cgda execute output folder")
     for name in (REFERENCE, EXECUTED, SCORE):
         if not (out / name).is_file():
             raise FileNotFoundError(f"{out}: no {name} here; is this a cgda execute output folder "

@@ -58,7 +58,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ...errors import UserError
-from ..options import key_values, with_variant
+from ..options import env_options, key_values, with_variant
 from .config import (AGENT_KEYS, AGENT_VARIANTS, PRESETS, BenchConfig, BenchError, agent_table,
                      agent_variants, config_from_dict, load_config, parse_agent, preset, preset_names,
                      safe_name)
@@ -142,7 +142,7 @@ def config_from_args(args) -> BenchConfig:
     if getattr(args, "robots", None):
         changes["robots"] = tuple(args.robots)
     if args.env:
-        changes["env"] = {**bench.env, **key_values(args.env, "--env", BenchError)}
+        changes["env"] = {**bench.env, **env_options(args.env, "--env", BenchError)}
     if args.variant is not None:
         own = {label: a["env"]["variant"] for label, a in changes.get("actions", bench.actions).items()
                if "variant" in a["env"]}

@@ -17,7 +17,7 @@ INTERRUPTED = 130
 def cmd_execute(args) -> int:
     from ..config import RunConfig
     from ...task.judge import verdict_of
-    from ..options import key_values, with_robot, with_variant
+    from ..options import env_options, key_values, with_robot, with_variant
     from ..run import CHECKPOINT, RESULT, resume, run
 
     given = sorted(getattr(args, "given", set()) | ({"overwrite"} if args.overwrite else set()))
@@ -34,7 +34,7 @@ def cmd_execute(args) -> int:
     else:
         settings = {name: getattr(args, name) for name in _EXECUTE_FIELDS}
         config = RunConfig(**settings, agent_options=key_values(args.agent_option, "--agent-option"),
-                           env=with_robot(with_variant(key_values(args.env, "--env"), args.variant),
+                           env=with_robot(with_variant(env_options(args.env), args.variant),
                                           args.robot))
         where = config.out_dir
     extend = args.max_evals if args.resume is not None and "max_evals" in given else None

@@ -94,7 +94,7 @@ def once(files, command: str) -> None:
     """ValueError naming the demonstrations given twice (a repetition would count twice)."""
     twice = repeated(list(files))
     if twice:
-        raise UserError(f"cgda {command}: {', '.join(map(str, twice))} given more than once; give each "
+        raise UserError(f"{', '.join(map(str, twice))} given more than once to {command}; give each "
                         "demonstration once")
 
 
