@@ -274,11 +274,19 @@ def _record_budget(out: Path, max_evals: int) -> None:
 def _evaluator(config: RunConfig, spec):
     """The run's TrajectoryEvaluator; ConfigError naming the options when the
     environment does not take them."""
-    from ..task.evaluation import TrajectoryEvaluator
+    from ..task.evaluation import TrajectoryEvaluator, make_env
 
     options = {"backend": config.backend}
     if config.ray_address is not None:
         options["ray_address"] = config.ray_address
+    try:
+        make_env(action=spec, **config.env).close()   # here, so a refusal says whose it is
+    except UserError as err:   # what the action or the options ask of the world
+        given = {k: v for k, v in config.env.items() if k != "objective"}
+        where = f"action {config.action!r}" + (f" with the environment options {given}" if given else "")
+        raise ConfigError(f"{where}: {err}") from None
+    except TypeError:
+        pass   # said below, with the options CGDA-v0 takes
     try:
         return TrajectoryEvaluator({"action": spec, **config.env}, workers=config.workers, **options)
     except TypeError as err:
