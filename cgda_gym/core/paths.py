@@ -84,6 +84,8 @@ def path_error(query, reference, *, scales=None) -> float:
 
     x, y = _resolve(query, reference)
     d = discrete_frechet(np.ascontiguousarray(x), np.ascontiguousarray(y), _weights(scales, x.shape[1]))
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        d = np.nan   # the kernel's max() can pass over a NaN: a finite result proves nothing
     if not np.isfinite(d):
         raise UserError(f"the path error is {d}: an input holds a non-finite value")
     return float(d)

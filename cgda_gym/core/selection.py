@@ -80,8 +80,9 @@ def normalize(demos: Sequence[FeatureTrajectory], how: str = "none") -> list[Fea
     out = []
     for d in demos:   # each demonstration's columns on their own: (v - centre) / spread
         v = d.values
+        # a constant column has no spread, though its std can be a rounding error (0.1 thrice: 1.4e-17)
         centre, spread = (v.min(axis=0), np.ptp(v, axis=0)) if how == "minmax" else \
-            (v.mean(axis=0), v.std(axis=0))
+            (v.mean(axis=0), np.where(np.ptp(v, axis=0) > 0, v.std(axis=0), 0.0))
         scaled = np.where(spread > 0, (v - centre) / np.where(spread > 0, spread, 1.0), 0.0)
         out.append(FeatureTrajectory(d.times, scaled, d.names, source=d.source))
     return out
