@@ -65,7 +65,8 @@ from pathlib import Path
 import numpy as np
 
 from cgda_gym.errors import UserError
-from cgda_gym.validation import check_format_version, check_regular_file, differences, read_npz, unique_keys
+from cgda_gym.validation import (check_format_version, check_regular_file, check_writable_file, differences,
+                                 read_npz, unique_keys)
 
 from . import snapshot
 
@@ -111,9 +112,11 @@ def write_atomically(path: str | os.PathLike, write: Callable) -> Path:
     the folder is fsync'ed so the rename itself survives a crash. The
     temporary file's name is unique (``tempfile.mkstemp``), so writers of the
     same file never trip over each other's."""
-    path = Path(path)
-    # a name of its own (mkstemp), so that two writers never share a temporary file
-    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    path = check_writable_file(path, "checkpoint or result file")   # a device is never renamed over
+    try:   # a name of its own (mkstemp), so that two writers never share a temporary file
+        handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:   # no such folder, a read-only one
+        raise OSError(f"{path}: cannot be written ({err.strerror or type(err).__name__})") from None
     tmp = Path(tmp)
     try:
         with os.fdopen(handle, "wb") as f:
@@ -122,6 +125,9 @@ def write_atomically(path: str | os.PathLike, write: Callable) -> Path:
             os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would make results private
         os.replace(tmp, path)
+    except OSError as err:   # a full disk, a file size limit: the path is what the user knows
+        tmp.unlink(missing_ok=True)
+        raise OSError(f"{path}: cannot be written ({err.strerror or type(err).__name__})") from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

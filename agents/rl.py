@@ -152,6 +152,10 @@ class _StableBaselinesAgent(Agent):
         algorithm = {"PPO": PPO, "SAC": SAC}[self.algorithm]
         self.model = algorithm("MlpPolicy", self.venv, seed=self.seed, device="cpu", verbose=0,
                          tensorboard_log=tensorboard_log, **{**self.defaults, **algorithm_kwargs})
+        if tensorboard_log is None:   # else SB3's logger makes a folder SB3-<time> in /tmp per learn()
+            from stable_baselines3.common.logger import Logger
+
+            self.model.set_logger(Logger(folder=None, output_formats=[]))
         self._trained = 0   # training episodes not yet counted in result.evaluations
         self._steps = 0     # training steps not yet counted as whole episodes
 

@@ -607,6 +607,19 @@ def test_rl_history_counts_training_episodes(episode):
     assert agent.result.history == [(agent.result.evaluations, 1.0)]
 
 
+def test_rl_training_leaves_no_log_folder_of_stable_baselines3(episode, tmp_path, monkeypatch):
+    """SB3's default logger makes a folder SB3-<time> in the temporary folder
+    at every learn(); an agent without tensorboard_log makes none."""
+    import tempfile
+
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    monkeypatch.setattr(tempfile, "tempdir", None)   # read TMPDIR again
+    agent = agents.make("ppo", episode[1](0), chunk_episodes=10)
+    candidates = agent.ask()
+    agent.tell(candidates, [1.0])
+    assert agent.result.evaluations >= 11 and list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("name", RL_AGENTS)
 def test_rl_agents_need_an_environment_that_fits(name, episode):
     with pytest.raises(ValueError, match=f"{name} needs a problem with make_env"):

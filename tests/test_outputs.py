@@ -108,3 +108,58 @@ def test_the_temporary_file_of_a_killed_checkpoint_write_is_removed_when_the_run
     mine.write_bytes(b"mine")
     assert main(["execute", "--resume", str(out)]) == 0
     assert not left.exists() and mine.exists()
+
+
+FILE_LIMIT = """
+import resource, sys
+from cgda_gym.app.cli import main
+resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))   # Python ignores SIGXFSZ: writes fail with EFBIG
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("command", ["spec", "generalize"])
+def test_a_write_past_the_file_size_limit_names_the_file_and_leaves_nothing(tmp_path, command):
+    """A full disk or a file size limit (``ulimit -f``) fails the write: the
+    message names the file, and neither it nor a temporary is left."""
+    from cgda_gym.task.demos import record_demos
+
+    files = [str(d.save(tmp_path / f"{d.source}.csv")) for d in record_demos("wax", 4, 0)]
+    out = tmp_path / "out"
+    target = out / ("w.toml" if command == "spec" else "w.npz")
+    before = set(tmp_path.rglob("*"))
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    done = subprocess.run([sys.executable, "-c", FILE_LIMIT, command, *files, "-o", str(target)],
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 2, done.stderr
+    assert "cannot be written (File too large)" in done.stderr and "cgda-tmp" not in done.stderr
+    assert ".writing" not in done.stderr
+    left = {p for p in set(tmp_path.rglob("*")) - before if p.is_file()}
+    assert left == set(), left
+
+
+def test_writers_refuse_a_fifo_or_a_device_where_their_file_would_go(tmp_path):
+    """Saving onto a FIFO would block forever, onto a device pour into it, and
+    renaming a checkpoint over one replace it: each is refused, naming it."""
+    import numpy as np
+
+    import agents
+    import cgda_gym as cg
+    from cgda_gym.task.registry import get_action
+
+    fifo = tmp_path / "f.csv"
+    os.mkfifo(fifo)
+    trajectory = cg.FeatureTrajectory(np.linspace(0, 1, 5), np.zeros((5, 1)), ["x"])
+    with pytest.raises(cg.UserError, match=r"f.csv \(to be written\): is a FIFO, not a trajectory file"):
+        trajectory.save(fifo)
+    fifo_npz, fifo_toml = tmp_path / "g.npz", tmp_path / "s.toml"
+    os.mkfifo(fifo_npz)
+    os.mkfifo(fifo_toml)
+    with pytest.raises(cg.UserError, match="is a FIFO, not a generalization file"):
+        cg.generalize([trajectory]).save(fifo_npz)
+    with pytest.raises(cg.UserError, match="is a FIFO, not a spec file"):
+        get_action("wax").with_options(name="w", demonstrator=None).save(fifo_toml)
+    with pytest.raises(cg.UserError, match="is a FIFO, not a checkpoint or result file"):
+        agents.optimize(agents.make("cmaes", agents.Problem(dimension=3)), lambda x: (x ** 2).sum(1),
+                        max_evals=10, checkpoint=fifo_npz)
+    assert all(p.is_fifo() for p in (fifo, fifo_npz, fifo_toml))

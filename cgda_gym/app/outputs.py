@@ -130,7 +130,9 @@ class Outputs:
                     done.append((path, temporary))
                     write(temporary)
                 except OSError as err:
-                    raise OSError(f"{path}: cannot be written ({err.strerror or type(err).__name__})") from None
+                    if err.strerror is None:   # a message of ours (write_whole's), naming the file
+                        raise OSError(str(err).replace(os.fspath(temporary), os.fspath(path))) from None
+                    raise OSError(f"{path}: cannot be written ({err.strerror})") from None
             for path, temporary in done:
                 os.replace(temporary, path)
         finally:

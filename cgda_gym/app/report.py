@@ -29,6 +29,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..validation import write_whole
 from .report_plots import plot_convergence, plot_ecdf, plot_human_level_ecdf, plot_profiles
 from .report_statistics import (BOOTSTRAP_REPS, IMPROVEMENT_REPS, MEASURES, TARGETS, aggregates, collect,
                                 normalized_scores, table)
@@ -153,6 +154,4 @@ def write_report(root: Path, jobs, outcomes: dict, *, description: str = "",
 
 
 def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    write_whole(path, lambda file: file.write_text(text, encoding="utf-8"), "bench summary")

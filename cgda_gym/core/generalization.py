@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import limits
 from ..errors import UserError
-from ..validation import check_bool, check_int
+from ..validation import check_bool, check_int, write_whole
 from .feature_space import feature_indices
 from .formats import read_generalization, write_generalization
 from .trajectory import FeatureTrajectory, check_demonstrations
@@ -171,7 +171,7 @@ class Generalization:
     def save(self, path: str | os.PathLike) -> Path:
         """Write the points and metadata to ``.npz``; :meth:`load` refits
         (see :func:`cgda_gym.core.io.save_generalization`)."""
-        return write_generalization(path, self)
+        return write_whole(path, lambda file: write_generalization(file, self), "generalization file")
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Generalization:

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TrajectoryError, UserError
-from ..validation import check_names
+from ..validation import check_names, write_whole
 from .feature_space import feature_indices
 from .formats import read_trajectory, write_trajectory
 
@@ -136,7 +136,8 @@ class FeatureTrajectory:
     def save(self, path: str | os.PathLike) -> Path:
         """Write the trajectory; the suffix picks the format (``.npz``, ``.csv``,
         else space-separated text); see :func:`cgda_gym.core.io.save_trajectory`."""
-        return write_trajectory(path, self.times, self.values, self.names)
+        return write_whole(path, lambda file: write_trajectory(file, self.times, self.values, self.names),
+                           "trajectory file")
 
 
 def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTrajectory]:

@@ -48,7 +48,8 @@ from ..core.toml_writer import toml_text
 from ..core.trajectory import FeatureTrajectory
 from ..errors import UserError
 from ..validation import (check_bool, check_format_version, check_names, check_path_within,
-                          check_regular_file, check_unknown_keys, parse_document, read_text)
+                          check_regular_file, check_unknown_keys, check_writable_file, parse_document,
+                          read_text, write_whole)
 from .spec_parts import Demonstration, StartState
 
 __all__ = ["ActionSpec", "StartState", "Demonstration", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
@@ -291,6 +292,7 @@ class ActionSpec:
             if isinstance(value, (str, os.PathLike)) and not Path(value).is_file():
                 raise FileNotFoundError(f"action {self.name!r}: its {key} {os.fspath(value)!r} is "
                                         "no file; a spec file can name only files that exist")
+        check_writable_file(path, "spec file")
         path.parent.mkdir(parents=True, exist_ok=True)
         folder = path.parent.resolve()
         raw = {"format_version": SPEC_FORMAT_VERSION, "name": self.name}
@@ -310,7 +312,11 @@ class ActionSpec:
                     raw[key] = source.relative_to(folder).as_posix()
                 else:
                     target = folder / f"{self.name}-{suffix}.npz"
-                    beside[target] = value.save(folder / f".{self.name}-{suffix}.writing.npz")
+                    beside[target] = folder / f".{self.name}-{suffix}.writing.npz"   # known before it is made
+                    try:
+                        value.save(beside[target])
+                    except OSError as err:   # a full disk: the file the user would see
+                        raise OSError(str(err).replace(os.fspath(beside[target]), os.fspath(target))) from None
                     raw[key] = target.name
             if not overwrite:
                 taken = [t.name for t, made in beside.items()
@@ -319,6 +325,8 @@ class ActionSpec:
                     raise UserError(f"{path}: saving it would replace {', '.join(taken)} beside it, "
                                     "already there with other data: give overwrite=True, or save it "
                                     "elsewhere")
+            for target in beside:
+                check_writable_file(target)
             for target, made in beside.items():
                 if made.name.endswith(".writing.npz"):
                     os.replace(made, target)
@@ -343,9 +351,8 @@ class ActionSpec:
         if self.start.arm:
             start["arm"] = dict(self.start.arm)
         raw["start"] = start
-        path.write_text(json.dumps(raw, indent=2) + "\n" if path.suffix == ".json" else toml_text(raw),
-                        encoding="utf-8")
-        return path
+        text = json.dumps(raw, indent=2) + "\n" if path.suffix == ".json" else toml_text(raw)
+        return write_whole(path, lambda file: file.write_text(text, encoding="utf-8"), "spec file")
 
     @classmethod
     def from_generalization(cls, path: str | os.PathLike) -> ActionSpec:
