@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from cgda_gym.errors import UserError
+from cgda_gym.validation import check_int
 
 from .base import Optimizer
 from .checkpoint import Checkpoint, agent_class, canonical_settings, read_checkpoint
@@ -113,6 +114,7 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
                         "dimension, result, needs_budget, checkpointable, ask, tell, stop and cost")
     if max_evals is None and agent.needs_budget:
         raise UserError(f"{type(agent).__name__} never stops by itself: give it max_evals")
+    check_int(max_evals, "optimize: max_evals (the evaluation budget)", 1, optional=True)
     log = None
     if checkpoint is not None and agent.checkpointable:
         log = Checkpoint(agent=agent_class(agent), dimension=int(agent.dimension),

@@ -86,6 +86,10 @@ def factory(name: str) -> Callable:
     family = next((p for p in FAMILIES if isinstance(name, str) and name.startswith(p)), None)
     spec = None if family else _REGISTRY.get(name) or _plugins().get(name)
     if family is not None:
+        if not name[len(family):]:
+            example = next(r for r in REPRESENTATIVES if r.startswith(family))
+            raise UnknownName(f"agent {name!r} names no member of the {family} family: give one, "
+                              f"e.g. {example}")
         made = _resolve(FAMILIES[family])(name[len(family):])
     elif spec is None:
         raise UnknownName(f"no agent named {name!r}; available: {', '.join(names())}, or any "

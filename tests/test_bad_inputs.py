@@ -1197,3 +1197,27 @@ def test_an_empty_list_option_is_refused_everywhere(tmp_path, capsys):
         assert main(argv) == 2, argv
         assert fragment in capsys.readouterr().err, argv
     assert not (tmp_path / "s.toml").exists() and not (tmp_path / "g.npz").exists()
+
+
+def test_a_seventh_passes_api_findings():
+    """The seventh hostile pass's API findings: a reset's options are refused,
+    not ignored; a budget of no evaluations is refused; a family's prefix
+    alone names no agent; an array of two integers is a resolution."""
+    import gymnasium as gym
+
+    import agents
+    import cgda_gym
+
+    env = gym.make("CGDA-v0", camera_resolution=np.array([80, 60]))
+    assert env.unwrapped.settings.camera_resolution == (80, 60)
+    env.reset(seed=0, options={})
+    for options in ({"bogus": 1}, "x", {"qpos": [float("nan")] * 6}):
+        with pytest.raises(cgda_gym.UserError, match="reset takes no options"):
+            env.reset(seed=0, options=options)
+    problem = agents.Problem(dimension=3)
+    for budget in (0, -1, True, 2.5):
+        with pytest.raises(cgda_gym.UserError, match=r"optimize: max_evals \(the evaluation budget\) must be an integer >= 1"):
+            agents.optimize(agents.make("cmaes", problem), lambda x: (x ** 2).sum(1), max_evals=budget)
+    for name in ("ng:", "optuna:"):
+        with pytest.raises(KeyError, match=f"names no member of the {name} family"):
+            agents.make(name, problem)

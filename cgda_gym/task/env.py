@@ -14,6 +14,7 @@ from gymnasium.utils import EzPickle
 
 from ..core.feature_space import FEATURE_BOUNDS
 from ..core.trajectory import FeatureTrajectory
+from ..errors import UserError
 from .reward import EpisodeDiscrepancy, discrepancy_bound, reward
 from .settings import EnvSettings, Timing
 from .spec import ActionSpec
@@ -275,6 +276,8 @@ class CGDAEnv(gym.Env, EzPickle):
 
     # ------------------------------------------------------------ gymnasium
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if options:
+            raise UserError(f"CGDA-v0's reset takes no options (its start is the action's), got {options!r}")
         super().reset(seed=seed)
         self.scene.start(self.action_spec.start)
         if self.reset_noise_scale > 0:

@@ -85,6 +85,8 @@ class EnvSettings:
                 raise UserError(f"{name} must be True or False, got {flag!r}")
         for name, size in (("camera_resolution", camera_resolution),
                            ("render_resolution", render_resolution)):
+            if isinstance(size, np.ndarray) and size.ndim == 1:   # an array of two integers is a pair
+                size = size.tolist()
             if isinstance(size, (str, bytes)) or not isinstance(size, Sequence) or len(size) != 2 \
                     or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size):
                 raise UserError(f"{name} must be (width, height), two integers, got {size!r}")
@@ -103,10 +105,10 @@ class EnvSettings:
                             f"one time step; got timestep={timestep}, sample_rate={sample_rate}")
         if render_mode is not None and render_mode not in render_modes:
             raise UserError(f"render_mode must be None or one of {render_modes}")
-        return cls(spec, features, joints, int(n_waypoints), camera_backend, tuple(camera_resolution),
+        return cls(spec, features, joints, int(n_waypoints), camera_backend, tuple(map(int, camera_resolution)),
                    camera_noise, sample_rate, timestep, reward_mode, float(reset_noise_scale),
                    bool(ground_truth), tracked_body or spec.tracked_body, render_mode,
-                   tuple(render_resolution), objective, camera_name,
+                   tuple(map(int, render_resolution)), objective, camera_name,
                    spec.variant if variant is None else variant, obstacle_cost,
                    spec.robot if robot is None else robot)
 
