@@ -1221,3 +1221,23 @@ def test_a_seventh_passes_api_findings():
     for name in ("ng:", "optuna:"):
         with pytest.raises(KeyError, match=f"names no member of the {name} family"):
             agents.make(name, problem)
+
+
+def test_recognize_refuses_a_query_or_a_reference_in_other_units(tmp_path, capsys):
+    """Millimetres recognized against metres got a label (D 919); any one
+    unit is fine, the camera's millimetres too."""
+    import cgda_gym
+    from cgda_gym.app.cli import main
+    from cgda_gym.task.registry import get_action
+
+    g = get_action("wax").generalization
+    times, values = np.linspace(0, g.duration, 30), g.g(np.linspace(0, 1, 30))
+    for name in ("mm.csv", "mm2.csv"):
+        cgda_gym.FeatureTrajectory(times, values * 1000, g.names).save(tmp_path / name)
+    cgda_gym.FeatureTrajectory(times, values, g.names).save(tmp_path / "m.csv")
+    assert main(["recognize", "--reference", "wax", "--reference", "move", str(tmp_path / "mm.csv")]) == 2
+    assert "the queries and the references are in different units" in capsys.readouterr().err
+    both = f"mm={tmp_path / 'mm.csv'},{tmp_path / 'mm2.csv'}"
+    assert main(["recognize", "--reference", both, "--reference", "wax", str(tmp_path / "m.csv")]) == 2
+    assert "--reference mm" in capsys.readouterr().err
+    assert main(["recognize", "--reference", "wax", "--reference", "move", str(tmp_path / "m.csv")]) == 0

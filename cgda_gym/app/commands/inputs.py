@@ -54,6 +54,10 @@ def generalize_demos(demos, args):
         k, option = args.n_intervals, f"--n-intervals {args.n_intervals}"
     else:
         k = n_intervals_for([d.duration for d in demos], interval)
+        mean = sum(d.duration for d in demos) / len(demos)
+        if interval > mean:   # K would be 0 by the paper's rule: the least, 2, is no answer to it
+            raise UserError(f"--interval {interval:g}: longer than the demonstrations (they last {mean:g} s "
+                            "on average); give a shorter interval, or --n-intervals K")
         shown = k if k < 10 ** 9 else f"{float(k):.3g}"
         option = f"--interval {interval:g} (K = mean duration / interval = {shown})"
     samples = sum(len(d) for d in demos)
@@ -64,7 +68,12 @@ def generalize_demos(demos, args):
         check_intervals(k)
     except ValueError as err:
         raise UserError(f"{option}: {err}") from None
-    return generalize(demos, n_intervals=k, kernel=args.kernel or "linear", anchor_ends=args.anchor_ends)
+    return generalize(demos, n_intervals=k, kernel=_kernel(args), anchor_ends=args.anchor_ends)
+
+
+def _kernel(args) -> str:
+    """--kernel (default linear); an empty one is no kernel, not the default."""
+    return "linear" if args.kernel is None else args.kernel
 
 
 def _interval(args) -> float:
@@ -81,7 +90,7 @@ def generalize_options(args) -> dict:
     duration and --interval."""
     interval = _interval(args)
     k = {"n_intervals": args.n_intervals} if args.n_intervals is not None else {"interval": interval}
-    return {**k, "kernel": args.kernel or "linear", "anchor_ends": args.anchor_ends}
+    return {**k, "kernel": _kernel(args), "anchor_ends": args.anchor_ends}
 
 
 def repeated(items) -> list:

@@ -40,6 +40,7 @@ def cmd_recognize(args) -> int:
     for query in queries:
         for name, reference in refs.items():
             _check_same_features(query, name, reference, features)
+    _check_same_units(queries, refs)
     if args.accept is not None and not args.open_set:
         raise UserError("--accept scales the acceptance thresholds of --open-set: give --open-set, "
                         "or leave --accept out")
@@ -119,6 +120,22 @@ def _holds_points(path: str) -> bool:
             return "points.npy" in archive.namelist()
     except (zipfile.BadZipFile, OSError, ValueError):
         return True
+
+
+def _check_same_units(queries: list, refs: dict) -> None:
+    """UserError naming the files when a query's or a reference's x, y or z
+    is a hundred times another's: millimetres compared with metres would be
+    labelled all the same (any one unit is fine, the camera's millimetres too)."""
+    from ...core.feature_space import check_same_units
+    from ...core.trajectory import FeatureTrajectory
+
+    points = [FeatureTrajectory(r.times * r.duration, r.points, r.names, source=f"--reference {name}")
+              for name, r in refs.items()]
+    try:
+        check_same_units([*queries, *points])
+    except UserError as err:
+        raise UserError(str(err).replace("the demonstrations are", "the queries and the references are")
+                        .replace("give them all in metres", "give them all in one unit")) from None
 
 
 def _check_same_features(query, name: str, reference, features) -> None:
