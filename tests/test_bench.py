@@ -223,3 +223,24 @@ def test_the_report_counts_the_runs_above_the_human_on_each_measure():
     assert measures["measure_ratios"]["stray"]["median"] == pytest.approx(1.5)
     assert measures["worst_feature"] == "D[y]"
     assert measures["stray_m"]["median"] == pytest.approx(0.0075)
+
+
+def test_a_job_whose_actions_reference_changed_since_it_ran_is_changed_not_done(tmp_path):
+    """A bench skips a finished job only if its inputs are those it ran on:
+    a reference replaced since is named, as cgda execute names it."""
+    from cgda_gym.app.bench.plan import Job, job_state
+    from cgda_gym.app.config import RunConfig
+    from cgda_gym.app.run import run
+    from cgda_gym.task.registry import get_action
+
+    spec = get_action("wax").with_options(name="mywax", demonstrator=None).save(tmp_path / "mywax.toml")
+    config = RunConfig(action=str(spec), agent="random", seed=0, max_evals=20, env={"n_waypoints": 2},
+                       out=str(tmp_path / "job"))
+    job = Job("mywax", "random", 0, config)
+    assert job_state(job) == ("new", "")
+    run(config, progress=False)
+    assert job_state(job) == ("done", "")
+    move = get_action("move").generalization
+    move.save(tmp_path / "mywax-reference.npz")
+    state, detail = job_state(job)
+    assert state == "changed" and "since it ran the reference" in detail and "mywax-reference.npz" in detail

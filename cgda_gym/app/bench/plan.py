@@ -109,7 +109,9 @@ def plan(bench: BenchConfig, out: str | os.PathLike | None = None) -> list[Job]:
 def job_state(job: Job) -> tuple[str, str]:
     """(state, detail): ``new`` (nothing there yet), ``done`` (finished with the
     same settings), ``unfinished`` (same settings, no result yet: interrupted
-    or failed) or ``changed`` (other settings; detail names the differences)."""
+    or failed) or ``changed`` (other settings, or inputs that changed since:
+    an action's reference, held-out repetition or robot file; detail names
+    the differences)."""
     settings = job.folder / "run.json"
     if not settings.is_file():
         return "new", ""
@@ -120,17 +122,22 @@ def job_state(job: Job) -> tuple[str, str]:
     wrong = job.config.differences(saved.settings())
     if wrong:
         return "changed", "; ".join(f"{name} was {old!r}, is now {new!r}" for name, old, new in wrong)
+    from ..run_inputs import changed_inputs, recorded_inputs, spec_of
+
+    changed = changed_inputs(job.config, spec_of(job.config), recorded_inputs(job.folder))
+    if changed:
+        return "changed", f"since it ran {changed}"
     if (job.folder / RESULT_FILE).is_file():
         return "done", ""
     return "unfinished", ""
 
 
 def check_unchanged(jobs: list[Job]) -> None:
-    """BenchError naming every job whose folder holds a run of other inputs."""
+    """BenchError naming every job whose folder holds a run of other settings or inputs."""
     changed = [(job, detail) for job in jobs for state, detail in [job_state(job)] if state == "changed"]
     if changed:
         lines = "\n".join(f"  {job.folder}: {detail}" for job, detail in changed)
-        raise BenchError(f"{len(changed)} job(s) ran before with other settings:\n{lines}\n"
+        raise BenchError(f"{len(changed)} job(s) ran before with other settings or inputs:\n{lines}\n"
                          "give another --out, or delete those folders to run them again")
 
 
