@@ -417,3 +417,18 @@ def test_robot_files_with_any_text_round_trip(tmp_path):
     described = replace(robot, description="arm 🤖 \x7f \x1b \"quoted\" \\ é")
     again = load_robot(described.save(tmp_path / "copy.toml"))
     assert again.description == described.description and again.fingerprint == robot.fingerprint
+
+
+def test_mujocos_whole_message_reaches_the_user(tmp_path):
+    """MuJoCo's first line says only "XML parse error 14:"; what and where
+    follow on the next lines, and reach the message, on one line."""
+    model = tmp_path / "arm.xml"
+    model.write_text("<mujoco><worldbody><worldbody></mujoco>")
+    robot = tmp_path / "arm.toml"
+    robot.write_text(PUSHER.read_text().replace('package = "gymnasium"\n', "").replace(
+        'file = "envs/mujoco/assets/pusher_v5.xml"', 'file = "arm.xml"'))
+    with pytest.raises(RobotError) as info:
+        load_model(robot=robot)
+    message = str(info.value)
+    assert "MuJoCo cannot read it: XML parse error" in message and "\n" not in message
+    assert "MISMATCHED_ELEMENT" in message and "Line number=1" in message

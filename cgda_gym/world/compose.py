@@ -118,7 +118,7 @@ def compose(robot: Robot) -> mujoco.MjSpec:
         source = mujoco.MjSpec.from_file(str(robot.model))
     except ValueError as err:
         raise RobotError(f"{where}: [model] file {robot.model}: MuJoCo cannot read it: "
-                         f"{str(err).strip().splitlines()[0]}") from None
+                         f"{_mujoco_message(err)}") from None
     own = mujoco.MjSpec.from_file(str(asset_path("teo_arm.xml"))).option   # cgda's scenes' physics
     for option in _PHYSICS:
         setattr(world.option, option, getattr(own, option))
@@ -243,12 +243,19 @@ def _start_pose(fingerprint: str, robot: Robot) -> tuple[np.ndarray, np.ndarray]
     return _home(model, robot)
 
 
+def _mujoco_message(err: Exception, limit: int = 400) -> str:
+    """MuJoCo's message on one line: its first line says only "XML parse
+    error 18:", the next ones say what and where."""
+    text = "; ".join(line.strip() for line in str(err).strip().splitlines() if line.strip())
+    return text if len(text) <= limit else text[:limit] + " ..."
+
+
 def _compile(spec: mujoco.MjSpec, robot: Robot) -> mujoco.MjModel:
     try:
         return spec.compile()
     except ValueError as err:
         raise RobotError(f"{robot.where}: the composed model does not compile: "
-                         f"{str(err).strip().splitlines()[0]}") from None
+                         f"{_mujoco_message(err)}") from None
 
 
 def compiled(robot: Robot, spec: mujoco.MjSpec | None = None) -> mujoco.MjModel:
