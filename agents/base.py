@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 import numpy as np
 
 from cgda_gym.errors import UserError
-from cgda_gym.limits import MAX_BUDGET, MAX_SEED
+from cgda_gym.limits import MAX_BUDGET, MAX_DIMENSION, MAX_SEED
 from cgda_gym.validation import check_int
 
 if TYPE_CHECKING:
@@ -87,7 +87,8 @@ class Problem:
 
     def __post_init__(self):
         put = object.__setattr__  # the dataclass is frozen
-        put(self, "dimension", check_int(self.dimension, "Problem.dimension", 1))
+        put(self, "dimension", check_int(self.dimension, "Problem.dimension (cgda_gym.limits.MAX_DIMENSION)",
+                                         1, MAX_DIMENSION))
         put(self, "seed", check_int(self.seed, "Problem.seed", 0, MAX_SEED))
         try:
             low, high = (float(b) for b in self.bounds)

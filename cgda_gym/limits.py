@@ -22,6 +22,8 @@ limit                              value            what it bounds
                                                     ``.npz`` file's members together
 ``MAX_SPEC_FILE_BYTES``            1 MiB            an action spec or bench config file
 ``MAX_POPULATION``                 100,000          an agent's population (candidates held at once)
+``MAX_DIMENSION``                  10,000           genes of one genome (``agents.Problem.dimension``:
+                                                    CMA-ES holds a dimension-squared matrix)
 ``MAX_VECTOR_ENVS``                1,024            worlds of one ``gymnasium.make_vec("CGDA-v0")``
                                                     (each a model, its data and a camera: ~6 MB)
 ``MAX_BUDGET``                     10**9            evaluations of one run (``--max-evals``, ``budget``)
@@ -51,7 +53,7 @@ import os
 from .errors import UserError
 
 __all__ = ["MAX_REFERENCE_POINTS", "MAX_TRAJECTORY_SAMPLES", "MAX_FEATURES", "MAX_TEXT_FILE_BYTES",
-           "MAX_ARRAY_BYTES", "MAX_NPZ_BYTES", "MAX_SPEC_FILE_BYTES", "MAX_POPULATION", "MAX_BUDGET",
+           "MAX_ARRAY_BYTES", "MAX_NPZ_BYTES", "MAX_SPEC_FILE_BYTES", "MAX_POPULATION", "MAX_DIMENSION", "MAX_BUDGET",
            "MAX_SEED", "MAX_BENCH_JOBS", "MAX_VECTOR_ENVS", "MAX_CONCURRENT_JOBS", "RAY_CONNECT_TIMEOUT_S", "MAX_RAY_CONNECT_TIMEOUT_S", "usable_cores", "ray_connect_timeout_s"]
 
 MAX_REFERENCE_POINTS = 1_000
@@ -63,6 +65,7 @@ MAX_ARRAY_BYTES = 2 ** 30
 MAX_NPZ_BYTES = 2 * 2 ** 30
 MAX_SPEC_FILE_BYTES = 2 ** 20
 MAX_POPULATION = 100_000
+MAX_DIMENSION = 10_000
 MAX_VECTOR_ENVS = 1_024
 MAX_BUDGET = 10 ** 9
 MAX_SEED = 2 ** 32 - 1

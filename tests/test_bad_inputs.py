@@ -148,6 +148,8 @@ CASES = [
      "action 'wax' with the environment options {'joints': ['x']}: joints must be distinct arm joints"),
     ("--env tracked_body that the scene has not", ["execute", "--env", "tracked_body=nosuch", "--out", "n"],
      "action 'wax' with the environment options {'tracked_body': 'nosuch'}: no body named 'nosuch'"),
+    ("--agent-option that the agent has not", ["execute", "--agent-option", "nosuch=1", "--out", "n"],
+     "unexpected keyword argument 'nosuch'; the options each agent takes: cgda execute --help-agents"),
     ("score a folder that is not there", ["score", "nosuchfolder"],
      "nosuchfolder: no such folder; give a cgda execute output folder"),
     ("resume a folder that is not there", ["execute", "--resume", "nosuchfolder"],
@@ -1221,6 +1223,34 @@ def test_a_seventh_passes_api_findings():
     for name in ("ng:", "optuna:"):
         with pytest.raises(KeyError, match=f"names no member of the {name} family"):
             agents.make(name, problem)
+    with pytest.raises(cgda_gym.UserError, match=r"Problem.dimension \(cgda_gym.limits.MAX_DIMENSION\) must be"):
+        agents.Problem(dimension=10 ** 9)
+    from cgda_gym.core.online import StreamingRecognizer, stream
+    from cgda_gym.task.registry import get_action
+
+    wax = get_action("wax").generalization
+    for query in ("demos/wax-5.csv", b"q.csv", Path("q.csv")):
+        with pytest.raises(cgda_gym.UserError) as info:
+            cgda_gym.recognize(query, {"wax": wax})
+        assert str(info.value) == (f"recognize: the query {query!r} is a path, not a trajectory: read it "
+                                   "with FeatureTrajectory.load")
+    with pytest.raises(cgda_gym.UserError) as info:
+        cgda_gym.recognize(np.zeros((3, 3)), [("wax", wax)])
+    assert str(info.value) == ("recognize: references must be a mapping of action names to "
+                               "generalizations, got a list")
+    t = np.linspace(0, 1, 5)
+    xy = cgda_gym.FeatureTrajectory(t, np.zeros((5, 2)), ["x", "y"])
+    xz = cgda_gym.FeatureTrajectory(t, np.zeros((5, 2)), ["x", "z"])
+    with pytest.raises(cgda_gym.UserError) as info:
+        cgda_gym.generalize([xy, xz])
+    assert str(info.value) == "demos[1] has features ('x', 'z'), but demos[0] has ('x', 'y')"
+    with pytest.raises(cgda_gym.UserError) as info:
+        cgda_gym.generalize([xy, cgda_gym.FeatureTrajectory(t, np.zeros((5, 2)), ["x", "z"], source="b.csv")])
+    assert str(info.value) == "demos[1] (b.csv) has features ('x', 'z'), but demos[0] has ('x', 'y')"
+    with pytest.raises(cgda_gym.UserError) as info:
+        stream("demos/wax-5.csv", StreamingRecognizer({"wax": wax}, rate=10.0, open_set=False))
+    assert str(info.value) == ("stream: the query must be a FeatureTrajectory (FeatureTrajectory.load "
+                               "reads a file), got a str")
 
 
 def test_recognize_refuses_a_query_or_a_reference_in_other_units(tmp_path, capsys):

@@ -208,7 +208,9 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         except UserError:
             raise
         except (TypeError, ValueError) as err:   # the options reach the agent's library (SB3, pycma) as given
-            raise ConfigError(f"agent options {dict(config.agent_options)}: {err}") from None
+            hint = ("; the options each agent takes: cgda execute --help-agents"
+                    if "unexpected keyword" in str(err) else "")
+            raise ConfigError(f"agent options {dict(config.agent_options)}: {err}{hint}") from None
         except MemoryError:
             raise ConfigError(f"agent options {dict(config.agent_options)}: {config.agent} would "
                               "not fit in memory; give a smaller population or batch") from None

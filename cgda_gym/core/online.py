@@ -322,6 +322,9 @@ class Streamed:
 def stream(query: FeatureTrajectory, recognizer: StreamingRecognizer) -> Streamed:
     """Feed ``query`` to ``recognizer`` (reset first) frame by frame, at its
     own times; returns what it said along the way and at the end."""
+    if not isinstance(query, FeatureTrajectory):
+        raise UserError(f"stream: the query must be a FeatureTrajectory (FeatureTrajectory.load reads "
+                        f"a file), got a {type(query).__name__}")
     if tuple(query.names) != tuple(recognizer.names):
         raise UserError(f"{query.source or 'the query'} has features {list(query.names)}, the "
                         f"references {list(recognizer.names)}")

@@ -9,6 +9,7 @@ of demonstrations per action.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -71,8 +72,14 @@ def recognize(query, references: Mapping[str, Generalization], *,
     Returns:
         ``(label, scores)``: the recognized action, and D for every action.
     """
+    if not isinstance(references, Mapping):
+        raise UserError("recognize: references must be a mapping of action names to generalizations, "
+                        f"got a {type(references).__name__}")
     if not references:
         raise UserError("recognize needs at least one reference generalization")
+    if isinstance(query, (str, bytes, os.PathLike)):
+        raise UserError(f"recognize: the query {query!r} is a path, not a trajectory: read it with "
+                        "FeatureTrajectory.load")
     if features is not None and isinstance(query, FeatureTrajectory):
         query = query.select(features)
     scores = {}

@@ -152,7 +152,8 @@ def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTraj
         if not isinstance(demo, FeatureTrajectory):
             raise TypeError(f"demos[{i}] is a {type(demo).__name__}, not a FeatureTrajectory")
         if demo.names != demos[0].names:
-            raise UserError(f"demos[{i}] ({demo.source}) has features {demo.names}, "
+            source = f" ({demo.source})" if demo.source else ""
+            raise UserError(f"demos[{i}]{source} has features {demo.names}, "
                             f"but demos[0] has {demos[0].names}")
     return demos
 
