@@ -31,7 +31,7 @@ from importlib import import_module as _import_module  # noqa: E402
 from gymnasium.envs.registration import register as _register  # noqa: E402
 from gymnasium.envs.registration import registry as _registry
 
-__version__ = "0.14.0"
+__version__ = "0.15.0"
 #: the registered environment's id; every run records it beside the version
 ENV_ID = "CGDA-v0"
 #: the built-in actions (:data:`cgda_gym.task.actions.BUILTIN`), registered as
