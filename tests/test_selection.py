@@ -291,3 +291,37 @@ def test_cgda_generalize_with_features_auto_or_by_name(tmp_path, capsys):
     assert Generalization.load(tmp_path / "xy.npz").names == ("y", "x")
     assert main(["generalize", *files, "-o", str(tmp_path / "q.npz"), "--features", "x,q"]) == 2
     assert "'q'" in capsys.readouterr().err
+
+
+def test_the_actions_selection_says_what_it_kept_and_dropped_whole():
+    """describe() against the same lines built here from each Selection, and
+    the refusals' messages whole; alpha and the normalization reach every
+    action's selection."""
+    from cgda_gym.core.selection import select_for_actions
+
+    rng = np.random.default_rng(6)
+    demos = {"wax": _with_walk(_recorded("wax", 5, 0), rng), "move": _with_walk(_recorded("move", 5, 1), rng)}
+    found = select_for_actions(demos)
+    lines = []
+    for action, trajs in demos.items():
+        alone = select(trajs)
+        drops = [f"{n} (z {z:+.2f})" for n, z, k in zip(alone.names, alone.feature_z, alone.feature_kept) if not k]
+        gone = [f"{s} (z {z:+.2f})" for s, z, k in zip(alone.sources, alone.demo_z, alone.demo_kept) if not k]
+        assert drops and gone   # the walk, and a repetition, so that both lists are joined
+        lines.append(f"{action}: features dropped {', '.join(drops)}; demonstrations dropped {', '.join(gone)}")
+    lines.append("kept by every action (alpha 0.5, normalization none, a z-score of the dissimilarity "
+                 f"above alpha drops): {', '.join(found.features)}")
+    assert len(found.features) > 1 and found.describe() == "\n".join(lines)
+    for settings in ({"alpha": 1.2}, {"normalization": "minmax"}):
+        again = select_for_actions(demos, **settings)
+        for action, trajs in demos.items():
+            alone = select(trajs, **settings)
+            assert again.selections[action].feature_z.tolist() == alone.feature_z.tolist()
+            assert again.selections[action].feature_kept.tolist() == alone.feature_kept.tolist()
+    assert select_for_actions(demos, alpha=1.2).selections["wax"].alpha == 1.2
+    with pytest.raises(ValueError) as info:
+        found.apply({"wax": demos["wax"]})
+    assert str(info.value) == "the selection is of the actions ['move', 'wax'], got ['wax']"
+    with pytest.raises(ValueError) as info:
+        select_for_actions([demos["wax"]])
+    assert str(info.value) == "select_for_actions takes a mapping of action names to their demonstrations"
