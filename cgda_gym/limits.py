@@ -21,6 +21,10 @@ limit                              value            what it bounds
 ``MAX_NPZ_BYTES``                  2 GiB            the declared uncompressed size of all of an
                                                     ``.npz`` file's members together
 ``MAX_SPEC_FILE_BYTES``            1 MiB            an action spec or bench config file
+``MAX_DTW_CELLS``                  2 * 10**10       cells of the warping matrices of one ``cgda recognize``
+                                                    query, over its references and features (a query of
+                                                    N samples against a reference sampled alike: N * N
+                                                    per feature; about 30 s here)
 ``MAX_POPULATION``                 100,000          an agent's population (candidates held at once)
 ``MAX_DIMENSION``                  10,000           genes of one genome (``agents.Problem.dimension``:
                                                     CMA-ES holds a dimension-squared matrix)
@@ -53,7 +57,7 @@ import os
 from .errors import UserError
 
 __all__ = ["MAX_REFERENCE_POINTS", "MAX_TRAJECTORY_SAMPLES", "MAX_FEATURES", "MAX_TEXT_FILE_BYTES",
-           "MAX_ARRAY_BYTES", "MAX_NPZ_BYTES", "MAX_SPEC_FILE_BYTES", "MAX_POPULATION", "MAX_DIMENSION", "MAX_BUDGET",
+           "MAX_ARRAY_BYTES", "MAX_NPZ_BYTES", "MAX_SPEC_FILE_BYTES", "MAX_POPULATION", "MAX_DTW_CELLS", "MAX_DIMENSION", "MAX_BUDGET",
            "MAX_SEED", "MAX_BENCH_JOBS", "MAX_VECTOR_ENVS", "MAX_CONCURRENT_JOBS", "RAY_CONNECT_TIMEOUT_S", "MAX_RAY_CONNECT_TIMEOUT_S", "usable_cores", "ray_connect_timeout_s"]
 
 MAX_REFERENCE_POINTS = 1_000
@@ -65,6 +69,7 @@ MAX_ARRAY_BYTES = 2 ** 30
 MAX_NPZ_BYTES = 2 * 2 ** 30
 MAX_SPEC_FILE_BYTES = 2 ** 20
 MAX_POPULATION = 100_000
+MAX_DTW_CELLS = 2 * 10 ** 10
 MAX_DIMENSION = 10_000
 MAX_VECTOR_ENVS = 1_024
 MAX_BUDGET = 10 ** 9

@@ -272,6 +272,22 @@ def check_writable_file(path: str | os.PathLike, what: str = "file", *,
     return check_regular_file(path, what, f"{os.fspath(path)} (to be written)", error=error)
 
 
+#: The longest file name (in bytes) that cgda writes: 255, most file systems' limit, less
+#: what the temporary it writes through adds (``.NAME.cgda-tmp-PID``).
+MAX_NAME_BYTES = 255 - 24
+
+
+def check_name_length(path: str | os.PathLike, *, error: type[Exception] = UserError) -> None:
+    """``error`` unless the file name of ``path`` is at most
+    :data:`MAX_NAME_BYTES` long (a longer one fails deep inside a write, as
+    ``[Errno 36]``, naming a temporary file)."""
+    size = len(Path(path).name.encode("utf-8", "surrogateescape"))
+    if size > MAX_NAME_BYTES:
+        raise error(f"{os.fspath(path)[:80]}...: a file name of {size} bytes; cgda writes names of at most "
+                    f"{MAX_NAME_BYTES} (the file system's 255, less its temporary file's suffix): give a "
+                    "shorter name")
+
+
 def write_whole(path: str | os.PathLike, write, what: str = "file") -> Path:
     """``write(temporary)`` then the temporary renamed to ``path``: a reader
     never sees a half-written file, a failure (a full disk, a file size
@@ -281,6 +297,7 @@ def write_whole(path: str | os.PathLike, write, what: str = "file") -> Path:
     ``write`` picks the same format; an error of ours that names it names
     ``path`` instead."""
     path = check_writable_file(path, what)
+    check_name_length(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     temporary = path.with_name(f".{path.stem}.cgda-tmp-{os.getpid()}{path.suffix}")
     try:

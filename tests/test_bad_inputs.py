@@ -1271,3 +1271,63 @@ def test_recognize_refuses_a_query_or_a_reference_in_other_units(tmp_path, capsy
     assert main(["recognize", "--reference", both, "--reference", "wax", str(tmp_path / "m.csv")]) == 2
     assert "--reference mm" in capsys.readouterr().err
     assert main(["recognize", "--reference", "wax", "--reference", "move", str(tmp_path / "m.csv")]) == 0
+
+
+def test_an_eighth_passes_findings(tmp_path, capsys, monkeypatch):
+    """The eighth hostile pass: a spec's --held-out is an input, never
+    written over; a smaller recording beside a larger one, a seed given
+    twice, a bench folder that is a file (in a dry run too), masked arrays,
+    a non-bool gym flag, a file name too long to write, and a query whose
+    warping would take minutes are refused, each naming what is wrong."""
+    import gymnasium as gym
+
+    import cgda_gym
+    from cgda_gym import limits
+    from cgda_gym.app.cli import main
+    from cgda_gym.task.demos import record_demos
+    from cgda_gym.task.registry import get_action
+
+    demos = [str(d.save(tmp_path / f"{d.source}.csv")) for d in record_demos("wax", 4, 0)]
+    assert main(["spec", *demos[:3], "-o", str(tmp_path / "s" / "w.toml")]) == 0
+    held = tmp_path / "x" / "w-reference.npz"
+    held.parent.mkdir()
+    held.write_bytes((tmp_path / "s" / "w-held-out.npz").read_bytes())
+    before = held.read_bytes()
+    assert main(["spec", *demos[1:], "--held-out", str(held), "-o", str(tmp_path / "x" / "w.toml"),
+                 "--overwrite"]) == 2
+    assert "is one of the command's inputs" in capsys.readouterr().err and held.read_bytes() == before
+
+    out = tmp_path / "m"
+    assert main(["demos", "--action", "move", "-n", "3", "-o", str(out), "--resolution", "80x60"]) == 0
+    assert main(["demos", "--action", "move", "-n", "1", "-o", str(out), "--resolution", "80x60"]) == 2
+    assert "holds move-2.csv, move-3.csv beyond these 1" in capsys.readouterr().err
+    assert main(["demos", "--action", "move", "-n", "1", "-o", str(out), "--resolution", "80x60",
+                 "--overwrite"]) == 0
+    assert sorted(p.name for p in out.glob("move-*.csv")) == ["move-1.csv"]
+    assert main(["demo-recognition", "--seeds", "0", "0", "-n", "2"]) == 2
+    assert "--seeds 0 given more than once" in capsys.readouterr().err
+    (tmp_path / "notes.txt").write_text("mine\n")
+    assert main(["bench", "--actions", "wax", "--agents", "cmaes", "--out", str(tmp_path / "notes.txt"),
+                 "--dry-run"]) == 2
+    assert "exists and is not a folder" in capsys.readouterr().err
+
+    t = np.linspace(0, 1, 5)
+    with pytest.raises(cgda_gym.TrajectoryError, match="values are a masked array"):
+        cgda_gym.FeatureTrajectory(t, np.ma.masked_array(np.zeros((5, 1)), mask=True), ["x"])
+    env = gym.make("CGDA-v0", n_waypoints=2)
+    env.reset(seed=0)
+    with pytest.raises(cgda_gym.UserError, match="action is a masked array"):
+        env.step(np.ma.masked_array(np.zeros(3), mask=True))
+    with pytest.raises(cgda_gym.UserError, match="register_action: gym must be True or False"):
+        cgda_gym.register_action(get_action("wax").with_options(name="wax2", demonstrator=None), gym="yes")
+
+    long = tmp_path / ("a" * 240 + ".npz")
+    assert main(["generalize", *demos, "-o", str(long)]) == 2
+    assert "a file name of 244 bytes; cgda writes names of at most" in capsys.readouterr().err
+    with pytest.raises(cgda_gym.UserError, match="a file name of 244 bytes"):
+        cgda_gym.FeatureTrajectory(t, np.zeros((5, 1)), ["x"]).save(long)
+    assert not list(tmp_path.glob("a*"))
+
+    monkeypatch.setattr(limits, "MAX_DTW_CELLS", 1000)
+    assert main(["recognize", "--reference", "wax", "--reference", "move", demos[0]]) == 2
+    assert "warping cells, more than the 1e+03 of cgda_gym.limits.MAX_DTW_CELLS" in capsys.readouterr().err

@@ -163,3 +163,39 @@ def test_writers_refuse_a_fifo_or_a_device_where_their_file_would_go(tmp_path):
         agents.optimize(agents.make("cmaes", agents.Problem(dimension=3)), lambda x: (x ** 2).sum(1),
                         max_evals=10, checkpoint=fifo_npz)
     assert all(p.is_fifo() for p in (fifo, fifo_npz, fifo_toml))
+
+
+@pytest.mark.slow
+def test_a_sigterm_winds_a_run_down_as_a_ctrl_c_does(tmp_path):
+    """kill (SIGTERM) stops cgda execute as Ctrl-C does: a checkpoint to
+    resume from, no lock left behind."""
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]), MUJOCO_GL="egl")
+    process = subprocess.Popen([sys.executable, "-m", "cgda_gym", "execute", "--agent", "random",
+                                "--max-evals", "100000", "--env", "n_waypoints=2", "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 120
+    while not (out / "checkpoint.npz").is_file() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130 and "interrupted; continue with: cgda execute --resume" in err, err
+    assert not (out / ".cgda-lock").exists() and (out / "checkpoint.npz").is_file()
+
+
+def test_a_video_that_cannot_be_rendered_is_refused_before_the_search(tmp_path):
+    """--video renders after the search: an OpenGL library that does not
+    start (MUJOCO_GL=osmesa without libOSMesa) is said before it, and
+    nothing is written."""
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]), MUJOCO_GL="osmesa")
+    done = subprocess.run([sys.executable, "-m", "cgda_gym", "execute", "--agent", "cmaes", "--max-evals", "12",
+                           "--env", "n_waypoints=2", "--video", "--out", str(out)],
+                          capture_output=True, text=True, env=env, timeout=300)
+    if done.returncode == 0:
+        pytest.skip("this machine renders with OSMesa")
+    assert done.returncode == 2 and "OpenGL rendering did not start with MUJOCO_GL=osmesa" in done.stderr
+    assert not out.exists()

@@ -213,7 +213,15 @@ def main(argv: list[str] | None = None) -> int:
 
 def entry() -> None:
     """The ``cgda`` console script: a second Ctrl-C while the process winds
-    down is ignored, so the one line of a Ctrl-C is all that is printed."""
+    down is ignored, so the one line of a Ctrl-C is all that is printed. A
+    SIGTERM (``kill``, a batch system's time limit) winds down as a Ctrl-C
+    does: checkpoint written, lock released, nothing half-written left."""
+    import signal
+
+    def terminated(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, terminated)
     sys.exit(_main(None))
 
 

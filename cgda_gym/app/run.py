@@ -191,6 +191,10 @@ def _run_held(config: RunConfig, out: Path, *, progress: bool, resume: bool, ove
         from .start import choose_start, plays_once, problem_for
 
         features = evaluate.env.reset(seed=0)[1]["features"]  # an episode can start (the camera sees it)
+        if config.video:   # the video is rendered after the search: a renderer that cannot start says so now
+            from ..world.camera import open_renderer
+
+            open_renderer(evaluate.env.unwrapped.model, 64, 48).close()
         if config.env.get("variant", spec.variant) == spec.variant:   # the scene the action was made in
             check_start(spec, features, evaluate.env.unwrapped.features, evaluate.env.unwrapped.judge)
         once = plays_once(config.agent)

@@ -160,7 +160,11 @@ def check_demonstrations(demos, what: str, minimum: int = 1) -> list[FeatureTraj
 
 def _real(array, what: str, where) -> np.ndarray:
     """``array`` as float64, unless it holds complex numbers (numpy would only
-    warn and drop their imaginary parts)."""
+    warn and drop their imaginary parts) or is a masked array (its mask
+    would be dropped, and the values under it used)."""
+    if np.ma.isMaskedArray(array):
+        raise TrajectoryError(f"{where()}: {what} are a masked array; give plain values (drop the "
+                              "masked samples, or fill them)")
     given = np.asarray(array)
     if given.dtype.kind == "c":
         raise TrajectoryError(f"{where()}: {what} are complex numbers ({given.dtype}); a trajectory "

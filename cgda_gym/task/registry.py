@@ -15,7 +15,7 @@ from pathlib import Path
 from .. import register_env
 from ..core.generalization import Generalization
 from ..errors import UserError
-from ..validation import check_regular_file
+from ..validation import check_bool, check_regular_file
 from .actions import BUILTIN
 from .spec import ENTRY_POINT_GROUP, NAME, ActionSpec
 
@@ -31,6 +31,7 @@ def register_action(spec: ActionSpec, *, gym: bool = True) -> ActionSpec:
     whose id another action has, is an error, and nothing is registered."""
     if not isinstance(spec, ActionSpec):
         raise TypeError(f"register_action takes an ActionSpec, got {type(spec).__name__}")
+    gym = check_bool(gym, "register_action: gym")
     known = _ACTIONS.get(spec.name)
     if known is not None and known != spec:
         raise UserError(f"an action named {spec.name!r} is registered already")

@@ -165,6 +165,8 @@ class World:
         per driven joint (clipped into it), scaled linearly to their control
         ranges; ValueError unless it holds that many finite real numbers."""
         # float32 like the action space, so every path (genome, policy, vector env) gives the same D
+        if np.ma.isMaskedArray(action):   # asarray would drop the mask and use the values under it
+            raise UserError("action is a masked array: give plain values (what is masked has no angle)")
         action, shape = np.asarray(action), (len(self.joints),)
         if action.dtype.kind not in "iuf":  # complex: its imaginary part would be dropped; bools are no angles
             raise UserError(f"action must hold real numbers, got dtype {action.dtype}")

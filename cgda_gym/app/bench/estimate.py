@@ -84,10 +84,11 @@ def _duration(seconds: float) -> str:
 def dry_run(bench: BenchConfig, out: str | os.PathLike | None = None, *, jobs: int | None = None,
             log=print) -> dict:
     """Print the jobs and an estimate of their time; runs nothing but the timing probes."""
-    from .plan import check_jobs
+    from .plan import check_jobs, check_out
 
     all_jobs = plan(bench, out)
     check_jobs(all_jobs)   # as a run would: bad options are a BenchError, not a traceback
+    check_out(Path(out if out is not None else bench.out))
     n_jobs = jobs or bench.jobs
     figures = estimate(all_jobs, n_jobs, log=log)
     log(f"{len(all_jobs)} jobs -> {Path(out if out is not None else bench.out)}")

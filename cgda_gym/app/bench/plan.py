@@ -132,6 +132,12 @@ def job_state(job: Job) -> tuple[str, str]:
     return "unfinished", ""
 
 
+def check_out(root: Path) -> None:
+    """BenchError unless the bench's folder is a folder or nothing yet."""
+    if root.exists() and not root.is_dir():
+        raise BenchError(f"--out {root}: exists and is not a folder; give a folder's path")
+
+
 def check_unchanged(jobs: list[Job]) -> None:
     """BenchError naming every job whose folder holds a run of other settings or inputs."""
     changed = [(job, detail) for job in jobs for state, detail in [job_state(job)] if state == "changed"]

@@ -18,7 +18,7 @@ from ..config import RunConfig
 from ..naming import command_line
 from ..results import RESULT_FILE, ResultError, RunResult
 from .config import BenchConfig, BenchError
-from .plan import Job, check_unchanged, check_jobs, job_state, plan
+from .plan import Job, check_jobs, check_out, check_unchanged, job_state, plan
 
 __all__ = ["run_bench", "POLL_S", "GRACE_S"]
 
@@ -113,8 +113,7 @@ def run_bench(bench: BenchConfig, out: str | os.PathLike | None = None, *, jobs:
     root = Path(out if out is not None else bench.out)
     all_jobs = plan(bench, root)
     check_jobs(all_jobs)  # the whole bench, before anything is written
-    if root.exists() and not root.is_dir():
-        raise BenchError(f"--out {root}: exists and is not a folder; give a folder's path")
+    check_out(root)
     try:
         root.mkdir(parents=True, exist_ok=True)
     except OSError as err:

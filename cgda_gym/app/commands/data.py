@@ -123,7 +123,8 @@ def cmd_spec(args) -> int:
                         "least two to generalize and one more to hold out")
     from ..outputs import Outputs
 
-    outputs = Outputs("cgda spec", args.files, overwrite=args.overwrite)
+    inputs = [*args.files, *([args.held_out] if args.held_out is not None else [])]
+    outputs = Outputs("cgda spec", inputs, overwrite=args.overwrite)
     writes = [output, output.with_name(f"{name}-reference.npz"), output.with_name(f"{name}-held-out.npz")]
     for write in writes:
         outputs.claim(write, "-o")
@@ -209,6 +210,14 @@ def cmd_demos(args) -> int:
             outputs.claim(out / f"{name}-{k}-arm.csv", "-o")
     figure = outputs.claim(out / f"{name}.png", "-o")
     arm_figure = outputs.claim(out / f"{name}-arm.png", "-o") if args.arm else None
+    stale = _stale_demos(out, name, args.n)
+    if stale and not args.overwrite:
+        raise UserError(f"-o {out}: holds {', '.join(p.name for p in stale[:3])}"
+                        f"{f' and {len(stale) - 3} more' if len(stale) > 3 else ''} beyond these {args.n}, "
+                        f"which {name}-*.csv would read with them: give another -o, or add --overwrite "
+                        "to remove them")
+    for path in stale:
+        outputs.claim(path, "-o")
     if args.arm:
         recorded = record_arm_demos(args.action, args.n, args.seed, **camera_kwargs(args))
     else:
@@ -230,4 +239,17 @@ def cmd_demos(args) -> int:
             generalize(arms), arms, path,
             title=f"{args.action}: the arm's points in {args.n} demonstrations (seed {args.seed})"))
         print(f"plot -> {arm_figure}")
+    for path in stale:   # claimed above: --overwrite, and no input
+        path.unlink()
     return 0
+
+
+def _stale_demos(out: Path, name: str, n: int) -> list[Path]:
+    """The files ``NAME-K.csv`` (and ``NAME-K-arm.csv``) in ``out`` with K
+    above ``n``: an earlier, larger recording that this one would not replace."""
+    import re
+
+    pattern = re.compile(rf"^{re.escape(name)}-(\d+)(-arm)?\.csv$")
+    found = [(int(m.group(1)), p) for p in (out.iterdir() if out.is_dir() else [])
+             if (m := pattern.match(p.name)) and p.is_file()]
+    return [p for k, p in sorted(found) if k > n]

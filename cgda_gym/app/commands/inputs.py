@@ -9,6 +9,7 @@ import os
 from pathlib import Path
 
 from ...errors import UserError
+from ...validation import check_name_length
 
 #: The longest demonstration cgda spec takes, seconds (an hour: longer, the times are not seconds).
 MAX_DEMONSTRATION_S = 3600.0
@@ -126,6 +127,7 @@ def check_output(path: str, option: str, suffixes, what: str, usual: str) -> Non
     ``suffixes`` (checked before any work, so nothing is written in vain)."""
     if Path(path).is_dir():
         raise UserError(f"{option} {path}: is a folder; give the path of the {what} file to write")
+    check_name_length(path)
     if Path(path).suffix.lower() not in suffixes:
         raise UserError(f"{option} {path}: a {what} is written as {', '.join(sorted(suffixes))}; "
                         f"give a path ending in one of these, e.g. {usual}")

@@ -41,6 +41,7 @@ def cmd_recognize(args) -> int:
         for name, reference in refs.items():
             _check_same_features(query, name, reference, features)
     _check_same_units(queries, refs)
+    _check_work(queries, refs, features, args.window)
     if args.accept is not None and not args.open_set:
         raise UserError("--accept scales the acceptance thresholds of --open-set: give --open-set, "
                         "or leave --accept out")
@@ -120,6 +121,23 @@ def _holds_points(path: str) -> bool:
             return "points.npy" in archive.namelist()
     except (zipfile.BadZipFile, OSError, ValueError):
         return True
+
+
+def _check_work(queries: list, refs: dict, features, window) -> None:
+    """UserError naming the query whose warping matrices (N samples against
+    each reference sampled at N, per feature; a band of 2 w + 1 with
+    --window w) exceed :data:`~cgda_gym.limits.MAX_DTW_CELLS`."""
+    from ... import limits
+
+    for query in queries:
+        n = len(query)
+        per_feature = n * min(n, 2 * window + 1) if window is not None else n * n
+        cells = per_feature * sum(len(features or r.names) for r in refs.values())
+        if cells > limits.MAX_DTW_CELLS:
+            raise UserError(f"{query.source}: {n:,} samples against {len(refs)} references of as many "
+                            f"would take {cells:.2g} warping cells, more than the "
+                            f"{limits.MAX_DTW_CELLS:.2g} of cgda_gym.limits.MAX_DTW_CELLS (minutes of "
+                            "work): give fewer samples (resample the query), or a band with --window")
 
 
 def _check_same_units(queries: list, refs: dict) -> None:
@@ -267,6 +285,9 @@ def cmd_demo_recognition(args) -> int:
     summary = []
     scales = (False, True)
     selection = auto_settings(args) if auto_features(args) else None
+    twice = sorted({s for s in args.seeds if args.seeds.count(s) > 1})
+    if twice:
+        raise UserError(f"--seeds {' '.join(map(str, twice))} given more than once; give each seed once")
     for seed in args.seeds:
         recognized = recognition_tables(seed, n=args.n, spatial=args.spatial, arm=args.arm,
                                         scales=scales, selection=selection, **camera_kwargs(args))
