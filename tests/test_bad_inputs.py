@@ -1312,7 +1312,7 @@ def test_an_eighth_passes_findings(tmp_path, capsys, monkeypatch):
     assert "exists and is not a folder" in capsys.readouterr().err
 
     t = np.linspace(0, 1, 5)
-    with pytest.raises(cgda_gym.TrajectoryError, match="values are a masked array"):
+    with pytest.raises(cgda_gym.TrajectoryError, match=r"values are a masked array; give plain values \(drop the masked samples, or fill them\)$"):
         cgda_gym.FeatureTrajectory(t, np.ma.masked_array(np.zeros((5, 1)), mask=True), ["x"])
     env = gym.make("CGDA-v0", n_waypoints=2)
     env.reset(seed=0)
