@@ -299,15 +299,19 @@ def test_the_actions_selection_says_what_it_kept_and_dropped_whole():
     action's selection."""
     from cgda_gym.core.selection import select_for_actions
 
-    rng = np.random.default_rng(6)
-    demos = {"wax": _with_walk(_recorded("wax", 5, 0), rng), "move": _with_walk(_recorded("move", 5, 1), rng)}
+    t = np.linspace(0.0, 3.0, 31)
+    def demo(k):   # x, y alike in every repetition; two random walks of their own
+        noise = np.random.default_rng(k).normal(0.0, 1.0, (31, 2)).cumsum(axis=0)
+        return FeatureTrajectory(t, np.column_stack([0.1 * t, 0.2 + 0 * t, noise]),
+                                 ["x", "y", "walk", "drift"], source=f"d{k}")
+    demos = {"wax": [demo(k) for k in range(8)], "move": [demo(30 + k) for k in range(8)]}
     found = select_for_actions(demos)
     lines = []
     for action, trajs in demos.items():
         alone = select(trajs)
         drops = [f"{n} (z {z:+.2f})" for n, z, k in zip(alone.names, alone.feature_z, alone.feature_kept) if not k]
         gone = [f"{s} (z {z:+.2f})" for s, z, k in zip(alone.sources, alone.demo_z, alone.demo_kept) if not k]
-        assert drops and gone   # the walk, and a repetition, so that both lists are joined
+        assert len(drops) > 1 and len(gone) > 1   # so that both lists are joined
         lines.append(f"{action}: features dropped {', '.join(drops)}; demonstrations dropped {', '.join(gone)}")
     lines.append("kept by every action (alpha 0.5, normalization none, a z-score of the dissimilarity "
                  f"above alpha drops): {', '.join(found.features)}")
