@@ -316,6 +316,8 @@ def test_the_actions_selection_says_what_it_kept_and_dropped_whole():
     lines.append("kept by every action (alpha 0.5, normalization none, a z-score of the dissimilarity "
                  f"above alpha drops): {', '.join(found.features)}")
     assert len(found.features) > 1 and found.describe() == "\n".join(lines)
+    alike = select_for_actions({"still": [demo(1)] * 3})   # every D 0: nothing is dropped
+    assert alike.describe().splitlines()[0] == "still: features dropped none; demonstrations dropped none"
     for settings in ({"alpha": 1.2}, {"normalization": "minmax"}):
         again = select_for_actions(demos, **settings)
         for action, trajs in demos.items():
