@@ -87,8 +87,7 @@ class Problem:
 
     def __post_init__(self):
         put = object.__setattr__  # the dataclass is frozen
-        put(self, "dimension", check_int(self.dimension, "Problem.dimension (cgda_gym.limits.MAX_DIMENSION)",
-                                         1, MAX_DIMENSION))
+        put(self, "dimension", check_int(self.dimension, "Problem.dimension", 1, MAX_DIMENSION))
         put(self, "seed", check_int(self.seed, "Problem.seed", 0, MAX_SEED))
         try:
             low, high = (float(b) for b in self.bounds)

@@ -57,16 +57,15 @@ import json
 import math
 import os
 import re
-import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from cgda_gym.errors import UserError
-from cgda_gym.validation import (check_format_version, check_regular_file, check_writable_file, differences,
-                                 read_npz, unique_keys)
+from cgda_gym.validation import check_format_version, check_regular_file, differences, read_npz, unique_keys
+from cgda_gym.writes import write_atomically
 
 from . import snapshot
 
@@ -103,60 +102,6 @@ def canonical_settings(settings: Mapping | None, where: str) -> dict:
     except (TypeError, ValueError) as err:
         raise CheckpointError(f"{where}: settings must be JSON values (finite numbers, strings, "
                               f"bools, lists, mappings): {err}") from None
-
-
-def write_atomically(path: str | os.PathLike, write: Callable) -> Path:
-    """Write a file so that a reader (or a process killed meanwhile) never sees
-    it half written: ``write(f)`` fills a temporary file in the same folder,
-    which is flushed, fsync'ed and renamed over ``path`` (``os.replace``), and
-    the folder is fsync'ed so the rename itself survives a crash. The
-    temporary file's name is unique (``tempfile.mkstemp``), so writers of the
-    same file never trip over each other's."""
-    path = check_writable_file(path, "checkpoint or result file")   # a device is never renamed over
-    try:   # a name of its own (mkstemp), so that two writers never share a temporary file
-        handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as err:   # no such folder, a read-only one
-        raise OSError(f"{path}: cannot be written ({err.strerror or type(err).__name__})") from None
-    tmp = Path(tmp)
-    try:
-        with os.fdopen(handle, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would make results private
-        os.replace(tmp, path)
-    except OSError as err:   # a full disk, a file size limit: the path is what the user knows
-        tmp.unlink(missing_ok=True)
-        raise OSError(f"{path}: cannot be written ({err.strerror or type(err).__name__})") from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    try:
-        folder = os.open(path.parent, os.O_RDONLY)
-    except OSError:  # a platform that cannot open folders: the rename is still atomic
-        return path
-    try:
-        os.fsync(folder)
-    except OSError:
-        pass
-    finally:
-        os.close(folder)
-    return path
-
-
-def _read_umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-#: The process's umask, read once at import (reading it sets it for a moment,
-#: which would race with files other threads create).
-_UMASK = _read_umask()
-
-
-def _umask() -> int:
-    return _UMASK
 
 
 @dataclass

@@ -260,58 +260,6 @@ def check_regular_file(path: str | os.PathLike, what: str = "file", where: str |
     return path
 
 
-def check_writable_file(path: str | os.PathLike, what: str = "file", *,
-                        error: type[Exception] = UserError) -> Path:
-    """``path`` unless something other than a regular file is there (or is
-    what its symbolic link reaches): writing would block on a FIFO, pour
-    into a device, or (by renaming over it) replace a device or a folder.
-    Nothing there, or a regular file, is fine."""
-    path = Path(path)
-    if not (path.exists() or path.is_symlink()):
-        return path
-    return check_regular_file(path, what, f"{os.fspath(path)} (to be written)", error=error)
-
-
-#: The longest file name (in bytes) that cgda writes: 255, most file systems' limit, less
-#: what the temporary it writes through adds (``.NAME.cgda-tmp-PID``).
-MAX_NAME_BYTES = 255 - 24
-
-
-def check_name_length(path: str | os.PathLike, *, error: type[Exception] = UserError) -> None:
-    """``error`` unless the file name of ``path`` is at most
-    :data:`MAX_NAME_BYTES` long (a longer one fails deep inside a write, as
-    ``[Errno 36]``, naming a temporary file)."""
-    size = len(Path(path).name.encode("utf-8", "surrogateescape"))
-    if size > MAX_NAME_BYTES:
-        raise error(f"{os.fspath(path)[:80]}...: a file name of {size} bytes; cgda writes names of at most "
-                    f"{MAX_NAME_BYTES} (the file system's 255, less its temporary file's suffix): give a "
-                    "shorter name")
-
-
-def write_whole(path: str | os.PathLike, write, what: str = "file") -> Path:
-    """``write(temporary)`` then the temporary renamed to ``path``: a reader
-    never sees a half-written file, a failure (a full disk, a file size
-    limit) leaves none (nor the temporary), and what is at ``path`` must be
-    a regular file or nothing (:func:`check_writable_file`). The temporary,
-    ``.NAME.cgda-tmp-PID.SUFFIX`` beside ``path``, keeps its suffix, so
-    ``write`` picks the same format; an error of ours that names it names
-    ``path`` instead."""
-    path = check_writable_file(path, what)
-    check_name_length(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(f".{path.stem}.cgda-tmp-{os.getpid()}{path.suffix}")
-    try:
-        write(temporary)
-        os.replace(temporary, path)
-    except UserError as err:
-        raise type(err)(str(err).replace(os.fspath(temporary), os.fspath(path))) from None
-    except OSError as err:
-        raise OSError(f"{path}: cannot be written ({err.strerror or type(err).__name__})") from None
-    finally:
-        temporary.unlink(missing_ok=True)
-    return path
-
-
 # ------------------------------------------------------------------ text files
 def read_text(path: str | os.PathLike, where: str | None = None, *, what: str = "file",
               max_bytes: int = limits.MAX_SPEC_FILE_BYTES, error: type[Exception] = UserError) -> str:

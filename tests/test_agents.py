@@ -199,7 +199,7 @@ def test_cmaes_is_pycma_with_the_agents_sampler(fn, dimension):
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    ({"dimension": 0}, "Problem.dimension must be an integer >= 1"),
+    ({"dimension": 0}, "Problem.dimension must be an integer from 1 to 10000"),
     ({"dimension": True}, "Problem.dimension must be an integer"),
     ({"dimension": 2.0}, "Problem.dimension must be an integer"),
     ({"dimension": 2, "seed": -1}, "Problem.seed must be an integer from 0 to 4294967295"),

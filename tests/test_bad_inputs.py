@@ -1223,7 +1223,7 @@ def test_a_seventh_passes_api_findings():
     for name in ("ng:", "optuna:"):
         with pytest.raises(KeyError, match=f"names no member of the {name} family"):
             agents.make(name, problem)
-    with pytest.raises(cgda_gym.UserError, match=r"Problem.dimension \(cgda_gym.limits.MAX_DIMENSION\) must be"):
+    with pytest.raises(cgda_gym.UserError, match="Problem.dimension must be an integer from 1 to 10000"):
         agents.Problem(dimension=10 ** 9)
     from cgda_gym.core.online import StreamingRecognizer, stream
     from cgda_gym.task.registry import get_action

@@ -71,7 +71,7 @@ def test_no_module_is_over_450_lines():
 
 #: what the agents may import of cgda_gym: the shared checks, errors, limits and SB3 threads, nothing of a layer
 AGENTS_MAY_IMPORT = {"cgda_gym", "cgda_gym.errors", "cgda_gym.limits", "cgda_gym.validation",
-                     "cgda_gym.sb3_threads"}
+                     "cgda_gym.writes", "cgda_gym.sb3_threads"}
 
 
 def test_the_agents_see_only_their_problem():
@@ -186,3 +186,17 @@ def test_no_import_circle():
     core.formats, which imports neither, and core.io is the public face)."""
     assert _cycles(_graph(lazy=False)) == []
     assert _cycles(_graph(lazy=True)) == []
+
+
+def test_no_module_imports_another_modules_private_name():
+    """A name with a leading underscore is its module's own: another module
+    that needs it is a sign that it belongs elsewhere, or is public. Private
+    modules (``_dtw_kernels``) are imported whole or by their public names."""
+    found = []
+    for path in [*PACKAGE.rglob("*.py"), *(PACKAGE.parent / "agents").rglob("*.py")]:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module is not None:
+                for alias in node.names:
+                    if alias.name.startswith("_") and not alias.name.startswith("__"):
+                        found.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno} {alias.name}")
+    assert found == []

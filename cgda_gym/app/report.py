@@ -29,7 +29,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..validation import write_whole
+from ..writes import write_whole
 from .report_plots import plot_convergence, plot_ecdf, plot_human_level_ecdf, plot_profiles
 from .report_statistics import (BOOTSTRAP_REPS, IMPROVEMENT_REPS, MEASURES, TARGETS, aggregates, collect,
                                 normalized_scores, table)

@@ -98,7 +98,7 @@ def _is_generalization(obj) -> bool:
     return hasattr(obj, "g") and hasattr(obj, "times") and hasattr(obj, "names")
 
 
-def _resolve(query, reference):
+def resolve_pair(query, reference):
     """Arrays (N, n) and (M, n) for a query and a reference, which may be arrays,
     FeatureTrajectory objects, or (the reference) a Generalization sampled at
     the query's rescaled times."""
@@ -160,7 +160,7 @@ def discrepancy(query, reference, *, window: int | None = None, per_feature: boo
         D, a float (the sum over dimensions of cost / (N + M)); with
         ``per_feature``, the pair ``(D, costs)`` with ``costs`` of shape (n,).
     """
-    x, y = _resolve(query, reference)
+    x, y = resolve_pair(query, reference)
     costs = np.empty(x.shape[1])
     total = _kernels().dtw_per_dim(np.ascontiguousarray(x.T), np.ascontiguousarray(y.T),
                                    _radius(window), costs)

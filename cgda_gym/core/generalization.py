@@ -32,7 +32,8 @@ import numpy as np
 
 from .. import limits
 from ..errors import UserError
-from ..validation import check_bool, check_int, write_whole
+from ..validation import check_bool, check_int
+from ..writes import write_whole
 from .feature_space import feature_indices
 from .formats import read_generalization, write_generalization
 from .trajectory import FeatureTrajectory, check_demonstrations

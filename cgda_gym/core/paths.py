@@ -23,7 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import UserError
-from .dtw import _resolve
+from .dtw import resolve_pair
 from .feature_space import FEATURE_FLOORS
 from .generalization import Generalization
 from .trajectory import FeatureTrajectory
@@ -67,7 +67,7 @@ def dependent_discrepancy(query, reference, *, scales=None) -> float:
     accumulated cost divided by N + M."""
     from ._path_kernels import dependent_dtw
 
-    x, y = _resolve(query, reference)
+    x, y = resolve_pair(query, reference)
     cost = dependent_dtw(np.ascontiguousarray(x), np.ascontiguousarray(y), _weights(scales, x.shape[1]))
     if not np.isfinite(cost):
         raise UserError(f"the dependent discrepancy is {cost}: an input holds a non-finite value")
@@ -82,7 +82,7 @@ def path_error(query, reference, *, scales=None) -> float:
     of step."""
     from ._path_kernels import discrete_frechet
 
-    x, y = _resolve(query, reference)
+    x, y = resolve_pair(query, reference)
     d = discrete_frechet(np.ascontiguousarray(x), np.ascontiguousarray(y), _weights(scales, x.shape[1]))
     if not (np.isfinite(x).all() and np.isfinite(y).all()):
         d = np.nan   # the kernel's max() can pass over a NaN: a finite result proves nothing

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TrajectoryError, UserError
-from ..validation import check_names, write_whole
+from ..validation import check_names
+from ..writes import write_whole
 from .feature_space import feature_indices
 from .formats import read_trajectory, write_trajectory
 

@@ -48,8 +48,8 @@ from ..core.toml_writer import toml_text
 from ..core.trajectory import FeatureTrajectory
 from ..errors import UserError
 from ..validation import (check_bool, check_format_version, check_names, check_path_within,
-                          check_regular_file, check_unknown_keys, check_writable_file, parse_document,
-                          read_text, write_whole)
+                          check_regular_file, check_unknown_keys, parse_document, read_text)
+from ..writes import check_writable_file, write_whole
 from .spec_parts import Demonstration, StartState
 
 __all__ = ["ActionSpec", "StartState", "Demonstration", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",

@@ -12,7 +12,7 @@ from numba import njit
 
 from ._image_kernels import features_from_sums, remember
 from ._ray_kernels import (GEOM_BOX, GEOM_CAPSULE, GEOM_CYLINDER, GEOM_ELLIPSOID, GEOM_PLANE,
-                           GEOM_SPHERE, _eliminated, _prepare, _ray_geom)
+                           GEOM_SPHERE, eliminated, prepare_rays, ray_geom)
 
 #: Side of the square pixel cells that bin the geoms a pixel may see.
 CELL_PIXELS = 4
@@ -173,7 +173,7 @@ def observe_object(cam_xpos, cam_xmat, cam_id, geom_xpos, geom_xmat, geom_size, 
     types = np.empty(n_seen, dtype=np.int64)
     near = np.empty(n_seen)                     # least depth of its bounding box
     boxes = np.empty((n_seen, 4), dtype=np.int64)
-    prep = np.empty((n_seen, 19))               # see _ray_geom
+    prep = np.empty((n_seen, 19))               # see ray_geom
     corners = np.empty((n_seen, 8, 3))
 
     # the object's geoms: their boxes in the image, the window that holds them all
@@ -182,7 +182,7 @@ def observe_object(cam_xpos, cam_xmat, cam_id, geom_xpos, geom_xmat, geom_size, 
     r0, r1, c0, c1 = height, 0, width, 0
     for i in range(n_seen):
         g = seen[i]
-        if not is_object[g] or _eliminated(g, geom_rgba, geom_matid, mat_rgba):
+        if not is_object[g] or eliminated(g, geom_rgba, geom_matid, mat_rgba):
             continue
         _corners(g, geom_xpos, geom_xmat, geom_aabb, cam_pos, R, corners, n)
         nearest, farthest = _box_of(corners, n, fx, fy, cx, cy, 0, height, 0, width, boxes)
@@ -195,7 +195,7 @@ def observe_object(cam_xpos, cam_xmat, cam_id, geom_xpos, geom_xmat, geom_size, 
             return FALLBACK
         r0, r1 = min(r0, boxes[n, 0]), max(r1, boxes[n, 1])
         c0, c1 = min(c0, boxes[n, 2]), max(c1, boxes[n, 3])
-        _prepare(g, t, geom_xpos, geom_xmat, geom_size, cam_pos, prep, n)
+        prepare_rays(g, t, geom_xpos, geom_xmat, geom_size, cam_pos, prep, n)
         hits[n] = g
         types[n] = t
         near[n] = nearest - CULL_MARGIN
@@ -217,7 +217,7 @@ def observe_object(cam_xpos, cam_xmat, cam_id, geom_xpos, geom_xmat, geom_size, 
         np.sqrt(1 + tb * tb)
     for i in range(n_seen):
         g = seen[i]
-        if is_object[g] or _eliminated(g, geom_rgba, geom_matid, mat_rgba):
+        if is_object[g] or eliminated(g, geom_rgba, geom_matid, mat_rgba):
             continue
         t = geom_type[g]
         if t == GEOM_PLANE:
@@ -249,7 +249,7 @@ def observe_object(cam_xpos, cam_xmat, cam_id, geom_xpos, geom_xmat, geom_size, 
         if t != GEOM_PLANE and t != GEOM_SPHERE and t != GEOM_CAPSULE and \
                 t != GEOM_ELLIPSOID and t != GEOM_CYLINDER and t != GEOM_BOX:
             return FALLBACK
-        _prepare(g, t, geom_xpos, geom_xmat, geom_size, cam_pos, prep, n)
+        prepare_rays(g, t, geom_xpos, geom_xmat, geom_size, cam_pos, prep, n)
         hits[n] = g
         types[n] = t
         n += 1
@@ -293,7 +293,7 @@ def observe_object(cam_xpos, cam_xmat, cam_id, geom_xpos, geom_xmat, geom_size, 
                     continue
                 if r < boxes[j, 0] or r >= boxes[j, 1] or c < boxes[j, 2] or c >= boxes[j, 3]:
                     continue
-                x = _ray_geom(types[j], prep, j, vv, vx, vy, vz)
+                x = ray_geom(types[j], prep, j, vv, vx, vy, vz)
                 g = hits[j]
                 if x >= 0 and (best < 0 or x < best or (x == best and g < bestg)):
                     best = x
@@ -310,7 +310,7 @@ def observe_object(cam_xpos, cam_xmat, cam_id, geom_xpos, geom_xmat, geom_size, 
                     continue
                 if r < boxes[j, 0] or r >= boxes[j, 1] or c < boxes[j, 2] or c >= boxes[j, 3]:
                     continue
-                x = _ray_geom(types[j], prep, j, vv, vx, vy, vz)
+                x = ray_geom(types[j], prep, j, vv, vx, vy, vz)
                 if x >= 0 and (x < best or (x == best and hits[j] < bestg)):
                     hidden = True
                     break

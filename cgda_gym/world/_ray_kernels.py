@@ -4,7 +4,7 @@
 MuJoCo's engine_ray.c (ray_quad, ray_sphere, ray_box, ray_capsule,
 ray_cylinder, ray_ellipsoid, ray_plane) written out operation for operation,
 so that a pixel's hit distance is the one mj_multiRay returns:
-:func:`_ray_geom` casts one ray at one primitive geom, which :func:`_prepare`
+:func:`ray_geom` casts one ray at one primitive geom, which :func:`prepare_rays`
 made ready for every pixel of a frame.
 """
 
@@ -65,7 +65,7 @@ def _sphere_hit(vv, vx, vy, vz, dx, dy, dz, c):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _ray_geom(gtype, geom, j, vv, vx, vy, vz):
+def ray_geom(gtype, geom, j, vv, vx, vy, vz):
     """Distance along the ray (pnt + x vec) to one primitive geom, -1 for a miss.
 
     ``geom[j]`` holds what observe_object prepared for the geom, the same for
@@ -177,7 +177,7 @@ def _ray_geom(gtype, geom, j, vv, vx, vy, vz):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _eliminated(g, geom_rgba, geom_matid, mat_rgba):
+def eliminated(g, geom_rgba, geom_matid, mat_rgba):
     """MuJoCo's ray_eliminate for what can change while running: an invisible
     geom (alpha 0, its own or its material's) is not hit."""
     mat = geom_matid[g]
@@ -186,8 +186,8 @@ def _eliminated(g, geom_rgba, geom_matid, mat_rgba):
     return mat_rgba[mat, 3] == 0
 
 @njit(cache=True, nogil=True)
-def _prepare(g, t, geom_xpos, geom_xmat, geom_size, cam_pos, prep, n):
-    """Fill prep[n] (19,) with what _ray_geom needs of geom g (type t)."""
+def prepare_rays(g, t, geom_xpos, geom_xmat, geom_size, cam_pos, prep, n):
+    """Fill prep[n] (19,) with what ray_geom needs of geom g (type t)."""
     dx = cam_pos[0] - geom_xpos[g, 0]
     dy = cam_pos[1] - geom_xpos[g, 1]
     dz = cam_pos[2] - geom_xpos[g, 2]

@@ -9,7 +9,7 @@ import os
 from pathlib import Path
 
 from ...errors import UserError
-from ...validation import check_name_length
+from ...writes import check_name_length
 
 #: The longest demonstration cgda spec takes, seconds (an hour: longer, the times are not seconds).
 MAX_DEMONSTRATION_S = 3600.0
