@@ -98,7 +98,8 @@ def resume(out: str | os.PathLike, *, progress: bool = True, max_evals: int | No
     out = Path(out)
     settings = out / SETTINGS
     if not out.is_dir():
-        raise FileNotFoundError(f"{out}: no such folder; give a cgda execute output folder")
+        what = "not a folder" if out.exists() else "no such folder"
+        raise FileNotFoundError(f"{out}: {what}; give a cgda execute output folder")
     if not settings.is_file():
         raise FileNotFoundError(f"{out}: no {SETTINGS} here; is this a cgda execute output folder?")
     config = RunConfig.from_json(settings_text(settings), where=str(settings))

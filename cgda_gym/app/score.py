@@ -68,7 +68,8 @@ def score_folder(out: str | os.PathLike) -> Score:
     """Re-score a run folder from its files alone (see the module docstring)."""
     out = Path(out)
     if not out.is_dir():
-        raise FileNotFoundError(f"{out}: no such folder; give a cgda execute output folder")
+        what = "not a folder" if out.exists() else "no such folder"
+        raise FileNotFoundError(f"{out}: {what}; give a cgda execute output folder")
     for name in (REFERENCE, EXECUTED, SCORE):
         if not (out / name).is_file():
             raise FileNotFoundError(f"{out}: no {name} here; is this a cgda execute output folder "
