@@ -24,25 +24,30 @@ def check_writable_file(path: str | os.PathLike, what: str = "file", *,
     into a device, or (by renaming over it) replace a device or a folder.
     Nothing there, or a regular file, is fine."""
     path = Path(path)
-    if not (path.exists() or path.is_symlink()):
+    if not path.exists():   # nothing there, or a link to nothing yet: the file is made
         return path
     return check_regular_file(path, what, f"{os.fspath(path)} (to be written)", error=error)
 
 
-#: The longest file name (in bytes) that cgda writes: 255, most file systems' limit, less
-#: what the temporary it writes through adds (``.NAME.cgda-tmp-PID``).
-MAX_NAME_BYTES = 255 - 24
+#: The longest file name (in bytes) that a cgda command writes: 255, most file systems'
+#: limit, less what the two temporaries it may write through add (``.NAME.cgda-tmp-PID``
+#: of the command's outputs, and that of :func:`write_whole` beside it).
+MAX_NAME_BYTES = 255 - 2 * 24
 
 
 def check_name_length(path: str | os.PathLike, *, error: type[Exception] = UserError) -> None:
     """``error`` unless the file name of ``path`` is at most
     :data:`MAX_NAME_BYTES` long (a longer one fails deep inside a write, as
-    ``[Errno 36]``, naming a temporary file)."""
-    size = len(Path(path).name.encode("utf-8", "surrogateescape"))
+    ``[Errno 36]``, naming a temporary file): checked before any work."""
+    size = _name_bytes(path)
     if size > MAX_NAME_BYTES:
         raise error(f"{os.fspath(path)[:80]}...: a file name of {size} bytes; cgda writes names of at most "
-                    f"{MAX_NAME_BYTES} (the file system's 255, less its temporary file's suffix): give a "
+                    f"{MAX_NAME_BYTES} (the file system's 255, less its temporary files' suffixes): give a "
                     "shorter name")
+
+
+def _name_bytes(path: str | os.PathLike) -> int:
+    return len(Path(path).name.encode("utf-8", "surrogateescape"))
 
 
 def write_whole(path: str | os.PathLike, write, what: str = "file") -> Path:
@@ -52,11 +57,17 @@ def write_whole(path: str | os.PathLike, write, what: str = "file") -> Path:
     a regular file or nothing (:func:`check_writable_file`). The temporary,
     ``.NAME.cgda-tmp-PID.SUFFIX`` beside ``path``, keeps its suffix, so
     ``write`` picks the same format; an error of ours that names it names
-    ``path`` instead."""
-    path = check_writable_file(path, what)
-    check_name_length(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    ``path`` instead. A symbolic link is written through, to its target."""
+    path = Path(path)
+    if path.is_symlink():   # the file it names is the one to write, as open() would
+        path = path.resolve()
+    check_writable_file(path, what)
     temporary = path.with_name(f".{path.stem}.cgda-tmp-{os.getpid()}{path.suffix}")
+    if _name_bytes(temporary) > 255:
+        raise UserError(f"{os.fspath(path)[:80]}...: a file name of {_name_bytes(path)} bytes is too long to "
+                        f"write through a temporary file ({_name_bytes(temporary)} bytes; the file "
+                        "system's limit is 255): give a shorter name")
+    path.parent.mkdir(parents=True, exist_ok=True)
     try:
         write(temporary)
         os.replace(temporary, path)

@@ -163,6 +163,26 @@ def test_writers_refuse_a_fifo_or_a_device_where_their_file_would_go(tmp_path):
         agents.optimize(agents.make("cmaes", agents.Problem(dimension=3)), lambda x: (x ** 2).sum(1),
                         max_evals=10, checkpoint=fifo_npz)
     assert all(p.is_fifo() for p in (fifo, fifo_npz, fifo_toml))
+    beside = tmp_path / "beside"   # a spec's companion file a FIFO: refused before it is read to compare
+    beside.mkdir()
+    os.mkfifo(beside / "move-reference.npz")
+    with pytest.raises(cg.UserError, match=r"move-reference.npz \(to be written\): is a FIFO"):
+        get_action("move").save(beside / "move.toml")
+    assert sorted(p.name for p in beside.iterdir()) == ["move-reference.npz"]
+
+
+def test_saving_through_a_symbolic_link_writes_its_target(tmp_path):
+    import numpy as np
+
+    import cgda_gym as cg
+
+    target = tmp_path / "data" / "t.csv"
+    target.parent.mkdir()
+    link = tmp_path / "t.csv"
+    link.symlink_to(target)
+    trajectory = cg.FeatureTrajectory(np.linspace(0, 1, 5), np.arange(5.0)[:, None], ["x"])
+    trajectory.save(link)
+    assert link.is_symlink() and cg.FeatureTrajectory.load(target).values.tolist() == [[0.0], [1.0], [2.0], [3.0], [4.0]]
 
 
 @pytest.mark.slow

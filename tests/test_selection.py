@@ -268,7 +268,8 @@ def test_cgda_recognize_with_features_auto_generalizes_what_the_selection_keeps(
     expected = select_for_actions({a: [FeatureTrajectory.load(f) for f in fs[:-1]] for a, fs in files.items()})
     assert out["selection"]["features"] == list(expected.features) and "walk" not in expected.features
     assert [q["label"] for q in out["queries"]] == ["wax", "move"]
-    assert out["selection"]["wax"]["demonstrations"][0]["kept"] == bool(expected.selections["wax"].demo_kept[0])
+    assert out["selection"]["actions"]["wax"]["demonstrations"][0]["kept"] == \
+        bool(expected.selections["wax"].demo_kept[0])
     assert main(["recognize", *references, *queries, "--features", "auto"]) == 0
     assert "kept by every action" in capsys.readouterr().out
     assert main(["recognize", references[0], "--reference", "move", queries[0], "--features", "auto"]) == 2
@@ -328,6 +329,9 @@ def test_the_actions_selection_says_what_it_kept_and_dropped_whole():
     with pytest.raises(ValueError) as info:
         found.apply({"wax": demos["wax"]})
     assert str(info.value) == "the selection is of the actions ['move', 'wax'], got ['wax']"
+    with pytest.raises(ValueError) as info:
+        found.apply({"wax": demos["wax"][:3], "move": demos["move"]})
+    assert str(info.value) == "the selection of 'wax' is of 8 demonstrations, got 3"
     with pytest.raises(ValueError) as info:
         select_for_actions([demos["wax"]])
     assert str(info.value) == "select_for_actions takes a mapping of action names to their demonstrations"

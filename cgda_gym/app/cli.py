@@ -219,6 +219,7 @@ def entry() -> None:
     import signal
 
     def terminated(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)   # one is enough: the wind-down is not cut short
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, terminated)
@@ -248,8 +249,18 @@ def _check_environment() -> None:
         raise UserError(f"the environment variable MUJOCO_GL={gl!r} is not one MuJoCo takes: use "
                         "egl (headless, software or GPU), osmesa or glfw, or unset it (cgda then "
                         "picks egl when there is no display)")
+    keep_mujoco_log_on_console()
+
+
+def keep_mujoco_log_on_console() -> None:
+    """MuJoCo's warnings (an unstable simulation) to the console alone, not
+    appended to MUJOCO_LOG.TXT in the current folder: a file no one asked
+    for (the ``cgda`` process and its bench jobs). A MuJoCo without
+    ``MjLogConfig`` keeps its own way."""
     import mujoco
 
+    if not hasattr(mujoco, "MjLogConfig"):
+        return
     log = mujoco.MjLogConfig.get()
     log.logto_file = False
     log.set()

@@ -190,6 +190,10 @@ class ActionsSelection:
         """Each action's kept demonstrations with :attr:`features`."""
         if set(demos) != set(self.selections):
             raise UserError(f"the selection is of the actions {sorted(self.selections)}, got {sorted(demos)}")
+        for action, chosen in self.selections.items():
+            if len(demos[action]) != len(chosen.sources):
+                raise UserError(f"the selection of {action!r} is of {len(chosen.sources)} demonstrations, "
+                                f"got {len(demos[action])}")
         return {a: [d.select(self.features) for i, d in enumerate(demos[a]) if self.selections[a].demo_kept[i]]
                 for a in self.selections}
 

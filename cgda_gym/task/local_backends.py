@@ -143,12 +143,25 @@ def _exit_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, name="cgda-parent-watch", daemon=True).start()
 
 
-def _worker_init(env_factory, parent_pid: int) -> None:
+def _worker_init(env_factory, parent_pid: int, log_to_file: bool = True) -> None:
     global _WORKER_ENV
     if hasattr(signal, "SIGINT"):
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     _exit_with_parent(parent_pid)
+    if not log_to_file:   # as the process that started it: MuJoCo's warnings to the console alone
+        import mujoco
+
+        log = mujoco.MjLogConfig.get()
+        log.logto_file = False
+        log.set()
     _WORKER_ENV = env_factory()
+
+
+def _logs_to_file() -> bool:
+    """Whether MuJoCo writes its warnings to MUJOCO_LOG.TXT in this process."""
+    import mujoco
+
+    return not hasattr(mujoco, "MjLogConfig") or bool(mujoco.MjLogConfig.get().logto_file)
 
 
 def _worker_batch(genomes: np.ndarray, seed) -> np.ndarray:
@@ -189,7 +202,8 @@ class ProcessBackend:
 
     def _new_pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(self.workers, mp_context=_QuietSpawnContext(),
-                                   initializer=_worker_init, initargs=(self._env_factory, os.getpid()))
+                                   initializer=_worker_init,
+                                   initargs=(self._env_factory, os.getpid(), _logs_to_file()))
 
     def worker_pids(self) -> list[int]:
         """The pids of the worker processes started so far (they start with

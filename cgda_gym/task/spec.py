@@ -49,7 +49,7 @@ from ..core.trajectory import FeatureTrajectory
 from ..errors import UserError
 from ..validation import (check_bool, check_format_version, check_names, check_path_within,
                           check_regular_file, check_unknown_keys, parse_document, read_text)
-from ..writes import check_writable_file, write_whole
+from ..writes import check_name_length, check_writable_file, write_whole
 from .spec_parts import Demonstration, StartState
 
 __all__ = ["ActionSpec", "StartState", "Demonstration", "ENTRY_POINT_GROUP", "SPEC_FORMAT_VERSION",
@@ -293,6 +293,7 @@ class ActionSpec:
                 raise FileNotFoundError(f"action {self.name!r}: its {key} {os.fspath(value)!r} is "
                                         "no file; a spec file can name only files that exist")
         check_writable_file(path, "spec file")
+        check_name_length(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         folder = path.parent.resolve()
         raw = {"format_version": SPEC_FORMAT_VERSION, "name": self.name}
@@ -305,13 +306,13 @@ class ActionSpec:
                 if isinstance(value, (str, os.PathLike)):
                     source = Path(value).resolve()
                     if folder not in source.parents:  # a spec reaches only its folder: copy it there
-                        target = folder / f"{self.name}-{suffix}{source.suffix}"
+                        target = _beside(folder / f"{self.name}-{suffix}{source.suffix}")
                         if target != source:
                             beside[target] = source
                         source = target
                     raw[key] = source.relative_to(folder).as_posix()
                 else:
-                    target = folder / f"{self.name}-{suffix}.npz"
+                    target = _beside(folder / f"{self.name}-{suffix}.npz")
                     beside[target] = folder / f".{self.name}-{suffix}.writing.npz"   # known before it is made
                     try:
                         value.save(beside[target])
@@ -325,8 +326,6 @@ class ActionSpec:
                     raise UserError(f"{path}: saving it would replace {', '.join(taken)} beside it, "
                                     "already there with other data: give overwrite=True, or save it "
                                     "elsewhere")
-            for target in beside:
-                check_writable_file(target)
             for target, made in beside.items():
                 if made.name.endswith(".writing.npz"):
                     os.replace(made, target)
@@ -379,6 +378,15 @@ class ActionSpec:
         if self.demonstrator is not None and self.demonstrator.stream is not None:
             return self.demonstrator.stream
         return zlib.crc32(self.name.encode())
+
+
+def _beside(target: Path) -> Path:
+    """``target``, a file a spec's save writes beside it, unless something
+    other than a regular file is there (reading it to compare, or writing
+    it, could block forever) or its name is too long to write."""
+    check_writable_file(target)
+    check_name_length(target)
+    return target
 
 
 def _robot_entry(robot, folder: Path) -> str:

@@ -210,7 +210,7 @@ def cmd_demos(args) -> int:
             outputs.claim(out / f"{name}-{k}-arm.csv", "-o")
     figure = outputs.claim(out / f"{name}.png", "-o")
     arm_figure = outputs.claim(out / f"{name}-arm.png", "-o") if args.arm else None
-    stale = _stale_demos(out, name, args.n)
+    stale = _stale_demos(out, name, args.n, args.arm)
     if stale and not args.overwrite:
         raise UserError(f"-o {out}: holds {', '.join(p.name for p in stale[:3])}"
                         f"{f' and {len(stale) - 3} more' if len(stale) > 3 else ''} beyond these {args.n}, "
@@ -244,12 +244,13 @@ def cmd_demos(args) -> int:
     return 0
 
 
-def _stale_demos(out: Path, name: str, n: int) -> list[Path]:
-    """The files ``NAME-K.csv`` (and ``NAME-K-arm.csv``) in ``out`` with K
-    above ``n``: an earlier, larger recording that this one would not replace."""
+def _stale_demos(out: Path, name: str, n: int, arm: bool) -> list[Path]:
+    """The files ``NAME-K.csv`` and ``NAME-K-arm.csv`` in ``out`` that this
+    recording would not replace: those of K above ``n``, and (without
+    ``arm``) every arm's, which would pair with the new object files."""
     import re
 
     pattern = re.compile(rf"^{re.escape(name)}-(\d+)(-arm)?\.csv$")
     found = [(int(m.group(1)), p) for p in (out.iterdir() if out.is_dir() else [])
              if (m := pattern.match(p.name)) and p.is_file()]
-    return [p for k, p in sorted(found) if k > n]
+    return [p for k, p in sorted(found) if k > n or (not arm and p.name.endswith("-arm.csv"))]

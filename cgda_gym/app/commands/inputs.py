@@ -56,7 +56,7 @@ def generalize_demos(demos, args):
     else:
         k = n_intervals_for([d.duration for d in demos], interval)
         mean = sum(d.duration for d in demos) / len(demos)
-        if interval > mean:   # K would be 0 by the paper's rule: the least, 2, is no answer to it
+        if interval > mean:   # K would be below 1 by the paper's rule: the least, 2, is no answer to it
             raise UserError(f"--interval {interval:g}: longer than the demonstrations (they last {mean:g} s "
                             "on average); give a shorter interval, or --n-intervals K")
         shown = k if k < 10 ** 9 else f"{float(k):.3g}"

@@ -54,8 +54,8 @@ def cmd_recognize(args) -> int:
             {"source": q.source, "label": label, "scores": dict(zip(table.columns, map(float, row)))}
             for q, label, row in zip(queries, table.predicted, table.scores)]}
         if selection is not None:
-            found["selection"] = {"features": features, **{a: s.to_dict() for a, s in
-                                                           selection.selections.items()}}
+            found["selection"] = {"features": features,
+                                  "actions": {a: s.to_dict() for a, s in selection.selections.items()}}
         print(json.dumps(found))
         return 0
     if selection is not None:
@@ -141,19 +141,28 @@ def _check_work(queries: list, refs: dict, features, window) -> None:
 
 
 def _check_same_units(queries: list, refs: dict) -> None:
-    """UserError naming the files when a query's or a reference's x, y or z
-    is a hundred times another's: millimetres compared with metres would be
-    labelled all the same (any one unit is fine, the camera's millimetres too)."""
-    from ...core.feature_space import check_same_units
-    from ...core.trajectory import FeatureTrajectory
+    """UserError naming the files when one query's or reference's position
+    (the largest norm of its x, y, z) is a hundred times another's:
+    millimetres compared with metres would be labelled all the same. Any one
+    unit is fine, the camera's millimetres too; a coordinate that stays near
+    0 in one action is no sign of another unit, so the norm is compared."""
+    import numpy as np
 
-    points = [FeatureTrajectory(r.times * r.duration, r.points, r.names, source=f"--reference {name}")
-              for name, r in refs.items()]
-    try:
-        check_same_units([*queries, *points])
-    except UserError as err:
-        raise UserError(str(err).replace("the demonstrations are", "the queries and the references are")
-                        .replace("give them all in metres", "give them all in one unit")) from None
+    from ...core.feature_space import MIXED_UNITS
+
+    sizes = []
+    for where, names, values in ([(q.source, q.names, q.values) for q in queries]
+                                 + [(f"--reference {n}", r.names, r.points) for n, r in refs.items()]):
+        if {"x", "y", "z"} <= set(names) and len(values):
+            xyz = np.asarray(values)[:, [list(names).index(f) for f in ("x", "y", "z")]]
+            size = float(np.linalg.norm(xyz, axis=1).max())
+            if size > 0:
+                sizes.append((size, where))
+    if len(sizes) > 1 and max(sizes)[0] > MIXED_UNITS * min(sizes)[0]:
+        (big, big_at), (small, small_at) = max(sizes), min(sizes)
+        raise UserError(f"{big_at}: its x, y, z reach {big:g} from the origin, but only {small:g} in "
+                        f"{small_at}: the queries and the references are in different units "
+                        "(millimetres among metres?); give them all in one unit")
 
 
 def _check_same_features(query, name: str, reference, features) -> None:
