@@ -216,14 +216,21 @@ def entry() -> None:
     down is ignored, so the one line of a Ctrl-C is all that is printed. A
     SIGTERM (``kill``, a batch system's time limit) winds down as a Ctrl-C
     does: checkpoint written, lock released, nothing half-written left."""
+    wind_down_on_sigterm()
+    sys.exit(_main(None))
+
+
+def wind_down_on_sigterm() -> None:
+    """A SIGTERM raises KeyboardInterrupt, as a Ctrl-C does (the ``cgda``
+    process and its bench jobs); a second one is ignored, so the wind-down
+    is not cut short."""
     import signal
 
     def terminated(signum, frame):
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)   # one is enough: the wind-down is not cut short
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, terminated)
-    sys.exit(_main(None))
 
 
 #: Where an unexpected error is to be reported (the last line of defence of :func:`_main`).

@@ -42,10 +42,12 @@ def _job_main(config_json: str, mode: str) -> None:
     """A job's process: run it (``mode``: fresh, resume or overwrite); a
     failure leaves its traceback in error.txt."""
     _die_with_parent()
-    from ..cli import keep_mujoco_log_on_console
+    from ..cli import keep_mujoco_log_on_console, wind_down_on_sigterm
     from ..run import run
 
     keep_mujoco_log_on_console()
+    wind_down_on_sigterm()   # the bench stops a job that outlives its Ctrl-C with SIGTERM
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # a bench started in the background ignores it
 
     config = RunConfig.from_json(config_json)
     error = Path(config.out) / "error.txt"
