@@ -115,6 +115,9 @@ def optimize(agent, evaluate: Callable[[np.ndarray], np.ndarray], *, max_evals: 
     if max_evals is None and agent.needs_budget:
         raise UserError(f"{type(agent).__name__} never stops by itself: give it max_evals")
     check_int(max_evals, "optimize: max_evals (the evaluation budget)", 1, optional=True)
+    if checkpoint is not None and Path(checkpoint).suffix != ".npz":
+        raise UserError(f"optimize: checkpoint {os.fspath(checkpoint)!r}: a checkpoint is an .npz archive; "
+                        "give a path ending in .npz")
     log = None
     if checkpoint is not None and agent.checkpointable:
         log = Checkpoint(agent=agent_class(agent), dimension=int(agent.dimension),

@@ -1331,3 +1331,37 @@ def test_an_eighth_passes_findings(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(limits, "MAX_DTW_CELLS", 1000)
     assert main(["recognize", "--reference", "wax", "--reference", "move", demos[0]]) == 2
     assert "warping cells, more than the 1e+03 of cgda_gym.limits.MAX_DTW_CELLS" in capsys.readouterr().err
+
+
+def test_a_ninth_passes_findings(tmp_path, capsys):
+    """The ninth hostile pass: a robot file's scene is one of cgda's scene
+    files by name, never a path; a demonstration in milliseconds among
+    seconds, datetimes as times and a checkpoint not named .npz are refused."""
+    import cgda_gym
+    from cgda_gym.app.cli import main
+    from cgda_gym.task.demos import record_demos
+    from cgda_gym.world.robot import RobotError, load_robot
+
+    for scene in ("../../../../etc/passwd", "/tmp/x.xml", "robots", "teo_arm.xml"):
+        robot = tmp_path / "r.toml"
+        robot.write_text(f'format_version = 1\nname = "r"\n[model]\nscene = "{scene}"\n')
+        with pytest.raises(RobotError, match="is not one of cgda's scene files"):
+            load_robot(robot)
+    demos = record_demos("move", 3, 0)
+    ms = cgda_gym.FeatureTrajectory(demos[0].times * 1000, demos[0].values, demos[0].names, source="ms")
+    files = [str(d.save(tmp_path / f"{d.source}.csv")) for d in [ms, *demos[1:]]]
+    assert main(["generalize", *files, "-o", str(tmp_path / "g.npz"), "--n-intervals", "5"]) == 2
+    assert "ms.csv: lasts" in capsys.readouterr().err
+    slow = cgda_gym.FeatureTrajectory(demos[1].times * 200, demos[1].values, demos[1].names)
+    slow.save(tmp_path / "slow.csv")
+    assert main(["generalize", *files[1:], str(tmp_path / "slow.csv"), "-o", str(tmp_path / "g.npz")]) == 2
+    assert "times are in different units (milliseconds among seconds?)" in capsys.readouterr().err
+    for unit in ("datetime64[ms]", "timedelta64[ms]"):
+        with pytest.raises(cgda_gym.TrajectoryError, match=r"times are (datetime|timedelta)64\[ms\] \(dates or durations\)"):
+            cgda_gym.FeatureTrajectory((np.arange(21) * 100).astype(unit), np.zeros((21, 1)), ["x"])
+    import agents
+
+    with pytest.raises(cgda_gym.UserError, match="a checkpoint is an .npz archive"):
+        agents.optimize(agents.make("random", agents.Problem(dimension=3, seed=0)), lambda x: (x ** 2).sum(1),
+                        max_evals=40, checkpoint=tmp_path / "c.csv")
+    assert not (tmp_path / "c.csv").exists()

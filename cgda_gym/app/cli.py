@@ -33,6 +33,7 @@ from .commands.execution import (INTERRUPTED, AgentOptionsHelp, add_run_options,
                                  cmd_score, cmd_variants, quiet_interrupt)
 from .commands.recognition import cmd_demo_recognition, cmd_loo, cmd_recognize
 from .naming import command_line
+from .process import keep_mujoco_log_on_console, wind_down_on_sigterm
 
 __all__ = ["main"]
 
@@ -220,19 +221,6 @@ def entry() -> None:
     sys.exit(_main(None))
 
 
-def wind_down_on_sigterm() -> None:
-    """A SIGTERM raises KeyboardInterrupt, as a Ctrl-C does (the ``cgda``
-    process and its bench jobs); a second one is ignored, so the wind-down
-    is not cut short."""
-    import signal
-
-    def terminated(signum, frame):
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, terminated)
-
-
 #: Where an unexpected error is to be reported (the last line of defence of :func:`_main`).
 REPORT_TO = ("please report it, with the command and this line, to the cgda-gym developers "
              "(the repository's issues); --debug shows the traceback")
@@ -257,20 +245,6 @@ def _check_environment() -> None:
                         "egl (headless, software or GPU), osmesa or glfw, or unset it (cgda then "
                         "picks egl when there is no display)")
     keep_mujoco_log_on_console()
-
-
-def keep_mujoco_log_on_console() -> None:
-    """MuJoCo's warnings (an unstable simulation) to the console alone, not
-    appended to MUJOCO_LOG.TXT in the current folder: a file no one asked
-    for (the ``cgda`` process and its bench jobs). A MuJoCo without
-    ``MjLogConfig`` keeps its own way."""
-    import mujoco
-
-    if not hasattr(mujoco, "MjLogConfig"):
-        return
-    log = mujoco.MjLogConfig.get()
-    log.logto_file = False
-    log.set()
 
 
 class _Printable:

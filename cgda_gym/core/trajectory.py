@@ -167,6 +167,9 @@ def _real(array, what: str, where) -> np.ndarray:
         raise TrajectoryError(f"{where()}: {what} are a masked array; give plain values (drop the "
                               "masked samples, or fill them)")
     given = np.asarray(array)
+    if given.dtype.kind in "mM":   # float() of them is a count of their unit (2000 for 2 s in ms)
+        raise TrajectoryError(f"{where()}: {what} are {given.dtype} (dates or durations); give "
+                              "seconds, e.g. (t - t[0]) / np.timedelta64(1, 's')")
     if given.dtype.kind == "c":
         raise TrajectoryError(f"{where()}: {what} are complex numbers ({given.dtype}); a trajectory "
                               "holds real ones: give the real parts (numpy's .real) if they are meant")

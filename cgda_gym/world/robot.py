@@ -182,6 +182,11 @@ def robot_names() -> tuple[str, ...]:
     return tuple(ROBOTS)
 
 
+#: The scene files of cgda's own robots (a robot file's ``[model] scene``): a scene holds
+#: its robot, actuators and ``home`` keyframe.
+SCENES = ("scene.xml", "scene_other_arm.xml")
+
+
 def get_robot(robot: str | os.PathLike | Robot | None) -> Robot:
     """A built-in robot by name (None: ``teo``), a robot file by path, or a
     :class:`Robot` itself; :class:`RobotError` naming the known robots."""
@@ -227,11 +232,10 @@ def load_robot(path: str | os.PathLike) -> Robot:
                 raise RobotError(f"{where}: a robot with a scene of its own ([model] scene) takes no "
                                  f"[{table}]: its scene file holds its joints, hand and actuators")
         scene = _string(model, "scene", f"{where}: [model]")
-        try:
-            asset_path(scene)
-        except FileNotFoundError:
+        if scene not in SCENES:   # a name, never a path: the file is one of cgda's own
             raise RobotError(f"{where}: [model] scene {scene!r} is not one of cgda's scene files "
-                             "(a robot of your own names its MJCF file as [model] file)") from None
+                             f"({', '.join(SCENES)}); a robot of your own names its MJCF file as "
+                             "[model] file")
         return Robot(name, path, description, scene=scene)
 
     check_unknown_keys(model, {"file", "package", "arm", "position", "euler"}, f"{where}: [model]",

@@ -42,7 +42,7 @@ def _job_main(config_json: str, mode: str) -> None:
     """A job's process: run it (``mode``: fresh, resume or overwrite); a
     failure leaves its traceback in error.txt."""
     _die_with_parent()
-    from ..cli import keep_mujoco_log_on_console, wind_down_on_sigterm
+    from ..process import keep_mujoco_log_on_console, wind_down_on_sigterm
     from ..run import run
 
     keep_mujoco_log_on_console()

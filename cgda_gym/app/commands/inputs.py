@@ -50,6 +50,7 @@ def generalize_demos(demos, args):
     from ...core.feature_space import check_same_units
 
     check_same_units(demos)
+    check_same_time_unit(demos)
     interval = _interval(args)
     if args.n_intervals is not None:
         k, option = args.n_intervals, f"--n-intervals {args.n_intervals}"
@@ -70,6 +71,26 @@ def generalize_demos(demos, args):
     except ValueError as err:
         raise UserError(f"{option}: {err}") from None
     return generalize(demos, n_intervals=k, kernel=_kernel(args), anchor_ends=args.anchor_ends)
+
+
+#: How many times longer than another a demonstration of the same action may last
+#: before its times are taken for another unit (milliseconds among seconds: 1000).
+MIXED_TIME_UNITS = 100.0
+
+
+def check_same_time_unit(demos) -> None:
+    """UserError naming the files when one demonstration lasts a hundred
+    times another (milliseconds among seconds), or longer than an hour."""
+    long = [d for d in demos if d.duration > MAX_DEMONSTRATION_S]
+    if long:
+        raise UserError(f"{long[0].source}: lasts {long[0].duration:g} s; times are seconds "
+                        "(milliseconds? divide the time column by 1000)")
+    timed = sorted((d.duration, d.source or "a demonstration") for d in demos if d.duration > 0)
+    if len(timed) > 1 and timed[-1][0] > MIXED_TIME_UNITS * timed[0][0]:
+        (short, short_at), (longest, long_at) = timed[0], timed[-1]
+        raise UserError(f"{long_at}: lasts {longest:g} s, but {short_at} only {short:g} s: the "
+                        "demonstrations' times are in different units (milliseconds among "
+                        "seconds?); give them all in seconds")
 
 
 def _kernel(args) -> str:
