@@ -1357,8 +1357,10 @@ def test_a_ninth_passes_findings(tmp_path, capsys):
     assert main(["generalize", *files[1:], str(tmp_path / "slow.csv"), "-o", str(tmp_path / "g.npz")]) == 2
     assert "times are in different units (milliseconds among seconds?)" in capsys.readouterr().err
     for unit in ("datetime64[ms]", "timedelta64[ms]"):
-        with pytest.raises(cgda_gym.TrajectoryError, match=r"times are (datetime|timedelta)64\[ms\] \(dates or durations\)"):
+        with pytest.raises(cgda_gym.TrajectoryError) as info:
             cgda_gym.FeatureTrajectory((np.arange(21) * 100).astype(unit), np.zeros((21, 1)), ["x"])
+        assert str(info.value) == (f"trajectory: times are {unit} (dates or durations); give seconds, "
+                                   "e.g. (t - t[0]) / np.timedelta64(1, 's')")
     import agents
 
     with pytest.raises(cgda_gym.UserError, match="a checkpoint is an .npz archive"):
