@@ -98,8 +98,9 @@ def _selected(demos: dict, title: str, settings: dict) -> tuple[dict, str]:
     """The training repetitions (all but each action's last) that the lab's
     selection keeps, with the features it keeps for every action, and the
     query with those features; the title says what was kept and dropped."""
-    chosen = select_for_actions({a: d[:-1] for a, d in demos.items()}, **settings)
-    kept = chosen.apply({a: d[:-1] for a, d in demos.items()})
+    training = {a: d[:-1] for a, d in demos.items()}
+    chosen = select_for_actions(training, **settings)
+    kept = chosen.apply(training)
     dropped = [s for c in chosen.selections.values() for s, k in zip(c.sources, c.demo_kept) if not k]
     out = {a: [*kept[a], d[-1].select(chosen.features)] for a, d in demos.items()}
     return out, (f"{title}, those cgda select keeps ({', '.join(chosen.features)}; repetitions "

@@ -9,8 +9,8 @@ from pathlib import Path
 
 from ...errors import UserError
 from .arguments import camera_kwargs
-from .inputs import (MAX_DEMONSTRATION_S, auto_features, auto_settings, check_feature_list, check_list,
-                     check_output, figure_suffixes, generalize_demos, load_demos, once)
+from .inputs import (auto_features, auto_settings, check_feature_list, check_list, check_output,
+                     check_seconds, figure_suffixes, generalize_demos, load_demos, once)
 
 def cmd_generalize(args) -> int:
     from ..outputs import Outputs
@@ -132,9 +132,7 @@ def cmd_spec(args) -> int:
     human = load_demos([held], args)[0]
     for path, demo in zip([*train, held], [*demos, human]):
         check_metres(demo.values, demo.names, f"{path}")
-        if demo.duration > MAX_DEMONSTRATION_S:
-            raise UserError(f"{path}: lasts {demo.duration:g} s; times are seconds (milliseconds? "
-                            "divide the time column by 1000)")
+        check_seconds(demo.duration, f"{path}")
     typical = float(np.median([d.duration for d in demos]))
     if not typical / SAME_ACTION_SPAN <= human.duration <= typical * SAME_ACTION_SPAN:
         unit = " (milliseconds? divide its time column by 1000)" if human.duration > 100 * typical else ""

@@ -78,13 +78,19 @@ def generalize_demos(demos, args):
 MIXED_TIME_UNITS = 100.0
 
 
+def check_seconds(duration: float, where: str) -> None:
+    """UserError naming ``where`` for a demonstration longer than an hour:
+    its times are not seconds."""
+    if duration > MAX_DEMONSTRATION_S:
+        raise UserError(f"{where}: lasts {duration:g} s; times are seconds (milliseconds? divide the "
+                        "time column by 1000)")
+
+
 def check_same_time_unit(demos) -> None:
     """UserError naming the files when one demonstration lasts a hundred
     times another (milliseconds among seconds), or longer than an hour."""
-    long = [d for d in demos if d.duration > MAX_DEMONSTRATION_S]
-    if long:
-        raise UserError(f"{long[0].source}: lasts {long[0].duration:g} s; times are seconds "
-                        "(milliseconds? divide the time column by 1000)")
+    for d in demos:
+        check_seconds(d.duration, d.source or "a demonstration")
     timed = sorted((d.duration, d.source or "a demonstration") for d in demos if d.duration > 0)
     if len(timed) > 1 and timed[-1][0] > MIXED_TIME_UNITS * timed[0][0]:
         (short, short_at), (longest, long_at) = timed[0], timed[-1]
